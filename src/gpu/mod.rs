@@ -1,1 +1,20 @@
-//! gpu placeholder
+//! GPU plumbing shared by the passes, the tests, the examples and the benchmarks.
+//!
+//! - [`context`]: [`GpuContext`], a headless adapter/device/queue chosen from `WGPU_BACKEND` and
+//!   `WGPU_ADAPTER_NAME`, with read-back helpers; [`GpuContext::for_tests`] skips or fails
+//!   loudly when there is no adapter.
+//! - [`shaders`]: the crate's WGSL files, embedded in one table ([`SHADERS`]), with a
+//!   `//!include "common/x.wgsl"` mechanism and naga validation.
+//! - [`timing`]: [`GpuTimer`], timestamp queries around named passes, for benchmarks.
+//!
+//! The pure-math modules never use this one.
+
+pub mod context;
+pub mod shaders;
+pub mod timing;
+
+pub use context::GpuContext;
+pub use shaders::{
+    SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
+};
+pub use timing::{GpuTimer, ScopeTiming};
