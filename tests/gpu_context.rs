@@ -1,0 +1,163 @@
+//! GPU smoke tests: the headless context, the read-back helpers and the timer, on whatever
+//! adapter the environment picks (lavapipe in CI: `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe`).
+
+mod common;
+
+use crepuscular::gpu::{GpuContext, GpuTimer, expand_includes, validate_wgsl};
+
+/// `out[i] = f(i)` with a function that exercises float math, integer math and an include.
+const FILL_WGSL: &str = r#"
+//!include "common/constants.wgsl"
+
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+
+fn f(i: u32) -> f32 {
+    let x = f32(i);
+    return x * x * 0.5 + f32(i % 7u) - PI;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&out) {
+        out[id.x] = f(id.x);
+    }
+}
+"#;
+
+/// The CPU twin of `f` in [`FILL_WGSL`].
+fn f_cpu(i: u32) -> f32 {
+    let x = i as f32;
+    x * x * 0.5 + (i % 7) as f32 - std::f32::consts::PI
+}
+
+const N: u32 = 1000; // Not a multiple of the workgroup size: the bounds check matters.
+
+/// Builds the compute pipeline and bind group for [`FILL_WGSL`] over `buffer`.
+fn pipeline(ctx: &GpuContext, buffer: &wgpu::Buffer) -> (wgpu::ComputePipeline, wgpu::BindGroup) {
+    let source = expand_includes("gpu_context_test.wgsl", FILL_WGSL).unwrap();
+    validate_wgsl("gpu_context_test.wgsl", &source).unwrap();
+    let module = ctx
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("gpu_context_test"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("gpu_context_test"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("gpu_context_test"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
+    });
+    (pipeline, bind_group)
+}
+
+#[test]
+fn compute_shader_matches_cpu() {
+    let Some(ctx) = common::gpu() else { return };
+    // Start from NaNs so an unwritten element cannot pass by accident.
+    let buffer = ctx.storage_buffer("out", &vec![f32::NAN; N as usize]);
+    let (pipeline, bind_group) = pipeline(&ctx, &buffer);
+
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(N.div_ceil(64), 1, 1);
+    }
+    ctx.queue.submit([encoder.finish()]);
+
+    let gpu: Vec<f32> = ctx.read_buffer(&buffer).unwrap();
+    assert_eq!(gpu.len(), N as usize);
+    for (i, &value) in gpu.iter().enumerate() {
+        let cpu = f_cpu(i as u32);
+        // Values reach 5e5; a few ulps of the exact f32 result.
+        let tolerance = 4.0 * f32::EPSILON * cpu.abs().max(1.0);
+        assert!(
+            (value - cpu).abs() <= tolerance,
+            "out[{i}] = {value} on the GPU, {cpu} on the CPU"
+        );
+    }
+}
+
+#[test]
+fn timed_compute_pass_reports_a_duration() {
+    let Some(ctx) = common::gpu() else { return };
+    let buffer = ctx.storage_buffer("out", &vec![0.0f32; N as usize]);
+    let (pipeline, bind_group) = pipeline(&ctx, &buffer);
+    let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 4);
+    assert_eq!(timer.is_supported(), ctx.has_timestamps());
+
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    for name in ["first", "second"] {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(name),
+            timestamp_writes: timer.compute_pass(name),
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(N.div_ceil(64), 1, 1);
+    }
+    timer.resolve(&mut encoder);
+    ctx.queue.submit([encoder.finish()]);
+    let timings = timer.read(&ctx.device).unwrap();
+    eprintln!("timings on {}: {timings:?}", ctx.info.name);
+
+    if !ctx.has_timestamps() {
+        assert!(timings.is_empty());
+        eprintln!("adapter has no TIMESTAMP_QUERY; the timer is inert, as documented");
+        return;
+    }
+    let names: Vec<&str> = timings.iter().map(|t| t.name.as_str()).collect();
+    assert_eq!(names, ["first", "second"]);
+    for t in &timings {
+        assert!(t.ms.is_finite() && t.ms >= 0.0, "{t:?}");
+    }
+    // The scopes were closed by `read`: the timer is reusable.
+    assert!(timer.compute_pass("again").is_some());
+}
+
+#[test]
+fn texture_read_back_strips_row_padding() {
+    let Some(ctx) = common::gpu() else { return };
+    // 5 x 3 Rgba32Float: 80 bytes per row, padded to 256 in the copy.
+    let (width, height) = (5u32, 3u32);
+    let texels: Vec<f32> = (0..width * height * 4).map(|v| v as f32 * 0.25).collect();
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("read_back"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    ctx.queue.write_texture(
+        texture.as_image_copy(),
+        bytemuck::cast_slice(&texels),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(width * 16),
+            rows_per_image: Some(height),
+        },
+        texture.size(),
+    );
+    assert_eq!(ctx.read_texture_f32(&texture).unwrap(), texels);
+}
