@@ -33,6 +33,11 @@ use crate::Error;
 
 /// Every WGSL file of the crate: (name relative to `shaders/`, text). Keep it sorted by name.
 pub const SHADERS: &[(&str, &str)] = &[
+    ("airlight.wgsl", include_str!("../../shaders/airlight.wgsl")),
+    (
+        "airlight_eval.wgsl",
+        include_str!("../../shaders/airlight_eval.wgsl"),
+    ),
     (
         "common/constants.wgsl",
         include_str!("../../shaders/common/constants.wgsl"),
