@@ -2,6 +2,8 @@
 pub mod airlight;
 pub mod error;
 pub mod gpu;
+mod quad;
+pub mod reference;
 pub mod sampling;
 
 pub use error::Error;

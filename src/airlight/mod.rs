@@ -50,14 +50,13 @@
 mod ftable;
 mod gpu_twin;
 pub mod naive;
-mod quad;
 mod sun_f;
 
 pub use ftable::FTable;
 pub use gpu_twin::{AIRLIGHT_F32_MIN_SIN, airlight_f32};
 pub use sun_f::sun_f;
 
-use quad::integrate_breaks;
+use crate::quad::integrate_breaks;
 use std::f64::consts::PI;
 
 /// Where the excess optical path β·p is cut: the neglected rest is below e^(−50) ≈ 2e-22.

@@ -1,6 +1,6 @@
 //! Sun et al. 2005, Eq. 10: F(u, v) = ∫₀^v exp(−u·tan ξ) dξ, evaluated to f64 precision.
 
-use super::quad::integrate_breaks;
+use crate::quad::integrate_breaks;
 use std::f64::consts::FRAC_PI_2;
 
 /// Past this u the convergent 1/u² expansion ([`sun_f_large_u`]) is used instead of quadrature.

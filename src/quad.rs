@@ -1,5 +1,6 @@
 //! Globally adaptive Gauss–Kronrod quadrature (the 7/15-point pair of QUADPACK's `qk15`),
-//! used by [`sun_f`](super::sun_f) and [`airlight`](super::airlight).
+//! used by [`sun_f`](crate::airlight::sun_f), [`airlight`](crate::airlight::airlight) and the
+//! ground-truth references.
 //!
 //! The interval with the largest error estimate is bisected until the summed estimate falls
 //! below `max(abs_tol, rel_tol·|I|)`. The integrands this crate feeds it are positive, so the
