@@ -31,17 +31,13 @@ use std::collections::HashSet;
 
 use crate::Error;
 
-/// Every WGSL file of the crate: (name relative to `shaders/`, text). Keep it sorted by name.
+/// Every WGSL file of the crate: (name relative to `shaders/`, text). Keep it sorted by name,
+/// one entry per line (`rustfmt::skip` keeps it that way).
+#[rustfmt::skip]
 pub const SHADERS: &[(&str, &str)] = &[
     ("airlight.wgsl", include_str!("../../shaders/airlight.wgsl")),
-    (
-        "airlight_eval.wgsl",
-        include_str!("../../shaders/airlight_eval.wgsl"),
-    ),
-    (
-        "common/constants.wgsl",
-        include_str!("../../shaders/common/constants.wgsl"),
-    ),
+    ("airlight_eval.wgsl", include_str!("../../shaders/airlight_eval.wgsl")),
+    ("common/constants.wgsl", include_str!("../../shaders/common/constants.wgsl")),
 ];
 
 /// The directive that starts an include line.
