@@ -47,7 +47,9 @@ fn parse_args() -> Result<Args, String> {
             "--height" => args.height = value()?.parse().map_err(|e| format!("--height: {e}"))?,
             "--u-max" => args.u_max = value()?.parse().map_err(|e| format!("--u-max: {e}"))?,
             "--help" | "-h" => {
-                return Err("usage: ftable_demo [--out DIR] [--width W] [--height H] [--u-max U]".into());
+                return Err(
+                    "usage: ftable_demo [--out DIR] [--width W] [--height H] [--u-max U]".into(),
+                );
             }
             other => return Err(format!("unknown flag {other}")),
         }
@@ -85,12 +87,15 @@ fn write_exr(path: &std::path::Path, w: u32, h: u32, data: &[f32]) -> Result<(),
             img.put_pixel(x, y, image::Rgb([v, v, v]));
         }
     }
-    img.save(path).map_err(|e| format!("{}: {e}", path.display()))
+    img.save(path)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Colour-maps a field (already normalised to [0, 1]) to an 8-bit image, v = 0 at the bottom.
 fn to_png(w: u32, h: u32, data: &[f32]) -> image::RgbImage {
-    image::RgbImage::from_fn(w, h, |x, y| image::Rgb(ramp(data[((h - 1 - y) * w + x) as usize])))
+    image::RgbImage::from_fn(w, h, |x, y| {
+        image::Rgb(ramp(data[((h - 1 - y) * w + x) as usize]))
+    })
 }
 
 /// The stiff and extreme cases of `docs/airlight.md`: (name, β, D_sv, D_vp, γ).
@@ -116,7 +121,11 @@ fn rel_err(got: f64, want: f64) -> String {
     if !got.is_finite() {
         return format!("{got}");
     }
-    let e = if got == want { 0.0 } else { (got - want).abs() / want.abs() };
+    let e = if got == want {
+        0.0
+    } else {
+        (got - want).abs() / want.abs()
+    };
     format!("{e:.1e}")
 }
 
@@ -129,7 +138,12 @@ fn accuracy_table() -> String {
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for (name, beta, d, d_vp, g) in cases() {
         let truth = airlight_physical(beta, d, d_vp, g);
-        let n32 = f64::from(naive::airlight_closed_form_f32(beta as f32, d as f32, d_vp as f32, g as f32));
+        let n32 = f64::from(naive::airlight_closed_form_f32(
+            beta as f32,
+            d as f32,
+            d_vp as f32,
+            g as f32,
+        ));
         let n64 = naive::airlight_closed_form_f64(beta, d, d_vp, g);
         let ours = airlight(beta, d, d_vp, g);
         let (s, c) = (g.sin() as f32, g.cos() as f32);
@@ -187,8 +201,11 @@ fn run(args: &Args) -> Result<(), String> {
     write_exr(&args.out.join("f_table.exr"), w, h, table.texels())?;
     // log10 F from 1e-3 (black) to π/2 (yellow): F falls like 1/u, so a linear ramp hides it.
     let top = std::f32::consts::FRAC_PI_2.log10();
-    let norm: Vec<f32> =
-        table.texels().iter().map(|&f| (f.max(1e-6).log10() + 3.0) / (top + 3.0)).collect();
+    let norm: Vec<f32> = table
+        .texels()
+        .iter()
+        .map(|&f| (f.max(1e-6).log10() + 3.0) / (top + 3.0))
+        .collect();
     let table_png = to_png(w, h, &norm);
     table_png
         .save(args.out.join("f_table.png"))
@@ -210,7 +227,10 @@ fn run(args: &Args) -> Result<(), String> {
     println!("bilinear lookup: max |lookup − F| = {max_abs:.3e} on a {ew}×{eh} grid");
     write_exr(&args.out.join("f_table_error.exr"), ew, eh, &err)?;
     // log10 error from 1e-8 (black) to 1e-2 (yellow).
-    let log_err: Vec<f32> = err.iter().map(|&e| (e.max(1e-12).log10() + 8.0) / 6.0).collect();
+    let log_err: Vec<f32> = err
+        .iter()
+        .map(|&e| (e.max(1e-12).log10() + 8.0) / 6.0)
+        .collect();
     let err_png = to_png(ew, eh, &log_err);
     err_png
         .save(args.out.join("f_table_error.png"))
@@ -222,11 +242,16 @@ fn run(args: &Args) -> Result<(), String> {
     let mut sheet = image::RgbImage::new(1024 + 8, 256);
     image::imageops::replace(&mut sheet, &left, 0, 0);
     image::imageops::replace(&mut sheet, &right, 512 + 8, 0);
-    sheet.save(args.out.join("ftable.png")).map_err(|e| e.to_string())?;
+    sheet
+        .save(args.out.join("ftable.png"))
+        .map_err(|e| e.to_string())?;
 
     let t1 = Instant::now();
     let md = accuracy_table();
-    println!("\nAirlight: stiff and extreme cases ({:.0} ms)\n\n{md}", t1.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "\nAirlight: stiff and extreme cases ({:.0} ms)\n\n{md}",
+        t1.elapsed().as_secs_f64() * 1e3
+    );
     std::fs::write(args.out.join("accuracy.md"), &md).map_err(|e| e.to_string())?;
     println!("wrote {}", args.out.display());
     Ok(())

@@ -5,5 +5,6 @@ pub mod gpu;
 mod quad;
 pub mod reference;
 pub mod sampling;
+pub mod scene;
 
 pub use error::Error;

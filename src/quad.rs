@@ -66,7 +66,9 @@ pub(crate) struct Quad {
 
 /// ∫ₐᵇ f over the given breakpoints (`points`, ascending, first = a, last = b), adaptively.
 ///
-/// `max_intervals` bounds the work; the result is then the best estimate reached.
+/// `max_intervals` bounds the work; the result is then the best estimate reached. The rule only
+/// sees the integrand at its nodes: a feature narrower than about 1% of an interval, next to its
+/// end, can be missed entirely, so callers put breakpoints at the scales of their integrands.
 pub(crate) fn integrate_breaks(
     mut f: impl FnMut(f64) -> f64,
     points: &[f64],
@@ -137,9 +139,16 @@ mod tests {
     }
 
     #[test]
-    fn adaptive_resolves_a_boundary_layer() {
+    fn a_breakpoint_at_the_layer_resolves_it() {
+        // A layer narrower than the first node's distance from the end is invisible to the rule
+        // (every node sees 0): callers must put a breakpoint at the layer's scale, as sun_f
+        // does (graded: each interval must end where the integrand is still visible from it).
+        // Given that, bisection resolves it.
         let u = 1e6;
-        let q = integrate_breaks(|x| (-u * x).exp(), &[0.0, 1.0], 1e-14, 0.0, 500);
+        let blind = integrate_breaks(|x| (-u * x).exp(), &[0.0, 1.0], 1e-14, 0.0, 500);
+        assert_eq!(blind.value, 0.0);
+        let pts = [0.0, 1.0 / u, 50.0 / u, 1.0];
+        let q = integrate_breaks(|x| (-u * x).exp(), &pts, 1e-14, 0.0, 500);
         let exact = (1.0 - (-u).exp()) / u;
         assert!(
             (q.value / exact - 1.0).abs() < 1e-13,

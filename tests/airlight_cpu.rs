@@ -255,8 +255,15 @@ fn the_published_closed_form_fails_where_the_stable_form_holds() {
         d_vp as f32,
         g as f32,
     ));
-    assert!(!(rel(n64, truth) < 1e-3), "naive f64 {n64:e} vs {truth:e}");
-    assert!(!(rel(n32, truth) < 1e-1), "naive f32 {n32:e} vs {truth:e}");
+    // NaN counts as failing, hence `is_none_or` over the comparison.
+    let fails = |x: f64, tol: f64| {
+        (x - truth)
+            .abs()
+            .partial_cmp(&(tol * truth))
+            .is_none_or(|o| o.is_gt())
+    };
+    assert!(fails(n64, 1e-3), "naive f64 {n64:e} vs {truth:e}");
+    assert!(fails(n32, 1e-1), "naive f32 {n32:e} vs {truth:e}");
 }
 
 #[test]

@@ -176,17 +176,17 @@ fn gpu_airlight_matches_f64_and_the_cpu_twin() {
             "GPU {g:e} vs CPU twin {twin:e} at {:?}",
             inputs[i]
         );
-        if let Some(&(_, _, _, _, _, want)) = grid.get(i) {
-            if airlight_cases::f32_comparable(b, d, dv, c, s, want) {
-                let e = rel(f64::from(g), want);
-                worst_f64 = worst_f64.max(e);
-                compared += 1;
-                assert!(
-                    e <= 2e-3,
-                    "GPU {g:e} vs f64 {want:e} (rel {e:e}) at {:?}",
-                    inputs[i]
-                );
-            }
+        if let Some(&(_, _, _, _, _, want)) = grid.get(i)
+            && airlight_cases::f32_comparable(b, d, dv, c, s, want)
+        {
+            let e = rel(f64::from(g), want);
+            worst_f64 = worst_f64.max(e);
+            compared += 1;
+            assert!(
+                e <= 2e-3,
+                "GPU {g:e} vs f64 {want:e} (rel {e:e}) at {:?}",
+                inputs[i]
+            );
         }
     }
     println!(

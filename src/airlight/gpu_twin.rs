@@ -47,6 +47,8 @@ const LOG_MAX: f32 = 80.0;
 /// [`AIRLIGHT_F32_MIN_SIN`], `d_sv` is at least 1e-20, and the result is at most e^80.
 /// Accuracy against the f64 [`super::airlight`]: relative error below 2e-3 wherever the true
 /// value is at least 1e-30 (`tests/airlight_gpu.rs`); below that it may underflow to 0.
+// The negated comparisons are deliberate: they reject NaN exactly as the WGSL does.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn airlight_f32(beta: f32, d_sv: f32, d_vp: f32, cos_gamma: f32, sin_gamma: f32) -> f32 {
     // `!(x > 0)` is also true for NaN.
     if !(beta > 0.0) || !(d_vp > 0.0) || !(d_sv >= 0.0) {

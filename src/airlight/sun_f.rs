@@ -103,9 +103,9 @@ mod tests {
 
     #[test]
     fn lower_gamma_matches_closed_forms() {
-        for &x in &[1e-8, 0.3, 1.0, 7.5, 50.0] {
+        for &x in &[1e-8f64, 0.3, 1.0, 7.5, 50.0] {
             // γ(1, x) = 1 − e^(−x); γ(3, x) = 2 − e^(−x)(x² + 2x + 2).
-            let g1 = -(-x as f64).exp_m1();
+            let g1 = -(-x).exp_m1();
             assert!((lower_gamma_int(1, x) / g1 - 1.0).abs() < 1e-14);
             if x > 1.0 {
                 let g3 = 2.0 - (-x).exp() * (x * x + 2.0 * x + 2.0);

@@ -74,7 +74,7 @@ pub fn tanh_sinh(f: &dyn Fn(f64, f64, f64) -> f64, a: f64, b: f64, rel_tol: f64)
         let one_plus = 2.0 * e / (1.0 + e);
         let one_minus = 2.0 / (1.0 + e);
         let (da, db) = (half * one_plus, half * one_minus);
-        if !(da > 0.0 && db > 0.0) || !w.is_finite() {
+        if !(da > 0.0 && db > 0.0 && w.is_finite()) {
             return 0.0;
         }
         w * f(a + da, da, db)

@@ -1,0 +1,359 @@
+//! Scene description shared by the passes, the ground-truth references, the examples and the
+//! tests: cameras, lights, media and triangle meshes, with the conventions of the scene files.
+//!
+//! Pure mathematics: nothing here knows about wgpu.
+//!
+//! # Conventions
+//! Right-handed, y up. Pixel (i, j) of a `width × height` image, with j = 0 the **top** row, is
+//! the ray through the centre of that pixel of a symmetric perspective frustum with vertical field
+//! of view `fov_y_deg` and aspect `width / height` ([`Camera::ray`]). A ray ends at its first
+//! surface hit, or at view depth `far` (so at distance `far / cos` of its angle to the view axis).
+//! The GPU side uses [`Camera::view`] and [`Camera::projection`]: glam's right-handed
+//! `camera::rh::view::look_at_mat4` and `camera::rh::proj::directx::perspective` (wgpu's NDC:
+//! y up, depth 0 at `near` and 1 at `far`).
+
+use crate::Error;
+use glam::{Mat4, Vec3};
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// The eye position.
+    pub eye: Vec3,
+    /// A point the camera looks at.
+    pub target: Vec3,
+    /// The up direction (need not be orthogonal to the view direction).
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f32,
+    /// Near plane distance (view depth), > 0.
+    pub near: f32,
+    /// Far plane distance (view depth), > `near`: rays that hit nothing end at this view depth.
+    pub far: f32,
+}
+
+impl Camera {
+    /// Checks that every field is finite and consistent.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |reason: String| {
+            Err(Error::InvalidArgument {
+                name: "camera",
+                reason,
+            })
+        };
+        if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite()) {
+            return bad("eye, target and up must be finite".into());
+        }
+        let forward = self.target - self.eye;
+        if forward.length_squared() < 1e-20 {
+            return bad("target must differ from eye".into());
+        }
+        if forward.normalize().cross(self.up).length_squared() < 1e-12 {
+            return bad("up must not be parallel to the view direction".into());
+        }
+        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 179.0) {
+            return bad(format!(
+                "fov_y_deg must be in (0, 179), got {}",
+                self.fov_y_deg
+            ));
+        }
+        if !(self.near > 0.0 && self.far > self.near && self.far.is_finite()) {
+            return bad(format!(
+                "need 0 < near < far < ∞, got near {} far {}",
+                self.near, self.far
+            ));
+        }
+        Ok(())
+    }
+
+    /// The world-to-view matrix (right-handed look-at).
+    pub fn view(&self) -> Mat4 {
+        glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
+    }
+
+    /// The view-to-clip matrix (wgpu NDC, depth in [0, 1]).
+    pub fn projection(&self, aspect: f32) -> Mat4 {
+        glam::camera::rh::proj::directx::perspective(
+            self.fov_y_deg.to_radians(),
+            aspect,
+            self.near,
+            self.far,
+        )
+    }
+
+    /// The orthonormal camera basis (right, up, forward), world space.
+    pub fn basis(&self) -> (Vec3, Vec3, Vec3) {
+        let forward = (self.target - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        let up = right.cross(forward);
+        (right, up, forward)
+    }
+
+    /// The ray through the centre of pixel (i, j) (j = 0 at the top): (origin, unit direction,
+    /// the distance at which it reaches view depth `far`).
+    pub fn ray(&self, i: u32, j: u32, width: u32, height: u32) -> (Vec3, Vec3, f32) {
+        let (right, up, forward) = self.basis();
+        let tan_half = (0.5 * self.fov_y_deg.to_radians()).tan();
+        let aspect = width as f32 / height as f32;
+        let sx = (2.0 * (i as f32 + 0.5) / width as f32 - 1.0) * tan_half * aspect;
+        let sy = (1.0 - 2.0 * (j as f32 + 0.5) / height as f32) * tan_half;
+        let d = forward + sx * right + sy * up;
+        let len = d.length();
+        (self.eye, d / len, self.far * len)
+    }
+}
+
+/// An isotropic point light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointLight {
+    /// World position.
+    pub position: Vec3,
+    /// Radiant intensity per colour channel (W/sr, or any consistent unit).
+    pub intensity: Vec3,
+}
+
+/// A homogeneous participating medium with scattering = extinction = `beta` and an isotropic
+/// phase function (Sun et al. 2005's model).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Medium {
+    /// Scattering (= extinction) coefficient, per unit length, ≥ 0.
+    pub beta: f32,
+}
+
+/// An indexed triangle mesh in its own (model) space.
+///
+/// Meshes need not be closed or manifold: the passes and the references handle open meshes,
+/// boundary edges and edges shared by more than two triangles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    positions: Vec<Vec3>,
+    indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// A mesh from positions and a triangle list (three indices per triangle).
+    ///
+    /// Errors: no triangles, an index count that is not a multiple of 3, an index out of range,
+    /// or a non-finite position.
+    pub fn new(positions: Vec<Vec3>, indices: Vec<u32>) -> Result<Mesh, Error> {
+        if indices.is_empty() || !indices.len().is_multiple_of(3) {
+            return Err(Error::InvalidSize(format!(
+                "a mesh needs a non-empty triangle list (indices a multiple of 3), got {} indices",
+                indices.len()
+            )));
+        }
+        if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(Error::InvalidArgument {
+                name: "indices",
+                reason: format!(
+                    "index {i} is out of range for {} positions",
+                    positions.len()
+                ),
+            });
+        }
+        if positions.iter().any(|p| !p.is_finite()) {
+            return Err(Error::InvalidArgument {
+                name: "positions",
+                reason: "every position must be finite".into(),
+            });
+        }
+        Ok(Mesh { positions, indices })
+    }
+
+    /// Vertex positions.
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// Triangle list, three indices per triangle.
+    pub fn indices(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The triangles, transformed by `transform`, as world-space vertex triples.
+    pub fn world_triangles(&self, transform: &Mat4) -> Vec<[Vec3; 3]> {
+        self.indices
+            .chunks_exact(3)
+            .map(|t| [0, 1, 2].map(|k| transform.transform_point3(self.positions[t[k] as usize])))
+            .collect()
+    }
+
+    /// A UV sphere (closed, outward-facing, counter-clockwise seen from outside).
+    pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32) -> Mesh {
+        let (segments, rings) = (segments.max(3), rings.max(2));
+        let mut positions = Vec::new();
+        for r in 0..=rings {
+            let theta = std::f32::consts::PI * r as f32 / rings as f32;
+            for s in 0..=segments {
+                let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+                let dir = Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                );
+                positions.push(center + radius * dir);
+            }
+        }
+        let stride = segments + 1;
+        let mut indices = Vec::new();
+        for r in 0..rings {
+            for s in 0..segments {
+                let a = r * stride + s;
+                let b = a + stride;
+                if r != 0 {
+                    indices.extend_from_slice(&[a, a + 1, b]);
+                }
+                if r != rings - 1 {
+                    indices.extend_from_slice(&[a + 1, b + 1, b]);
+                }
+            }
+        }
+        Mesh::new(positions, indices).expect("a UV sphere is a valid mesh")
+    }
+
+    /// A square of side `2·half_size` centred at `center`, facing `normal` (an open mesh of two
+    /// triangles). Infinite planes of the scene files are tessellated with this.
+    pub fn quad(center: Vec3, normal: Vec3, half_size: f32) -> Mesh {
+        let n = normal.normalize();
+        let t = n.any_orthonormal_vector();
+        let b = n.cross(t);
+        let positions = vec![
+            center + half_size * (-t - b),
+            center + half_size * (t - b),
+            center + half_size * (t + b),
+            center + half_size * (-t + b),
+        ];
+        Mesh::new(positions, vec![0, 1, 2, 0, 2, 3]).expect("a quad is a valid mesh")
+    }
+
+    /// An axis-aligned box (closed, outward-facing).
+    pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
+        let c = |x: bool, y: bool, z: bool| {
+            Vec3::new(
+                if x { max.x } else { min.x },
+                if y { max.y } else { min.y },
+                if z { max.z } else { min.z },
+            )
+        };
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        // Each face: four corners, counter-clockwise seen from outside.
+        let faces = [
+            [
+                c(true, false, false),
+                c(true, true, false),
+                c(true, true, true),
+                c(true, false, true),
+            ],
+            [
+                c(false, false, true),
+                c(false, true, true),
+                c(false, true, false),
+                c(false, false, false),
+            ],
+            [
+                c(false, true, false),
+                c(false, true, true),
+                c(true, true, true),
+                c(true, true, false),
+            ],
+            [
+                c(false, false, true),
+                c(false, false, false),
+                c(true, false, false),
+                c(true, false, true),
+            ],
+            [
+                c(true, false, true),
+                c(true, true, true),
+                c(false, true, true),
+                c(false, false, true),
+            ],
+            [
+                c(false, false, false),
+                c(false, true, false),
+                c(true, true, false),
+                c(true, false, false),
+            ],
+        ];
+        for f in faces {
+            let base = positions.len() as u32;
+            positions.extend_from_slice(&f);
+            indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+        Mesh::new(positions, indices).expect("a box is a valid mesh")
+    }
+
+    /// A concave, self-shadowing open mesh: a "crown" — a ring of `n` upright fins on a
+    /// shallow cone, open at top and bottom, of radius `radius` and height `height`.
+    pub fn crown(center: Vec3, radius: f32, height: f32, n: u32) -> Mesh {
+        let n = n.max(3);
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        for k in 0..n {
+            let a0 = std::f32::consts::TAU * k as f32 / n as f32;
+            let a1 = std::f32::consts::TAU * (k as f32 + 0.5) / n as f32;
+            let rim = |a: f32, r: f32, y: f32| center + Vec3::new(r * a.cos(), y, r * a.sin());
+            let base = positions.len() as u32;
+            // A zig-zag band: alternate inner and outer radius, so the band folds in and out.
+            positions.push(rim(a0, radius, 0.0));
+            positions.push(rim(a1, 0.6 * radius, 0.0));
+            positions.push(rim(a0, radius, height));
+            positions.push(rim(a1, 0.6 * radius, height));
+            let next = ((k + 1) % n) * 4;
+            indices.extend_from_slice(&[base, base + 1, base + 3, base, base + 3, base + 2]);
+            indices.extend_from_slice(&[base + 1, next, next + 2, base + 1, next + 2, base + 3]);
+        }
+        Mesh::new(positions, indices).expect("a crown is a valid mesh")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rays_follow_the_conventions() {
+        let cam = Camera {
+            eye: Vec3::new(0.0, 2.0, 8.0),
+            target: Vec3::new(0.0, 1.0, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        cam.validate().unwrap();
+        // The centre of a 2×2 image's pixels are symmetric about the view axis.
+        let (_, d00, _) = cam.ray(0, 0, 2, 2);
+        let (_, d11, _) = cam.ray(1, 1, 2, 2);
+        let (_, f, _) = (0, (cam.target - cam.eye).normalize(), 0);
+        assert!(((d00 + d11).normalize() - f).length() < 1e-5);
+        // j = 0 is the top row: its ray points up relative to the view axis.
+        let (_, top, _) = cam.ray(0, 0, 1, 3);
+        let (_, bottom, _) = cam.ray(0, 2, 1, 3);
+        assert!(top.y > bottom.y);
+        // The ray's end lies at view depth far, and projects to depth 1.
+        let (o, d, t) = cam.ray(3, 1, 7, 5);
+        let p = o + t * d;
+        let clip = cam.projection(7.0 / 5.0) * cam.view() * p.extend(1.0);
+        assert!((clip.z / clip.w - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn meshes_validate_their_input() {
+        assert!(Mesh::new(vec![Vec3::ZERO; 3], vec![0, 1]).is_err());
+        assert!(Mesh::new(vec![Vec3::ZERO; 3], vec![0, 1, 3]).is_err());
+        assert!(Mesh::new(vec![Vec3::NAN, Vec3::ZERO, Vec3::ONE], vec![0, 1, 2]).is_err());
+        assert!(Mesh::new(vec![], vec![]).is_err());
+        assert_eq!(
+            Mesh::uv_sphere(Vec3::ZERO, 1.0, 16, 8).triangle_count(),
+            16 * (2 * 8 - 2)
+        );
+        assert_eq!(Mesh::cuboid(Vec3::ZERO, Vec3::ONE).triangle_count(), 12);
+    }
+}
