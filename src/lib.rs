@@ -6,5 +6,6 @@ mod quad;
 pub mod reference;
 pub mod sampling;
 pub mod scene;
+pub mod volumetric;
 
 pub use error::Error;

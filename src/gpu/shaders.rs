@@ -38,6 +38,12 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("airlight.wgsl", include_str!("../../shaders/airlight.wgsl")),
     ("airlight_eval.wgsl", include_str!("../../shaders/airlight_eval.wgsl")),
     ("common/constants.wgsl", include_str!("../../shaders/common/constants.wgsl")),
+    ("volumetric/common.wgsl", include_str!("../../shaders/volumetric/common.wgsl")),
+    ("volumetric/composite.wgsl", include_str!("../../shaders/volumetric/composite.wgsl")),
+    ("volumetric/f_prime.wgsl", include_str!("../../shaders/volumetric/f_prime.wgsl")),
+    ("volumetric/march.wgsl", include_str!("../../shaders/volumetric/march.wgsl")),
+    ("volumetric/shadow_cube.wgsl", include_str!("../../shaders/volumetric/shadow_cube.wgsl")),
+    ("volumetric/shadow_volume.wgsl", include_str!("../../shaders/volumetric/shadow_volume.wgsl")),
 ];
 
 /// The directive that starts an include line.

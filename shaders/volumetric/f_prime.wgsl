@@ -1,0 +1,32 @@
+// Stage 4: the per-frame table F′(γ, x) of Wyman & Ramsey's reparameterisation. Texel (i, j)
+// holds the airlight of a unit point light along the first x_j = x_max·j/(h − 1) of a ray at
+// angle γ_i = π·i/(w − 1) from the direction to the light, at the current light distance and β:
+// the stable closed form of `airlight()` (shaders/airlight.wgsl), so a lit stretch [x0, x1] of
+// any ray costs F′(γ, x1) − F′(γ, x0), with no overflow or cancellation at γ > π/2 in thick
+// media. Rebuilt only when the light distance, β or x_max change. CPU twin:
+// `cpu::f_prime_table`.
+
+//!include "airlight.wgsl"
+
+struct FPrimeParams {
+    beta: f32,
+    light_distance: f32,
+    x_max: f32,
+    _pad: f32,
+    size: vec2<u32>,
+    _pad2: vec2<u32>,
+}
+
+@group(0) @binding(0) var<uniform> params: FPrimeParams;
+@group(0) @binding(1) var table: texture_storage_2d<r32float, write>;
+
+@compute @workgroup_size(8, 8)
+fn build_f_prime(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= params.size.x || id.y >= params.size.y {
+        return;
+    }
+    let gamma = PI * f32(id.x) / f32(params.size.x - 1u);
+    let x = params.x_max * f32(id.y) / f32(params.size.y - 1u);
+    let c = airlight(params.beta, params.light_distance, x, cos(gamma), sin(gamma));
+    textureStore(table, id.xy, vec4<f32>(c, 0.0, 0.0, 0.0));
+}

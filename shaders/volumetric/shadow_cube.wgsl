@@ -1,0 +1,34 @@
+// Stage 1: the light's omnidirectional shadow map. Each of the six faces of a cube around the
+// light is rendered from the occluder meshes (one draw per instance, model matrices in a
+// storage buffer); each texel stores the distance from the light to the nearest occluder, in
+// world units (cleared to 3e38: nothing there). CPU twin: `cpu::shadow_map_texel` ray-casts
+// the same texel centres (tests/volumetric_gpu.rs).
+
+struct FaceUniform {
+    // World → clip of this face (reverse-Z infinite perspective, 90° field of view).
+    view_proj: mat4x4<f32>,
+    // xyz: light position.
+    light: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> face: FaceUniform;
+@group(0) @binding(1) var<storage, read> models: array<mat4x4<f32>>;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+}
+
+@vertex
+fn vs_shadow(@location(0) position: vec3<f32>, @builtin(instance_index) instance: u32) -> VsOut {
+    let world = models[instance] * vec4<f32>(position, 1.0);
+    var out: VsOut;
+    out.clip = face.view_proj * world;
+    out.world = world.xyz;
+    return out;
+}
+
+@fragment
+fn fs_shadow(in: VsOut) -> @location(0) f32 {
+    return length(in.world - face.light.xyz);
+}

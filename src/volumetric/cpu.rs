@@ -1,0 +1,442 @@
+//! CPU twins of the volumetric shaders, written to mirror the WGSL line for line (as Vello's
+//! `vello_shaders/src/cpu`). Given the same inputs as the GPU stage, each returns what the stage
+//! writes; `tests/volumetric_gpu.rs` runs both on lavapipe and compares them.
+//!
+//! Rasterisation has no line-for-line twin: [`shadow_map_texel`] and [`volume_depths`] ray-cast
+//! the same sample points exactly, so they agree with the GPU everywhere but on the few texels
+//! that straddle a triangle edge.
+
+use super::gpu::{SHADOW_CLEAR, ShadowFaces, VolumetricUniforms, cube_face_view_proj};
+use super::plan::ScatteringKind;
+use super::volumes::VolumeGeometry;
+use crate::airlight::airlight_f32;
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use std::f32::consts::PI;
+
+/// Twin of `build_f_prime` (`shaders/volumetric/f_prime.wgsl`): the F′ table, row-major, γ along
+/// x and distance along y.
+pub fn f_prime_table(
+    beta: f32,
+    light_distance: f32,
+    x_max: f32,
+    width: u32,
+    height: u32,
+) -> Vec<f32> {
+    let mut out = vec![0.0; (width * height) as usize];
+    for j in 0..height {
+        for i in 0..width {
+            let gamma = PI * i as f32 / (width - 1) as f32;
+            let x = x_max * j as f32 / (height - 1) as f32;
+            out[(j * width + i) as usize] =
+                airlight_f32(beta, light_distance, x, gamma.cos(), gamma.sin());
+        }
+    }
+    out
+}
+
+/// The inputs of the scattering stage, as the GPU sees them.
+#[derive(Clone, Copy, Debug)]
+pub struct MarchInputs<'a> {
+    /// The uniforms of the frame ([`super::VolumetricShadowPass::uniforms`]).
+    pub uniforms: &'a VolumetricUniforms,
+    /// The caller's depth buffer at full resolution, row-major.
+    pub scene_depth: &'a [f32],
+    /// The F′ table and its size.
+    pub f_prime: (&'a [f32], (u32, u32)),
+    /// The cube-face matrices and the six shadow-map faces (face-major, row-major each).
+    pub shadow: Option<(&'a ShadowFaces, &'a [f32])>,
+    /// The nearest and farthest shadow-volume depths at the scattering resolution.
+    pub volumes: Option<(&'a [f32], &'a [f32])>,
+}
+
+struct Ray {
+    dir: Vec3,
+    len: f32,
+    t_end: f32,
+    col: u32,
+    col_w: f32,
+}
+
+fn camera_ray(u: &VolumetricUniforms, px: Vec2) -> (Vec3, f32) {
+    let sx = 2.0 * px.x / u.right[3] - 1.0;
+    let sy = 1.0 - 2.0 * px.y / u.up[3];
+    let d = Vec3::from_slice(&u.forward)
+        + sx * Vec3::from_slice(&u.right)
+        + sy * Vec3::from_slice(&u.up);
+    let len = d.length();
+    (d / len, len)
+}
+
+fn view_depth_from_depth(u: &VolumetricUniforms, depth: f32) -> f32 {
+    let near = u.eye[3];
+    let far = u.light[3];
+    near * far / (far - depth * (far - near))
+}
+
+fn sample_pixel(u: &VolumetricUniforms, coarse: (u32, u32)) -> (u32, u32) {
+    let s = u.forward[3] as u32;
+    let (w, h) = (u.right[3] as u32, u.up[3] as u32);
+    (
+        (coarse.0 * s + s / 2).min(w - 1),
+        (coarse.1 * s + s / 2).min(h - 1),
+    )
+}
+
+fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
+    let u = inp.uniforms;
+    let pix = sample_pixel(u, coarse);
+    let (dir, len) = camera_ray(u, Vec2::new(pix.0 as f32 + 0.5, pix.1 as f32 + 0.5));
+    let w_full = u.right[3] as u32;
+    let depth = inp.scene_depth[(pix.1 * w_full + pix.0) as usize];
+    let t_end = view_depth_from_depth(u, depth) * len;
+    let to_light = Vec3::from_slice(&u.light) - Vec3::from_slice(&u.eye);
+    let dist = to_light.length();
+    let l = to_light / dist.max(1e-30);
+    let gamma = dir.cross(l).length().atan2(dir.dot(l));
+    let width = inp.f_prime.1.0;
+    let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
+    let col = (fx.floor() as u32).min(width - 2);
+    let col_w = (fx - col as f32).clamp(0.0, 1.0);
+    Ray {
+        dir,
+        len,
+        t_end,
+        col,
+        col_w,
+    }
+}
+
+fn f_prime_at(inp: &MarchInputs<'_>, ray: &Ray, x: f32) -> f32 {
+    let (table, (width, height)) = inp.f_prime;
+    let fy = (x / inp.uniforms.march[0]).clamp(0.0, 1.0) * (height - 1) as f32;
+    let j0 = (fy.floor() as u32).min(height - 2);
+    let ty = (fy - j0 as f32).clamp(0.0, 1.0);
+    let at = |i: u32, j: u32| table[(j * width + i) as usize];
+    let a = at(ray.col, j0);
+    let b = at(ray.col + 1, j0);
+    let c = at(ray.col, j0 + 1);
+    let d = at(ray.col + 1, j0 + 1);
+    let lo = a + ray.col_w * (b - a);
+    let hi = c + ray.col_w * (d - c);
+    lo + ty * (hi - lo)
+}
+
+/// Which cube face sees direction v from the light (the WGSL `cube_face`).
+pub fn cube_face(v: Vec3) -> usize {
+    let a = v.abs();
+    if a.x >= a.y && a.x >= a.z {
+        return if v.x > 0.0 { 0 } else { 1 };
+    }
+    if a.y >= a.z {
+        return if v.y > 0.0 { 2 } else { 3 };
+    }
+    if v.z > 0.0 { 4 } else { 5 }
+}
+
+fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
+    let u = inp.uniforms;
+    let Some((faces, texels)) = inp.shadow else {
+        return 1.0;
+    };
+    let v = p - Vec3::from_slice(&u.light);
+    let dist = v.length();
+    let face = cube_face(v);
+    let clip = Mat4::from_cols_array(&faces.view_proj[face]) * p.extend(1.0);
+    let ndc = Vec2::new(clip.x, clip.y) / clip.w;
+    let res = u.sizes[2] as f32;
+    let st = Vec2::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * res - Vec2::splat(0.5);
+    let base = st.floor();
+    let f = st - base;
+    let limit = u.sizes[2] as i32 - 1;
+    let reach = dist - u.march[3] * dist;
+    let n = u.sizes[2] as usize;
+    let mut lit = [0.0f32; 4];
+    for (k, l) in lit.iter_mut().enumerate() {
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit) as usize;
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit) as usize;
+        let stored = texels[face * n * n + ty * n + tx];
+        *l = if reach <= stored { 1.0 } else { 0.0 };
+    }
+    let top = lit[0] + f.x * (lit[1] - lit[0]);
+    let bottom = lit[2] + f.x * (lit[3] - lit[2]);
+    top + f.y * (bottom - top)
+}
+
+fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> f32 {
+    let u = inp.uniforms;
+    let t_a = t_a_in.clamp(0.0, ray.t_end);
+    let t_b = t_b_in.clamp(t_a, ray.t_end);
+    let f0 = f_prime_at(inp, ray, 0.0);
+    let fa = f_prime_at(inp, ray, t_a);
+    let mut sum = fa - f0;
+    let steps = (u.march[1] as u32).max(1);
+    let dt = (t_b - t_a) / steps as f32;
+    let mut prev = fa;
+    let eye = Vec3::from_slice(&u.eye);
+    for k in 0..steps {
+        let b = if k + 1 == steps {
+            t_b
+        } else {
+            t_a + (k + 1) as f32 * dt
+        };
+        let next = f_prime_at(inp, ray, b);
+        let mid = t_a + (k as f32 + 0.5) * dt;
+        sum += light_visibility(inp, eye + mid * ray.dir) * (next - prev);
+        prev = next;
+    }
+    sum += f_prime_at(inp, ray, ray.t_end) - prev;
+    sum
+}
+
+/// Twin of the `march_*` entry points (`shaders/volumetric/march.wgsl`): the coarse scattering
+/// image, rgba per texel (rgb in-scattering, a ray length), row-major.
+pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
+    let u = inp.uniforms;
+    let (w, h) = (u.sizes[0], u.sizes[1]);
+    let intensity = Vec3::from_slice(&u.intensity);
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for j in 0..h {
+        for i in 0..w {
+            let ray = setup_ray(inp, (i, j));
+            let analytic = |ray: &Ray| f_prime_at(inp, ray, ray.t_end) - f_prime_at(inp, ray, 0.0);
+            let unit = match kind {
+                ScatteringKind::None => 0.0,
+                ScatteringKind::Analytic => analytic(&ray),
+                ScatteringKind::BruteForce { .. } => scatter(inp, &ray, 0.0, ray.t_end),
+                ScatteringKind::Hybrid { .. } => {
+                    let (near_d, far_d) = inp.volumes.expect("the hybrid needs volume depths");
+                    let near_depth = near_d[(j * w + i) as usize];
+                    if near_depth <= 0.0 {
+                        analytic(&ray)
+                    } else {
+                        let far_depth = far_d[(j * w + i) as usize];
+                        let near = u.eye[3];
+                        let mut t_a = near / near_depth * ray.len;
+                        if u.march[2] > 0.5 {
+                            t_a = 0.0;
+                        }
+                        let t_b = near / far_depth.max(1e-30) * ray.len;
+                        scatter(inp, &ray, t_a, t_b)
+                    }
+                }
+            };
+            let radiance = intensity * unit.max(0.0);
+            out.push([radiance.x, radiance.y, radiance.z, ray.t_end]);
+        }
+    }
+    out
+}
+
+/// The composite entry point to mirror.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompositeMode {
+    /// `fs_direct`.
+    Direct,
+    /// `fs_tent`.
+    Tent,
+    /// `fs_bilateral`.
+    Bilateral,
+    /// `fs_attenuate`.
+    Attenuate,
+}
+
+fn coarse_load(u: &VolumetricUniforms, scatter: &[[f32; 4]], c: (i32, i32)) -> Vec4 {
+    let (w, h) = (u.sizes[0] as i32, u.sizes[1] as i32);
+    let x = c.0.clamp(0, w - 1);
+    let y = c.1.clamp(0, h - 1);
+    Vec4::from_array(scatter[(y * w + x) as usize])
+}
+
+fn nearest_depth_texel(
+    u: &VolumetricUniforms,
+    scatter: &[[f32; 4]],
+    center: (i32, i32),
+    t: f32,
+) -> Vec3 {
+    let mut best = coarse_load(u, scatter, center);
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            let c = coarse_load(u, scatter, (center.0 + dx, center.1 + dy));
+            if (c.w - t).abs() < (best.w - t).abs() {
+                best = c;
+            }
+        }
+    }
+    best.truncate()
+}
+
+/// Twin of `shaders/volumetric/composite.wgsl` including the blend: returns, per full-resolution
+/// pixel, `background·T + inscatter` in rgb and the background's alpha.
+pub fn composite(
+    u: &VolumetricUniforms,
+    scene_depth: &[f32],
+    scatter: &[[f32; 4]],
+    mode: CompositeMode,
+    background: &[[f32; 4]],
+) -> Vec<[f32; 4]> {
+    let (w, h) = (u.right[3] as u32, u.up[3] as u32);
+    let s = u.forward[3];
+    let beta = u.intensity[3];
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let (_, len) = camera_ray(u, Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+            let t = view_depth_from_depth(u, scene_depth[(y * w + x) as usize]) * len;
+            let c = (Vec2::new(x as f32, y as f32) - Vec2::splat((s / 2.0).floor())) / s;
+            let inscatter = match mode {
+                CompositeMode::Attenuate => Vec3::ZERO,
+                CompositeMode::Direct => {
+                    Vec4::from_array(scatter[(y * u.sizes[0] + x) as usize]).truncate()
+                }
+                CompositeMode::Tent => {
+                    let base = c.floor();
+                    let f = c - base;
+                    let threshold = u.upsample[0] * t;
+                    let mut sum = Vec3::ZERO;
+                    let mut weight = 0.0;
+                    for k in 0..4i32 {
+                        let o = (k & 1, k >> 1);
+                        let texel =
+                            coarse_load(u, scatter, (base.x as i32 + o.0, base.y as i32 + o.1));
+                        let wx = if o.0 == 1 { f.x } else { 1.0 - f.x };
+                        let wy = if o.1 == 1 { f.y } else { 1.0 - f.y };
+                        let wgt = if (texel.w - t).abs() <= threshold {
+                            wx * wy
+                        } else {
+                            0.0
+                        };
+                        sum += wgt * texel.truncate();
+                        weight += wgt;
+                    }
+                    if weight > 1e-6 {
+                        sum / weight
+                    } else {
+                        nearest_depth_texel(
+                            u,
+                            scatter,
+                            ((c.x + 0.5).floor() as i32, (c.y + 0.5).floor() as i32),
+                            t,
+                        )
+                    }
+                }
+                CompositeMode::Bilateral => {
+                    let center = ((c.x + 0.5).floor() as i32, (c.y + 0.5).floor() as i32);
+                    let inv_space = 1.0 / (2.0 * u.upsample[2] * u.upsample[2]);
+                    let sigma_t = (u.upsample[1] * t).max(1e-6);
+                    let inv_range = 1.0 / (2.0 * sigma_t * sigma_t);
+                    let mut sum = Vec3::ZERO;
+                    let mut weight = 0.0;
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let q = (center.0 + dx, center.1 + dy);
+                            let texel = coarse_load(u, scatter, q);
+                            let d = Vec2::new(q.0 as f32, q.1 as f32) - c;
+                            let dt = texel.w - t;
+                            let wgt = (-d.dot(d) * inv_space - dt * dt * inv_range).exp();
+                            sum += wgt * texel.truncate();
+                            weight += wgt;
+                        }
+                    }
+                    if weight > 1e-6 {
+                        sum / weight
+                    } else {
+                        nearest_depth_texel(u, scatter, center, t)
+                    }
+                }
+            };
+            let transmittance = (-beta * t).exp();
+            let bg = Vec4::from_array(background[(y * w + x) as usize]);
+            let rgb = bg.truncate() * transmittance + inscatter;
+            out.push([rgb.x, rgb.y, rgb.z, bg.w]);
+        }
+    }
+    out
+}
+
+/// Möller–Trumbore in f64: the ray parameter of the hit, both faces, if any.
+fn ray_triangle(o: Vec3, d: Vec3, tri: [Vec3; 3]) -> Option<f64> {
+    let (o, d) = (o.as_dvec3(), d.as_dvec3());
+    let [a, b, c] = tri.map(|v| v.as_dvec3());
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let t = o - a;
+    let u = t.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = t.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some(e2.dot(q) * inv)
+}
+
+/// Twin of the shadow-map face render (`shaders/volumetric/shadow_cube.wgsl`): the distance
+/// from the light to the nearest world-space triangle through the centre of texel (x, y) of
+/// face `face`, or the clear value 3e38. `near` is the faces' near plane.
+pub fn shadow_map_texel(
+    light: Vec3,
+    near: f32,
+    face: usize,
+    x: u32,
+    y: u32,
+    size: u32,
+    triangles: &[[Vec3; 3]],
+) -> f32 {
+    let vp = cube_face_view_proj(light, face, near);
+    let ndc = Vec2::new(
+        2.0 * (x as f32 + 0.5) / size as f32 - 1.0,
+        1.0 - 2.0 * (y as f32 + 0.5) / size as f32,
+    );
+    let world = vp.inverse() * Vec4::new(ndc.x, ndc.y, 0.5, 1.0);
+    let dir = (world.truncate() / world.w - light).normalize();
+    let mut best = f64::INFINITY;
+    for t in triangles {
+        if let Some(s) = ray_triangle(light, dir, *t)
+            && s > f64::from(near)
+        {
+            best = best.min(s);
+        }
+    }
+    if best.is_finite() {
+        best as f32
+    } else {
+        SHADOW_CLEAR
+    }
+}
+
+/// Twin of the two shadow-volume depth passes: per coarse texel, the reverse-Z depth
+/// (near / view depth) of the nearest and of the farthest polygon crossing in front of the near
+/// plane, or the clear values 0 and 1 where there is none.
+pub fn volume_depths(u: &VolumetricUniforms, geometry: &VolumeGeometry) -> (Vec<f32>, Vec<f32>) {
+    let (w, h) = (u.sizes[0], u.sizes[1]);
+    let eye = Vec3::from_slice(&u.eye);
+    let near = u.eye[3];
+    let mut nearest = vec![0.0f32; (w * h) as usize];
+    let mut farthest = vec![1.0f32; (w * h) as usize];
+    for j in 0..h {
+        for i in 0..w {
+            let pix = sample_pixel(u, (i, j));
+            let (dir, len) = camera_ray(u, Vec2::new(pix.0 as f32 + 0.5, pix.1 as f32 + 0.5));
+            for tri in geometry.vertices.chunks_exact(3) {
+                if let Some(t) = ray_triangle(eye, dir, [tri[0], tri[1], tri[2]]) {
+                    let view_depth = t as f32 / len;
+                    if view_depth >= near {
+                        let d = near / view_depth;
+                        let k = (j * w + i) as usize;
+                        nearest[k] = nearest[k].max(d);
+                        farthest[k] = farthest[k].min(d);
+                    }
+                }
+            }
+        }
+    }
+    (nearest, farthest)
+}

@@ -1,0 +1,185 @@
+//! `VolumetricShadowPass`: light shafts through fog from a point light, after Wyman & Ramsey,
+//! *Interactive Volumetric Shadows in Participating Media with Single-Scattering* (2008), with
+//! the analytic airlight of Sun et al. 2005 for every unshadowed stretch of every eye ray.
+//!
+//! The medium is homogeneous, scatters and extinguishes with one coefficient β, and scatters
+//! isotropically. For each pixel the pass adds the in-scattered radiance
+//! `I·∫₀^t β/(4π)·V(x)·e^(−β·d(x))/d(x)²·e^(−β·x) dx` (V: the light's visibility, d: the distance
+//! to the light, t: the distance to the surface in the caller's depth buffer) to the caller's HDR
+//! colour, and multiplies what was there by e^(−β·t).
+//!
+//! # Stages (one shader and one CPU twin each)
+//! | stage | shader | CPU twin |
+//! |---|---|---|
+//! | 1. cube shadow map of the light | `volumetric/shadow_cube.wgsl` | [`cpu::shadow_map_texel`] |
+//! | 2. shadow-volume polygons (CPU, [`volumes`]) | — | — |
+//! | 3. nearest / farthest crossing depths | `volumetric/shadow_volume.wgsl` | [`cpu::volume_depths`] |
+//! | 4. F′(γ, x) table | `volumetric/f_prime.wgsl` | [`cpu::f_prime_table`] |
+//! | 5. scattering: analytic, hybrid, brute force | `volumetric/march.wgsl` | [`cpu::march`] |
+//! | 6. upsample and composite | `volumetric/composite.wgsl` | [`cpu::composite`] |
+//!
+//! # Leaving out what a frame does not need
+//! [`VolumetricShadowPass::prepare`] returns a [`VolumetricPlan`] that says, per [`Stage`],
+//! whether it runs, is reused from an earlier frame, or is skipped, and why. β = 0 records
+//! nothing; zero intensity, or a light whose largest possible contribution to any pixel is at or
+//! below [`VolumetricShadowConfig::min_radiance`], records only the attenuation; no occluders
+//! means no shadow map, no volumes and a fully analytic scattering pass; brute force needs no
+//! volumes; an unchanged light and occluder set reuses the shadow map; an unchanged light
+//! distance, β and far plane reuse the F′ table; scale 1 needs no upsampling filter. Pipelines
+//! are built the first time a frame needs them, specialised by entry point.
+
+pub mod cpu;
+mod gpu;
+mod plan;
+pub mod volumes;
+
+pub use gpu::{MeshId, ShadowFaces, VolumetricShadowPass, VolumetricUniforms};
+pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
+
+use crate::scene::{Camera, Medium, PointLight};
+use glam::Mat4;
+
+/// How the scattering integral along each eye ray is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// The hybrid: only the stretch between the nearest and farthest shadow-volume crossing is
+    /// marched, with `steps` steps; the rest is analytic. The seed used 50 steps.
+    Hybrid {
+        /// Steps between the crossings (1..=4096).
+        steps: u32,
+    },
+    /// The whole ray is marched with `steps` steps, with the same shadow map and the same exact
+    /// per-step airlight: the baseline every comparison is made against. The seed used 150.
+    BruteForce {
+        /// Steps over the whole ray (1..=4096).
+        steps: u32,
+    },
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Method::Hybrid { steps: 50 }
+    }
+}
+
+/// The resolution scattering is computed at, relative to the targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Scale {
+    /// Full resolution: no upsampling.
+    Full,
+    /// Half the width and height.
+    #[default]
+    Half,
+    /// A quarter of the width and height (the seed: 256² for 1024² images).
+    Quarter,
+}
+
+impl Scale {
+    /// The divisor: 1, 2 or 4.
+    pub fn factor(self) -> u32 {
+        match self {
+            Scale::Full => 1,
+            Scale::Half => 2,
+            Scale::Quarter => 4,
+        }
+    }
+}
+
+/// The edge-preserving filter that brings coarse scattering back to full resolution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Upsample {
+    /// The seed demo's filter: the 2×2 nearest coarse texels with tent (bilinear) weights, each
+    /// dropped when its depth differs from the pixel's by more than `relative`·depth.
+    DepthThreshold {
+        /// The threshold as a fraction of the pixel's distance (> 0).
+        relative: f32,
+    },
+    /// A 3×3 bilateral filter (Tomasi & Manduchi 1998): Gaussian in screen distance (σ in
+    /// coarse texels) times Gaussian in depth difference (σ as a fraction of the distance).
+    Bilateral {
+        /// Spatial σ, in coarse texels (> 0).
+        spatial_sigma: f32,
+        /// Range σ, as a fraction of the pixel's distance (> 0).
+        depth_sigma: f32,
+    },
+}
+
+impl Default for Upsample {
+    fn default() -> Self {
+        Upsample::DepthThreshold { relative: 0.05 }
+    }
+}
+
+/// Construction-time options of a [`VolumetricShadowPass`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VolumetricShadowConfig {
+    /// Format of the caller's HDR colour target: `Rgba16Float`, or `Rgba32Float` where the
+    /// device supports `FLOAT32_BLENDABLE`.
+    pub color_format: wgpu::TextureFormat,
+    /// Format of the caller's depth buffer: `Depth32Float` or `Depth24Plus`, written with
+    /// [`Camera::projection`] and created with `TEXTURE_BINDING`.
+    pub depth_format: wgpu::TextureFormat,
+    /// Size of each face of the light's cube shadow map (16..=4096).
+    pub shadow_map_size: u32,
+    /// F′ table size: (γ samples, distance samples), each 2..=4096.
+    pub f_prime_size: (u32, u32),
+    /// Shadow-map comparison bias, as a fraction of the distance to the light (0..0.5).
+    pub shadow_bias: f32,
+    /// A light whose largest possible contribution to any pixel is at or below this radiance
+    /// records no scattering (only attenuation). 0 skips only what underflows to 0.
+    pub min_radiance: f32,
+}
+
+impl Default for VolumetricShadowConfig {
+    fn default() -> Self {
+        VolumetricShadowConfig {
+            color_format: wgpu::TextureFormat::Rgba16Float,
+            depth_format: wgpu::TextureFormat::Depth32Float,
+            shadow_map_size: 512,
+            f_prime_size: (256, 512),
+            shadow_bias: 0.004,
+            min_radiance: 0.0,
+        }
+    }
+}
+
+/// One shadow-casting instance: a mesh inserted with [`VolumetricShadowPass::insert_mesh`] and
+/// its model-to-world transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Occluder {
+    /// The mesh.
+    pub mesh: MeshId,
+    /// Model → world.
+    pub transform: Mat4,
+}
+
+/// Everything a frame of the pass depends on.
+#[derive(Clone, Copy, Debug)]
+pub struct VolumetricFrame<'a> {
+    /// The camera the caller's depth buffer was rendered with.
+    pub camera: Camera,
+    /// The light.
+    pub light: PointLight,
+    /// The medium.
+    pub medium: Medium,
+    /// Shadow casters.
+    pub occluders: &'a [Occluder],
+    /// Hybrid or brute force, and the step count.
+    pub method: Method,
+    /// Scattering resolution.
+    pub scale: Scale,
+    /// Upsampling filter (unused at [`Scale::Full`]).
+    pub upsample: Upsample,
+    /// Size of the caller's targets, in pixels.
+    pub size: (u32, u32),
+}
+
+/// The caller's views the pass reads and writes in `record`.
+#[derive(Clone, Copy, Debug)]
+pub struct VolumetricTargets<'a> {
+    /// The scene depth, `config.depth_format`, with `TEXTURE_BINDING` usage.
+    pub depth: &'a wgpu::TextureView,
+    /// The HDR colour, `config.color_format`, with `RENDER_ATTACHMENT` usage; the pass blends
+    /// into it (colour·e^(−β·t) + in-scattering).
+    pub color: &'a wgpu::TextureView,
+}

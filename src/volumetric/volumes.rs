@@ -1,0 +1,360 @@
+//! Stage 2 of the hybrid (Wyman & Ramsey 2008): shadow-volume polygons of the occluders with
+//! respect to the point light, built on the CPU.
+//!
+//! # What the polygons are for
+//! The march only needs, per pixel, the nearest and the farthest place where the eye ray crosses
+//! the boundary of the shadowed region: everything before the first crossing and after the last
+//! one has the light's visibility of the eye's end and the surface's end, and is integrated
+//! analytically. So the polygons must satisfy one property: **every boundary point of the union
+//! of the occluders' shadows lies on some polygon.** Facing, winding and stencil counts are never
+//! used, which is what makes open and non-manifold meshes work.
+//!
+//! # Construction
+//! The shadow of one triangle is the prism between the triangle (near cap), its projection from
+//! the light onto a sphere of radius `R` around the light (far cap), and the three quads that
+//! extrude its edges. The union of all prisms is the shadow of the mesh. Inside that union, the
+//! quad of an edge shared by exactly two triangles that face the light the same way separates two
+//! prisms that lie on opposite sides of it: it is interior and can be dropped. Every other edge —
+//! a silhouette (the two faces disagree), a boundary edge (one face), a non-manifold edge (three
+//! or more faces) — keeps its quad. Caps are kept for every triangle. For a closed mesh this is
+//! the classic silhouette volume plus caps; for an open one it is still exact.
+//!
+//! # Why on the CPU
+//! Silhouette extraction is a pass over the edge list per instance per frame (microseconds for
+//! the paper's scenes, milliseconds for 100k triangles), and output size varies with the view
+//! of the light, which a compute shader could only handle with atomics and an indirect draw.
+//! The edge adjacency is built once per mesh ([`EdgeAdjacency::new`]); vertices are welded by
+//! exact position, so seams with duplicated vertices do not turn into boundary edges.
+
+use crate::scene::Mesh;
+use glam::{Mat4, Vec3};
+use std::collections::HashMap;
+
+/// The undirected edges of a mesh with the triangles adjacent to each (built once per mesh).
+#[derive(Clone, Debug)]
+pub struct EdgeAdjacency {
+    /// (welded vertex a, welded vertex b, triangles using the edge), a < b.
+    edges: Vec<(u32, u32, Vec<u32>)>,
+    /// Welded vertex index of each triangle corner.
+    corners: Vec<[u32; 3]>,
+    /// Representative model-space position of each welded vertex.
+    welded: Vec<Vec3>,
+}
+
+impl EdgeAdjacency {
+    /// Welds vertices with bit-identical positions and collects the triangles of every edge.
+    pub fn new(mesh: &Mesh) -> EdgeAdjacency {
+        let mut map: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut welded = Vec::new();
+        let remap: Vec<u32> = mesh
+            .positions()
+            .iter()
+            .map(|p| {
+                let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+                *map.entry(key).or_insert_with(|| {
+                    welded.push(*p);
+                    (welded.len() - 1) as u32
+                })
+            })
+            .collect();
+        let corners: Vec<[u32; 3]> = mesh
+            .indices()
+            .chunks_exact(3)
+            .map(|t| {
+                [
+                    remap[t[0] as usize],
+                    remap[t[1] as usize],
+                    remap[t[2] as usize],
+                ]
+            })
+            .collect();
+        let mut edge_map: HashMap<(u32, u32), usize> = HashMap::new();
+        let mut edges: Vec<(u32, u32, Vec<u32>)> = Vec::new();
+        for (t, c) in corners.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (c[k], c[(k + 1) % 3]);
+                if a == b {
+                    continue;
+                }
+                let key = (a.min(b), a.max(b));
+                let slot = *edge_map.entry(key).or_insert_with(|| {
+                    edges.push((key.0, key.1, Vec::with_capacity(2)));
+                    edges.len() - 1
+                });
+                edges[slot].2.push(t as u32);
+            }
+        }
+        EdgeAdjacency {
+            edges,
+            corners,
+            welded,
+        }
+    }
+
+    /// Number of undirected edges.
+    pub fn edge_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// Number of edges with other than two adjacent triangles (boundary or non-manifold).
+    pub fn open_edge_count(&self) -> usize {
+        self.edges.iter().filter(|e| e.2.len() != 2).count()
+    }
+}
+
+/// Shadow-volume triangles in world space, three vertices each, unindexed.
+#[derive(Clone, Debug, Default)]
+pub struct VolumeGeometry {
+    /// World positions, three per triangle.
+    pub vertices: Vec<Vec3>,
+    /// Quads kept (silhouette, boundary and non-manifold edges).
+    pub edge_quads: usize,
+    /// Caps (near + far).
+    pub caps: usize,
+}
+
+impl VolumeGeometry {
+    /// Appends the shadow-volume polygons of one mesh instance: caps for every triangle and
+    /// quads for every edge that is not interior (see the module docs). `extent` is the radius
+    /// of the sphere around the light onto which the far caps are projected; it must exceed the
+    /// distance from the light of every point the march can reach. Triangles with a vertex
+    /// within 1e-6 of the light are skipped (their shadow is not defined).
+    pub fn add_instance(
+        &mut self,
+        adj: &EdgeAdjacency,
+        transform: &Mat4,
+        light: Vec3,
+        extent: f32,
+    ) {
+        let world: Vec<Vec3> = adj
+            .welded
+            .iter()
+            .map(|p| transform.transform_point3(*p))
+            .collect();
+        let far: Vec<Option<Vec3>> = world
+            .iter()
+            .map(|&p| {
+                let d = p - light;
+                let len = d.length();
+                (len > 1e-6).then(|| light + d * (extent / len))
+            })
+            .collect();
+        // +1 / −1: which side of the triangle the light is on; 0 for degenerate triangles.
+        let facing: Vec<i8> = adj
+            .corners
+            .iter()
+            .map(|c| {
+                let n = (world[c[1] as usize] - world[c[0] as usize])
+                    .cross(world[c[2] as usize] - world[c[0] as usize]);
+                let s = n.dot(light - world[c[0] as usize]);
+                if s > 0.0 {
+                    1
+                } else if s < 0.0 {
+                    -1
+                } else {
+                    0
+                }
+            })
+            .collect();
+        for c in &adj.corners {
+            let (Some(f0), Some(f1), Some(f2)) =
+                (far[c[0] as usize], far[c[1] as usize], far[c[2] as usize])
+            else {
+                continue;
+            };
+            self.vertices.extend_from_slice(&[
+                world[c[0] as usize],
+                world[c[1] as usize],
+                world[c[2] as usize],
+                f0,
+                f1,
+                f2,
+            ]);
+            self.caps += 2;
+        }
+        for (a, b, tris) in &adj.edges {
+            let interior = tris.len() == 2 && {
+                let (fa, fb) = (facing[tris[0] as usize], facing[tris[1] as usize]);
+                fa == fb && fa != 0
+            };
+            if interior {
+                continue;
+            }
+            let (Some(fa), Some(fb)) = (far[*a as usize], far[*b as usize]) else {
+                continue;
+            };
+            let (pa, pb) = (world[*a as usize], world[*b as usize]);
+            self.vertices.extend_from_slice(&[pa, pb, fb, pa, fb, fa]);
+            self.edge_quads += 1;
+        }
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.vertices.len() / 3
+    }
+
+    /// The smallest distance from `p` to any of the triangles (+∞ when there are none).
+    pub fn distance_to(&self, p: Vec3) -> f32 {
+        self.vertices
+            .chunks_exact(3)
+            .map(|t| (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length())
+            .fold(f32::INFINITY, f32::min)
+    }
+}
+
+/// The point of triangle abc closest to p (Ericson, *Real-Time Collision Detection*, 5.1.5).
+pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return a + v * ab;
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return a + w * ac;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return b + w * (c - b);
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f32::MIN_POSITIVE {
+        // Degenerate triangle: the nearest of its corners.
+        return [a, b, c]
+            .into_iter()
+            .min_by(|x, y| {
+                (*x - p)
+                    .length_squared()
+                    .total_cmp(&(*y - p).length_squared())
+            })
+            .unwrap_or(a);
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    a + ab * v + ac * w
+}
+
+/// Whether the open segment from `p` to `light` crosses any world-space triangle of the mesh
+/// instances (exact Möller–Trumbore in f64): is `p` in shadow?
+pub fn segment_blocked(p: Vec3, light: Vec3, triangles: impl Iterator<Item = [Vec3; 3]>) -> bool {
+    let o = p.as_dvec3();
+    let dir = light.as_dvec3() - o;
+    for t in triangles {
+        let [a, b, c] = t.map(|v| v.as_dvec3());
+        let e1 = b - a;
+        let e2 = c - a;
+        let pv = dir.cross(e2);
+        let det = e1.dot(pv);
+        if det.abs() < 1e-300 {
+            continue;
+        }
+        let inv = 1.0 / det;
+        let tv = o - a;
+        let u = tv.dot(pv) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let q = tv.cross(e1);
+        let v = dir.dot(q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        let s = e2.dot(q) * inv;
+        if s > 1e-9 && s < 1.0 - 1e-9 {
+            return true;
+        }
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_closed_sphere_keeps_only_silhouette_quads() {
+        let mesh = Mesh::uv_sphere(Vec3::ZERO, 1.0, 24, 12);
+        let adj = EdgeAdjacency::new(&mesh);
+        // Welding closes the seam and the poles: a closed manifold.
+        assert_eq!(adj.open_edge_count(), 0);
+        let mut g = VolumeGeometry::default();
+        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 10.0, 0.0), 100.0);
+        assert_eq!(g.caps, 2 * mesh.triangle_count());
+        // Seen from above, the silhouette is the equator ring of 24 edges (plus a few edges of
+        // triangles exactly edge-on to the light).
+        assert!(
+            g.edge_quads >= 24 && g.edge_quads < 24 * 3,
+            "{}",
+            g.edge_quads
+        );
+    }
+
+    #[test]
+    fn an_open_quad_keeps_its_boundary() {
+        let mesh = Mesh::quad(Vec3::ZERO, Vec3::Y, 1.0);
+        let adj = EdgeAdjacency::new(&mesh);
+        assert_eq!(adj.edge_count(), 5);
+        assert_eq!(adj.open_edge_count(), 4);
+        let mut g = VolumeGeometry::default();
+        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 5.0, 0.0), 50.0);
+        assert_eq!(g.edge_quads, 4);
+        assert_eq!(g.triangle_count(), 4 + 8);
+        // The far cap lies on the sphere of radius 50 around the light.
+        for v in &g.vertices[3..6] {
+            assert!(((*v - Vec3::new(0.0, 5.0, 0.0)).length() - 50.0).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn closest_point_and_segment_tests() {
+        let (a, b, c) = (Vec3::ZERO, Vec3::X, Vec3::Y);
+        assert_eq!(
+            closest_point_on_triangle(Vec3::new(0.2, 0.2, 3.0), a, b, c),
+            Vec3::new(0.2, 0.2, 0.0)
+        );
+        assert_eq!(
+            closest_point_on_triangle(Vec3::new(-1.0, -1.0, 0.0), a, b, c),
+            a
+        );
+        assert!(
+            (closest_point_on_triangle(Vec3::new(1.0, 1.0, 0.0), a, b, c)
+                - Vec3::new(0.5, 0.5, 0.0))
+            .length()
+                < 1e-6
+        );
+        let tri = [[a, b, c]];
+        assert!(segment_blocked(
+            Vec3::new(0.2, 0.2, -1.0),
+            Vec3::new(0.2, 0.2, 1.0),
+            tri.into_iter()
+        ));
+        assert!(!segment_blocked(
+            Vec3::new(2.0, 2.0, -1.0),
+            Vec3::new(2.0, 2.0, 1.0),
+            tri.into_iter()
+        ));
+    }
+}

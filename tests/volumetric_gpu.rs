@@ -1,0 +1,511 @@
+//! `VolumetricShadowPass` on the GPU (lavapipe in CI): every stage against its CPU twin, the plan
+//! for each kind of frame, and the error paths.
+
+mod common;
+#[path = "support/fog_scene.rs"]
+mod fog_scene;
+
+use crepuscular::gpu::GpuContext;
+use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
+use crepuscular::volumetric::{
+    Decision, Method, Occluder, Scale, ScatteringKind, Stage, Upsample, VolumetricFrame,
+    VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+};
+use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
+use glam::{Mat4, Vec3};
+
+const SIZE: (u32, u32) = (96, 64);
+
+struct Fixture {
+    camera: Camera,
+    occluders: Vec<Occluder>,
+    triangles: Vec<[Vec3; 3]>,
+    depth: wgpu::Texture,
+}
+
+fn fixture(ctx: &GpuContext, config: &VolumetricShadowConfig) -> (VolumetricShadowPass, Fixture) {
+    let (camera, meshes) = sphere_scene();
+    let mut pass = VolumetricShadowPass::new(&ctx.device, config).expect("pass");
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (mesh, transform) in &meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, mesh),
+            transform: *transform,
+        });
+        triangles.extend(mesh.world_triangles(transform));
+    }
+    let depth = render_depth(ctx, &camera, &triangles, SIZE);
+    (
+        pass,
+        Fixture {
+            camera,
+            occluders,
+            triangles,
+            depth,
+        },
+    )
+}
+
+fn light() -> PointLight {
+    PointLight {
+        position: Vec3::new(2.0, 5.0, 1.0),
+        intensity: Vec3::new(40.0, 30.0, 20.0),
+    }
+}
+
+fn frame<'a>(
+    f: &'a Fixture,
+    method: Method,
+    scale: Scale,
+    upsample: Upsample,
+) -> VolumetricFrame<'a> {
+    VolumetricFrame {
+        camera: f.camera,
+        light: light(),
+        medium: Medium { beta: 0.05 },
+        occluders: &f.occluders,
+        method,
+        scale,
+        upsample,
+        size: SIZE,
+    }
+}
+
+/// prepare + record + submit; returns the plan and the colour target.
+fn run(
+    ctx: &GpuContext,
+    pass: &mut VolumetricShadowPass,
+    f: &Fixture,
+    frame: &VolumetricFrame<'_>,
+    background: f64,
+) -> (crepuscular::volumetric::VolumetricPlan, wgpu::Texture) {
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, frame)
+        .expect("prepare");
+    let color = color_target(ctx, SIZE, [background, background, background, 1.0]);
+    let depth_view = f.depth.create_view(&Default::default());
+    let color_view = color.create_view(&Default::default());
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    pass.record(
+        &mut encoder,
+        &VolumetricTargets {
+            depth: &depth_view,
+            color: &color_view,
+        },
+    )
+    .expect("record");
+    ctx.queue.submit([encoder.finish()]);
+    (plan, color)
+}
+
+fn rgba(v: &[f32]) -> Vec<[f32; 4]> {
+    v.chunks_exact(4)
+        .map(|c| [c[0], c[1], c[2], c[3]])
+        .collect()
+}
+
+/// Fraction of entries with |a − b| ≤ rel·max(|b|, floor).
+fn agreement(a: &[f32], b: &[f32], rel: f32, floor: f32) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let ok = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| (*x - *y).abs() <= rel * y.abs().max(floor))
+        .count();
+    ok as f64 / a.len() as f64
+}
+
+#[test]
+fn every_stage_matches_its_cpu_twin() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 128,
+        f_prime_size: (128, 256),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    for (scale, upsample, mode) in [
+        (
+            Scale::Half,
+            Upsample::DepthThreshold { relative: 0.05 },
+            CompositeMode::Tent,
+        ),
+        (
+            Scale::Quarter,
+            Upsample::Bilateral {
+                spatial_sigma: 0.8,
+                depth_sigma: 0.05,
+            },
+            CompositeMode::Bilateral,
+        ),
+        (Scale::Full, Upsample::default(), CompositeMode::Direct),
+    ] {
+        let fr = frame(&f, Method::Hybrid { steps: 24 }, scale, upsample);
+        let (plan, color) = run(&ctx, &mut pass, &f, &fr, 0.25);
+        assert_eq!(plan.scattering, ScatteringKind::Hybrid { steps: 24 });
+        let u = pass.uniforms();
+
+        // F′: the GPU table against the f32 twin of the same formula.
+        let fp_gpu = read_texels(&ctx, pass.f_prime_texture().unwrap());
+        let d_light = (light().position - f.camera.eye).length();
+        let fp_cpu = cpu::f_prime_table(0.05, d_light, u.march[0], 128, 256);
+        let a = agreement(&fp_gpu, &fp_cpu, 1e-4, 1e-30);
+        assert!(a == 1.0, "F′ agreement {a}");
+
+        // Shadow map: rasterised against ray-cast texel centres (every 5th texel).
+        let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
+        let (mut ok, mut n) = (0, 0);
+        for face in 0..6 {
+            for y in (0..128).step_by(5) {
+                for x in (0..128).step_by(5) {
+                    let want = cpu::shadow_map_texel(
+                        light().position,
+                        pass.shadow_near(),
+                        face,
+                        x,
+                        y,
+                        128,
+                        &f.triangles,
+                    );
+                    let got = sm[face * 128 * 128 + (y * 128 + x) as usize];
+                    n += 1;
+                    // Grazing texels of the 400-unit ground quad differ by about a texel's
+                    // footprint (≈ 1e-3 relative) from the exact ray cast: allow 5e-3.
+                    if (got - want).abs() <= 5e-3 * want.abs() {
+                        ok += 1;
+                    } else if n - ok < 5 {
+                        println!(
+                            "shadow texel face {face} ({x}, {y}): GPU {got} vs ray-cast {want}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(ok as f64 / n as f64 > 0.99, "shadow map agreement {ok}/{n}");
+
+        // Shadow-volume depths: rasterised against ray-cast.
+        let (vn, vf) = pass.volume_depth_textures().unwrap();
+        let (vn_gpu, vf_gpu) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
+        let (vn_cpu, vf_cpu) = cpu::volume_depths(&u, pass.volume_geometry());
+        let (an, af) = (
+            agreement(&vn_gpu, &vn_cpu, 1e-3, 1e-6),
+            agreement(&vf_gpu, &vf_cpu, 1e-3, 1e-6),
+        );
+        assert!(
+            an > 0.97 && af > 0.97,
+            "volume depth agreement: nearest {an}, farthest {af}"
+        );
+
+        // Scattering: the twin given exactly the GPU's inputs.
+        let scene_depth = read_texels(&ctx, &f.depth);
+        let faces = pass.shadow_faces().unwrap();
+        let inputs = MarchInputs {
+            uniforms: &u,
+            scene_depth: &scene_depth,
+            f_prime: (&fp_gpu, (128, 256)),
+            shadow: Some((&faces, &sm)),
+            volumes: Some((&vn_gpu, &vf_gpu)),
+        };
+        let scatter_cpu = cpu::march(&inputs, plan.scattering);
+        let scatter_gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
+        let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+        let peak = scatter_cpu.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+        let a = agreement(&flat(&scatter_gpu), &flat(&scatter_cpu), 2e-3, 1e-3 * peak);
+        assert!(a > 0.99, "scattering agreement {a} at scale {scale:?}");
+
+        // Composite (with the blend): the twin on the GPU's coarse image, f16 output.
+        let bg = vec![[0.25f32, 0.25, 0.25, 1.0]; (SIZE.0 * SIZE.1) as usize];
+        let out_cpu = cpu::composite(&u, &scene_depth, &scatter_gpu, mode, &bg);
+        let out_gpu = read_texels(&ctx, &color);
+        let out_cpu_flat = flat(&out_cpu);
+        let mut shown = 0;
+        for (k, (g, c)) in out_gpu.iter().zip(&out_cpu_flat).enumerate() {
+            if (g - c).abs() > 4e-3 * c.abs().max(1e-3) && shown < 6 {
+                shown += 1;
+                let p = k / 4;
+                println!(
+                    "composite pixel ({}, {}) ch {}: GPU {g} CPU {c}",
+                    p as u32 % SIZE.0,
+                    p as u32 / SIZE.0,
+                    k % 4
+                );
+            }
+        }
+        let a = agreement(&out_gpu, &out_cpu_flat, 4e-3, 1e-3);
+        assert!(a > 0.995, "composite agreement {a} at scale {scale:?}");
+        println!(
+            "{}: stages agree with their CPU twins at {scale:?}",
+            ctx.describe()
+        );
+    }
+}
+
+#[test]
+fn the_plan_leaves_out_what_the_frame_does_not_need() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    assert!(
+        pass.built_pipelines().is_empty(),
+        "new() builds no pipeline"
+    );
+
+    // β = 0: nothing at all.
+    let mut fr = frame(&f, Method::default(), Scale::Half, Upsample::default());
+    fr.medium.beta = 0.0;
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert!(plan.records_nothing(), "{plan}");
+    assert!(pass.built_pipelines().is_empty());
+
+    // Zero intensity: attenuation only.
+    let mut fr = frame(&f, Method::default(), Scale::Half, Upsample::default());
+    fr.light.intensity = Vec3::ZERO;
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert_eq!(plan.scattering, ScatteringKind::None);
+    for s in [
+        Stage::ShadowMap,
+        Stage::ShadowVolumes,
+        Stage::FPrimeTable,
+        Stage::Scattering,
+        Stage::Upsample,
+    ] {
+        assert_eq!(plan.decision(s), Decision::Skip, "{s:?}: {plan}");
+    }
+    assert!(plan.runs(Stage::Composite));
+    assert_eq!(pass.built_pipelines(), vec!["fs_attenuate"]);
+
+    // No occluders: analytic scattering only, and no shadow pipelines are ever built.
+    let mut fr = frame(&f, Method::default(), Scale::Half, Upsample::default());
+    fr.occluders = &[];
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert_eq!(plan.scattering, ScatteringKind::Analytic);
+    assert_eq!(plan.decision(Stage::ShadowMap), Decision::Skip);
+    assert_eq!(plan.decision(Stage::ShadowVolumes), Decision::Skip);
+    assert!(
+        plan.runs(Stage::FPrimeTable) && plan.runs(Stage::Scattering) && plan.runs(Stage::Upsample)
+    );
+    assert_eq!(
+        pass.built_pipelines(),
+        vec!["build_f_prime", "fs_attenuate", "fs_tent", "march_analytic"]
+    );
+
+    // The same frame again: the F′ table is reused.
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert_eq!(plan.decision(Stage::FPrimeTable), Decision::Reuse, "{plan}");
+
+    // Brute force: shadow map, no volumes.
+    let fr = frame(
+        &f,
+        Method::BruteForce { steps: 16 },
+        Scale::Full,
+        Upsample::default(),
+    );
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert_eq!(plan.scattering, ScatteringKind::BruteForce { steps: 16 });
+    assert!(plan.runs(Stage::ShadowMap));
+    assert_eq!(plan.decision(Stage::ShadowVolumes), Decision::Skip);
+    assert_eq!(
+        plan.decision(Stage::Upsample),
+        Decision::Skip,
+        "scale 1 needs no filter"
+    );
+    assert!(!pass.built_pipelines().contains(&"volume_near"));
+
+    // Hybrid with nothing changed but the method: the shadow map is reused, volumes run.
+    let fr = frame(
+        &f,
+        Method::Hybrid { steps: 16 },
+        Scale::Full,
+        Upsample::default(),
+    );
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert_eq!(plan.decision(Stage::ShadowMap), Decision::Reuse, "{plan}");
+    assert!(plan.runs(Stage::ShadowVolumes));
+    assert!(!plan.march_from_eye);
+    assert!(plan.volume_triangles > 0);
+
+    // The light moved: the shadow map and the F′ table are redone.
+    let mut fr = frame(
+        &f,
+        Method::Hybrid { steps: 16 },
+        Scale::Full,
+        Upsample::default(),
+    );
+    fr.light.position += Vec3::new(0.5, 0.0, 0.0);
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
+    assert!(
+        plan.runs(Stage::ShadowMap) && plan.runs(Stage::FPrimeTable),
+        "{plan}"
+    );
+
+    // A light whose contribution cannot reach min_radiance records only attenuation.
+    let config = VolumetricShadowConfig {
+        min_radiance: 1e-3,
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass_g, g) = fixture(&ctx, &config);
+    let mut fr = frame(&g, Method::default(), Scale::Half, Upsample::default());
+    fr.medium.beta = 3.0;
+    fr.light.position = Vec3::new(0.0, 2.0, 40.0); // behind the camera, 32 units away in thick fog
+    let (plan, _) = run(&ctx, &mut pass_g, &g, &fr, 0.5);
+    assert_eq!(plan.scattering, ScatteringKind::None, "{plan}");
+    println!("{plan}");
+}
+
+#[test]
+fn the_eye_in_shadow_marches_from_the_eye() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass, mut f) = fixture(&ctx, &config);
+    // A roof between the eye and the light.
+    let roof = Mesh::quad(Vec3::new(0.0, 4.0, 6.0), Vec3::Y, 3.0);
+    let id = pass.insert_mesh(&ctx.device, &roof);
+    f.occluders.push(Occluder {
+        mesh: id,
+        transform: Mat4::IDENTITY,
+    });
+    let mut fr = frame(
+        &f,
+        Method::Hybrid { steps: 8 },
+        Scale::Half,
+        Upsample::default(),
+    );
+    fr.light.position = Vec3::new(0.0, 8.0, 7.0);
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+    assert!(plan.march_from_eye, "{plan}");
+    assert_eq!(pass.uniforms().march[2], 1.0);
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let Some(ctx) = common::gpu() else { return };
+    let bad_configs = [
+        VolumetricShadowConfig {
+            color_format: wgpu::TextureFormat::Rgba8Unorm,
+            ..Default::default()
+        },
+        VolumetricShadowConfig {
+            depth_format: wgpu::TextureFormat::R32Float,
+            ..Default::default()
+        },
+        VolumetricShadowConfig {
+            shadow_map_size: 0,
+            ..Default::default()
+        },
+        VolumetricShadowConfig {
+            f_prime_size: (1, 64),
+            ..Default::default()
+        },
+        VolumetricShadowConfig {
+            shadow_bias: f32::NAN,
+            ..Default::default()
+        },
+        VolumetricShadowConfig {
+            min_radiance: -1.0,
+            ..Default::default()
+        },
+    ];
+    for c in &bad_configs {
+        assert!(VolumetricShadowPass::new(&ctx.device, c).is_err(), "{c:?}");
+    }
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 32,
+        f_prime_size: (16, 16),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    // record before prepare
+    let depth_view = f.depth.create_view(&Default::default());
+    let color = color_target(&ctx, SIZE, [0.0; 4]);
+    let color_view = color.create_view(&Default::default());
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    assert!(
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &color_view
+            }
+        )
+        .is_err()
+    );
+    let base = frame(&f, Method::default(), Scale::Half, Upsample::default());
+    let mut frames = Vec::new();
+    let mut fr = base;
+    fr.medium.beta = f32::NAN;
+    frames.push(fr);
+    let mut fr = base;
+    fr.medium.beta = -1.0;
+    frames.push(fr);
+    let mut fr = base;
+    fr.light.position.x = f32::INFINITY;
+    frames.push(fr);
+    let mut fr = base;
+    fr.light.intensity.y = -2.0;
+    frames.push(fr);
+    let mut fr = base;
+    fr.size = (0, 64);
+    frames.push(fr);
+    let mut fr = base;
+    fr.method = Method::Hybrid { steps: 0 };
+    frames.push(fr);
+    let mut fr = base;
+    fr.camera.near = 0.0;
+    frames.push(fr);
+    let mut fr = base;
+    fr.camera.target = fr.camera.eye;
+    frames.push(fr);
+    let mut fr = base;
+    fr.upsample = Upsample::Bilateral {
+        spatial_sigma: 0.0,
+        depth_sigma: 1.0,
+    };
+    frames.push(fr);
+    let bogus = [Occluder {
+        mesh: f.occluders[0].mesh,
+        transform: Mat4::from_scale(Vec3::splat(f32::NAN)),
+    }];
+    let mut fr = base;
+    fr.occluders = &bogus;
+    frames.push(fr);
+    for fr in &frames {
+        assert!(pass.prepare(&ctx.device, &ctx.queue, fr).is_err(), "{fr:?}");
+    }
+    // A target of the wrong size.
+    pass.prepare(&ctx.device, &ctx.queue, &base).unwrap();
+    let small = color_target(&ctx, (32, 32), [0.0; 4]);
+    let small_view = small.create_view(&Default::default());
+    assert!(
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &small_view
+            }
+        )
+        .is_err()
+    );
+    // The wrong depth format (a colour texture as depth).
+    assert!(
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &color_view,
+                color: &color_view
+            }
+        )
+        .is_err()
+    );
+}
