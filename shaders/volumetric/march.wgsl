@@ -15,6 +15,7 @@
 
 //!include "common/constants.wgsl"
 //!include "volumetric/common.wgsl"
+//!include "airlight.wgsl"
 
 @group(0) @binding(0) var<uniform> u: VolumetricUniforms;
 @group(0) @binding(1) var scene_depth: texture_depth_2d;
@@ -32,9 +33,10 @@ struct Ray {
     // Length of the unnormalised direction (forward component 1): distance per view depth.
     len: f32,
     t_end: f32,
-    // F′ column and weight for this ray's γ.
+    // F′ column and weight for this ray's γ, and 1 / max(sin γ, 1e-5).
     col: u32,
     col_w: f32,
+    inv_sin: f32,
 }
 
 // The full-resolution pixel a coarse texel stands for.
@@ -55,7 +57,9 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
     let to_light = u.light.xyz - u.eye.xyz;
     let dist = length(to_light);
     let l = to_light / max(dist, 1e-30);
-    let gamma = atan2(length(cross(ray.dir, l)), dot(ray.dir, l));
+    let sin_gamma = length(cross(ray.dir, l));
+    let gamma = atan2(sin_gamma, dot(ray.dir, l));
+    ray.inv_sin = 1.0 / max(sin_gamma, AIRLIGHT_MIN_SIN);
     let width = textureDimensions(f_prime).x;
     let fx = clamp(gamma / PI, 0.0, 1.0) * f32(width - 1u);
     ray.col = min(u32(floor(fx)), width - 2u);
@@ -135,9 +139,10 @@ fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> f32 {
     return sum;
 }
 
-fn store(coarse: vec2<u32>, ray: Ray, unit_airlight: f32) {
-    // F′ differences of a monotone table: clamp the rounding-level negatives.
-    let radiance = u.intensity.rgb * max(unit_airlight, 0.0);
+// `scaled`: sin γ times the airlight of a unit light (differences of F′); clamps the
+// rounding-level negatives of differences of a monotone table.
+fn store(coarse: vec2<u32>, ray: Ray, scaled: f32) {
+    let radiance = u.intensity.rgb * (max(scaled, 0.0) * ray.inv_sin);
     textureStore(out_scatter, coarse, vec4<f32>(radiance, ray.t_end));
 }
 

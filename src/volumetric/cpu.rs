@@ -9,7 +9,7 @@
 use super::gpu::{SHADOW_CLEAR, ShadowFaces, VolumetricUniforms, cube_face_view_proj};
 use super::plan::ScatteringKind;
 use super::volumes::VolumeGeometry;
-use crate::airlight::airlight_f32;
+use crate::airlight::{AIRLIGHT_F32_MIN_SIN, airlight_f32};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::f32::consts::PI;
 
@@ -27,8 +27,9 @@ pub fn f_prime_table(
         for i in 0..width {
             let gamma = PI * i as f32 / (width - 1) as f32;
             let x = x_max * j as f32 / (height - 1) as f32;
-            out[(j * width + i) as usize] =
-                airlight_f32(beta, light_distance, x, gamma.cos(), gamma.sin());
+            let s = gamma.sin().max(AIRLIGHT_F32_MIN_SIN);
+            let c = airlight_f32(beta, light_distance, x, gamma.cos(), gamma.sin());
+            out[(j * width + i) as usize] = s * c;
         }
     }
     out
@@ -55,6 +56,7 @@ struct Ray {
     t_end: f32,
     col: u32,
     col_w: f32,
+    inv_sin: f32,
 }
 
 fn camera_ray(u: &VolumetricUniforms, px: Vec2) -> (Vec3, f32) {
@@ -92,7 +94,9 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
     let to_light = Vec3::from_slice(&u.light) - Vec3::from_slice(&u.eye);
     let dist = to_light.length();
     let l = to_light / dist.max(1e-30);
-    let gamma = dir.cross(l).length().atan2(dir.dot(l));
+    let sin_gamma = dir.cross(l).length();
+    let gamma = sin_gamma.atan2(dir.dot(l));
+    let inv_sin = 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN);
     let width = inp.f_prime.1.0;
     let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
     let col = (fx.floor() as u32).min(width - 2);
@@ -103,6 +107,7 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
         t_end,
         col,
         col_w,
+        inv_sin,
     }
 }
 
@@ -220,7 +225,7 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
                     }
                 }
             };
-            let radiance = intensity * unit.max(0.0);
+            let radiance = intensity * (unit.max(0.0) * ray.inv_sin);
             out.push([radiance.x, radiance.y, radiance.z, ray.t_end]);
         }
     }

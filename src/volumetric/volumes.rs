@@ -117,7 +117,9 @@ impl VolumeGeometry {
     /// Appends the shadow-volume polygons of one mesh instance: caps for every triangle and
     /// quads for every edge that is not interior (see the module docs). `extent` is the radius
     /// of the sphere around the light onto which the far caps are projected; it must exceed the
-    /// distance from the light of every point the march can reach. Triangles with a vertex
+    /// distance from the light of every point the march can reach. Vertices already farther
+    /// than `extent` are pushed 0.1% beyond themselves instead (nothing past `extent` is
+    /// marched, and no shadow of theirs can lie closer). Triangles with a vertex
     /// within 1e-6 of the light are skipped (their shadow is not defined).
     pub fn add_instance(
         &mut self,
@@ -136,7 +138,9 @@ impl VolumeGeometry {
             .map(|&p| {
                 let d = p - light;
                 let len = d.length();
-                (len > 1e-6).then(|| light + d * (extent / len))
+                // Onto the sphere of radius `extent`, or just beyond the vertex itself when it
+                // is already farther: a far vertex must never come back towards the light.
+                (len > 1e-6).then(|| light + d * (extent / len).max(1.001))
             })
             .collect();
         // +1 / −1: which side of the triangle the light is on; 0 for degenerate triangles.
