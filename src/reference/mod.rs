@@ -2,8 +2,20 @@
 //! the passes against. The passes never call them.
 //!
 //! - [`airlight_physical`]: the single-scattering integral of a point light by direct adaptive
-//!   quadrature along the ray, with none of the algebra of [`crate::airlight`].
+//!   quadrature along the ray, with none of the algebra of [`crate::airlight`];
+//!   [`airlight_physical_segment`] is the same over one segment of a ray in world space.
+//! - [`render_inscatter`]: volumetric shadows from a point light — the single-scattering
+//!   integral over the lit parts of each view ray, with exact ray–triangle visibility (convex
+//!   per-triangle shadow regions clipped in f64, a [`Bvh`] for the casts), no shadow maps and no
+//!   ray marching.
 
 mod airlight;
+mod bvh;
+mod volumetric;
 
-pub use airlight::airlight_physical;
+pub use airlight::{airlight_physical, airlight_physical_segment};
+pub use bvh::Bvh;
+pub use volumetric::{
+    InscatterImage, ReferenceOptions, VolumetricScene, inscatter_along_ray, point_in_shadow,
+    render_inscatter, shadowed_intervals,
+};

@@ -1,0 +1,443 @@
+//! Ground truth for volumetric shadows from a point light: the single-scattered radiance along
+//! each view ray with *exact* visibility. Wyman & Ramsey 2008 approximate this quantity on the
+//! GPU (a hybrid of shadow volumes and ray marching, with Sun et al. 2005's airlight as the
+//! scattering model); `VolumetricShadowPass` is measured against this reference.
+//!
+//! # The integral
+//! A view ray o + x·ω (|ω| = 1) ends at its first surface hit or where it reaches the far plane,
+//! at x = t_end. An isotropic point light of intensity I sits at s, in a homogeneous medium whose
+//! scattering and extinction coefficients are both β, with the isotropic phase function 1/(4π).
+//! With d(x) = |o + x·ω − s| the distance from the light, the radiance scattered towards the eye
+//! is
+//!
+//! ```text
+//! L = I · ∫₀^{t_end} V(x) · β/(4π) · e^(−β·d(x)) / d(x)² · e^(−β·x) dx,
+//! ```
+//!
+//! where V(x) = 0 if the open segment from o + x·ω to s meets a triangle (the point is in
+//! shadow) and 1 otherwise. With V ≡ 1 this is Sun et al.'s airlight
+//! ([`crate::airlight::airlight`]).
+//!
+//! # How it is evaluated (nothing is sampled)
+//! 1. **Ray end**: the nearest hit of exact Möller–Trumbore tests in f64 (both faces count),
+//!    through a [`Bvh`].
+//! 2. **Shadowed set**: the points shadowed by one triangle (v₀, v₁, v₂) form a convex region:
+//!    the cone from s through the triangle (three half-spaces bounded by the planes through s
+//!    and each edge), beyond the triangle's plane (a fourth half-space). Its intersection with
+//!    the ray is one interval, found by clipping the ray's parameter against the four planes in
+//!    f64. The shadowed set is the union of these intervals (sorted and merged); the BVH visits
+//!    only triangles that can meet the triangle (s, o, o + t_end·ω), the union of all the
+//!    segments from the ray to the light.
+//! 3. **Lit parts**: V = 1 on the complement of the shadowed set in [0, t_end]; each lit interval
+//!    is integrated by adaptive Gauss–Kronrod quadrature with graded breakpoints
+//!    ([`airlight_physical_segment`]).
+//!
+//! The result is exact up to the quadrature tolerance (relative, per lit interval) and the
+//! rounding of the f32 scene to f64. Triangles seen exactly edge-on from the light (the light in
+//! their plane) cast no volumetric shadow: the region is flat, of measure zero.
+
+use super::airlight::airlight_physical_segment;
+use super::bvh::{Bvh, moller_trumbore, unit_ray};
+use crate::Error;
+use crate::scene::{Camera, Medium, PointLight};
+use glam::{DVec3, Vec3};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// The largest image side [`render_inscatter`] accepts.
+const MAX_SIDE: u32 = 16384;
+
+/// A scene for the volumetric-shadow reference: a camera, one point light, a homogeneous medium
+/// and a triangle soup in world space (the occluders, which also end the view rays).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VolumetricScene {
+    /// The pinhole camera ([`Camera::ray`] gives each pixel's ray).
+    pub camera: Camera,
+    /// The isotropic point light.
+    pub light: PointLight,
+    /// The medium (scattering = extinction = `beta`).
+    pub medium: Medium,
+    /// World-space triangles (either face blocks light and ends view rays; may be empty).
+    pub triangles: Vec<[Vec3; 3]>,
+}
+
+impl VolumetricScene {
+    /// Checks that every value is finite, the camera is valid, `beta >= 0` and every intensity
+    /// channel is `>= 0`.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.camera.validate()?;
+        let bad = |name: &'static str, reason: String| Err(Error::InvalidArgument { name, reason });
+        if !self.light.position.is_finite() {
+            return bad("light.position", "must be finite".into());
+        }
+        let i = self.light.intensity;
+        if !(i.is_finite() && i.min_element() >= 0.0) {
+            return bad(
+                "light.intensity",
+                format!("every channel must be finite and >= 0, got {i}"),
+            );
+        }
+        let beta = self.medium.beta;
+        if !(beta.is_finite() && beta >= 0.0) {
+            return bad(
+                "medium.beta",
+                format!("must be finite and >= 0, got {beta}"),
+            );
+        }
+        if let Some(k) = self
+            .triangles
+            .iter()
+            .position(|t| !t.iter().all(|v| v.is_finite()))
+        {
+            return bad("triangles", format!("triangle {k} has a non-finite vertex"));
+        }
+        Ok(())
+    }
+}
+
+/// Options of [`render_inscatter`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceOptions {
+    /// Relative tolerance of the quadrature over each lit interval, in [1e-14, 1). Default 1e-6.
+    pub rel_tol: f64,
+    /// Worker threads; 0 means one per available core. The result does not depend on it.
+    pub threads: usize,
+}
+
+impl Default for ReferenceOptions {
+    fn default() -> Self {
+        ReferenceOptions {
+            rel_tol: 1e-6,
+            threads: 0,
+        }
+    }
+}
+
+impl ReferenceOptions {
+    /// Checks that `rel_tol` lies in [1e-14, 1).
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.rel_tol >= 1e-14 && self.rel_tol < 1.0) {
+            return Err(Error::InvalidArgument {
+                name: "rel_tol",
+                reason: format!("must be in [1e-14, 1), got {}", self.rel_tol),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The in-scattered radiance of every pixel, and where each pixel's ray ends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InscatterImage {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// In-scattered radiance per pixel (RGB), row-major, row j = 0 at the top.
+    pub inscatter: Vec<Vec3>,
+    /// Per pixel, the distance from the eye to where its ray ends (the first surface hit, or
+    /// the far plane), same layout.
+    pub ray_length: Vec<f32>,
+}
+
+impl InscatterImage {
+    /// The in-scattered radiance of pixel (i, j).
+    pub fn at(&self, i: u32, j: u32) -> Vec3 {
+        self.inscatter[(j * self.width + i) as usize]
+    }
+}
+
+/// Renders the in-scattered radiance of `scene` at `width × height` (see the module docs for
+/// the integral), one row at a time on `options.threads` threads. Deterministic: the result is
+/// bit-identical for every thread count.
+///
+/// Errors: an invalid scene ([`VolumetricScene::validate`]) or options
+/// ([`ReferenceOptions::validate`]), or a side outside 1..=16384.
+pub fn render_inscatter(
+    scene: &VolumetricScene,
+    width: u32,
+    height: u32,
+    options: &ReferenceOptions,
+) -> Result<InscatterImage, Error> {
+    scene.validate()?;
+    options.validate()?;
+    if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+        return Err(Error::InvalidSize(format!(
+            "image sides must be in 1..={MAX_SIDE}, got {width}×{height}"
+        )));
+    }
+    let bvh = Bvh::new(&scene.triangles);
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .min(height as usize);
+    let next_row = AtomicU32::new(0);
+    type Row = (u32, Vec<Vec3>, Vec<f32>);
+    let render_rows = || {
+        let mut rows: Vec<Row> = Vec::new();
+        loop {
+            let j = next_row.fetch_add(1, Ordering::Relaxed);
+            if j >= height {
+                return rows;
+            }
+            let (mut colour, mut length) = (Vec::with_capacity(width as usize), Vec::new());
+            for i in 0..width {
+                let (o, d, t_far) = scene.camera.ray(i, j, width, height);
+                let (c, t) = inscatter_along_ray(scene, &bvh, o, d, t_far, options.rel_tol);
+                colour.push(c);
+                length.push(t);
+            }
+            rows.push((j, colour, length));
+        }
+    };
+    let rows: Vec<Row> = std::thread::scope(|s| {
+        let workers: Vec<_> = (1..threads).map(|_| s.spawn(render_rows)).collect();
+        let mut rows = render_rows();
+        for w in workers {
+            rows.extend(w.join().expect("a reference worker thread panicked"));
+        }
+        rows
+    });
+    let n = width as usize * height as usize;
+    let mut image = InscatterImage {
+        width,
+        height,
+        inscatter: vec![Vec3::ZERO; n],
+        ray_length: vec![0.0; n],
+    };
+    for (j, colour, length) in rows {
+        let at = j as usize * width as usize;
+        image.inscatter[at..at + width as usize].copy_from_slice(&colour);
+        image.ray_length[at..at + width as usize].copy_from_slice(&length);
+    }
+    Ok(image)
+}
+
+/// The in-scattered radiance along one ray, and the distance at which the ray ends: its first
+/// hit in `bvh` (which must be built from `scene.triangles`) within `t_max`, or `t_max`.
+///
+/// `dir` is normalised here, so `t_max` and the returned end are distances from `origin`.
+/// `t_max` is clamped to [0, f32::MAX] (NaN counts as 0) and `rel_tol` to [1e-14, 0.5] (NaN
+/// counts as 1e-6). A non-finite ray or a zero `dir` gives (0, 0); β = 0 or a black light give
+/// zero radiance without any shadow computation. Only `scene.light` and `scene.medium` are read
+/// (the camera is not: the ray is given). If the ray passes exactly through the light while lit
+/// the integral diverges and the radiance is +∞.
+pub fn inscatter_along_ray(
+    scene: &VolumetricScene,
+    bvh: &Bvh,
+    origin: Vec3,
+    dir: Vec3,
+    t_max: f32,
+    rel_tol: f64,
+) -> (Vec3, f32) {
+    let Some((o, d)) = unit_ray(origin, dir) else {
+        return (Vec3::ZERO, 0.0);
+    };
+    let t_max = if t_max.is_nan() {
+        0.0
+    } else {
+        f64::from(t_max.clamp(0.0, f32::MAX))
+    };
+    let rel_tol = if rel_tol.is_nan() {
+        1e-6
+    } else {
+        rel_tol.clamp(1e-14, 0.5)
+    };
+    let t_end = bvh.first_hit_f64(o, d, t_max).unwrap_or(t_max);
+    let beta = f64::from(scene.medium.beta);
+    let intensity = scene.light.intensity;
+    let light = scene.light.position;
+    if beta <= 0.0 || beta.is_nan() || intensity == Vec3::ZERO || t_end == 0.0 || !light.is_finite()
+    {
+        return (Vec3::ZERO, t_end as f32);
+    }
+    let light = light.as_dvec3();
+    let lit = |a: f64, b: f64| airlight_physical_segment(beta, o, d, light, a, b, rel_tol);
+    // Walk the merged shadowed intervals, integrating the gaps between them.
+    let mut sum = 0.0;
+    let mut x = 0.0;
+    for (a, b) in bvh.shadowed_intervals_f64(light, o, d, t_end) {
+        if a > x {
+            sum += lit(x, a);
+        }
+        x = b;
+    }
+    if t_end > x {
+        sum += lit(x, t_end);
+    }
+    let radiance = intensity.as_dvec3() * sum;
+    (radiance.as_vec3(), t_end as f32)
+}
+
+/// The shadowed part of the segment origin + t·dir̂, t ∈ [0, `t_end`] (dir̂ = `dir`
+/// normalised, so t is a distance), for a point light at `light` and the occluders
+/// `triangles`: the set of t for which the open segment from the point to the light meets a
+/// triangle. Returned as disjoint intervals, sorted, merged where they touch, each of positive
+/// length and within [0, `t_end`].
+///
+/// Exact (up to f64 rounding of the clip planes): each triangle contributes the one interval in
+/// which the ray crosses its convex shadow region (see the module docs). Every triangle is
+/// visited; [`Bvh::shadowed_intervals`] gives the same set faster. A non-finite input, a zero
+/// `dir` or `t_end <= 0` gives no interval.
+pub fn shadowed_intervals(
+    light: Vec3,
+    triangles: &[[Vec3; 3]],
+    origin: Vec3,
+    dir: Vec3,
+    t_end: f64,
+) -> Vec<(f64, f64)> {
+    let Some((o, d)) = unit_ray(origin, dir) else {
+        return Vec::new();
+    };
+    if !(light.is_finite() && t_end > 0.0 && t_end.is_finite()) {
+        return Vec::new();
+    }
+    let light = light.as_dvec3();
+    let intervals = triangles
+        .iter()
+        .filter(|t| t.iter().all(|v| v.is_finite()))
+        .filter_map(|t| shadow_interval(&t.map(|v| v.as_dvec3()), light, o, d, t_end))
+        .collect();
+    merge_intervals(intervals)
+}
+
+/// Whether `p` is in shadow: whether the open segment from `p` to `light` meets one of
+/// `triangles` (closed triangles, either face; exact Möller–Trumbore in f64). A triangle seen
+/// edge-on along the segment (the segment in its plane) does not count.
+pub fn point_in_shadow(p: Vec3, light: Vec3, triangles: &[[Vec3; 3]]) -> bool {
+    let (p, l) = (p.as_dvec3(), light.as_dvec3());
+    let d = l - p;
+    triangles.iter().any(|t| {
+        moller_trumbore(p, d, &t.map(|v| v.as_dvec3())).is_some_and(|t| t > 0.0 && t < 1.0)
+    })
+}
+
+/// The interval of t ∈ [0, `t_end`] in which o + t·d (d unit) lies in the shadow region of
+/// `tri` for a point light at `light`, if it has positive length.
+///
+/// The region is {s + λ·(p − s) : p in the triangle, λ > 1}, the intersection of four
+/// half-spaces. With a = v₀ − s, b = v₁ − s, c = v₂ − s and det = a·(b × c) (the light's signed
+/// distance from the triangle's plane, times twice the area):
+/// - for each edge, cyclically (a, b), (b, c), (c, a): sign(det)·(a × b)·(q − s) ≥ 0 (the side
+///   of the plane through s and the edge that holds the opposite vertex, since (a × b)·c = det);
+/// - sign(det)·n·(q − v₀) > 0 with n = (v₁ − v₀) × (v₂ − v₀) (the far side of the triangle's
+///   plane: n·(s − v₀) = −det).
+///
+/// Each is linear in t, α·t + β₀ ≥ 0, and clips [0, t_end] from one side, or (α = 0) keeps or
+/// empties it: no division by zero, no NaN. A degenerate triangle, or one whose plane holds the
+/// light (|det| ≤ 1e-12·|n|·max(|a|, |b|, |c|)), casts a shadow of measure zero: `None`.
+pub(crate) fn shadow_interval(
+    tri: &[DVec3; 3],
+    light: DVec3,
+    o: DVec3,
+    d: DVec3,
+    t_end: f64,
+) -> Option<(f64, f64)> {
+    let [a, b, c] = tri.map(|v| v - light);
+    let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+    let det = a.dot(b.cross(c));
+    let n_len = n.length();
+    let reach = a.length().max(b.length()).max(c.length());
+    // Written so that NaN (from overflow at absurd coordinates) also gives `None`.
+    let solid = n_len > 0.0 && det.abs() > 1e-12 * n_len * reach;
+    if !solid {
+        return None;
+    }
+    let sign = det.signum();
+    let (mut lo, mut hi) = (0.0f64, t_end);
+    let rel = o - light;
+    // (plane normal m, a point on the plane relative to the light): inside ⇔ sign·m·(q − p) ≥ 0.
+    let planes = [
+        (a.cross(b), DVec3::ZERO),
+        (b.cross(c), DVec3::ZERO),
+        (c.cross(a), DVec3::ZERO),
+        (n, a),
+    ];
+    for (m, p) in planes {
+        let m = sign * m;
+        let alpha = m.dot(d);
+        let beta0 = m.dot(rel - p);
+        if alpha.is_nan() || beta0.is_nan() {
+            return None;
+        }
+        if alpha > 0.0 {
+            lo = lo.max(-beta0 / alpha);
+        } else if alpha < 0.0 {
+            hi = hi.min(-beta0 / alpha);
+        } else if beta0 < 0.0 {
+            return None;
+        }
+        if lo >= hi {
+            return None;
+        }
+    }
+    Some((lo, hi))
+}
+
+/// Sorts intervals and merges those that overlap or touch. The result depends only on the set
+/// of input intervals, not on their order.
+pub(crate) fn merge_intervals(mut intervals: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    intervals.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(intervals.len());
+    for (a, b) in intervals {
+        match out.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => out.push((a, b)),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_triangle_shadows_the_part_behind_it() {
+        // Light at the origin, triangle in the plane z = 1 around the z axis; a ray along x at
+        // z = 2 is shadowed where |x| ≤ twice the triangle's half-width there.
+        let tri = [
+            DVec3::new(-1.0, -1.0, 1.0),
+            DVec3::new(1.0, -1.0, 1.0),
+            DVec3::new(0.0, 1.0, 1.0),
+        ];
+        let o = DVec3::new(-5.0, 0.0, 2.0);
+        let iv = shadow_interval(&tri, DVec3::ZERO, o, DVec3::X, 10.0).unwrap();
+        // At y = 0 the triangle spans |x| ≤ 0.5; projected to z = 2, |x| ≤ 1.
+        assert!(
+            (iv.0 - 4.0).abs() < 1e-12 && (iv.1 - 6.0).abs() < 1e-12,
+            "{iv:?}"
+        );
+        // The same ray on the light's side of the plane is lit; a ray in the light's plane too.
+        let front = DVec3::new(-5.0, 0.0, 0.5);
+        assert_eq!(
+            shadow_interval(&tri, DVec3::ZERO, front, DVec3::X, 10.0),
+            None
+        );
+        let edge_on = [
+            DVec3::new(-1.0, 0.0, 1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(0.0, 0.0, 3.0),
+        ];
+        assert_eq!(
+            shadow_interval(&edge_on, DVec3::ZERO, o, DVec3::X, 10.0),
+            None
+        );
+        // Winding does not matter.
+        let flipped = [tri[0], tri[2], tri[1]];
+        assert_eq!(
+            shadow_interval(&flipped, DVec3::ZERO, o, DVec3::X, 10.0),
+            Some(iv)
+        );
+    }
+
+    #[test]
+    fn merging_is_order_independent() {
+        let a = vec![(3.0, 4.0), (0.5, 1.0), (1.0, 2.0), (3.5, 3.6), (5.0, 6.0)];
+        let mut b = a.clone();
+        b.reverse();
+        let m = merge_intervals(a);
+        assert_eq!(m, vec![(0.5, 2.0), (3.0, 4.0), (5.0, 6.0)]);
+        assert_eq!(merge_intervals(b), m);
+    }
+}
