@@ -150,7 +150,7 @@ fn every_stage_matches_its_cpu_twin() {
         // F′: the GPU table against the f32 twin of the same formula.
         let fp_gpu = read_texels(&ctx, pass.f_prime_texture().unwrap());
         let d_light = (light().position - f.camera.eye).length();
-        let fp_cpu = cpu::f_prime_table(0.05, d_light, u.march[0], 128, 256);
+        let fp_cpu = cpu::f_prime_table(0.05, d_light, 128, 256);
         let a = agreement(&fp_gpu, &fp_cpu, 1e-4, 1e-30);
         assert!(a == 1.0, "F′ agreement {a}");
 

@@ -15,7 +15,7 @@ struct VolumetricUniforms {
     up: vec4<f32>,
     // xyz: camera forward (unit); w: scattering scale s (1, 2 or 4).
     forward: vec4<f32>,
-    // x: F′ table distance range x_max; y: march steps; z: 1 if the march starts at the eye;
+    // x: distance from the eye to the light; y: march steps; z: 1 if the march starts at the eye;
     // w: shadow-map bias, as a fraction of the distance to the light.
     march: vec4<f32>,
     // x: upsample depth threshold (relative); y: bilateral range sigma (relative);

@@ -1,20 +1,22 @@
-// Stage 4: the per-frame table F′(γ, x) of Wyman & Ramsey's reparameterisation. Texel (i, j)
-// holds sin γ_i times the airlight of a unit point light along the first x_j = x_max·j/(h − 1)
-// of a ray at angle γ_i = π·i/(w − 1) from the direction to the light, at the current light
-// distance and β: the stable closed form of `airlight()` (shaders/airlight.wgsl). A lit stretch
-// [x0, x1] of a ray at angle γ costs (F′(γ, x1) − F′(γ, x0)) / sin γ, with no overflow or
-// cancellation at γ > π/2 in thick media. The sin γ factor (clamped at 1e-5, as `airlight`
-// clamps) makes the table bounded and smooth in γ: the airlight itself grows like 1/γ towards
-// the light, which no interpolation in γ (or cos γ) can follow. The table is uniform in γ, not
-// cos γ, for resolution near the light. Rebuilt only when the light distance, β or x_max
-// change. CPU twin: `cpu::f_prime_table`.
+// Stage 4: the per-frame table F′ of Wyman & Ramsey's reparameterisation, in the form that
+// stays exact near the light and for any far plane. Column i is the ray at angle
+// γ_i = π·i/(w − 1) from the direction to the light; row j is the distance
+// x_j = D·s_j/(1 − s_j), s_j = j/(h − 1), along it (D: the light's distance; row h − 1 is x = ∞).
+// Texel (i, j) holds sin γ_i times the airlight of a unit point light over [0, x_j], from the
+// stable closed form `airlight()` (shaders/airlight.wgsl). A lit stretch [x0, x1] of a ray at
+// angle γ then costs (F′(γ, s(x1)) − F′(γ, s(x0))) / sin γ, s(x) = x/(x + D).
+// Why these coordinates: the airlight grows like 1/γ towards the light, but sin γ times it is
+// bounded and smooth in γ (the seed's cos γ columns and plain airlight cannot follow the glow
+// around the light); and s = x/(x + D) spends half the rows within one light distance of the
+// eye and still reaches x = ∞, so no far plane is needed and none is too large.
+// Depends only on D and β: rebuilt only when they change. CPU twin: `cpu::f_prime_table`.
 
 //!include "airlight.wgsl"
 
 struct FPrimeParams {
     beta: f32,
     light_distance: f32,
-    x_max: f32,
+    _unused: f32,
     _pad: f32,
     size: vec2<u32>,
     _pad2: vec2<u32>,
@@ -29,8 +31,12 @@ fn build_f_prime(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let gamma = PI * f32(id.x) / f32(params.size.x - 1u);
-    let x = params.x_max * f32(id.y) / f32(params.size.y - 1u);
+    let row = f32(id.y) / f32(params.size.y - 1u);
     let s = max(sin(gamma), AIRLIGHT_MIN_SIN);
+    var x = 3.0e38;
+    if id.y + 1u < params.size.y {
+        x = params.light_distance * row / (1.0 - row);
+    }
     let c = airlight(params.beta, params.light_distance, x, cos(gamma), sin(gamma));
     textureStore(table, id.xy, vec4<f32>(s * c, 0.0, 0.0, 0.0));
 }

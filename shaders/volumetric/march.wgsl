@@ -60,6 +60,7 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
     let sin_gamma = length(cross(ray.dir, l));
     let gamma = atan2(sin_gamma, dot(ray.dir, l));
     ray.inv_sin = 1.0 / max(sin_gamma, AIRLIGHT_MIN_SIN);
+
     let width = textureDimensions(f_prime).x;
     let fx = clamp(gamma / PI, 0.0, 1.0) * f32(width - 1u);
     ray.col = min(u32(floor(fx)), width - 2u);
@@ -67,10 +68,11 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
     return ray;
 }
 
-// F′(γ, x): bilinear in the table (loads, not the sampler, so the CPU twin matches).
+// F′(γ, x): bilinear in the table (loads, not the sampler, so the CPU twin matches), at the
+// row s = x/(x + D).
 fn f_prime_at(ray: Ray, x: f32) -> f32 {
     let height = textureDimensions(f_prime).y;
-    let fy = clamp(x / u.march.x, 0.0, 1.0) * f32(height - 1u);
+    let fy = clamp(x / (x + u.march.x), 0.0, 1.0) * f32(height - 1u);
     let j0 = min(u32(floor(fy)), height - 2u);
     let ty = clamp(fy - f32(j0), 0.0, 1.0);
     let a = textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;

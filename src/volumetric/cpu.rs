@@ -15,19 +15,18 @@ use std::f32::consts::PI;
 
 /// Twin of `build_f_prime` (`shaders/volumetric/f_prime.wgsl`): the F′ table, row-major, γ along
 /// x and distance along y.
-pub fn f_prime_table(
-    beta: f32,
-    light_distance: f32,
-    x_max: f32,
-    width: u32,
-    height: u32,
-) -> Vec<f32> {
+pub fn f_prime_table(beta: f32, light_distance: f32, width: u32, height: u32) -> Vec<f32> {
     let mut out = vec![0.0; (width * height) as usize];
     for j in 0..height {
         for i in 0..width {
             let gamma = PI * i as f32 / (width - 1) as f32;
-            let x = x_max * j as f32 / (height - 1) as f32;
+            let row = j as f32 / (height - 1) as f32;
             let s = gamma.sin().max(AIRLIGHT_F32_MIN_SIN);
+            let x = if j + 1 < height {
+                light_distance * row / (1.0 - row)
+            } else {
+                3.0e38
+            };
             let c = airlight_f32(beta, light_distance, x, gamma.cos(), gamma.sin());
             out[(j * width + i) as usize] = s * c;
         }
@@ -97,6 +96,7 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
     let sin_gamma = dir.cross(l).length();
     let gamma = sin_gamma.atan2(dir.dot(l));
     let inv_sin = 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN);
+
     let width = inp.f_prime.1.0;
     let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
     let col = (fx.floor() as u32).min(width - 2);
@@ -113,7 +113,7 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
 
 fn f_prime_at(inp: &MarchInputs<'_>, ray: &Ray, x: f32) -> f32 {
     let (table, (width, height)) = inp.f_prime;
-    let fy = (x / inp.uniforms.march[0]).clamp(0.0, 1.0) * (height - 1) as f32;
+    let fy = (x / (x + inp.uniforms.march[0])).clamp(0.0, 1.0) * (height - 1) as f32;
     let j0 = (fy.floor() as u32).min(height - 2);
     let ty = (fy - j0 as f32).clamp(0.0, 1.0);
     let at = |i: u32, j: u32| table[(j * width + i) as usize];

@@ -31,7 +31,7 @@ pub struct VolumetricUniforms {
     pub up: [f32; 4],
     /// xyz forward; w scale.
     pub forward: [f32; 4],
-    /// x x_max; y steps; z march from eye; w shadow bias.
+    /// x distance eye–light; y steps; z march from eye; w shadow bias.
     pub march: [f32; 4],
     /// x depth threshold; y bilateral depth σ; z bilateral spatial σ; w unused.
     pub upsample: [f32; 4],
@@ -61,7 +61,7 @@ struct FaceUniform {
 struct FPrimeParams {
     beta: f32,
     light_distance: f32,
-    x_max: f32,
+    _unused: f32,
     _pad: f32,
     size: [u32; 2],
     _pad2: [u32; 2],
@@ -211,7 +211,7 @@ pub struct VolumetricShadowPass {
     shadow: Option<ShadowTargets>,
     f_prime: Option<FPrimeTarget>,
     shadow_key: Option<Vec<u32>>,
-    f_prime_key: Option<[u32; 5]>,
+    f_prime_key: Option<[u32; 4]>,
     prepared: Option<Prepared>,
     last_uniforms: VolumetricUniforms,
     last_faces: Option<ShadowFaces>,
@@ -801,7 +801,6 @@ impl VolumetricShadowPass {
             let fkey = [
                 beta.to_bits(),
                 d_light.to_bits(),
-                x_max.to_bits(),
                 self.config.f_prime_size.0,
                 self.config.f_prime_size.1,
             ];
@@ -812,13 +811,13 @@ impl VolumetricShadowPass {
                 plan.set(
                     Stage::FPrimeTable,
                     Decision::Reuse,
-                    "the light distance, β and the far plane did not change",
+                    "the light distance and β did not change",
                 );
             } else {
                 plan.set(
                     Stage::FPrimeTable,
                     Decision::Run,
-                    "the light distance, β or the far plane changed",
+                    "the light distance or β changed",
                 );
                 self.f_prime_recorded
                     .store(false, std::sync::atomic::Ordering::Release);
@@ -867,7 +866,7 @@ impl VolumetricShadowPass {
             up: (up * tan_half).extend(h as f32).to_array(),
             forward: fwd.extend(s as f32).to_array(),
             march: [
-                x_max,
+                d_light,
                 steps as f32,
                 if march_from_eye { 1.0 } else { 0.0 },
                 self.config.shadow_bias,
@@ -893,7 +892,7 @@ impl VolumetricShadowPass {
             let params = FPrimeParams {
                 beta,
                 light_distance: d_light,
-                x_max,
+                _unused: 0.0,
                 _pad: 0.0,
                 size: [fw, fh],
                 _pad2: [0; 2],
