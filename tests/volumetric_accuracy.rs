@@ -269,3 +269,111 @@ fn hybrid_and_brute_force_match_the_exact_reference() {
         );
     }
 }
+
+/// The extreme-parameter sweep: every output is finite and the error against the exact
+/// reference stays bounded. (name, scene, tolerance on the relative RMSE; measured on lavapipe:
+/// ≤ 3e-4 for every case.)
+fn extreme_cases() -> Vec<(&'static str, Scene, f64)> {
+    let base = scenes().into_iter().next().unwrap();
+    let with = |f: &dyn Fn(&mut Scene)| {
+        let mut s = Scene {
+            name: base.name,
+            camera: base.camera,
+            light: base.light,
+            beta: base.beta,
+            meshes: base.meshes.clone(),
+        };
+        f(&mut s);
+        s
+    };
+    let scaled = |k: f32| {
+        with(&|s: &mut Scene| {
+            let m = Mat4::from_scale(Vec3::splat(k));
+            s.camera.eye *= k;
+            s.camera.target *= k;
+            s.camera.near *= k;
+            s.camera.far *= k;
+            s.light.position *= k;
+            s.beta /= k;
+            s.meshes = s
+                .meshes
+                .iter()
+                .map(|(mesh, t)| (mesh.clone(), m * *t))
+                .collect();
+        })
+    };
+    vec![
+        ("thin, β = 1e-6", with(&|s| s.beta = 1e-6), 0.01),
+        ("thick, β = 1", with(&|s| s.beta = 1.0), 0.01),
+        ("optically thick, β = 10", with(&|s| s.beta = 10.0), 0.01),
+        (
+            "light at the eye",
+            with(&|s| s.light.position = s.camera.eye + Vec3::new(1e-3, 0.0, 0.0)),
+            0.01,
+        ),
+        (
+            "light behind the camera",
+            with(&|s| s.light.position = Vec3::new(0.5, 2.5, 12.0)),
+            0.01,
+        ),
+        (
+            "light inside the sphere",
+            with(&|s| s.light.position = Vec3::new(0.0, 1.0, 0.0)),
+            0.01,
+        ),
+        (
+            "grazing view",
+            with(&|s| {
+                s.camera.eye = Vec3::new(0.0, 0.02, 8.0);
+                s.camera.target = Vec3::new(0.0, 0.02, 0.0);
+                // Below the near plane the caller's depth buffer cannot hold the ground (any
+                // rasteriser clips it), while the reference would: keep near below the eye height.
+                s.camera.near = 0.005;
+            }),
+            0.01,
+        ),
+        ("far plane 1e5", with(&|s| s.camera.far = 1e5), 0.01),
+        ("far plane 0.5", with(&|s| s.camera.far = 0.5), 0.01),
+        ("tiny scene (×1e-3)", scaled(1e-3), 0.01),
+        ("huge scene (×1e3)", scaled(1e3), 0.01),
+    ]
+}
+
+#[test]
+fn extreme_parameters_stay_finite_and_bounded() {
+    let Some(ctx) = common::gpu() else { return };
+    for (name, scene, tol) in extreme_cases() {
+        let (truth, unshadowed) = reference(&scene);
+        let (hybrid, plan) = gpu_inscatter(&ctx, &scene, Method::Hybrid { steps: 64 });
+        let mean_of = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>() / v.len() as f64;
+        assert!(
+            hybrid.iter().all(|v| v.is_finite() && *v >= 0.0),
+            "{name}: non-finite output"
+        );
+        let mean = truth.iter().map(|&v| f64::from(v)).sum::<f64>() / truth.len() as f64;
+        let (rmse, mae) = if mean > 0.0 {
+            errors(&hybrid, &truth)
+        } else {
+            (0.0, 0.0)
+        };
+        let max_abs = hybrid
+            .iter()
+            .zip(&truth)
+            .map(|(g, t)| (g - t).abs())
+            .fold(0.0f32, f32::max);
+        println!(
+            "{name:26} ref mean {mean:.3e} rel RMSE {rmse:.4} MAE {mae:.4} max |err| {max_abs:.3e} ({:?})",
+            plan.scattering
+        );
+        if mean > 1e-9 * mean_of(&unshadowed) {
+            assert!(rmse <= tol, "{name}: relative RMSE {rmse} > {tol}");
+        } else {
+            // The light is enclosed: the exact answer is (numerically) 0. What the GPU lets
+            // through is the shadow-map bias's thin lit shell around the enclosure, measured
+            // against what the light would give unoccluded.
+            let leak = mean_of(&hybrid) / mean_of(&unshadowed);
+            println!("{name:26} leak {leak:.2e} of the unoccluded in-scattering");
+            assert!(leak <= 0.01, "{name}: leak {leak}");
+        }
+    }
+}

@@ -174,8 +174,14 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
     let ray = setup_ray(id.xy);
     let near_depth = textureLoad(volume_near, id.xy, 0);
     if near_depth <= 0.0 {
-        // No shadow-volume polygon on this ray: fully analytic.
-        store(id.xy, ray, f_prime_at(ray, ray.t_end) - f_prime_at(ray, 0.0));
+        // No shadow-volume polygon on this ray: its visibility never changes. Lit all the
+        // way (analytic) — unless the eye may be inside a volume, where it may be shadowed all
+        // the way: then march it whole.
+        if u.march.z > 0.5 {
+            store(id.xy, ray, scatter(ray, 0.0, ray.t_end));
+        } else {
+            store(id.xy, ray, f_prime_at(ray, ray.t_end) - f_prime_at(ray, 0.0));
+        }
         return;
     }
     let far_depth = textureLoad(volume_far, id.xy, 0);

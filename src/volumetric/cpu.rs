@@ -212,7 +212,11 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
                     let (near_d, far_d) = inp.volumes.expect("the hybrid needs volume depths");
                     let near_depth = near_d[(j * w + i) as usize];
                     if near_depth <= 0.0 {
-                        analytic(&ray)
+                        if u.march[2] > 0.5 {
+                            scatter(inp, &ray, 0.0, ray.t_end)
+                        } else {
+                            analytic(&ray)
+                        }
                     } else {
                         let far_depth = far_d[(j * w + i) as usize];
                         let near = u.eye[3];
