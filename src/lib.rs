@@ -1,4 +1,52 @@
-//! crepuscular (work in progress skeleton)
+//! # crepuscular
+//!
+//! Two real-time shadow techniques from *ShaderX7* on wgpu, with exact CPU references:
+//!
+//! - [`volumetric::VolumetricShadowPass`]: light shafts through fog from a point light (Wyman &
+//!   Ramsey 2008), with every unshadowed stretch of every eye ray integrated analytically by a
+//!   numerically stable form of the Sun et al. 2005 airlight ([`airlight`]).
+//! - Dynamic shadows for image-based lighting (Colbert & Křivánek 2008): the environment-map
+//!   importance sampling is here ([`sampling`]); the pass itself is still to come.
+//!
+//! The passes record into a `wgpu::CommandEncoder` that you own and never submit:
+//!
+//! ```no_run
+//! use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+//! use crepuscular::volumetric::*;
+//! use glam::{Mat4, Vec3};
+//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::TextureView,
+//! #          hdr: &wgpu::TextureView) -> Result<(), crepuscular::Error> {
+//! // Once: the pass and its shadow casters.
+//! let mut pass = VolumetricShadowPass::new(device, &VolumetricShadowConfig::default())?;
+//! let sphere = pass.insert_mesh(device, &Mesh::uv_sphere(Vec3::Y, 1.0, 48, 24));
+//! let occluders = [Occluder { mesh: sphere, transform: Mat4::IDENTITY }];
+//!
+//! // Every frame, after drawing the scene into `hdr` and `depth` with `camera.projection()`:
+//! let camera = Camera { eye: Vec3::new(0.0, 2.0, 8.0), target: Vec3::Y, up: Vec3::Y,
+//!                       fov_y_deg: 45.0, near: 0.1, far: 100.0 };
+//! let plan = pass.prepare(device, queue, &VolumetricFrame {
+//!     camera,
+//!     light: PointLight { position: Vec3::new(2.0, 5.0, 1.0), intensity: Vec3::splat(40.0) },
+//!     medium: Medium { beta: 0.05 },
+//!     occluders: &occluders,
+//!     method: Method::Hybrid { steps: 50 },
+//!     scale: Scale::Half,
+//!     upsample: Upsample::default(),
+//!     size: (1280, 720),
+//! })?;
+//! println!("{plan}"); // which stages run, and why the others do not
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! pass.record(&mut encoder, &VolumetricTargets { depth, color: hdr })?;
+//! queue.submit([encoder.finish()]);
+//! # Ok(()) }
+//! ```
+//!
+//! Modules: [`airlight`], [`sampling`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
+//! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] is the pass with
+//! one CPU twin per shader ([`volumetric::cpu`]); [`reference`](mod@reference) holds the slow exact ground
+//! truths that the tests and reports measure against. Bad input gives an [`Error`], never a
+//! panic, a NaN or a wgpu validation error.
+#![warn(missing_docs)]
 pub mod airlight;
 pub mod error;
 pub mod gpu;

@@ -449,3 +449,88 @@ pub fn volume_depths(u: &VolumetricUniforms, geometry: &VolumeGeometry) -> (Vec<
     }
     (nearest, farthest)
 }
+
+/// The unit-intensity airlight over [0, x] of a ray at angle `gamma` from the light, looked up in
+/// an F′ table exactly as the scattering shader does (bilinear in the table, divided by the
+/// clamped sin γ). `table` is [`f_prime_table`]`(beta, light_distance, width, height)`.
+pub fn f_prime_lookup(
+    table: &[f32],
+    size: (u32, u32),
+    light_distance: f32,
+    gamma: f32,
+    x: f32,
+) -> f32 {
+    let (width, _) = size;
+    let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
+    let col = (fx.floor() as u32).min(width - 2);
+    let col_w = (fx - col as f32).clamp(0.0, 1.0);
+    let uniforms = VolumetricUniforms {
+        march: [light_distance, 0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let inp = MarchInputs {
+        uniforms: &uniforms,
+        scene_depth: &[],
+        f_prime: (table, size),
+        shadow: None,
+        volumes: None,
+    };
+    let inv_sin = 1.0 / gamma.sin().max(AIRLIGHT_F32_MIN_SIN);
+    let ray = Ray {
+        dir: Vec3::ZERO,
+        len: 1.0,
+        t_end: x,
+        col,
+        col_w,
+        inv_sin,
+    };
+    (f_prime_at(&inp, &ray, x) - f_prime_at(&inp, &ray, 0.0)) * inv_sin
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::airlight::airlight;
+
+    /// The interpolation error of the default F′ table (256 × 512) against the f64 airlight, as
+    /// stated in docs/volumetric.md.
+    #[test]
+    fn default_f_prime_table_error() {
+        let (beta, d) = (0.08f32, 7.75f32);
+        let size = (256, 512);
+        let table = f_prime_table(beta, d, size.0, size.1);
+        let mut worst = [0.0f64; 3];
+        for &gamma in &[
+            0.003f32, 0.005, 0.01, 0.02, 0.05, 0.1, 0.3, 1.0, 2.0, 3.0, 3.13,
+        ] {
+            for &x in &[
+                0.01f32, 0.5, 3.0, 7.0, 7.75, 8.5, 12.0, 30.0, 100.0, 1e3, 1e5,
+            ] {
+                let got = f64::from(f_prime_lookup(&table, size, d, gamma, x));
+                let want = airlight(
+                    f64::from(beta),
+                    f64::from(d),
+                    f64::from(x),
+                    f64::from(gamma),
+                );
+                let rel = (got - want).abs() / want;
+                let band = if gamma < 0.0123 {
+                    0
+                } else if gamma < 0.1 {
+                    1
+                } else {
+                    2
+                };
+                worst[band] = worst[band].max(rel);
+            }
+        }
+        // Within one column of the light (the glow), within 0.1 rad, and elsewhere. Measured:
+        // 3.8e-3, 1.9e-3, 1.3e-3 (the last near x ≈ D, where rows are 4D/511 apart and the
+        // integrand peaks over D·sin γ).
+        assert!(
+            worst[0] < 1e-2 && worst[1] < 4e-3 && worst[2] < 3e-3,
+            "{worst:?}"
+        );
+        println!("default F′ table, worst relative error: {worst:?}");
+    }
+}
