@@ -112,6 +112,189 @@ pub struct PointLight {
     pub intensity: Vec3,
 }
 
+/// A spotlight whose light fills a square frustum (a pyramid with its apex at `position`),
+/// optionally projecting a colour texture (multi-coloured "cookies", the seed's textured
+/// spotlights). Outside the frustum it gives no light.
+///
+/// # Conventions
+/// The frustum looks along `direction` with `up` giving the texture's "up" (neither needs to be
+/// unit; `up` must not be parallel to `direction`). A point p is inside when, in the light's
+/// frame (right r, up u, forward f, right-handed: r = f × u),
+/// `|p_r| ≤ tan(φ/2)·p_f` and `|p_u| ≤ tan(φ/2)·p_f` with p_f > 0, φ = `fov_deg`. Its texture
+/// coordinate is `uv = (½ + p_r/(2·tan(φ/2)·p_f), ½ − p_u/(2·tan(φ/2)·p_f))`: u to the right, v
+/// down, so texel row 0 is the top of the projected image ([`SpotLight::texture_uv`]). The
+/// radiant intensity towards p is `intensity × texture(uv)` (linear RGB, bilinear, clamped to
+/// the edge), or `intensity` without a texture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotLight {
+    /// World position (the frustum's apex).
+    pub position: Vec3,
+    /// The direction the light points in.
+    pub direction: Vec3,
+    /// The texture's up direction.
+    pub up: Vec3,
+    /// Full field of view of the square frustum, in degrees, in (0, 170].
+    pub fov_deg: f32,
+    /// Radiant intensity per colour channel, multiplied by the texture when there is one.
+    pub intensity: Vec3,
+}
+
+impl SpotLight {
+    /// Checks that every field is finite and consistent.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |reason: String| {
+            Err(Error::InvalidArgument {
+                name: "spot light",
+                reason,
+            })
+        };
+        if !(self.position.is_finite() && self.direction.is_finite() && self.up.is_finite()) {
+            return bad("position, direction and up must be finite".into());
+        }
+        if self.direction.length_squared() < 1e-20
+            || self.direction.normalize().cross(self.up).length_squared() < 1e-12
+        {
+            return bad("direction must be non-zero and not parallel to up".into());
+        }
+        if !(self.fov_deg > 0.0 && self.fov_deg <= 170.0) {
+            return bad(format!("fov_deg must be in (0, 170], got {}", self.fov_deg));
+        }
+        if !(self.intensity.is_finite() && self.intensity.min_element() >= 0.0) {
+            return bad(format!(
+                "intensity must be finite and ≥ 0, got {}",
+                self.intensity
+            ));
+        }
+        Ok(())
+    }
+
+    /// The light's orthonormal frame (right, up, forward).
+    pub fn basis(&self) -> (Vec3, Vec3, Vec3) {
+        let f = self.direction.normalize();
+        let r = f.cross(self.up).normalize();
+        (r, r.cross(f), f)
+    }
+
+    /// tan(φ/2).
+    pub fn tan_half_fov(&self) -> f32 {
+        (0.5 * self.fov_deg.to_radians()).tan()
+    }
+
+    /// The texture coordinate of world point p when p is inside the frustum (see the type's
+    /// conventions), or `None` outside it.
+    pub fn texture_uv(&self, p: Vec3) -> Option<glam::Vec2> {
+        let (r, u, f) = self.basis();
+        let d = p - self.position;
+        let (pr, pu, pf) = (d.dot(r), d.dot(u), d.dot(f));
+        let t = self.tan_half_fov();
+        if !(pf > 0.0 && pr.abs() <= t * pf && pu.abs() <= t * pf) {
+            return None;
+        }
+        Some(glam::Vec2::new(
+            0.5 + pr / (2.0 * t * pf),
+            0.5 - pu / (2.0 * t * pf),
+        ))
+    }
+}
+
+/// A spotlight's projected texture on the CPU: linear RGB texels, row-major, row 0 at the top.
+/// The GPU pass takes a texture view of the same image; [`LightTexture::sample`] is the lookup
+/// both use: bilinear between texel centres, clamped to the edge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightTexture {
+    width: u32,
+    height: u32,
+    texels: Vec<Vec3>,
+}
+
+impl LightTexture {
+    /// A texture from linear RGB texels. Errors: a zero size, a length mismatch, or a negative
+    /// or non-finite texel.
+    pub fn new(width: u32, height: u32, texels: Vec<Vec3>) -> Result<LightTexture, Error> {
+        if width == 0 || height == 0 || texels.len() != (width as usize) * (height as usize) {
+            return Err(Error::InvalidSize(format!(
+                "a {width}×{height} light texture needs {} texels, got {}",
+                width as usize * height as usize,
+                texels.len()
+            )));
+        }
+        if texels
+            .iter()
+            .any(|t| !(t.is_finite() && t.min_element() >= 0.0))
+        {
+            return Err(Error::InvalidArgument {
+                name: "texels",
+                reason: "every texel must be finite and ≥ 0".into(),
+            });
+        }
+        Ok(LightTexture {
+            width,
+            height,
+            texels,
+        })
+    }
+
+    /// Width in texels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in texels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The texels, row-major, row 0 at the top.
+    pub fn texels(&self) -> &[Vec3] {
+        &self.texels
+    }
+
+    /// Bilinear lookup at uv ∈ [0, 1]² (texel centres at ((i + ½)/w, (j + ½)/h)), clamped to the
+    /// edge.
+    pub fn sample(&self, uv: glam::Vec2) -> Vec3 {
+        let x = (uv.x * self.width as f32 - 0.5).clamp(0.0, (self.width - 1) as f32);
+        let y = (uv.y * self.height as f32 - 0.5).clamp(0.0, (self.height - 1) as f32);
+        let (x0, y0) = (x.floor() as u32, y.floor() as u32);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let at = |i: u32, j: u32| self.texels[(j * self.width + i) as usize];
+        let top = at(x0, y0).lerp(at(x1, y0), fx);
+        let bottom = at(x0, y1).lerp(at(x1, y1), fx);
+        top.lerp(bottom, fy)
+    }
+
+    /// A procedural multi-coloured "cookie": a disc split into coloured sectors with a dark
+    /// cross, the kind of slide the seed's Figure 4.2.5 projects.
+    pub fn cookie(size: u32) -> LightTexture {
+        let size = size.max(2);
+        let colours = [
+            Vec3::new(1.0, 0.2, 0.1),
+            Vec3::new(0.2, 1.0, 0.2),
+            Vec3::new(0.2, 0.3, 1.0),
+            Vec3::new(1.0, 0.9, 0.2),
+        ];
+        let mut texels = Vec::with_capacity((size * size) as usize);
+        for j in 0..size {
+            for i in 0..size {
+                let x = 2.0 * (i as f32 + 0.5) / size as f32 - 1.0;
+                let y = 1.0 - 2.0 * (j as f32 + 0.5) / size as f32;
+                let r = (x * x + y * y).sqrt();
+                let sector = ((y.atan2(x) + std::f32::consts::PI) / std::f32::consts::FRAC_PI_2)
+                    as usize
+                    % 4;
+                let bar = x.abs() < 0.06 || y.abs() < 0.06;
+                let c = if r > 0.95 || bar {
+                    Vec3::ZERO
+                } else {
+                    colours[sector]
+                };
+                texels.push(c);
+            }
+        }
+        LightTexture::new(size, size, texels).expect("the cookie is a valid texture")
+    }
+}
+
 /// A homogeneous participating medium with scattering = extinction = `beta` and an isotropic
 /// phase function (Sun et al. 2005's model).
 #[derive(Clone, Copy, Debug, PartialEq)]
