@@ -373,12 +373,20 @@ impl Mesh {
         for r in 0..=rings {
             let theta = std::f32::consts::PI * r as f32 / rings as f32;
             for s in 0..=segments {
-                let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-                let dir = Vec3::new(
-                    theta.sin() * phi.cos(),
-                    theta.cos(),
-                    theta.sin() * phi.sin(),
-                );
+                // The seam column repeats column 0 and the poles are exact, so that seam and
+                // pole vertices are bit-identical (a closed mesh once welded: no crack).
+                let phi = std::f32::consts::TAU * (s % segments) as f32 / segments as f32;
+                let dir = if r == 0 {
+                    Vec3::Y
+                } else if r == rings {
+                    Vec3::NEG_Y
+                } else {
+                    Vec3::new(
+                        theta.sin() * phi.cos(),
+                        theta.cos(),
+                        theta.sin() * phi.sin(),
+                    )
+                };
                 positions.push(center + radius * dir);
             }
         }
