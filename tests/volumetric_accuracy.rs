@@ -134,7 +134,7 @@ fn gpu_inscatter(
     let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
     let frame = VolumetricFrame {
         camera: scene.camera,
-        light: scene.light,
+        light: scene.light.into(),
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
         method,

@@ -63,7 +63,7 @@ fn frame<'a>(
 ) -> VolumetricFrame<'a> {
     VolumetricFrame {
         camera: f.camera,
-        light: light(),
+        light: light().into(),
         medium: Medium { beta: 0.05 },
         occluders: &f.occluders,
         method,
@@ -207,6 +207,7 @@ fn every_stage_matches_its_cpu_twin() {
             f_prime: (&fp_gpu, (128, 256)),
             shadow: Some((&faces, &sm)),
             volumes: Some((&vn_gpu, &vf_gpu)),
+            light_texture: None,
         };
         let scatter_cpu = cpu::march(&inputs, plan.scattering);
         let scatter_gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
@@ -265,7 +266,11 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
 
     // Zero intensity: attenuation only.
     let mut fr = frame(&f, Method::default(), Scale::Half, Upsample::default());
-    fr.light.intensity = Vec3::ZERO;
+    fr.light = PointLight {
+        intensity: Vec3::ZERO,
+        ..light()
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
     assert_eq!(plan.scattering, ScatteringKind::None);
     for s in [
@@ -315,7 +320,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
         Decision::Skip,
         "scale 1 needs no filter"
     );
-    assert!(!pass.built_pipelines().contains(&"volume_near"));
+    assert!(!pass.built_pipelines().iter().any(|n| n == "volume_near"));
 
     // Hybrid with nothing changed but the method: the shadow map is reused, volumes run.
     let fr = frame(
@@ -337,7 +342,11 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
         Scale::Full,
         Upsample::default(),
     );
-    fr.light.position += Vec3::new(0.5, 0.0, 0.0);
+    fr.light = PointLight {
+        position: light().position + Vec3::new(0.5, 0.0, 0.0),
+        ..light()
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
     assert!(
         plan.runs(Stage::ShadowMap) && plan.runs(Stage::FPrimeTable),
@@ -354,7 +363,12 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
     let (mut pass_g, g) = fixture(&ctx, &config);
     let mut fr = frame(&g, Method::default(), Scale::Half, Upsample::default());
     fr.medium.beta = 3.0;
-    fr.light.position = Vec3::new(0.0, 2.0, 40.0); // behind the camera, 32 units away in thick fog
+    // Behind the camera, 32 units away in thick fog.
+    fr.light = PointLight {
+        position: Vec3::new(0.0, 2.0, 40.0),
+        ..light()
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass_g, &g, &fr, 0.5);
     assert_eq!(plan.scattering, ScatteringKind::None, "{plan}");
     println!("{plan}");
@@ -382,7 +396,11 @@ fn the_eye_in_shadow_marches_from_the_eye() {
         Scale::Half,
         Upsample::default(),
     );
-    fr.light.position = Vec3::new(0.0, 8.0, 7.0);
+    fr.light = PointLight {
+        position: Vec3::new(0.0, 8.0, 7.0),
+        ..light()
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert!(plan.march_from_eye, "{plan}");
     assert_eq!(pass.uniforms().march[2], 1.0);
@@ -450,10 +468,18 @@ fn bad_input_is_an_error_not_a_panic() {
     fr.medium.beta = -1.0;
     frames.push(fr);
     let mut fr = base;
-    fr.light.position.x = f32::INFINITY;
+    fr.light = PointLight {
+        position: Vec3::new(f32::INFINITY, 0.0, 0.0),
+        ..light()
+    }
+    .into();
     frames.push(fr);
     let mut fr = base;
-    fr.light.intensity.y = -2.0;
+    fr.light = PointLight {
+        intensity: Vec3::new(1.0, -2.0, 1.0),
+        ..light()
+    }
+    .into();
     frames.push(fr);
     let mut fr = base;
     fr.size = (0, 64);

@@ -23,6 +23,13 @@ struct VolumetricUniforms {
     upsample: vec4<f32>,
     // x, y: scattering width and height; z: shadow-map face size; w: unused.
     sizes: vec4<u32>,
+    // Spotlights: the light's right, up and forward axes (SpotLight::basis); forward.w holds
+    // tan(φ/2). Unused for point lights.
+    spot_right: vec4<f32>,
+    spot_up: vec4<f32>,
+    spot_forward: vec4<f32>,
+    // x: steps in each lit segment of a textured spotlight; y, z, w: unused.
+    spot: vec4<f32>,
 }
 
 // The six faces of the light's cube shadow map: world → clip of each face (reverse-Z, infinite).

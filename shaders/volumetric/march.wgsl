@@ -1,16 +1,20 @@
 // Stage 5: scattering per coarse pixel (the seed's step 4, and its brute-force baseline).
 //
 // Each coarse texel (i, j) stands for the full-resolution pixel at (i·s + s/2, j·s + s/2): its ray
-// and its scene depth are that pixel's. The ray [0, t_end] is split into
-//   [0, t_a]      lit: F′(t_a) − F′(0), analytic;
-//   [t_a, t_b]    marched: N equal steps, each lit step [a, b] adding V(mid)·(F′(b) − F′(a)),
-//                 the exact airlight of the step times the shadow-map visibility at its middle
-//                 (bilinear PCF of four depth comparisons);
-//   [t_b, t_end]  lit: F′(t_end) − F′(t_b), analytic.
-// Entry points: `march_analytic` (no occluders: the whole ray is analytic), `march_brute`
-// (t_a = 0, t_b = t_end: the brute-force baseline, the same renderer otherwise) and
-// `march_hybrid` (t_a, t_b from the nearest and farthest shadow-volume crossings; t_a = 0 when
-// the march must start at the eye). Output: rgb = in-scattered radiance, a = t_end.
+// and its scene depth are that pixel's. The ray [0, t_end] is first clipped to where the light
+// reaches: all of it for a point light, the part inside the frustum [f0, f1] for a spotlight
+// (outside it the light gives nothing and nothing is marched). That is split into
+//   [f0, t_a]     lit: F′(t_a) − F′(f0), analytic (a textured spotlight marches it instead,
+//                 `lit_steps` steps, each step's airlight times the texture at its middle);
+//   [t_a, t_b]    marched: N equal steps, each adding V(mid)·T(mid)·(F′(b) − F′(a)), the exact
+//                 airlight of the step times the shadow-map visibility (bilinear PCF of four
+//                 depth comparisons) and the texture (1 without one) at its middle;
+//   [t_b, f1]     lit, as [f0, t_a].
+// Entry points: `march_analytic` (no occluders: no shadowed stretch), `march_brute` (t_a = f0,
+// t_b = f1: the brute-force baseline, the same renderer otherwise) and `march_hybrid` (t_a, t_b
+// from the nearest and farthest shadow-volume crossings; t_a = 0 when the march must start at the
+// eye). The override constant LIGHT_KIND specialises each for point lights (0), spotlights (1)
+// and textured spotlights (2). Output: rgb = in-scattered radiance, a = t_end.
 // CPU twin: `cpu::march` (src/volumetric/cpu.rs), line for line.
 
 //!include "common/constants.wgsl"
@@ -27,6 +31,12 @@
 
 @group(2) @binding(0) var volume_near: texture_depth_2d;
 @group(2) @binding(1) var volume_far: texture_depth_2d;
+
+// The spotlight's projected texture (a 1×1 white texture when there is none).
+@group(3) @binding(0) var light_texture: texture_2d<f32>;
+
+// 0: point light; 1: spotlight; 2: textured spotlight.
+override LIGHT_KIND: u32 = 0u;
 
 struct Ray {
     dir: vec3<f32>,
@@ -100,7 +110,10 @@ fn cube_face(v: vec3<f32>) -> u32 {
 fn light_visibility(p: vec3<f32>) -> f32 {
     let v = p - u.light.xyz;
     let dist = length(v);
-    let face = cube_face(v);
+    var face = 0u;
+    if LIGHT_KIND == 0u {
+        face = cube_face(v);
+    }
     let clip = faces.view_proj[face] * vec4<f32>(p, 1.0);
     let ndc = clip.xy / clip.w;
     let res = f32(u.sizes.z);
@@ -120,31 +133,126 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     return top + f.y * (bottom - top);
 }
 
-// ∫ over [0, t_a] and [t_b, t_end] analytically and N steps over [t_a, t_b].
-fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> f32 {
-    let t_a = clamp(t_a_in, 0.0, ray.t_end);
-    let t_b = clamp(t_b_in, t_a, ray.t_end);
-    let f0 = f_prime_at(ray, 0.0);
-    let fa = f_prime_at(ray, t_a);
-    var sum = fa - f0;
-    let steps = max(u32(u.march.y), 1u);
-    let dt = (t_b - t_a) / f32(steps);
-    var prev = fa;
+// The part of [0, t_end] that the light reaches: all of it for a point light, the part inside
+// the square frustum for a spotlight (4 half-spaces through the apex; empty when hi < lo).
+fn light_interval(ray: Ray) -> vec2<f32> {
+    if LIGHT_KIND == 0u {
+        return vec2<f32>(0.0, ray.t_end);
+    }
+    let o = u.eye.xyz - u.light.xyz;
+    let t = u.spot_forward.w;
+    var lo = 0.0;
+    var hi = ray.t_end;
+    for (var k = 0u; k < 4u; k++) {
+        let axis = select(u.spot_up.xyz, u.spot_right.xyz, k < 2u);
+        let sign = select(-1.0, 1.0, (k & 1u) == 0u);
+        let n = t * u.spot_forward.xyz + sign * axis;
+        let a = dot(o, n);
+        let b = dot(ray.dir, n);
+        if abs(b) < 1e-30 {
+            if a < 0.0 {
+                hi = -1.0;
+            }
+        } else if b > 0.0 {
+            lo = max(lo, -a / b);
+        } else {
+            hi = min(hi, -a / b);
+        }
+    }
+    return vec2<f32>(lo, hi);
+}
+
+// The texture's weight at p for a textured spotlight (SpotLight::texture_uv, then the bilinear,
+// edge-clamped lookup of LightTexture::sample); 1 otherwise.
+fn emission(p: vec3<f32>) -> vec3<f32> {
+    if LIGHT_KIND != 2u {
+        return vec3<f32>(1.0);
+    }
+    let d = p - u.light.xyz;
+    let pf = max(dot(d, u.spot_forward.xyz), 1e-30);
+    let scale = 2.0 * u.spot_forward.w * pf;
+    let uv = vec2<f32>(0.5 + dot(d, u.spot_right.xyz) / scale, 0.5 - dot(d, u.spot_up.xyz) / scale);
+    let size = textureDimensions(light_texture);
+    let st = clamp(uv * vec2<f32>(size) - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(size - vec2<u32>(1u)));
+    let base = vec2<u32>(floor(st));
+    let f = st - vec2<f32>(base);
+    let next = min(base + vec2<u32>(1u), size - vec2<u32>(1u));
+    let a = textureLoad(light_texture, base, 0).rgb;
+    let b = textureLoad(light_texture, vec2<u32>(next.x, base.y), 0).rgb;
+    let c = textureLoad(light_texture, vec2<u32>(base.x, next.y), 0).rgb;
+    let e = textureLoad(light_texture, next, 0).rgb;
+    return mix(mix(a, b, f.x), mix(c, e, f.x), f.y);
+}
+
+// `steps` equal steps over [a, b], each the exact airlight of the step (an F′ difference) times
+// the texture at its middle and (march_shadowed) the light's visibility there. Two functions,
+// not one with a flag: march_lit never touches the shadow map, so `march_analytic` needs no
+// shadow bindings.
+fn march_shadowed(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
+    let steps = max(steps_in, 1u);
+    let dt = (b - a) / f32(steps);
+    var prev = f_prime_at(ray, a);
+    var sum = vec3<f32>(0.0);
     for (var k = 0u; k < steps; k++) {
-        let b = select(t_a + f32(k + 1u) * dt, t_b, k + 1u == steps);
-        let next = f_prime_at(ray, b);
-        let mid = t_a + (f32(k) + 0.5) * dt;
-        sum += light_visibility(u.eye.xyz + mid * ray.dir) * (next - prev);
+        let x1 = select(a + f32(k + 1u) * dt, b, k + 1u == steps);
+        let next = f_prime_at(ray, x1);
+        let p = u.eye.xyz + (a + (f32(k) + 0.5) * dt) * ray.dir;
+        sum += emission(p) * light_visibility(p) * (next - prev);
         prev = next;
     }
-    sum += f_prime_at(ray, ray.t_end) - prev;
     return sum;
+}
+
+fn march_lit(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
+    let steps = max(steps_in, 1u);
+    let dt = (b - a) / f32(steps);
+    var prev = f_prime_at(ray, a);
+    var sum = vec3<f32>(0.0);
+    for (var k = 0u; k < steps; k++) {
+        let x1 = select(a + f32(k + 1u) * dt, b, k + 1u == steps);
+        let next = f_prime_at(ray, x1);
+        let p = u.eye.xyz + (a + (f32(k) + 0.5) * dt) * ray.dir;
+        sum += emission(p) * (next - prev);
+        prev = next;
+    }
+    return sum;
+}
+
+// A stretch known to be lit: analytic, or marched for its texture.
+fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
+    if b <= a {
+        return vec3<f32>(0.0);
+    }
+    if LIGHT_KIND == 2u {
+        return march_lit(ray, a, b, u32(u.spot.x));
+    }
+    return vec3<f32>(f_prime_at(ray, b) - f_prime_at(ray, a));
+}
+
+// The ray within the light's reach, marched with shadows over [t_a, t_b] and lit elsewhere.
+fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
+    let reach = light_interval(ray);
+    if reach.y <= reach.x {
+        return vec3<f32>(0.0);
+    }
+    let t_a = clamp(t_a_in, reach.x, reach.y);
+    let t_b = clamp(t_b_in, t_a, reach.y);
+    var sum = lit_segment(ray, reach.x, t_a);
+    sum += march_shadowed(ray, t_a, t_b, u32(u.march.y));
+    sum += lit_segment(ray, t_b, reach.y);
+    return sum;
+}
+
+// The ray within the light's reach, all lit (no occluders, or no crossing).
+fn scatter_lit(ray: Ray) -> vec3<f32> {
+    let reach = light_interval(ray);
+    return lit_segment(ray, reach.x, reach.y);
 }
 
 // `scaled`: sin γ times the airlight of a unit light (differences of F′); clamps the
 // rounding-level negatives of differences of a monotone table.
-fn store(coarse: vec2<u32>, ray: Ray, scaled: f32) {
-    let radiance = u.intensity.rgb * (max(scaled, 0.0) * ray.inv_sin);
+fn store(coarse: vec2<u32>, ray: Ray, scaled: vec3<f32>) {
+    let radiance = u.intensity.rgb * (max(scaled, vec3<f32>(0.0)) * ray.inv_sin);
     textureStore(out_scatter, coarse, vec4<f32>(radiance, ray.t_end));
 }
 
@@ -154,7 +262,7 @@ fn march_analytic(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let ray = setup_ray(id.xy);
-    store(id.xy, ray, f_prime_at(ray, ray.t_end) - f_prime_at(ray, 0.0));
+    store(id.xy, ray, scatter_lit(ray));
 }
 
 @compute @workgroup_size(8, 8)
@@ -175,12 +283,12 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
     let near_depth = textureLoad(volume_near, id.xy, 0);
     if near_depth <= 0.0 {
         // No shadow-volume polygon on this ray: its visibility never changes. Lit all the
-        // way (analytic) — unless the eye may be inside a volume, where it may be shadowed all
-        // the way: then march it whole.
+        // way — unless the eye may be inside a volume, where it may be shadowed all the way:
+        // then march it whole.
         if u.march.z > 0.5 {
             store(id.xy, ray, scatter(ray, 0.0, ray.t_end));
         } else {
-            store(id.xy, ray, f_prime_at(ray, ray.t_end) - f_prime_at(ray, 0.0));
+            store(id.xy, ray, scatter_lit(ray));
         }
         return;
     }

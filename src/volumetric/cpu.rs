@@ -47,6 +47,9 @@ pub struct MarchInputs<'a> {
     pub shadow: Option<(&'a ShadowFaces, &'a [f32])>,
     /// The nearest and farthest shadow-volume depths at the scattering resolution.
     pub volumes: Option<(&'a [f32], &'a [f32])>,
+    /// A textured spotlight's texture as the GPU reads it (linear RGBA texels, row-major, row 0
+    /// at the top) and its size; `None` reads as the 1×1 white texture.
+    pub light_texture: Option<(&'a [[f32; 4]], (u32, u32))>,
 }
 
 struct Ray {
@@ -145,7 +148,7 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     };
     let v = p - Vec3::from_slice(&u.light);
     let dist = v.length();
-    let face = cube_face(v);
+    let face = if u.sizes[3] == 0 { cube_face(v) } else { 0 };
     let clip = Mat4::from_cols_array(&faces.view_proj[face]) * p.extend(1.0);
     let ndc = Vec2::new(clip.x, clip.y) / clip.w;
     let res = u.sizes[2] as f32;
@@ -167,34 +170,126 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     top + f.y * (bottom - top)
 }
 
-fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> f32 {
+fn light_interval(inp: &MarchInputs<'_>, ray: &Ray) -> (f32, f32) {
     let u = inp.uniforms;
-    let t_a = t_a_in.clamp(0.0, ray.t_end);
-    let t_b = t_b_in.clamp(t_a, ray.t_end);
-    let f0 = f_prime_at(inp, ray, 0.0);
-    let fa = f_prime_at(inp, ray, t_a);
-    let mut sum = fa - f0;
-    let steps = (u.march[1] as u32).max(1);
-    let dt = (t_b - t_a) / steps as f32;
-    let mut prev = fa;
-    let eye = Vec3::from_slice(&u.eye);
-    for k in 0..steps {
-        let b = if k + 1 == steps {
-            t_b
+    if u.sizes[3] == 0 {
+        return (0.0, ray.t_end);
+    }
+    let o = Vec3::from_slice(&u.eye) - Vec3::from_slice(&u.light);
+    let t = u.spot_forward[3];
+    let (fwd, right, up) = (
+        Vec3::from_slice(&u.spot_forward),
+        Vec3::from_slice(&u.spot_right),
+        Vec3::from_slice(&u.spot_up),
+    );
+    let mut lo = 0.0f32;
+    let mut hi = ray.t_end;
+    for k in 0..4u32 {
+        let axis = if k < 2 { right } else { up };
+        let sign = if k & 1 == 0 { 1.0 } else { -1.0 };
+        let n = t * fwd + sign * axis;
+        let a = o.dot(n);
+        let b = ray.dir.dot(n);
+        if b.abs() < 1e-30 {
+            if a < 0.0 {
+                hi = -1.0;
+            }
+        } else if b > 0.0 {
+            lo = lo.max(-a / b);
         } else {
-            t_a + (k + 1) as f32 * dt
+            hi = hi.min(-a / b);
+        }
+    }
+    (lo, hi)
+}
+
+fn emission(inp: &MarchInputs<'_>, p: Vec3) -> Vec3 {
+    let u = inp.uniforms;
+    if u.sizes[3] != 2 {
+        return Vec3::ONE;
+    }
+    let white = [[1.0f32; 4]];
+    let (texels, (w, h)) = inp.light_texture.unwrap_or((&white, (1, 1)));
+    let d = p - Vec3::from_slice(&u.light);
+    let pf = d.dot(Vec3::from_slice(&u.spot_forward)).max(1e-30);
+    let scale = 2.0 * u.spot_forward[3] * pf;
+    let uv = Vec2::new(
+        0.5 + d.dot(Vec3::from_slice(&u.spot_right)) / scale,
+        0.5 - d.dot(Vec3::from_slice(&u.spot_up)) / scale,
+    );
+    let st = (uv * Vec2::new(w as f32, h as f32) - Vec2::splat(0.5))
+        .clamp(Vec2::ZERO, Vec2::new((w - 1) as f32, (h - 1) as f32));
+    let (bx, by) = (st.x.floor() as u32, st.y.floor() as u32);
+    let f = st - Vec2::new(bx as f32, by as f32);
+    let (nx, ny) = ((bx + 1).min(w - 1), (by + 1).min(h - 1));
+    let at = |x: u32, y: u32| Vec4::from_array(texels[(y * w + x) as usize]).truncate();
+    let top = at(bx, by).lerp(at(nx, by), f.x);
+    let bottom = at(bx, ny).lerp(at(nx, ny), f.x);
+    top.lerp(bottom, f.y)
+}
+
+fn march_segment(
+    inp: &MarchInputs<'_>,
+    ray: &Ray,
+    a: f32,
+    b: f32,
+    steps_in: u32,
+    shadowed: bool,
+) -> Vec3 {
+    let steps = steps_in.max(1);
+    let dt = (b - a) / steps as f32;
+    let mut prev = f_prime_at(inp, ray, a);
+    let mut sum = Vec3::ZERO;
+    let eye = Vec3::from_slice(&inp.uniforms.eye);
+    for k in 0..steps {
+        let x1 = if k + 1 == steps {
+            b
+        } else {
+            a + (k + 1) as f32 * dt
         };
-        let next = f_prime_at(inp, ray, b);
-        let mid = t_a + (k as f32 + 0.5) * dt;
-        sum += light_visibility(inp, eye + mid * ray.dir) * (next - prev);
+        let next = f_prime_at(inp, ray, x1);
+        let p = eye + (a + (k as f32 + 0.5) * dt) * ray.dir;
+        let mut w = emission(inp, p);
+        if shadowed {
+            w *= light_visibility(inp, p);
+        }
+        sum += w * (next - prev);
         prev = next;
     }
-    sum += f_prime_at(inp, ray, ray.t_end) - prev;
     sum
 }
 
-/// Twin of the `march_*` entry points (`shaders/volumetric/march.wgsl`): the coarse scattering
-/// image, rgba per texel (rgb in-scattering, a ray length), row-major.
+fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
+    if b <= a {
+        return Vec3::ZERO;
+    }
+    if inp.uniforms.sizes[3] == 2 {
+        return march_segment(inp, ray, a, b, inp.uniforms.spot[0] as u32, false);
+    }
+    Vec3::splat(f_prime_at(inp, ray, b) - f_prime_at(inp, ray, a))
+}
+
+fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
+    let (lo, hi) = light_interval(inp, ray);
+    if hi <= lo {
+        return Vec3::ZERO;
+    }
+    let t_a = t_a_in.clamp(lo, hi);
+    let t_b = t_b_in.clamp(t_a, hi);
+    let mut sum = lit_segment(inp, ray, lo, t_a);
+    sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.march[1] as u32, true);
+    sum += lit_segment(inp, ray, t_b, hi);
+    sum
+}
+
+fn scatter_lit(inp: &MarchInputs<'_>, ray: &Ray) -> Vec3 {
+    let (lo, hi) = light_interval(inp, ray);
+    lit_segment(inp, ray, lo, hi)
+}
+
+/// Twin of the `march_*` entry points (`shaders/volumetric/march.wgsl`) for the light kind in
+/// `uniforms.sizes[3]`: the coarse scattering image, rgba per texel (rgb in-scattering, a ray
+/// length), row-major.
 pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
     let u = inp.uniforms;
     let (w, h) = (u.sizes[0], u.sizes[1]);
@@ -203,10 +298,9 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
     for j in 0..h {
         for i in 0..w {
             let ray = setup_ray(inp, (i, j));
-            let analytic = |ray: &Ray| f_prime_at(inp, ray, ray.t_end) - f_prime_at(inp, ray, 0.0);
-            let unit = match kind {
-                ScatteringKind::None => 0.0,
-                ScatteringKind::Analytic => analytic(&ray),
+            let scaled = match kind {
+                ScatteringKind::None => Vec3::ZERO,
+                ScatteringKind::Analytic => scatter_lit(inp, &ray),
                 ScatteringKind::BruteForce { .. } => scatter(inp, &ray, 0.0, ray.t_end),
                 ScatteringKind::Hybrid { .. } => {
                     let (near_d, far_d) = inp.volumes.expect("the hybrid needs volume depths");
@@ -215,7 +309,7 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
                         if u.march[2] > 0.5 {
                             scatter(inp, &ray, 0.0, ray.t_end)
                         } else {
-                            analytic(&ray)
+                            scatter_lit(inp, &ray)
                         }
                     } else {
                         let far_depth = far_d[(j * w + i) as usize];
@@ -229,7 +323,7 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
                     }
                 }
             };
-            let radiance = intensity * (unit.max(0.0) * ray.inv_sin);
+            let radiance = intensity * (scaled.max(Vec3::ZERO) * ray.inv_sin);
             out.push([radiance.x, radiance.y, radiance.z, ray.t_end]);
         }
     }
@@ -474,6 +568,7 @@ pub fn f_prime_lookup(
         f_prime: (table, size),
         shadow: None,
         volumes: None,
+        light_texture: None,
     };
     let inv_sin = 1.0 / gamma.sin().max(AIRLIGHT_F32_MIN_SIN);
     let ray = Ray {

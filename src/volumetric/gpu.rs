@@ -2,10 +2,10 @@
 
 use super::plan::{Decision, ScatteringKind, Stage, VolumetricPlan};
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
-use super::{Method, Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::{Light, Method, Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
-use crate::scene::{Camera, Mesh};
+use crate::scene::{Camera, Mesh, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
@@ -35,8 +35,16 @@ pub struct VolumetricUniforms {
     pub march: [f32; 4],
     /// x depth threshold; y bilateral depth σ; z bilateral spatial σ; w unused.
     pub upsample: [f32; 4],
-    /// x, y scattering size; z shadow-map face size; w unused.
+    /// x, y scattering size; z shadow-map face size; w light kind (0 point, 1 spot, 2 textured).
     pub sizes: [u32; 4],
+    /// xyz the spotlight's right axis.
+    pub spot_right: [f32; 4],
+    /// xyz the spotlight's up axis.
+    pub spot_up: [f32; 4],
+    /// xyz the spotlight's forward axis; w tan(φ/2).
+    pub spot_forward: [f32; 4],
+    /// x steps per lit stretch of a textured spotlight.
+    pub spot: [f32; 4],
 }
 
 /// World → clip of the six cube faces (`ShadowFaces` in the WGSL).
@@ -124,6 +132,52 @@ pub(crate) fn volume_view_proj(
     shift * proj * camera.view()
 }
 
+/// World → clip of a spotlight's frustum (its one shadow-map face): the same basis as
+/// [`SpotLight::texture_uv`], reverse-Z infinite perspective.
+pub(crate) fn spot_view_proj(light: &SpotLight, near: f32) -> Mat4 {
+    let (_, up, f) = light.basis();
+    let view = glam::camera::rh::view::look_to_mat4(light.position, f, up);
+    let proj = glam::camera::rh::proj::directx::perspective_infinite_reverse(
+        light.fov_deg.to_radians(),
+        1.0,
+        near,
+    );
+    proj * view
+}
+
+/// Whether a spotlight's frustum (truncated at `range`) certainly misses the camera's view
+/// frustum: some face plane of one polytope has every corner of the other outside it
+/// (conservative: "false" may still miss).
+pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, range: f32) -> bool {
+    let (r, u, f) = light.basis();
+    let t = light.tan_half_fov();
+    let mut spot_pts = vec![light.position];
+    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        spot_pts.push(light.position + range * (f + t * sx * r + t * sy * u));
+    }
+    let (cr, cu, cf) = cam.basis();
+    let ty = (0.5 * cam.fov_y_deg.to_radians()).tan();
+    let tx = ty * aspect;
+    let mut cam_pts = Vec::new();
+    for d in [cam.near, cam.far] {
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            cam_pts.push(cam.eye + d * (cf + tx * sx * cr + ty * sy * cu));
+        }
+    }
+    // Inward planes through an apex: n·(p − apex) ≥ 0 inside.
+    let separated = |apex: Vec3, normals: &[Vec3], pts: &[Vec3]| {
+        normals
+            .iter()
+            .any(|n| pts.iter().all(|p| n.dot(*p - apex) < 0.0))
+    };
+    let spot_normals = [t * f - r, t * f + r, t * f - u, t * f + u];
+    let cam_normals = [tx * cf - cr, tx * cf + cr, ty * cf - cu, ty * cf + cu, cf];
+    let beyond_far = spot_pts.iter().all(|p| cf.dot(*p - cam.eye) > cam.far);
+    separated(light.position, &spot_normals, &cam_pts)
+        || separated(cam.eye, &cam_normals, &spot_pts)
+        || beyond_far
+}
+
 /// Length of the corner ray's direction per unit view depth: ray lengths never exceed far × it.
 pub(crate) fn max_ray_stretch(camera: &Camera, aspect: f32) -> f32 {
     let t = (0.5 * camera.fov_y_deg.to_radians()).tan();
@@ -142,6 +196,7 @@ struct Layouts {
     march0: wgpu::BindGroupLayout,
     march1: wgpu::BindGroupLayout,
     march2: wgpu::BindGroupLayout,
+    march3: wgpu::BindGroupLayout,
     f_prime: wgpu::BindGroupLayout,
     shadow_cube: wgpu::BindGroupLayout,
     volume: wgpu::BindGroupLayout,
@@ -184,6 +239,11 @@ struct Prepared {
     volume_vertex_count: u32,
     march_entry: &'static str,
     composite_entry: &'static str,
+    /// The light kind the scattering pipeline is specialised for, and the spotlight's texture.
+    kind: u32,
+    light_texture: Option<wgpu::TextureView>,
+    /// Shadow-map faces to render: 6 for a point light, 1 for a spotlight.
+    faces: u32,
 }
 
 /// Volumetric shadows from a point light in fog (see the [module docs](super)).
@@ -194,10 +254,13 @@ struct Prepared {
 pub struct VolumetricShadowPass {
     /// Kept to make the record-time bind groups that hold the caller's views.
     device: wgpu::Device,
+    /// A 1×1 white texture bound in place of a spotlight texture when there is none (made by
+    /// the first `prepare` that runs scattering).
+    white_view: Option<wgpu::TextureView>,
     config: VolumetricShadowConfig,
     meshes: Vec<GpuMesh>,
     layouts: Layouts,
-    compute_pipelines: HashMap<&'static str, wgpu::ComputePipeline>,
+    compute_pipelines: HashMap<(&'static str, u32), wgpu::ComputePipeline>,
     render_pipelines: HashMap<&'static str, wgpu::RenderPipeline>,
     uniforms: wgpu::Buffer,
     faces: wgpu::Buffer,
@@ -368,6 +431,10 @@ impl VolumetricShadowPass {
                     tex_entry(1, wgpu::TextureSampleType::Depth, D2),
                 ],
             ),
+            march3: layout(
+                "volumetric march 3 (light texture)",
+                &[tex_entry(0, UNFILTERED, D2)],
+            ),
             f_prime: layout(
                 "volumetric f_prime",
                 &[
@@ -424,6 +491,7 @@ impl VolumetricShadowPass {
         });
         Ok(VolumetricShadowPass {
             device: device.clone(),
+            white_view: None,
             config: *config,
             meshes: Vec::new(),
             layouts,
@@ -494,12 +562,15 @@ impl VolumetricShadowPass {
 
     /// Names of the pipelines built so far (entry points), sorted: what the frames so far
     /// have needed, and nothing else.
-    pub fn built_pipelines(&self) -> Vec<&'static str> {
-        let mut names: Vec<&'static str> = self
+    /// Light-specialised scattering pipelines are named `entry[spot]` and
+    /// `entry[textured spot]`.
+    pub fn built_pipelines(&self) -> Vec<String> {
+        let kinds = ["", "[spot]", "[textured spot]"];
+        let mut names: Vec<String> = self
             .compute_pipelines
             .keys()
-            .chain(self.render_pipelines.keys())
-            .copied()
+            .map(|(e, k)| format!("{e}{}", kinds[*k as usize]))
+            .chain(self.render_pipelines.keys().map(|e| e.to_string()))
             .collect();
         names.sort_unstable();
         names
@@ -558,15 +629,55 @@ impl VolumetricShadowPass {
                 "frame size {w}×{h} must be within 1..={max_2d}"
             )));
         }
-        let l = frame.light;
-        if !l.position.is_finite() {
+        let (position, intensity) = (frame.light.position(), frame.light.intensity());
+        if !position.is_finite() {
             return Err(invalid("light.position", "must be finite"));
         }
-        if !(l.intensity.is_finite() && l.intensity.min_element() >= 0.0) {
+        if !(intensity.is_finite() && intensity.min_element() >= 0.0) {
             return Err(invalid(
                 "light.intensity",
-                format!("must be finite and ≥ 0, got {}", l.intensity),
+                format!("must be finite and ≥ 0, got {intensity}"),
             ));
+        }
+        if let Light::Spot {
+            light,
+            texture,
+            lit_steps,
+        } = frame.light
+        {
+            light.validate()?;
+            if !(1..=4096).contains(&lit_steps) {
+                return Err(invalid(
+                    "light.lit_steps",
+                    format!("must be in 1..=4096, got {lit_steps}"),
+                ));
+            }
+            if let Some(view) = texture {
+                let t = view.texture();
+                if !matches!(
+                    t.format(),
+                    wgpu::TextureFormat::Rgba16Float
+                        | wgpu::TextureFormat::Rgba8Unorm
+                        | wgpu::TextureFormat::Rgba8UnormSrgb
+                ) {
+                    return Err(invalid(
+                        "light.texture",
+                        format!(
+                            "format {:?}: use Rgba16Float, Rgba8Unorm or Rgba8UnormSrgb",
+                            t.format()
+                        ),
+                    ));
+                }
+                if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+                    return Err(invalid("light.texture", "needs TEXTURE_BINDING usage"));
+                }
+                if t.dimension() != wgpu::TextureDimension::D2 || t.sample_count() != 1 {
+                    return Err(invalid(
+                        "light.texture",
+                        "must be a single-sampled 2D texture",
+                    ));
+                }
+            }
         }
         let beta = frame.medium.beta;
         if !(beta.is_finite() && beta >= 0.0) {
@@ -613,7 +724,7 @@ impl VolumetricShadowPass {
         }
         // The F′ range must stay representable.
         let x_max = frame.camera.far * max_ray_stretch(&frame.camera, w as f32 / h as f32);
-        let span = (frame.camera.eye - l.position).length() + x_max;
+        let span = (frame.camera.eye - position).length() + x_max;
         if !(span.is_finite() && span < 1e30 && (beta * span).is_finite()) {
             return Err(invalid("frame", "the scene extent overflows f32"));
         }
@@ -635,11 +746,13 @@ impl VolumetricShadowPass {
         let s = frame.scale.factor();
         let coarse = (w.div_ceil(s), h.div_ceil(s));
         let beta = frame.medium.beta;
-        let light = frame.light;
+        let light_pos = frame.light.position();
+        let intensity = frame.light.intensity();
+        let kind = frame.light.kind();
         let aspect = w as f32 / h as f32;
         let stretch = max_ray_stretch(cam, aspect);
         let x_max = cam.far * stretch;
-        let d_light = (light.position - cam.eye).length();
+        let d_light = (light_pos - cam.eye).length();
 
         let mut plan = VolumetricPlan::all_skipped("", coarse);
         if beta == 0.0 {
@@ -654,6 +767,9 @@ impl VolumetricShadowPass {
                 volume_vertex_count: 0,
                 march_entry: "",
                 composite_entry: "",
+                kind: 0,
+                light_texture: None,
+                faces: 0,
             });
             return Ok(plan);
         }
@@ -661,17 +777,25 @@ impl VolumetricShadowPass {
         // passes closest to the light, and infinitely long.
         let (_, _, forward) = cam.basis();
         let half_diag = (stretch.recip()).acos();
-        let to_light = (light.position - cam.eye).normalize_or_zero();
+        let to_light = (light_pos - cam.eye).normalize_or_zero();
         let gamma_min = (forward.dot(to_light).clamp(-1.0, 1.0).acos() - half_diag).max(0.0);
-        let bound = f64::from(light.intensity.max_element())
+        let bound = f64::from(intensity.max_element())
             * crate::airlight::airlight(
                 f64::from(beta),
                 f64::from(d_light),
                 f64::INFINITY,
                 f64::from(gamma_min),
             );
-        let scatter_reason: Option<&str> = if light.intensity.max_element() == 0.0 {
+        let misses = match frame.light {
+            Light::Spot { light, .. } => {
+                spot_misses_view(&light, cam, aspect, d_light + x_max * 1.01 + 1.0)
+            }
+            Light::Point(_) => false,
+        };
+        let scatter_reason: Option<&str> = if intensity.max_element() == 0.0 {
             Some("the light's intensity is 0")
+        } else if misses {
+            Some("the spotlight's frustum misses the view")
         } else if bound <= f64::from(self.config.min_radiance) {
             Some(
                 "the light's largest possible contribution to any visible pixel is at or below min_radiance",
@@ -755,7 +879,7 @@ impl VolumetricShadowPass {
                         let extent = d_light + x_max * 1.01 + 1.0;
                         for o in frame.occluders {
                             let m = &self.meshes[o.mesh.0 as usize];
-                            volume.add_instance(&m.adjacency, &o.transform, light.position, extent);
+                            volume.add_instance(&m.adjacency, &o.transform, light_pos, extent);
                         }
                         // The eye in shadow, or shadow polygons within the near plane's reach
                         // (they would be clipped): march from the eye.
@@ -764,7 +888,7 @@ impl VolumetricShadowPass {
                                 .mesh
                                 .world_triangles(&o.transform)
                         });
-                        let eye_in_shadow = segment_blocked(cam.eye, light.position, tris);
+                        let eye_in_shadow = segment_blocked(cam.eye, light_pos, tris);
                         let near_reach = cam.near * stretch * 1.01;
                         march_from_eye = eye_in_shadow || volume.distance_to(cam.eye) <= near_reach;
                         plan.scattering = ScatteringKind::Hybrid { steps };
@@ -858,10 +982,10 @@ impl VolumetricShadowPass {
                 depth_sigma,
             } => (0.0, depth_sigma, spatial_sigma),
         };
-        let uniforms = VolumetricUniforms {
+        let mut uniforms = VolumetricUniforms {
             eye: cam.eye.extend(cam.near).to_array(),
-            light: light.position.extend(cam.far).to_array(),
-            intensity: light.intensity.extend(beta).to_array(),
+            light: light_pos.extend(cam.far).to_array(),
+            intensity: intensity.extend(beta).to_array(),
             right: (right * tan_half * aspect).extend(w as f32).to_array(),
             up: (up * tan_half).extend(h as f32).to_array(),
             forward: fwd.extend(s as f32).to_array(),
@@ -872,8 +996,22 @@ impl VolumetricShadowPass {
                 self.config.shadow_bias,
             ],
             upsample: [thr, dsig, ssig, 0.0],
-            sizes: [coarse.0, coarse.1, self.config.shadow_map_size, 0],
+            sizes: [coarse.0, coarse.1, self.config.shadow_map_size, kind],
+            spot_right: [0.0; 4],
+            spot_up: [0.0; 4],
+            spot_forward: [0.0; 4],
+            spot: [0.0; 4],
         };
+        if let Light::Spot {
+            light, lit_steps, ..
+        } = frame.light
+        {
+            let (r, up_axis, f) = light.basis();
+            uniforms.spot_right = r.extend(0.0).to_array();
+            uniforms.spot_up = up_axis.extend(0.0).to_array();
+            uniforms.spot_forward = f.extend(light.tan_half_fov()).to_array();
+            uniforms.spot = [lit_steps as f32, 0.0, 0.0, 0.0];
+        }
         self.last_uniforms = uniforms;
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
 
@@ -883,11 +1021,42 @@ impl VolumetricShadowPass {
             self.ensure_render_pipeline(device, composite_entry)?;
         }
         if plan.decision(Stage::Scattering) == Decision::Run {
-            self.ensure_compute_pipeline(device, march_entry)?;
+            self.ensure_compute_pipeline(device, march_entry, kind)?;
+            if self.white_view.is_none() {
+                let white = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("volumetric white texel"),
+                    size: wgpu::Extent3d {
+                        width: 1,
+                        height: 1,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                queue.write_texture(
+                    white.as_image_copy(),
+                    &[255; 4],
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(4),
+                        rows_per_image: Some(1),
+                    },
+                    wgpu::Extent3d {
+                        width: 1,
+                        height: 1,
+                        depth_or_array_layers: 1,
+                    },
+                );
+                self.white_view = Some(white.create_view(&Default::default()));
+            }
         }
         if plan.decision(Stage::FPrimeTable) != Decision::Skip {
             self.ensure_f_prime(device);
-            self.ensure_compute_pipeline(device, "build_f_prime")?;
+            self.ensure_compute_pipeline(device, "build_f_prime", 0)?;
             let (fw, fh) = self.config.f_prime_size;
             let params = FPrimeParams {
                 beta,
@@ -908,11 +1077,15 @@ impl VolumetricShadowPass {
             };
             let mut face_data = vec![0u8; 6 * FACE_STRIDE as usize];
             for k in 0..6 {
-                let vp = cube_face_view_proj(light.position, k, near);
+                // A spotlight uses one face: its own frustum (the march never looks outside it).
+                let vp = match frame.light {
+                    Light::Spot { light, .. } => spot_view_proj(&light, near),
+                    Light::Point(_) => cube_face_view_proj(light_pos, k, near),
+                };
                 faces.view_proj[k] = vp.to_cols_array();
                 let fu = FaceUniform {
                     view_proj: vp.to_cols_array(),
-                    light: light.position.extend(1.0).to_array(),
+                    light: light_pos.extend(1.0).to_array(),
                     _pad: [0.0; 44],
                 };
                 let at = k * FACE_STRIDE as usize;
@@ -958,6 +1131,14 @@ impl VolumetricShadowPass {
             volume_vertex_count,
             march_entry,
             composite_entry,
+            kind,
+            light_texture: match frame.light {
+                Light::Spot {
+                    texture: Some(t), ..
+                } => Some(t.clone()),
+                _ => None,
+            },
+            faces: if kind == 0 { 6 } else { 1 },
         });
         Ok(plan)
     }
@@ -1205,47 +1386,62 @@ impl VolumetricShadowPass {
         self.volume_vertices = Some((buffer, capacity));
     }
 
+    /// Builds (once) the compute pipeline of `entry`, specialised for light kind `kind` through
+    /// the `LIGHT_KIND` override constant of `march.wgsl`.
     fn ensure_compute_pipeline(
         &mut self,
         device: &wgpu::Device,
         entry: &'static str,
+        kind: u32,
     ) -> Result<(), Error> {
-        if self.compute_pipelines.contains_key(entry) {
+        if self.compute_pipelines.contains_key(&(entry, kind)) {
             return Ok(());
         }
-        let (shader, groups): (&str, Vec<&wgpu::BindGroupLayout>) = match entry {
-            "build_f_prime" => ("volumetric/f_prime.wgsl", vec![&self.layouts.f_prime]),
-            "march_analytic" => ("volumetric/march.wgsl", vec![&self.layouts.march0]),
+        let l = &self.layouts;
+        let (shader, groups): (&str, Vec<Option<&wgpu::BindGroupLayout>>) = match entry {
+            "build_f_prime" => ("volumetric/f_prime.wgsl", vec![Some(&l.f_prime)]),
+            "march_analytic" => (
+                "volumetric/march.wgsl",
+                vec![Some(&l.march0), None, None, Some(&l.march3)],
+            ),
             "march_brute" => (
                 "volumetric/march.wgsl",
-                vec![&self.layouts.march0, &self.layouts.march1],
+                vec![Some(&l.march0), Some(&l.march1), None, Some(&l.march3)],
             ),
             "march_hybrid" => (
                 "volumetric/march.wgsl",
                 vec![
-                    &self.layouts.march0,
-                    &self.layouts.march1,
-                    &self.layouts.march2,
+                    Some(&l.march0),
+                    Some(&l.march1),
+                    Some(&l.march2),
+                    Some(&l.march3),
                 ],
             ),
             other => return Err(invalid("entry", format!("unknown compute entry {other}"))),
         };
         let module = create_shader_module(device, shader)?;
-        let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.into_iter().map(Some).collect();
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(entry),
             bind_group_layouts: &groups,
             immediate_size: 0,
         });
+        let constants = [("LIGHT_KIND", f64::from(kind))];
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
             layout: Some(&layout),
             module: &module,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: if entry == "build_f_prime" {
+                    &[]
+                } else {
+                    &constants
+                },
+                ..Default::default()
+            },
             cache: None,
         });
-        self.compute_pipelines.insert(entry, pipeline);
+        self.compute_pipelines.insert((entry, kind), pipeline);
         Ok(())
     }
 
@@ -1476,7 +1672,7 @@ impl VolumetricShadowPass {
             let shadow = self.shadow.as_ref().ok_or_else(device_missing)?;
             let pipeline = &self.render_pipelines["vs_shadow"];
             let (_, _, group) = self.models.as_ref().ok_or_else(device_missing)?;
-            for k in 0..6u32 {
+            for k in 0..prepared.faces {
                 let name = [
                     "shadow_map +x",
                     "shadow_map -x",
@@ -1562,7 +1758,7 @@ impl VolumetricShadowPass {
                 label: Some("f_prime"),
                 timestamp_writes: timer.as_deref_mut().and_then(|t| t.compute_pass("f_prime")),
             });
-            pass.set_pipeline(&self.compute_pipelines["build_f_prime"]);
+            pass.set_pipeline(&self.compute_pipelines[&("build_f_prime", 0)]);
             pass.set_bind_group(0, &f.group, &[]);
             pass.dispatch_workgroups(f.size.0.div_ceil(8), f.size.1.div_ceil(8), 1);
             drop(pass);
@@ -1600,8 +1796,19 @@ impl VolumetricShadowPass {
                     .as_deref_mut()
                     .and_then(|t| t.compute_pass("scattering")),
             });
-            pass.set_pipeline(&self.compute_pipelines[prepared.march_entry]);
+            let white = self.white_view.as_ref().ok_or_else(device_missing)?;
+            let texture_view = prepared.light_texture.as_ref().unwrap_or(white);
+            let group3 = record_group(
+                &self.device,
+                &self.layouts.march3,
+                &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(texture_view),
+                }],
+            );
+            pass.set_pipeline(&self.compute_pipelines[&(prepared.march_entry, prepared.kind)]);
             pass.set_bind_group(0, &group0, &[]);
+            pass.set_bind_group(3, &group3, &[]);
             if prepared.march_entry != "march_analytic" {
                 let shadow = self.shadow.as_ref().ok_or_else(device_missing)?;
                 pass.set_bind_group(1, &shadow.shadow_group, &[]);
@@ -1657,8 +1864,13 @@ impl VolumetricShadowPass {
 
 /// The key that decides whether the shadow map can be reused.
 fn shadow_key(frame: &VolumetricFrame<'_>, size: u32) -> Vec<u32> {
-    let mut key = vec![size];
-    key.extend(frame.light.position.to_array().map(f32::to_bits));
+    let mut key = vec![size, frame.light.kind()];
+    key.extend(frame.light.position().to_array().map(f32::to_bits));
+    if let Light::Spot { light, .. } = frame.light {
+        key.extend(light.direction.to_array().map(f32::to_bits));
+        key.extend(light.up.to_array().map(f32::to_bits));
+        key.push(light.fov_deg.to_bits());
+    }
     for o in frame.occluders {
         key.push(o.mesh.0);
         key.extend(o.transform.to_cols_array().map(f32::to_bits));

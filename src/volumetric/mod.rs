@@ -36,8 +36,8 @@ pub mod volumes;
 pub use gpu::{MeshId, ShadowFaces, VolumetricShadowPass, VolumetricUniforms};
 pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 
-use crate::scene::{Camera, Medium, PointLight};
-use glam::Mat4;
+use crate::scene::{Camera, Medium, PointLight, SpotLight};
+use glam::{Mat4, Vec3};
 
 /// How the scattering integral along each eye ray is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,13 +153,68 @@ pub struct Occluder {
     pub transform: Mat4,
 }
 
+/// The light of a frame.
+#[derive(Clone, Copy, Debug)]
+pub enum Light<'a> {
+    /// An isotropic point light: a cube shadow map, and every lit stretch analytic.
+    Point(PointLight),
+    /// A spotlight (see [`SpotLight`] for the frustum and texture conventions): nothing outside
+    /// its frustum is lit or marched.
+    Spot {
+        /// The light.
+        light: SpotLight,
+        /// The projected texture: `Rgba16Float`, `Rgba8Unorm` or `Rgba8UnormSrgb`, with
+        /// `TEXTURE_BINDING`, read linearly (sRGB decoded). `None`: untextured, and the lit
+        /// stretches inside the frustum stay analytic.
+        texture: Option<&'a wgpu::TextureView>,
+        /// With a texture, the steps of each lit stretch before the first and after the last
+        /// shadow-volume crossing (the stretch between them uses the method's steps), 1..=4096.
+        lit_steps: u32,
+    },
+}
+
+impl Light<'_> {
+    /// The light's position (the spotlight's apex).
+    pub fn position(&self) -> Vec3 {
+        match self {
+            Light::Point(p) => p.position,
+            Light::Spot { light, .. } => light.position,
+        }
+    }
+
+    /// The light's radiant intensity (times the texture, for a textured spotlight).
+    pub fn intensity(&self) -> Vec3 {
+        match self {
+            Light::Point(p) => p.intensity,
+            Light::Spot { light, .. } => light.intensity,
+        }
+    }
+
+    /// 0: point light; 1: spotlight; 2: textured spotlight (`LIGHT_KIND` in the shader).
+    pub fn kind(&self) -> u32 {
+        match self {
+            Light::Point(_) => 0,
+            Light::Spot { texture: None, .. } => 1,
+            Light::Spot {
+                texture: Some(_), ..
+            } => 2,
+        }
+    }
+}
+
+impl From<PointLight> for Light<'_> {
+    fn from(light: PointLight) -> Self {
+        Light::Point(light)
+    }
+}
+
 /// Everything a frame of the pass depends on.
 #[derive(Clone, Copy, Debug)]
 pub struct VolumetricFrame<'a> {
     /// The camera the caller's depth buffer was rendered with.
     pub camera: Camera,
     /// The light.
-    pub light: PointLight,
+    pub light: Light<'a>,
     /// The medium.
     pub medium: Medium,
     /// Shadow casters.
