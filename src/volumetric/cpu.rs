@@ -34,6 +34,9 @@ pub fn f_prime_table(beta: f32, light_distance: f32, width: u32, height: u32) ->
     out
 }
 
+/// RGBA f32 texels, row-major, and their (width, height).
+pub type TexelsRgba<'a> = (&'a [[f32; 4]], (u32, u32));
+
 /// The inputs of the scattering stage, as the GPU sees them.
 #[derive(Clone, Copy, Debug)]
 pub struct MarchInputs<'a> {
@@ -49,7 +52,7 @@ pub struct MarchInputs<'a> {
     pub volumes: Option<(&'a [f32], &'a [f32])>,
     /// A textured spotlight's texture as the GPU reads it (linear RGBA texels, row-major, row 0
     /// at the top) and its size; `None` reads as the 1×1 white texture.
-    pub light_texture: Option<(&'a [[f32; 4]], (u32, u32))>,
+    pub light_texture: Option<TexelsRgba<'a>>,
 }
 
 struct Ray {
