@@ -263,6 +263,32 @@ impl LightTexture {
         top.lerp(bottom, fy)
     }
 
+    /// Loads a texture with the `image` crate (PNG, Radiance HDR, OpenEXR). 8- and 16-bit
+    /// images are sRGB-decoded to linear; float images are taken as linear.
+    pub fn load(path: &std::path::Path) -> Result<LightTexture, Error> {
+        let img =
+            image::open(path).map_err(|e| Error::Image(format!("{}: {e}", path.display())))?;
+        let linear_float = matches!(
+            img.color(),
+            image::ColorType::Rgb32F | image::ColorType::Rgba32F
+        );
+        let rgb = img.to_rgb32f();
+        let decode = |c: f32| {
+            if linear_float {
+                c
+            } else if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let texels = rgb
+            .pixels()
+            .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
+            .collect();
+        LightTexture::new(rgb.width(), rgb.height(), texels)
+    }
+
     /// A procedural multi-coloured "cookie": a disc split into coloured sectors with a dark
     /// cross, the kind of slide the seed's Figure 4.2.5 projects.
     pub fn cookie(size: u32) -> LightTexture {

@@ -5,11 +5,11 @@ mod common;
 #[path = "support/fog_scene.rs"]
 mod fog_scene;
 
-use crepuscular::gpu::GpuContext;
-use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+use crepuscular::gpu::{GpuContext, create_light_texture};
+use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
 use crepuscular::volumetric::{
-    Decision, Method, Occluder, Scale, ScatteringKind, Stage, Upsample, VolumetricFrame,
+    Decision, Light, Method, Occluder, Scale, ScatteringKind, Stage, Upsample, VolumetricFrame,
     VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
 use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
@@ -534,4 +534,192 @@ fn bad_input_is_an_error_not_a_panic() {
         )
         .is_err()
     );
+}
+
+fn spot() -> SpotLight {
+    SpotLight {
+        position: Vec3::new(2.5, 5.0, 1.5),
+        direction: Vec3::new(-2.5, -5.0, -1.5),
+        up: Vec3::Z,
+        fov_deg: 50.0,
+        intensity: Vec3::new(60.0, 60.0, 60.0),
+    }
+}
+
+#[test]
+fn spotlight_stages_match_their_cpu_twins() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 128,
+        f_prime_size: (128, 256),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    let cookie = LightTexture::cookie(32);
+    let tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
+    let tex_view = tex.create_view(&Default::default());
+    let tex_texels = rgba(&read_texels(&ctx, &tex));
+    for (textured, method) in [
+        (false, Method::Hybrid { steps: 24 }),
+        (true, Method::Hybrid { steps: 24 }),
+        (true, Method::BruteForce { steps: 48 }),
+    ] {
+        let mut fr = frame(&f, method, Scale::Full, Upsample::default());
+        fr.light = Light::Spot {
+            light: spot(),
+            texture: textured.then_some(&tex_view),
+            lit_steps: 16,
+        };
+        let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+        let u = pass.uniforms();
+        assert_eq!(u.sizes[3], if textured { 2 } else { 1 });
+        let fp = read_texels(&ctx, pass.f_prime_texture().unwrap());
+        let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
+        let faces = pass.shadow_faces().unwrap();
+        let scene_depth = read_texels(&ctx, &f.depth);
+        let (vn, vf) = pass.volume_depth_textures().unwrap();
+        let (vn, vf) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
+        let inputs = MarchInputs {
+            uniforms: &u,
+            scene_depth: &scene_depth,
+            f_prime: (&fp, (128, 256)),
+            shadow: Some((&faces, &sm)),
+            volumes: Some((&vn, &vf)),
+            light_texture: textured.then_some((&tex_texels[..], (32, 32))),
+        };
+        let cpu = cpu::march(&inputs, plan.scattering);
+        let gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
+        let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+        let peak = cpu.iter().map(|p| p[0].max(p[1])).fold(0.0f32, f32::max);
+        let lit = cpu.iter().filter(|p| p[0] + p[1] + p[2] > 0.0).count();
+        let dark = cpu.iter().filter(|p| p[0] + p[1] + p[2] == 0.0).count();
+        assert!(
+            lit > 100 && dark > 100,
+            "the frustum must cover part of the view: {lit} lit, {dark} dark"
+        );
+        let a = agreement(&flat(&gpu), &flat(&cpu), 2e-3, 1e-3 * peak);
+        assert!(
+            a > 0.99,
+            "spot (textured: {textured}, {method:?}): agreement {a}"
+        );
+        println!(
+            "{}: spotlight (textured: {textured}, {method:?}) agrees with its twin ({a})",
+            ctx.describe()
+        );
+    }
+    let built = pass.built_pipelines();
+    assert!(built.iter().any(|n| n == "march_hybrid[spot]"));
+    assert!(built.iter().any(|n| n == "march_hybrid[textured spot]"));
+}
+
+#[test]
+fn spotlight_plans_and_errors() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    // Untextured: no texture pipeline is built.
+    let mut fr = frame(
+        &f,
+        Method::Hybrid { steps: 8 },
+        Scale::Half,
+        Upsample::default(),
+    );
+    fr.light = Light::Spot {
+        light: spot(),
+        texture: None,
+        lit_steps: 8,
+    };
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+    assert!(plan.runs(Stage::Scattering));
+    assert!(
+        !pass
+            .built_pipelines()
+            .iter()
+            .any(|n| n.contains("textured"))
+    );
+    // A frustum pointing away from the view: attenuation only.
+    let away = SpotLight {
+        direction: Vec3::new(0.0, 1.0, 0.0),
+        up: Vec3::Z,
+        fov_deg: 20.0,
+        ..spot()
+    };
+    fr.light = Light::Spot {
+        light: away,
+        texture: None,
+        lit_steps: 8,
+    };
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+    assert_eq!(plan.scattering, ScatteringKind::None, "{plan}");
+    assert!(plan.runs(Stage::Composite));
+    // Bad spotlights and textures are errors.
+    let bad_tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: 4,
+            height: 4,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let bad_view = bad_tex.create_view(&Default::default());
+    for light in [
+        Light::Spot {
+            light: SpotLight {
+                fov_deg: 0.0,
+                ..spot()
+            },
+            texture: None,
+            lit_steps: 8,
+        },
+        Light::Spot {
+            light: SpotLight {
+                fov_deg: 175.0,
+                ..spot()
+            },
+            texture: None,
+            lit_steps: 8,
+        },
+        Light::Spot {
+            light: SpotLight {
+                up: spot().direction,
+                ..spot()
+            },
+            texture: None,
+            lit_steps: 8,
+        },
+        Light::Spot {
+            light: SpotLight {
+                direction: Vec3::ZERO,
+                ..spot()
+            },
+            texture: None,
+            lit_steps: 8,
+        },
+        Light::Spot {
+            light: spot(),
+            texture: None,
+            lit_steps: 0,
+        },
+        Light::Spot {
+            light: spot(),
+            texture: Some(&bad_view),
+            lit_steps: 8,
+        },
+    ] {
+        fr.light = light;
+        assert!(
+            pass.prepare(&ctx.device, &ctx.queue, &fr).is_err(),
+            "{light:?}"
+        );
+    }
 }

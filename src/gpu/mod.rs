@@ -6,7 +6,7 @@
 //! - [`shaders`]: the crate's WGSL files, embedded in one table ([`SHADERS`]), with a
 //!   `//!include "common/x.wgsl"` mechanism and naga validation.
 //! - [`timing`]: [`GpuTimer`], timestamp queries around named passes, for benchmarks.
-//! - [`tables`]: the CPU tables (Sun's F) as GPU textures.
+//! - [`tables`]: the CPU tables (Sun's F, spotlight textures) as GPU textures.
 //!
 //! The pure-math modules never use this one.
 
@@ -19,5 +19,5 @@ pub use context::GpuContext;
 pub use shaders::{
     SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
 };
-pub use tables::create_f_table_texture;
+pub use tables::{create_f_table_texture, create_light_texture, f32_to_f16};
 pub use timing::{GpuTimer, ScopeTiming};

@@ -42,3 +42,94 @@ pub fn create_f_table_texture(
     );
     texture
 }
+
+/// Creates an `Rgba16Float` texture (TEXTURE_BINDING | COPY_SRC | COPY_DST) holding a
+/// spotlight's projected texture, for [`crate::volumetric::Light::Spot`]. Values are rounded to
+/// f16 (round to nearest even; above 65504 they saturate).
+pub fn create_light_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &crate::scene::LightTexture,
+) -> wgpu::Texture {
+    let size = wgpu::Extent3d {
+        width: texture.width(),
+        height: texture.height(),
+        depth_or_array_layers: 1,
+    };
+    let gpu = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("crepuscular light texture"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let halves: Vec<u16> = texture
+        .texels()
+        .iter()
+        .flat_map(|t| [t.x, t.y, t.z, 1.0].map(f32_to_f16))
+        .collect();
+    queue.write_texture(
+        gpu.as_image_copy(),
+        bytemuck::cast_slice(&halves),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(8 * texture.width()),
+            rows_per_image: Some(texture.height()),
+        },
+        size,
+    );
+    gpu
+}
+
+/// IEEE 754 binary16 from f32, rounding to nearest even; NaN stays NaN, overflow saturates to
+/// the largest finite half (65504), so a light texture never holds ∞.
+pub fn f32_to_f16(x: f32) -> u16 {
+    let bits = x.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    if x.is_nan() {
+        return sign | 0x7e00;
+    }
+    let a = x.abs();
+    if a >= 65520.0 {
+        return sign | 0x7bff;
+    }
+    if a < 6.103_515_6e-5 {
+        // Subnormal half: a multiple of 2^-24, rounded to nearest even by the float conversion.
+        let m = (a * 16_777_216.0).round_ties_even() as u16;
+        return sign | m;
+    }
+    let exp = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    let mant = bits & 0x7f_ffff;
+    // Round the 23-bit mantissa to 10 bits, ties to even; a carry bumps the exponent.
+    let round = mant & 0x1fff;
+    let mut half = ((exp as u32) << 10) | (mant >> 13);
+    if round > 0x1000 || (round == 0x1000 && (half & 1) == 1) {
+        half += 1;
+    }
+    sign | half as u16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f32_to_f16;
+
+    #[test]
+    fn f16_conversion_is_exact_where_it_must_be() {
+        assert_eq!(f32_to_f16(0.0), 0);
+        assert_eq!(f32_to_f16(1.0), 0x3c00);
+        assert_eq!(f32_to_f16(-2.0), 0xc000);
+        assert_eq!(f32_to_f16(0.5), 0x3800);
+        assert_eq!(f32_to_f16(65504.0), 0x7bff);
+        assert_eq!(f32_to_f16(1e9), 0x7bff);
+        assert_eq!(f32_to_f16(2f32.powi(-24)), 1);
+        // 1 + 2^-11 is a tie between 1 and 1 + 2^-10: rounds to even (1).
+        assert_eq!(f32_to_f16(1.0 + 2f32.powi(-11)), 0x3c00);
+        assert_eq!(f32_to_f16(1.0 + 3.0 * 2f32.powi(-11)), 0x3c02);
+        assert!(f32_to_f16(f32::NAN) & 0x7c00 == 0x7c00);
+    }
+}
