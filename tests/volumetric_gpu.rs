@@ -9,8 +9,8 @@ use crepuscular::gpu::{GpuContext, create_light_texture};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
 use crepuscular::volumetric::{
-    Decision, Light, Method, Occluder, Scale, ScatteringKind, Stage, Upsample, VolumetricFrame,
-    VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+    Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, Upsample,
+    VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
 use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
 use glam::{Mat4, Vec3};
@@ -207,6 +207,7 @@ fn every_stage_matches_its_cpu_twin() {
             f_prime: (&fp_gpu, (128, 256)),
             shadow: Some((&faces, &sm)),
             volumes: Some((&vn_gpu, &vf_gpu)),
+            moments: None,
             light_texture: None,
         };
         let scatter_cpu = cpu::march(&inputs, plan.scattering);
@@ -434,6 +435,12 @@ fn bad_input_is_an_error_not_a_panic() {
             min_radiance: -1.0,
             ..Default::default()
         },
+        VolumetricShadowConfig {
+            shadow_filter: ShadowFilter::Vsm {
+                bleed_reduction: 1.0,
+            },
+            ..Default::default()
+        },
     ];
     for c in &bad_configs {
         assert!(VolumetricShadowPass::new(&ctx.device, c).is_err(), "{c:?}");
@@ -585,6 +592,7 @@ fn spotlight_stages_match_their_cpu_twins() {
             f_prime: (&fp, (128, 256)),
             shadow: Some((&faces, &sm)),
             volumes: Some((&vn, &vf)),
+            moments: None,
             light_texture: textured.then_some((&tex_texels[..], (32, 32))),
         };
         let cpu = cpu::march(&inputs, plan.scattering);
@@ -722,4 +730,81 @@ fn spotlight_plans_and_errors() {
             "{light:?}"
         );
     }
+}
+
+#[test]
+fn variance_shadow_maps_match_their_cpu_twins() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 128,
+        f_prime_size: (128, 256),
+        shadow_filter: ShadowFilter::Vsm {
+            bleed_reduction: 0.2,
+        },
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    let fr = frame(
+        &f,
+        Method::Hybrid { steps: 24 },
+        Scale::Full,
+        Upsample::default(),
+    );
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+    assert!(plan.runs(Stage::Moments), "{plan}");
+    let u = pass.uniforms();
+    let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
+    let m_gpu: Vec<f32> = read_texels(&ctx, pass.moments_texture().unwrap());
+    let m_cpu = cpu::moments(&sm, 128, 6, u.spot[1]);
+    let m_cpu_flat: Vec<f32> = m_cpu.iter().flatten().copied().collect();
+    let a = agreement(&m_gpu, &m_cpu_flat, 1e-5, 1e-6);
+    assert!(a == 1.0, "moments agreement {a}");
+    let fp = read_texels(&ctx, pass.f_prime_texture().unwrap());
+    let faces = pass.shadow_faces().unwrap();
+    let scene_depth = read_texels(&ctx, &f.depth);
+    let (vn, vf) = pass.volume_depth_textures().unwrap();
+    let (vn, vf) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
+    let m_pairs: Vec<[f32; 2]> = m_gpu.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let inputs = MarchInputs {
+        uniforms: &u,
+        scene_depth: &scene_depth,
+        f_prime: (&fp, (128, 256)),
+        shadow: Some((&faces, &sm)),
+        volumes: Some((&vn, &vf)),
+        moments: Some(&m_pairs),
+        light_texture: None,
+    };
+    let cpu_out = cpu::march(&inputs, plan.scattering);
+    let gpu_out = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
+    let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+    let peak = cpu_out.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    let a = agreement(&flat(&gpu_out), &flat(&cpu_out), 2e-3, 1e-3 * peak);
+    assert!(a > 0.99, "VSM scattering agreement {a}");
+    assert!(
+        pass.built_pipelines()
+            .iter()
+            .any(|n| n == "march_hybrid[vsm]"),
+        "{:?}",
+        pass.built_pipelines()
+    );
+    // The same frame again: shadow map and moments are reused.
+    let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
+    assert_eq!(plan.decision(Stage::Moments), Decision::Reuse, "{plan}");
+    // A PCF pass has no moments pass.
+    let (mut pcf, g) = fixture(
+        &ctx,
+        &VolumetricShadowConfig {
+            shadow_map_size: 64,
+            ..Default::default()
+        },
+    );
+    let fr = frame(
+        &g,
+        Method::Hybrid { steps: 8 },
+        Scale::Full,
+        Upsample::default(),
+    );
+    let (plan, _) = run(&ctx, &mut pcf, &g, &fr, 0.0);
+    assert_eq!(plan.decision(Stage::Moments), Decision::Skip, "{plan}");
+    assert!(!pcf.built_pipelines().iter().any(|n| n == "build_moments"));
 }

@@ -28,7 +28,8 @@ struct VolumetricUniforms {
     spot_right: vec4<f32>,
     spot_up: vec4<f32>,
     spot_forward: vec4<f32>,
-    // x: steps in each lit segment of a textured spotlight; y, z, w: unused.
+    // x: steps in each lit segment of a textured spotlight; y: the range E that variance shadow
+    // maps normalise distances by; z: unused; w: VSM light-bleeding reduction.
     spot: vec4<f32>,
 }
 

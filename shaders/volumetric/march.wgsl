@@ -28,6 +28,8 @@
 
 @group(1) @binding(0) var<uniform> faces: ShadowFaces;
 @group(1) @binding(1) var shadow_map: texture_2d_array<f32>;
+// Variance shadow map moments (vsm.wgsl); read only when SHADOW_FILTER = 1.
+@group(1) @binding(2) var moments: texture_2d_array<f32>;
 
 @group(2) @binding(0) var volume_near: texture_depth_2d;
 @group(2) @binding(1) var volume_far: texture_depth_2d;
@@ -37,6 +39,8 @@
 
 // 0: point light; 1: spotlight; 2: textured spotlight.
 override LIGHT_KIND: u32 = 0u;
+// 0: 2×2 PCF of depth comparisons; 1: variance shadow map.
+override SHADOW_FILTER: u32 = 0u;
 
 struct Ray {
     dir: vec3<f32>,
@@ -106,6 +110,28 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
+// Chebyshev's upper bound on the lit fraction from bilinearly interpolated moments, with the
+// light-bleeding reduction p ↦ clamp((p − k)/(1 − k), 0, 1), k = u.spot.w.
+fn vsm_visibility(base: vec2<f32>, f: vec2<f32>, face: i32, limit: i32, reach: f32) -> f32 {
+    var m = array<vec2<f32>, 4>(vec2<f32>(0.0), vec2<f32>(0.0), vec2<f32>(0.0), vec2<f32>(0.0));
+    for (var k = 0; k < 4; k++) {
+        let texel = clamp(vec2<i32>(base) + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), vec2<i32>(limit));
+        m[k] = textureLoad(moments, texel, face, 0).rg;
+    }
+    let top = m[0] + f.x * (m[1] - m[0]);
+    let bottom = m[2] + f.x * (m[3] - m[2]);
+    let mean = top + f.y * (bottom - top);
+    let t = reach / u.spot.y;
+    if t <= mean.x {
+        return 1.0;
+    }
+    let variance = max(mean.y - mean.x * mean.x, 1e-7);
+    let dt = t - mean.x;
+    let p = variance / (variance + dt * dt);
+    let k = u.spot.w;
+    return clamp((p - k) / (1.0 - k), 0.0, 1.0);
+}
+
 // 1 if the light sees p, 0 if an occluder is in between; bilinear PCF of four comparisons.
 fn light_visibility(p: vec3<f32>) -> f32 {
     let v = p - u.light.xyz;
@@ -122,6 +148,9 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     let f = st - base;
     let limit = i32(u.sizes.z) - 1;
     let reach = dist - u.march.w * dist;
+    if SHADOW_FILTER == 1u {
+        return vsm_visibility(base, f, i32(face), limit, reach);
+    }
     var lit = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
     for (var k = 0; k < 4; k++) {
         let texel = clamp(vec2<i32>(base) + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), vec2<i32>(limit));

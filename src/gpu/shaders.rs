@@ -44,6 +44,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("volumetric/march.wgsl", include_str!("../../shaders/volumetric/march.wgsl")),
     ("volumetric/shadow_cube.wgsl", include_str!("../../shaders/volumetric/shadow_cube.wgsl")),
     ("volumetric/shadow_volume.wgsl", include_str!("../../shaders/volumetric/shadow_volume.wgsl")),
+    ("volumetric/vsm.wgsl", include_str!("../../shaders/volumetric/vsm.wgsl")),
 ];
 
 /// The directive that starts an include line.

@@ -50,6 +50,9 @@ pub struct MarchInputs<'a> {
     pub shadow: Option<(&'a ShadowFaces, &'a [f32])>,
     /// The nearest and farthest shadow-volume depths at the scattering resolution.
     pub volumes: Option<(&'a [f32], &'a [f32])>,
+    /// The variance-shadow-map moments as the GPU holds them (face-major, row-major), when the
+    /// pass uses `ShadowFilter::Vsm` (`uniforms.spot[2] == 1`).
+    pub moments: Option<&'a [[f32; 2]]>,
     /// A textured spotlight's texture as the GPU reads it (linear RGBA texels, row-major, row 0
     /// at the top) and its size; `None` reads as the 1×1 white texture.
     pub light_texture: Option<TexelsRgba<'a>>,
@@ -144,6 +147,57 @@ pub fn cube_face(v: Vec3) -> usize {
     if v.z > 0.0 { 4 } else { 5 }
 }
 
+fn vsm_visibility(inp: &MarchInputs<'_>, base: Vec2, f: Vec2, face: usize, reach: f32) -> f32 {
+    let u = inp.uniforms;
+    let moments = inp.moments.expect("a VSM pass needs its moments");
+    let n = u.sizes[2] as usize;
+    let limit = u.sizes[2] as i32 - 1;
+    let mut m = [Vec2::ZERO; 4];
+    for (k, mk) in m.iter_mut().enumerate() {
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit) as usize;
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit) as usize;
+        *mk = Vec2::from_array(moments[face * n * n + ty * n + tx]);
+    }
+    let top = m[0] + f.x * (m[1] - m[0]);
+    let bottom = m[2] + f.x * (m[3] - m[2]);
+    let mean = top + f.y * (bottom - top);
+    let t = reach / u.spot[1];
+    if t <= mean.x {
+        return 1.0;
+    }
+    let variance = (mean.y - mean.x * mean.x).max(1e-7);
+    let dt = t - mean.x;
+    let p = variance / (variance + dt * dt);
+    let k = u.spot[3];
+    ((p - k) / (1.0 - k)).clamp(0.0, 1.0)
+}
+
+/// Twin of `build_moments` (`shaders/volumetric/vsm.wgsl`): the first two moments of the
+/// normalised distance d = min(stored, range)/range over each texel's 3×3 neighbourhood.
+pub fn moments(shadow: &[f32], size: u32, layers: u32, range: f32) -> Vec<[f32; 2]> {
+    let n = size as i32;
+    let mut out = Vec::with_capacity((size * size * layers) as usize);
+    for layer in 0..layers as usize {
+        for y in 0..n {
+            for x in 0..n {
+                let (mut m1, mut m2) = (0.0f32, 0.0f32);
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let tx = (x + dx).clamp(0, n - 1) as usize;
+                        let ty = (y + dy).clamp(0, n - 1) as usize;
+                        let stored = shadow[layer * (n * n) as usize + ty * n as usize + tx];
+                        let d = stored.min(range) / range;
+                        m1 += d;
+                        m2 += d * d;
+                    }
+                }
+                out.push([m1 / 9.0, m2 / 9.0]);
+            }
+        }
+    }
+    out
+}
+
 fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     let u = inp.uniforms;
     let Some((faces, texels)) = inp.shadow else {
@@ -160,6 +214,9 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     let f = st - base;
     let limit = u.sizes[2] as i32 - 1;
     let reach = dist - u.march[3] * dist;
+    if u.spot[2] == 1.0 {
+        return vsm_visibility(inp, base, f, face, reach);
+    }
     let n = u.sizes[2] as usize;
     let mut lit = [0.0f32; 4];
     for (k, l) in lit.iter_mut().enumerate() {
@@ -571,6 +628,7 @@ pub fn f_prime_lookup(
         f_prime: (table, size),
         shadow: None,
         volumes: None,
+        moments: None,
         light_texture: None,
     };
     let inv_sin = 1.0 / gamma.sin().max(AIRLIGHT_F32_MIN_SIN);

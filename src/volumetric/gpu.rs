@@ -2,7 +2,10 @@
 
 use super::plan::{Decision, ScatteringKind, Stage, VolumetricPlan};
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
-use super::{Light, Method, Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::{
+    Light, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig,
+    VolumetricTargets,
+};
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::scene::{Camera, Mesh, SpotLight};
@@ -197,6 +200,7 @@ struct Layouts {
     march1: wgpu::BindGroupLayout,
     march2: wgpu::BindGroupLayout,
     march3: wgpu::BindGroupLayout,
+    moments: wgpu::BindGroupLayout,
     f_prime: wgpu::BindGroupLayout,
     shadow_cube: wgpu::BindGroupLayout,
     volume: wgpu::BindGroupLayout,
@@ -219,6 +223,9 @@ struct SizedTargets {
 struct ShadowTargets {
     size: u32,
     texture: wgpu::Texture,
+    /// Variance-shadow-map moments (Rg32Float, six layers), filled only with `ShadowFilter::Vsm`.
+    moments: wgpu::Texture,
+    moments_group: wgpu::BindGroup,
     layer_views: Vec<wgpu::TextureView>,
     depth_view: wgpu::TextureView,
     shadow_group: wgpu::BindGroup,
@@ -396,6 +403,14 @@ impl VolumetricShadowPass {
                 format!("must be in [0, 0.5), got {}", config.shadow_bias),
             ));
         }
+        if let ShadowFilter::Vsm { bleed_reduction } = config.shadow_filter
+            && !(bleed_reduction.is_finite() && (0.0..1.0).contains(&bleed_reduction))
+        {
+            return Err(invalid(
+                "config.shadow_filter",
+                format!("bleed_reduction must be in [0, 1), got {bleed_reduction}"),
+            ));
+        }
         if !(config.min_radiance.is_finite() && config.min_radiance >= 0.0) {
             return Err(invalid("config.min_radiance", "must be finite and ≥ 0"));
         }
@@ -422,6 +437,24 @@ impl VolumetricShadowPass {
                 &[
                     uniform_entry(0, cs, false),
                     tex_entry(1, UNFILTERED, wgpu::TextureViewDimension::D2Array),
+                    tex_entry(2, UNFILTERED, wgpu::TextureViewDimension::D2Array),
+                ],
+            ),
+            moments: layout(
+                "volumetric moments",
+                &[
+                    uniform_entry(0, cs, false),
+                    tex_entry(1, UNFILTERED, wgpu::TextureViewDimension::D2Array),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::StorageTexture {
+                            access: wgpu::StorageTextureAccess::WriteOnly,
+                            format: wgpu::TextureFormat::Rg32Float,
+                            view_dimension: wgpu::TextureViewDimension::D2Array,
+                        },
+                        count: None,
+                    },
                 ],
             ),
             march2: layout(
@@ -569,7 +602,10 @@ impl VolumetricShadowPass {
         let mut names: Vec<String> = self
             .compute_pipelines
             .keys()
-            .map(|(e, k)| format!("{e}{}", kinds[*k as usize]))
+            .map(|(e, k)| {
+                let vsm = if k >> 4 == 1 { "[vsm]" } else { "" };
+                format!("{e}{}{vsm}", kinds[(k & 0xf) as usize])
+            })
             .chain(self.render_pipelines.keys().map(|e| e.to_string()))
             .collect();
         names.sort_unstable();
@@ -613,6 +649,12 @@ impl VolumetricShadowPass {
     /// The F′ table texture (R32Float, γ along x, distance along y), with `COPY_SRC`.
     pub fn f_prime_texture(&self) -> Option<&wgpu::Texture> {
         self.f_prime.as_ref().map(|f| &f.texture)
+    }
+
+    /// The variance-shadow-map moments (Rg32Float, six layers; filled with `ShadowFilter::Vsm`
+    /// only), `COPY_SRC`.
+    pub fn moments_texture(&self) -> Option<&wgpu::Texture> {
+        self.shadow.as_ref().map(|s| &s.moments)
     }
 
     /// The cube shadow map (R32Float, six layers, distance to the nearest occluder), `COPY_SRC`.
@@ -812,6 +854,7 @@ impl VolumetricShadowPass {
         if let Some(reason) = scatter_reason {
             for stage in [
                 Stage::ShadowMap,
+                Stage::Moments,
                 Stage::ShadowVolumes,
                 Stage::FPrimeTable,
                 Stage::Scattering,
@@ -833,6 +876,7 @@ impl VolumetricShadowPass {
             if !occluded {
                 plan.scattering = ScatteringKind::Analytic;
                 plan.set(Stage::ShadowMap, Decision::Skip, "no occluders");
+                plan.set(Stage::Moments, Decision::Skip, "no occluders");
                 plan.set(Stage::ShadowVolumes, Decision::Skip, "no occluders");
                 plan.set(
                     Stage::Scattering,
@@ -860,6 +904,21 @@ impl VolumetricShadowPass {
                         .store(false, std::sync::atomic::Ordering::Release);
                 }
                 self.shadow_key = Some(key);
+                let shadow_decision = plan.decision(Stage::ShadowMap);
+                if matches!(self.config.shadow_filter, ShadowFilter::Vsm { .. }) {
+                    let why = if shadow_decision == Decision::Run {
+                        "variance shadow map: moments of the new shadow map"
+                    } else {
+                        "the shadow map, and so its moments, did not change"
+                    };
+                    plan.set(Stage::Moments, shadow_decision, why);
+                } else {
+                    plan.set(
+                        Stage::Moments,
+                        Decision::Skip,
+                        "PCF shadow queries need no moments",
+                    );
+                }
                 match frame.method {
                     Method::BruteForce { .. } => {
                         plan.scattering = ScatteringKind::BruteForce { steps };
@@ -1002,6 +1061,16 @@ impl VolumetricShadowPass {
             spot_forward: [0.0; 4],
             spot: [0.0; 4],
         };
+        // Variance shadow maps normalise distances by the shadow volumes' range.
+        uniforms.spot[1] = d_light + x_max * 1.01 + 1.0;
+        let filter = match self.config.shadow_filter {
+            ShadowFilter::Pcf => 0u32,
+            ShadowFilter::Vsm { bleed_reduction } => {
+                uniforms.spot[2] = 1.0;
+                uniforms.spot[3] = bleed_reduction;
+                1
+            }
+        };
         if let Light::Spot {
             light, lit_steps, ..
         } = frame.light
@@ -1010,7 +1079,7 @@ impl VolumetricShadowPass {
             uniforms.spot_right = r.extend(0.0).to_array();
             uniforms.spot_up = up_axis.extend(0.0).to_array();
             uniforms.spot_forward = f.extend(light.tan_half_fov()).to_array();
-            uniforms.spot = [lit_steps as f32, 0.0, 0.0, 0.0];
+            uniforms.spot[0] = lit_steps as f32;
         }
         self.last_uniforms = uniforms;
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
@@ -1021,7 +1090,7 @@ impl VolumetricShadowPass {
             self.ensure_render_pipeline(device, composite_entry)?;
         }
         if plan.decision(Stage::Scattering) == Decision::Run {
-            self.ensure_compute_pipeline(device, march_entry, kind)?;
+            self.ensure_compute_pipeline(device, march_entry, kind | (filter << 4))?;
             if self.white_view.is_none() {
                 let white = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some("volumetric white texel"),
@@ -1071,6 +1140,9 @@ impl VolumetricShadowPass {
         if plan.decision(Stage::ShadowMap) != Decision::Skip {
             self.ensure_shadow(device);
             self.ensure_render_pipeline(device, "vs_shadow")?;
+            if plan.decision(Stage::Moments) != Decision::Skip {
+                self.ensure_compute_pipeline(device, "build_moments", 0)?;
+            }
             let near = 1e-5 * (d_light + x_max);
             let mut faces = ShadowFaces {
                 view_proj: [[0.0; 16]; 6],
@@ -1131,7 +1203,7 @@ impl VolumetricShadowPass {
             volume_vertex_count,
             march_entry,
             composite_entry,
-            kind,
+            kind: kind | (filter << 4),
             light_texture: match frame.light {
                 Light::Spot {
                     texture: Some(t), ..
@@ -1273,6 +1345,44 @@ impl VolumetricShadowPass {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
+        let moments = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("volumetric VSM moments"),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 6,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rg32Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let moments_view = moments.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        let moments_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("volumetric moments"),
+            layout: &self.layouts.moments,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&array_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&moments_view),
+                },
+            ],
+        });
         let shadow_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric march 1"),
             layout: &self.layouts.march1,
@@ -1285,11 +1395,17 @@ impl VolumetricShadowPass {
                     binding: 1,
                     resource: wgpu::BindingResource::TextureView(&array_view),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&moments_view),
+                },
             ],
         });
         self.shadow = Some(ShadowTargets {
             size,
             texture,
+            moments,
+            moments_group,
             layer_views,
             depth_view: depth.create_view(&Default::default()),
             shadow_group,
@@ -1400,6 +1516,7 @@ impl VolumetricShadowPass {
         let l = &self.layouts;
         let (shader, groups): (&str, Vec<Option<&wgpu::BindGroupLayout>>) = match entry {
             "build_f_prime" => ("volumetric/f_prime.wgsl", vec![Some(&l.f_prime)]),
+            "build_moments" => ("volumetric/vsm.wgsl", vec![Some(&l.moments)]),
             "march_analytic" => (
                 "volumetric/march.wgsl",
                 vec![Some(&l.march0), None, None, Some(&l.march3)],
@@ -1425,14 +1542,18 @@ impl VolumetricShadowPass {
             bind_group_layouts: &groups,
             immediate_size: 0,
         });
-        let constants = [("LIGHT_KIND", f64::from(kind))];
+        // `kind`: the light kind in the low bits, the shadow filter from bit 4.
+        let constants = [
+            ("LIGHT_KIND", f64::from(kind & 0xf)),
+            ("SHADOW_FILTER", f64::from(kind >> 4)),
+        ];
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
             layout: Some(&layout),
             module: &module,
             entry_point: Some(entry),
             compilation_options: wgpu::PipelineCompilationOptions {
-                constants: if entry == "build_f_prime" {
+                constants: if !entry.starts_with("march") {
                     &[]
                 } else {
                     &constants
@@ -1720,6 +1841,17 @@ impl VolumetricShadowPass {
             }
         }
 
+        if plan.runs(Stage::Moments) {
+            let shadow = self.shadow.as_ref().ok_or_else(device_missing)?;
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("moments"),
+                timestamp_writes: timer.as_deref_mut().and_then(|t| t.compute_pass("moments")),
+            });
+            pass.set_pipeline(&self.compute_pipelines[&("build_moments", 0)]);
+            pass.set_bind_group(0, &shadow.moments_group, &[]);
+            let n = shadow.size.div_ceil(8);
+            pass.dispatch_workgroups(n, n, prepared.faces);
+        }
         if plan.runs(Stage::ShadowMap) {
             self.shadow_recorded
                 .store(true, std::sync::atomic::Ordering::Release);

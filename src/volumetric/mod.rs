@@ -110,6 +110,23 @@ impl Default for Upsample {
     }
 }
 
+/// How the march queries the shadow map for the light's visibility.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadowFilter {
+    /// Bilinear percentage-closer filtering of four depth comparisons (binary visibility,
+    /// smoothed over one texel).
+    Pcf,
+    /// Variance shadow maps (Donnelly & Lauritzen 2006): a moments pass (3×3 box-filtered
+    /// first and second moments of the distance) after the shadow map, and Chebyshev's bound at
+    /// each step, with light-bleeding reduction `bleed_reduction` ∈ [0, 1) (0: none). Softer
+    /// shadow boundaries, so fewer steps alias less; the seed found the extra pass roughly
+    /// break-even unless VSMs already exist.
+    Vsm {
+        /// The light-bleeding reduction k: p ↦ clamp((p − k)/(1 − k), 0, 1).
+        bleed_reduction: f32,
+    },
+}
+
 /// Construction-time options of a [`VolumetricShadowPass`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VolumetricShadowConfig {
@@ -128,6 +145,8 @@ pub struct VolumetricShadowConfig {
     /// A light whose largest possible contribution to any pixel is at or below this radiance
     /// records no scattering (only attenuation). 0 skips only what underflows to 0.
     pub min_radiance: f32,
+    /// The shadow-map query of the march.
+    pub shadow_filter: ShadowFilter,
 }
 
 impl Default for VolumetricShadowConfig {
@@ -139,6 +158,7 @@ impl Default for VolumetricShadowConfig {
             f_prime_size: (256, 512),
             shadow_bias: 0.004,
             min_radiance: 0.0,
+            shadow_filter: ShadowFilter::Pcf,
         }
     }
 }

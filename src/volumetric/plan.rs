@@ -5,8 +5,11 @@ use std::fmt;
 /// A stage of the volumetric pass, in recording order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
-    /// The light's cube shadow map, rendered from the occluders.
+    /// The light's shadow map (a cube for point lights, one face for spotlights), rendered
+    /// from the occluders.
     ShadowMap,
+    /// The variance-shadow-map moments, from the shadow map.
+    Moments,
     /// Shadow-volume polygons (CPU) rasterised into nearest and farthest crossing depths.
     ShadowVolumes,
     /// The per-frame F′(γ, x) table.
@@ -21,8 +24,9 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in recording order.
-    pub const ALL: [Stage; 6] = [
+    pub const ALL: [Stage; 7] = [
         Stage::ShadowMap,
+        Stage::Moments,
         Stage::ShadowVolumes,
         Stage::FPrimeTable,
         Stage::Scattering,

@@ -142,6 +142,7 @@ pub fn read_texels(ctx: &GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
     let (bpp, channels, half, aspect) = match texture.format() {
         wgpu::TextureFormat::Depth32Float => (4u32, 1usize, false, wgpu::TextureAspect::DepthOnly),
         wgpu::TextureFormat::R32Float => (4, 1, false, wgpu::TextureAspect::All),
+        wgpu::TextureFormat::Rg32Float => (8, 2, false, wgpu::TextureAspect::All),
         wgpu::TextureFormat::Rgba32Float => (16, 4, false, wgpu::TextureAspect::All),
         wgpu::TextureFormat::Rgba16Float => (8, 4, true, wgpu::TextureAspect::All),
         other => panic!("read_texels: unsupported {other:?}"),
