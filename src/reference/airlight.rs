@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 
 /// The bound on adaptive subintervals per integral: far more than a smooth integrand needs, so
 /// that it only matters for divergent or pathological input.
-const MAX_INTERVALS: usize = 20_000;
+pub(super) const MAX_INTERVALS: usize = 20_000;
 
 /// L = ∫₀^{D_vp} β/(4π)·e^(−β·d(x))/d(x)²·e^(−β·x) dx with d(x) = √(x² − 2x·D·cos γ + D²), by
 /// globally adaptive Gauss–Kronrod quadrature in x (relative tolerance 1e-12), with breakpoints
@@ -50,41 +50,54 @@ pub fn airlight_physical_segment(
     b: f64,
     rel_tol: f64,
 ) -> f64 {
-    let dir = dir.normalize();
-    let rel = light - origin;
-    // foot: the ray parameter of the point closest to the light; h: the light's distance from
-    // the ray's line (from the cross product, so there is no cancellation when h ≪ |rel|).
-    let foot = dir.dot(rel);
-    let h = dir.cross(rel).length();
+    let (foot, h) = foot_and_height(origin, dir, light);
     physical_segment(beta, foot, h, a, b, rel_tol)
 }
 
-/// ∫ₐᵇ β/(4π)·e^(−β·(x + d))/d² dx with d = √((x − foot)² + h²): the light at height `h` above
-/// the ray's line, over the point at parameter `foot`.
-fn physical_segment(beta: f64, foot: f64, h: f64, a: f64, b: f64, rel_tol: f64) -> f64 {
-    if beta == 0.0 || beta == f64::INFINITY || a.is_nan() || b.is_nan() || b <= a {
-        return 0.0;
-    }
-    // The peak of 1/d² is 1/h²: where that overflows (h = 0: the light on the ray's line), the
-    // integral over a segment containing the foot diverges.
-    if !(beta / (4.0 * PI * h * h)).is_finite() && foot >= a && foot <= b {
-        return f64::INFINITY;
-    }
-    let f = |x: f64| {
-        let dist = (x - foot).hypot(h);
-        beta / (4.0 * PI) * (-beta * (x + dist)).exp() / (dist * dist)
-    };
-    let mut pts = vec![a, b];
+/// The light's place relative to the ray o + x·ω̂ (ω̂ = `dir` normalised): `(foot, h)`, the ray
+/// parameter of the point closest to the light and the light's distance from the ray's line
+/// (from the cross product, so there is no cancellation when h ≪ |light − o|).
+pub(super) fn foot_and_height(origin: DVec3, dir: DVec3, light: DVec3) -> (f64, f64) {
+    let dir = dir.normalize();
+    let rel = light - origin;
+    (dir.dot(rel), dir.cross(rel).length())
+}
+
+/// The integrand β/(4π)·e^(−β·(x + d))/d² with d = √((x − foot)² + h²) (a unit light).
+#[inline]
+pub(super) fn physical_integrand(beta: f64, foot: f64, h: f64, x: f64) -> f64 {
+    let dist = (x - foot).hypot(h);
+    beta / (4.0 * PI) * (-beta * (x + dist)).exp() / (dist * dist)
+}
+
+/// Whether ∫ₐᵇ of [`physical_integrand`] diverges: the peak 1/h² overflows (h = 0, the light on
+/// the ray's line) and the foot lies in [a, b].
+pub(super) fn diverges(beta: f64, foot: f64, h: f64, a: f64, b: f64) -> bool {
+    !(beta / (4.0 * PI * h * h)).is_finite() && foot >= a && foot <= b
+}
+
+/// Appends, unsorted, the breakpoints of the quadrature of [`physical_integrand`] over [a, b]:
+/// a and b themselves; decades of the width h on either side of the foot, out to 1e16·h (where
+/// 1/d² varies); decades of the extinction length 1/β from `a` (the exponent β·(x + d(x)) never
+/// decreases along the ray, so the integrand decays from `a` on that scale); and the foot.
+/// Only points strictly inside (a, b) are added besides the ends. Requires 0 < β < ∞.
+pub(super) fn push_graded_breakpoints(
+    beta: f64,
+    foot: f64,
+    h: f64,
+    a: f64,
+    b: f64,
+    pts: &mut Vec<f64>,
+) {
+    pts.push(a);
+    pts.push(b);
     for k in -2..=16 {
-        // Around the foot, where 1/d² has width h, in decades out to 1e16·h.
         let w = h.max(1e-300) * 10f64.powi(k);
         for x in [foot - w, foot + w] {
             if x > a && x < b {
                 pts.push(x);
             }
         }
-        // Along the extinction length from the segment's start: the exponent β·(x + d(x)) never
-        // decreases along the ray, so the integrand decays from `a` on the scale 1/β.
         let e = a + 10f64.powi(k - 3) / beta;
         if e < b {
             pts.push(e);
@@ -93,9 +106,29 @@ fn physical_segment(beta: f64, foot: f64, h: f64, a: f64, b: f64, rel_tol: f64) 
     if foot > a && foot < b {
         pts.push(foot);
     }
+}
+
+/// ∫ₐᵇ β/(4π)·e^(−β·(x + d))/d² dx with d = √((x − foot)² + h²): the light at height `h` above
+/// the ray's line, over the point at parameter `foot`.
+fn physical_segment(beta: f64, foot: f64, h: f64, a: f64, b: f64, rel_tol: f64) -> f64 {
+    if beta == 0.0 || beta == f64::INFINITY || a.is_nan() || b.is_nan() || b <= a {
+        return 0.0;
+    }
+    if diverges(beta, foot, h, a, b) {
+        return f64::INFINITY;
+    }
+    let mut pts = Vec::with_capacity(64);
+    push_graded_breakpoints(beta, foot, h, a, b, &mut pts);
     pts.sort_by(f64::total_cmp);
     pts.dedup();
-    integrate_breaks(f, &pts, rel_tol, 0.0, MAX_INTERVALS).value
+    integrate_breaks(
+        |x| physical_integrand(beta, foot, h, x),
+        &pts,
+        rel_tol,
+        0.0,
+        MAX_INTERVALS,
+    )
+    .value
 }
 
 #[cfg(test)]

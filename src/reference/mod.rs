@@ -8,13 +8,19 @@
 //!   integral over the lit parts of each view ray, with exact ray–triangle visibility (convex
 //!   per-triangle shadow regions clipped in f64, a [`Bvh`] for the casts), no shadow maps and no
 //!   ray marching.
+//! - [`render_spot_inscatter`]: the same for a spotlight ([`crate::scene::SpotLight`]), with or
+//!   without a projected texture: the lit parts are the ray's [`frustum_interval`] minus the
+//!   shadowed intervals, and a textured light is integrated between the exact crossings of its
+//!   texel-centre lines.
 
 mod airlight;
 mod bvh;
+mod spot;
 mod volumetric;
 
 pub use airlight::{airlight_physical, airlight_physical_segment};
 pub use bvh::Bvh;
+pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
 pub use volumetric::{
     InscatterImage, ReferenceOptions, VolumetricScene, inscatter_along_ray, point_in_shadow,
     render_inscatter, shadowed_intervals,

@@ -159,13 +159,27 @@ pub fn render_inscatter(
     options: &ReferenceOptions,
 ) -> Result<InscatterImage, Error> {
     scene.validate()?;
-    options.validate()?;
-    if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
-        return Err(Error::InvalidSize(format!(
-            "image sides must be in 1..={MAX_SIDE}, got {width}×{height}"
-        )));
-    }
+    check_image_args(width, height, options)?;
     let bvh = Bvh::new(&scene.triangles);
+    render_image(&scene.camera, width, height, options, |o, d, t_far| {
+        inscatter_along_ray(scene, &bvh, o, d, t_far, options.rel_tol)
+    })
+}
+
+/// Renders `per_ray(origin, dir, t_far)` (the radiance and the ray's end) for every pixel ray of
+/// `camera` ([`Camera::ray`]), one row at a time on `options.threads` threads. Each pixel is
+/// computed by the same call whichever thread runs it, so the image is bit-identical for every
+/// thread count.
+///
+/// Errors: those of [`check_image_args`].
+pub(super) fn render_image(
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    options: &ReferenceOptions,
+    per_ray: impl Fn(Vec3, Vec3, f32) -> (Vec3, f32) + Sync,
+) -> Result<InscatterImage, Error> {
+    check_image_args(width, height, options)?;
     let threads = match options.threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
@@ -182,8 +196,8 @@ pub fn render_inscatter(
             }
             let (mut colour, mut length) = (Vec::with_capacity(width as usize), Vec::new());
             for i in 0..width {
-                let (o, d, t_far) = scene.camera.ray(i, j, width, height);
-                let (c, t) = inscatter_along_ray(scene, &bvh, o, d, t_far, options.rel_tol);
+                let (o, d, t_far) = camera.ray(i, j, width, height);
+                let (c, t) = per_ray(o, d, t_far);
                 colour.push(c);
                 length.push(t);
             }
@@ -211,6 +225,21 @@ pub fn render_inscatter(
         image.ray_length[at..at + width as usize].copy_from_slice(&length);
     }
     Ok(image)
+}
+
+/// Errors for invalid `options` ([`ReferenceOptions::validate`]) or a side outside 1..=16384.
+pub(super) fn check_image_args(
+    width: u32,
+    height: u32,
+    options: &ReferenceOptions,
+) -> Result<(), Error> {
+    options.validate()?;
+    if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
+        return Err(Error::InvalidSize(format!(
+            "image sides must be in 1..={MAX_SIDE}, got {width}×{height}"
+        )));
+    }
+    Ok(())
 }
 
 /// The in-scattered radiance along one ray, and the distance at which the ray ends: its first
