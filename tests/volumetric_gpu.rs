@@ -9,8 +9,8 @@ use crepuscular::gpu::{GpuContext, create_light_texture};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
 use crepuscular::volumetric::{
-    Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, Upsample,
-    VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+    Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, StepPlacement,
+    Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
 use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
 use glam::{Mat4, Vec3};
@@ -566,16 +566,26 @@ fn spotlight_stages_match_their_cpu_twins() {
     let tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
     let tex_view = tex.create_view(&Default::default());
     let tex_texels = rgba(&read_texels(&ctx, &tex));
-    for (textured, method) in [
-        (false, Method::Hybrid { steps: 24 }),
-        (true, Method::Hybrid { steps: 24 }),
-        (true, Method::BruteForce { steps: 48 }),
+    for (textured, method, placement) in [
+        (false, Method::Hybrid { steps: 24 }, StepPlacement::Uniform),
+        (true, Method::Hybrid { steps: 24 }, StepPlacement::Uniform),
+        (
+            true,
+            Method::Hybrid { steps: 24 },
+            StepPlacement::SeedPlanes,
+        ),
+        (
+            true,
+            Method::BruteForce { steps: 48 },
+            StepPlacement::Uniform,
+        ),
     ] {
         let mut fr = frame(&f, method, Scale::Full, Upsample::default());
         fr.light = Light::Spot {
             light: spot(),
             texture: textured.then_some(&tex_view),
             lit_steps: 16,
+            placement,
         };
         let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
         let u = pass.uniforms();
@@ -608,7 +618,7 @@ fn spotlight_stages_match_their_cpu_twins() {
         let a = agreement(&flat(&gpu), &flat(&cpu), 2e-3, 1e-3 * peak);
         assert!(
             a > 0.99,
-            "spot (textured: {textured}, {method:?}): agreement {a}"
+            "spot (textured: {textured}, {method:?}, {placement:?}): agreement {a}"
         );
         println!(
             "{}: spotlight (textured: {textured}, {method:?}) agrees with its twin ({a})",
@@ -640,6 +650,7 @@ fn spotlight_plans_and_errors() {
         light: spot(),
         texture: None,
         lit_steps: 8,
+        placement: StepPlacement::Uniform,
     };
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert!(plan.runs(Stage::Scattering));
@@ -660,6 +671,7 @@ fn spotlight_plans_and_errors() {
         light: away,
         texture: None,
         lit_steps: 8,
+        placement: StepPlacement::Uniform,
     };
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert_eq!(plan.scattering, ScatteringKind::None, "{plan}");
@@ -688,6 +700,7 @@ fn spotlight_plans_and_errors() {
             },
             texture: None,
             lit_steps: 8,
+            placement: StepPlacement::Uniform,
         },
         Light::Spot {
             light: SpotLight {
@@ -696,6 +709,7 @@ fn spotlight_plans_and_errors() {
             },
             texture: None,
             lit_steps: 8,
+            placement: StepPlacement::Uniform,
         },
         Light::Spot {
             light: SpotLight {
@@ -704,6 +718,7 @@ fn spotlight_plans_and_errors() {
             },
             texture: None,
             lit_steps: 8,
+            placement: StepPlacement::Uniform,
         },
         Light::Spot {
             light: SpotLight {
@@ -712,16 +727,19 @@ fn spotlight_plans_and_errors() {
             },
             texture: None,
             lit_steps: 8,
+            placement: StepPlacement::Uniform,
         },
         Light::Spot {
             light: spot(),
             texture: None,
             lit_steps: 0,
+            placement: StepPlacement::Uniform,
         },
         Light::Spot {
             light: spot(),
             texture: Some(&bad_view),
             lit_steps: 8,
+            placement: StepPlacement::Uniform,
         },
     ] {
         fr.light = light;
@@ -807,4 +825,77 @@ fn variance_shadow_maps_match_their_cpu_twins() {
     let (plan, _) = run(&ctx, &mut pcf, &g, &fr, 0.0);
     assert_eq!(plan.decision(Stage::Moments), Decision::Skip, "{plan}");
     assert!(!pcf.built_pipelines().iter().any(|n| n == "build_moments"));
+}
+
+/// The seed's crease: under a textured spotlight, uniform subdivision between the crossings
+/// moves the sampling planes wherever the farthest crossing jumps, and the error against a
+/// many-step render jumps with it. The seed's sampling planes keep it continuous. Measured on
+/// lavapipe at the seed's 150 steps: error total variation 0.0141 against 0.0147 and RMSE 0.026
+/// against 0.028 — a small gain on this scene; at 32 steps the seed's Δ = 6·d·sin φ makes the
+/// steps too long and the planes are worse (0.039 against 0.015), which is why the test uses 150.
+#[test]
+fn seed_sampling_planes_remove_the_crease() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 256,
+        f_prime_size: (256, 512),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    let cookie = LightTexture::cookie(16);
+    let tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
+    let view = tex.create_view(&Default::default());
+    let mut render = |method: Method, placement: StepPlacement| {
+        let mut fr = frame(&f, method, Scale::Full, Upsample::default());
+        fr.light = Light::Spot {
+            light: spot(),
+            texture: Some(&view),
+            lit_steps: 12,
+            placement,
+        };
+        run(&ctx, &mut pass, &f, &fr, 0.0);
+        let s = read_texels(&ctx, pass.scattering_texture().unwrap());
+        s.chunks_exact(4)
+            .map(|c| c[0] + c[1] + c[2])
+            .collect::<Vec<f32>>()
+    };
+    let reference = render(Method::BruteForce { steps: 2048 }, StepPlacement::Uniform);
+    let uniform = render(Method::Hybrid { steps: 150 }, StepPlacement::Uniform);
+    let planes = render(Method::Hybrid { steps: 150 }, StepPlacement::SeedPlanes);
+    let mean = reference.iter().sum::<f32>() / reference.len() as f32;
+    // The total variation of the error between neighbouring lit pixels (a crease adds a step
+    // along a whole curve), and the RMSE, both relative to the reference's mean.
+    let measure = |img: &[f32]| {
+        let e: Vec<f32> = img.iter().zip(&reference).map(|(a, b)| a - b).collect();
+        let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
+        let (mut tv, mut pairs) = (0.0f64, 0usize);
+        for y in 0..h {
+            for x in 0..w {
+                let k = y * w + x;
+                for q in [k + 1, k + w] {
+                    if (q == k + 1 && x + 1 == w)
+                        || q >= w * h
+                        || reference[k] <= 0.0
+                        || reference[q] <= 0.0
+                    {
+                        continue;
+                    }
+                    tv += f64::from((e[k] - e[q]).abs());
+                    pairs += 1;
+                }
+            }
+        }
+        let rmse = (e.iter().map(|v| v * v).sum::<f32>() / e.len() as f32).sqrt();
+        ((tv / pairs as f64) as f32 / mean, rmse / mean)
+    };
+    let (ju, ru) = measure(&uniform);
+    let (jp, rp) = measure(&planes);
+    println!(
+        "{}: crease: uniform steps jump {ju:.4} rmse {ru:.4}; seed planes jump {jp:.4} rmse {rp:.4}",
+        ctx.describe()
+    );
+    assert!(
+        jp < ju,
+        "the sampling planes must reduce the largest error jump ({jp} vs {ju})"
+    );
 }

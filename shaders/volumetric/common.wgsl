@@ -24,7 +24,8 @@ struct VolumetricUniforms {
     // x, y: scattering width and height; z: shadow-map face size; w: unused.
     sizes: vec4<u32>,
     // Spotlights: the light's right, up and forward axes (SpotLight::basis); forward.w holds
-    // tan(φ/2). Unused for point lights.
+    // tan(φ/2), right.w 1 for the seed's sampling planes (else 0), up.w sin φ. Unused for point
+    // lights.
     spot_right: vec4<f32>,
     spot_up: vec4<f32>,
     spot_forward: vec4<f32>,

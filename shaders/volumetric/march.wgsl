@@ -258,6 +258,36 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
     return vec3<f32>(f_prime_at(ray, b) - f_prime_at(ray, a));
 }
 
+// The seed's sampling planes for textured spotlights: one grid of steps of length
+// Δ/N, Δ = 6·d·sin φ (the seed's approximation of its interval; d the distance from the light to
+// where the ray enters the frustum), anchored at the frustum entry and run to the exit, each step
+// shadow-tested only between the crossings. The grid depends on the entry point alone, which
+// varies smoothly from pixel to pixel, so the sampling planes do not crease where the farthest
+// crossing jumps (as uniform subdivision of [t_a, t_b] does); steps past the geometry are simply
+// not taken. At most 8N steps: a longer stretch gets longer steps.
+fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
+    let steps = max(u32(u.march.y), 1u);
+    let d0 = length(u.eye.xyz + lo * ray.dir - u.light.xyz);
+    let dt = max(6.0 * d0 * u.spot_up.w / f32(steps), (hi - lo) / f32(8u * steps));
+    let n = min(u32(ceil((hi - lo) / dt)), 8u * steps);
+    var prev = f_prime_at(ray, lo);
+    var sum = vec3<f32>(0.0);
+    for (var k = 0u; k < n; k++) {
+        let x0 = lo + f32(k) * dt;
+        let x1 = select(min(x0 + dt, hi), hi, k + 1u == n);
+        let next = f_prime_at(ray, x1);
+        let mid = 0.5 * (x0 + x1);
+        let p = u.eye.xyz + mid * ray.dir;
+        var w = emission(p);
+        if mid >= t_a && mid <= t_b {
+            w *= light_visibility(p);
+        }
+        sum += w * (next - prev);
+        prev = next;
+    }
+    return sum;
+}
+
 // The ray within the light's reach, marched with shadows over [t_a, t_b] and lit elsewhere.
 fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     let reach = light_interval(ray);
@@ -266,6 +296,9 @@ fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     }
     let t_a = clamp(t_a_in, reach.x, reach.y);
     let t_b = clamp(t_b_in, t_a, reach.y);
+    if LIGHT_KIND == 2u && u.spot_right.w > 0.5 {
+        return march_planes(ray, reach.x, reach.y, t_a, t_b);
+    }
     var sum = lit_segment(ray, reach.x, t_a);
     sum += march_shadowed(ray, t_a, t_b, u32(u.march.y));
     sum += lit_segment(ray, t_b, reach.y);

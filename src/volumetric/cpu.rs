@@ -329,6 +329,31 @@ fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
     Vec3::splat(f_prime_at(inp, ray, b) - f_prime_at(inp, ray, a))
 }
 
+fn march_planes(inp: &MarchInputs<'_>, ray: &Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> Vec3 {
+    let u = inp.uniforms;
+    let steps = (u.march[1] as u32).max(1);
+    let eye = Vec3::from_slice(&u.eye);
+    let d0 = (eye + lo * ray.dir - Vec3::from_slice(&u.light)).length();
+    let dt = (6.0 * d0 * u.spot_up[3] / steps as f32).max((hi - lo) / (8 * steps) as f32);
+    let n = (((hi - lo) / dt).ceil() as u32).min(8 * steps);
+    let mut prev = f_prime_at(inp, ray, lo);
+    let mut sum = Vec3::ZERO;
+    for k in 0..n {
+        let x0 = lo + k as f32 * dt;
+        let x1 = if k + 1 == n { hi } else { (x0 + dt).min(hi) };
+        let next = f_prime_at(inp, ray, x1);
+        let mid = 0.5 * (x0 + x1);
+        let p = eye + mid * ray.dir;
+        let mut w = emission(inp, p);
+        if mid >= t_a && mid <= t_b {
+            w *= light_visibility(inp, p);
+        }
+        sum += w * (next - prev);
+        prev = next;
+    }
+    sum
+}
+
 fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
     let (lo, hi) = light_interval(inp, ray);
     if hi <= lo {
@@ -336,6 +361,9 @@ fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
     }
     let t_a = t_a_in.clamp(lo, hi);
     let t_b = t_b_in.clamp(t_a, hi);
+    if inp.uniforms.sizes[3] == 2 && inp.uniforms.spot_right[3] > 0.5 {
+        return march_planes(inp, ray, lo, hi, t_a, t_b);
+    }
     let mut sum = lit_segment(inp, ray, lo, t_a);
     sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.march[1] as u32, true);
     sum += lit_segment(inp, ray, t_b, hi);

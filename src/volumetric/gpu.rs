@@ -685,6 +685,7 @@ impl VolumetricShadowPass {
             light,
             texture,
             lit_steps,
+            ..
         } = frame.light
         {
             light.validate()?;
@@ -1080,6 +1081,14 @@ impl VolumetricShadowPass {
             uniforms.spot_up = up_axis.extend(0.0).to_array();
             uniforms.spot_forward = f.extend(light.tan_half_fov()).to_array();
             uniforms.spot[0] = lit_steps as f32;
+            if let Light::Spot {
+                placement: super::StepPlacement::SeedPlanes,
+                ..
+            } = frame.light
+            {
+                uniforms.spot_right[3] = 1.0;
+            }
+            uniforms.spot_up[3] = light.fov_deg.to_radians().sin();
         }
         self.last_uniforms = uniforms;
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));

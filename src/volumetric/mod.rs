@@ -190,7 +190,25 @@ pub enum Light<'a> {
         /// With a texture, the steps of each lit stretch before the first and after the last
         /// shadow-volume crossing (the stretch between them uses the method's steps), 1..=4096.
         lit_steps: u32,
+        /// Where a textured spotlight's steps go (ignored without a texture).
+        placement: StepPlacement,
     },
+}
+
+/// Where the steps of a textured spotlight's march go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum StepPlacement {
+    /// Each stretch (before, between and after the shadow-volume crossings) cut into equal
+    /// steps: `lit_steps`, the method's steps, `lit_steps`. Where the farthest crossing jumps
+    /// from pixel to pixel, so do the sampling planes: under a textured light that shows as a
+    /// crease.
+    Uniform,
+    /// The seed's sampling planes: one grid of steps of length Δ/N with Δ = 6·d·sin φ (d: the
+    /// light's distance to where the ray enters the frustum, φ: the field of view, N: the
+    /// method's steps), anchored at the frustum entry, shadow-tested between the crossings.
+    /// Continuous from pixel to pixel; some steps are wasted.
+    #[default]
+    SeedPlanes,
 }
 
 impl Light<'_> {
