@@ -377,3 +377,145 @@ fn extreme_parameters_stay_finite_and_bounded() {
         }
     }
 }
+
+/// Spotlights against `reference::render_spot_inscatter`: untextured and textured, the eye
+/// outside the frustum looking through it, the eye inside it, and a frustum edge across the view.
+#[test]
+fn spotlights_match_the_exact_reference() {
+    use crepuscular::gpu::create_light_texture;
+    use crepuscular::reference::{SpotScene, render_spot_inscatter};
+    use crepuscular::scene::{LightTexture, SpotLight};
+    use crepuscular::volumetric::{Light, StepPlacement};
+    let Some(ctx) = common::gpu() else { return };
+    let (camera, meshes) = sphere_scene();
+    let cookie = LightTexture::cookie(64);
+    let gpu_tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
+    let view = gpu_tex.create_view(&Default::default());
+    let down = SpotLight {
+        position: Vec3::new(2.5, 5.0, 1.5),
+        direction: Vec3::new(-2.5, -5.0, -1.5),
+        up: Vec3::Z,
+        fov_deg: 50.0,
+        intensity: Vec3::splat(60.0),
+    };
+    let behind = SpotLight {
+        position: Vec3::new(0.5, 3.0, 10.0),
+        direction: Vec3::new(-0.5, -2.0, -10.0),
+        up: Vec3::Y,
+        fov_deg: 40.0,
+        intensity: Vec3::splat(80.0),
+    };
+    let edge = SpotLight {
+        direction: Vec3::new(-4.5, -5.0, -1.5),
+        fov_deg: 30.0,
+        ..down
+    };
+    let cases = [
+        ("eye outside, untextured", down, false),
+        ("eye outside, textured", down, true),
+        ("eye inside the frustum, textured", behind, true),
+        ("frustum edge across the view", edge, false),
+    ];
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 1024,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    };
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (m, t) in &meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(&ctx, &camera, &triangles, SIZE);
+    for (name, light, textured) in cases {
+        let scene = SpotScene {
+            camera,
+            light,
+            texture: textured.then(|| cookie.clone()),
+            medium: Medium { beta: 0.05 },
+            triangles: triangles.clone(),
+        };
+        let truth = render_spot_inscatter(
+            &scene,
+            SIZE.0,
+            SIZE.1,
+            &ReferenceOptions {
+                rel_tol: 1e-5,
+                threads: 0,
+            },
+        )
+        .unwrap();
+        let truth: Vec<f32> = truth.inscatter.iter().map(|v| v.x + v.y + v.z).collect();
+        let mut results = Vec::new();
+        for method in [
+            Method::Hybrid { steps: 150 },
+            Method::BruteForce { steps: 600 },
+        ] {
+            let frame = VolumetricFrame {
+                camera,
+                light: Light::Spot {
+                    light,
+                    texture: textured.then_some(&view),
+                    lit_steps: 150,
+                    placement: StepPlacement::SeedPlanes,
+                },
+                medium: Medium { beta: 0.05 },
+                occluders: &occluders,
+                method,
+                scale: Scale::Full,
+                upsample: Upsample::default(),
+                size: SIZE,
+            };
+            pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
+            let color = color_target(&ctx, SIZE, [0.0; 4]);
+            let (dv, cv) = (
+                depth.create_view(&Default::default()),
+                color.create_view(&Default::default()),
+            );
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            pass.record(
+                &mut encoder,
+                &VolumetricTargets {
+                    depth: &dv,
+                    color: &cv,
+                },
+            )
+            .unwrap();
+            ctx.queue.submit([encoder.finish()]);
+            let s = read_texels(&ctx, pass.scattering_texture().unwrap());
+            let img: Vec<f32> = s.chunks_exact(4).map(|c| c[0] + c[1] + c[2]).collect();
+            assert!(
+                img.iter().all(|v| v.is_finite() && *v >= 0.0),
+                "{name}: non-finite"
+            );
+            results.push(errors(&img, &truth));
+        }
+        let lit = truth.iter().filter(|v| **v > 0.0).count();
+        println!(
+            "{}: {name:34} lit pixels {lit:4} | hybrid rel RMSE {:.4} MAE {:.4} | brute rel RMSE {:.4} MAE {:.4}",
+            ctx.describe(),
+            results[0].0,
+            results[0].1,
+            results[1].0,
+            results[1].1
+        );
+        assert!(lit > 200, "{name}: the frustum must reach the view");
+        if !name.contains("inside") {
+            assert!(
+                lit < truth.len(),
+                "{name}: the frustum must cover only part of the view"
+            );
+        }
+        for (rmse, mae) in results {
+            assert!(
+                rmse <= 0.08 && mae <= 0.03,
+                "{name}: rel RMSE {rmse}, MAE {mae}"
+            );
+        }
+    }
+}
