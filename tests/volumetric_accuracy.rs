@@ -512,8 +512,9 @@ fn spotlights_match_the_exact_reference() {
             );
         }
         for (rmse, mae) in results {
+            // Measured on lavapipe: RMSE ≤ 0.018, MAE ≤ 0.006 (the textured hybrid, 150 steps).
             assert!(
-                rmse <= 0.08 && mae <= 0.03,
+                rmse <= 0.04 && mae <= 0.015,
                 "{name}: rel RMSE {rmse}, MAE {mae}"
             );
         }
