@@ -520,3 +520,114 @@ fn spotlights_match_the_exact_reference() {
         }
     }
 }
+
+/// Low-resolution scattering brought back with the depth-aware filters, against the exact
+/// full-resolution reference; and the depth test of the filter matters at silhouettes (a plain
+/// tent, the same filter with an infinite threshold, leaks light across them).
+#[test]
+fn upsampled_scattering_matches_the_reference() {
+    let Some(ctx) = common::gpu() else { return };
+    let scene = scenes().into_iter().next().unwrap();
+    let (truth, _) = reference(&scene);
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 1024,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    };
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (m, t) in &scene.meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(&ctx, &scene.camera, &triangles, SIZE);
+    let mut composite = |scale: Scale, upsample: Upsample| {
+        let frame = VolumetricFrame {
+            camera: scene.camera,
+            light: scene.light.into(),
+            medium: Medium { beta: scene.beta },
+            occluders: &occluders,
+            method: Method::Hybrid { steps: 128 },
+            scale,
+            upsample,
+            size: SIZE,
+        };
+        pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
+        // Over black, the composite is the in-scattering itself (f16).
+        let color = color_target(&ctx, SIZE, [0.0, 0.0, 0.0, 1.0]);
+        let (dv, cv) = (
+            depth.create_view(&Default::default()),
+            color.create_view(&Default::default()),
+        );
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &dv,
+                color: &cv,
+            },
+        )
+        .unwrap();
+        ctx.queue.submit([encoder.finish()]);
+        read_texels(&ctx, &color)
+            .chunks_exact(4)
+            .map(|c| c[0])
+            .collect::<Vec<f32>>()
+    };
+    // The default: a coarse texel is dropped when its depth differs from the pixel's by more
+    // than half (measured here: 0.05 drops too much on the grazing ground, where depth changes
+    // fast from texel to texel, and is worse than no depth test at all).
+    let tent = Upsample::default();
+    let bilateral = Upsample::Bilateral {
+        spatial_sigma: 0.8,
+        depth_sigma: 0.5,
+    };
+    let plain = Upsample::DepthThreshold { relative: 1e30 };
+    let mut rows = Vec::new();
+    for (name, scale, up) in [
+        ("full", Scale::Full, tent),
+        ("1/2 tent", Scale::Half, tent),
+        ("1/2 bilateral", Scale::Half, bilateral),
+        ("1/2 plain tent", Scale::Half, plain),
+        ("1/4 tent", Scale::Quarter, tent),
+        ("1/4 bilateral", Scale::Quarter, bilateral),
+        ("1/4 plain tent", Scale::Quarter, plain),
+        (
+            "1/4 tent 0.05",
+            Scale::Quarter,
+            Upsample::DepthThreshold { relative: 0.05 },
+        ),
+        (
+            "1/2 tent 0.05",
+            Scale::Half,
+            Upsample::DepthThreshold { relative: 0.05 },
+        ),
+    ] {
+        let img = composite(scale, up);
+        assert!(img.iter().all(|v| v.is_finite()), "{name}");
+        let (rmse, mae) = errors(&img, &truth);
+        println!(
+            "{}: upsample {name:15} rel RMSE {rmse:.4} MAE {mae:.4}",
+            ctx.describe()
+        );
+        rows.push((name, rmse, mae));
+    }
+    let get = |n: &str| rows.iter().find(|r| r.0 == n).unwrap();
+    for n in ["1/2 tent", "1/2 bilateral", "1/4 tent", "1/4 bilateral"] {
+        assert!(get(n).1 <= 0.2, "{n}: {:?}", get(n));
+    }
+    // The depth test must help (at silhouettes, where a plain tent leaks), in RMSE and in MAE.
+    for (a, b) in [
+        ("1/4 tent", "1/4 plain tent"),
+        ("1/2 tent", "1/2 plain tent"),
+    ] {
+        assert!(
+            get(a).1 < get(b).1 && get(a).2 < get(b).2,
+            "{a} vs {b}: {rows:?}"
+        );
+    }
+}

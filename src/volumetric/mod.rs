@@ -86,6 +86,11 @@ impl Scale {
 }
 
 /// The edge-preserving filter that brings coarse scattering back to full resolution.
+///
+/// The default is the depth-threshold tent with a threshold of 0.5: on the test scenes a tighter
+/// threshold (0.05) drops valid neighbours on surfaces seen at grazing angles, where depth
+/// changes fast from texel to texel, and does worse than no depth test; 0.5 still rejects the
+/// jump from an object to what lies well behind it (`tests/volumetric_accuracy.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Upsample {
     /// The seed demo's filter: the 2×2 nearest coarse texels with tent (bilinear) weights, each
@@ -106,7 +111,7 @@ pub enum Upsample {
 
 impl Default for Upsample {
     fn default() -> Self {
-        Upsample::DepthThreshold { relative: 0.05 }
+        Upsample::DepthThreshold { relative: 0.5 }
     }
 }
 
