@@ -1,0 +1,201 @@
+//! The exact in-scattering of a scene (`crepuscular::reference`), cached on disk.
+//!
+//! The reference takes seconds to minutes at 512², so [`cached_inscatter`] stores it as a raw
+//! f32 file in the output folder, named after the scene and size and keyed by a hash of
+//! everything it depends on (camera, light, β, every triangle, size, tolerance): a changed
+//! scene never reads a stale file.
+//!
+//! It renders each pixel with `reference::inscatter_along_ray` over [`Camera::ray`] and one
+//! shared `Bvh`, which is exactly what `reference::render_inscatter` does row by row, so that
+//! it can print its progress; [`check_matches_render_inscatter`] confirms on a small image
+//! that the two agree bit for bit.
+//!
+//! [`Camera::ray`]: crepuscular::scene::Camera::ray
+
+use super::image_io::{read_f32_file, write_f32_file};
+use super::scenes::SceneDesc;
+use crepuscular::reference::{
+    Bvh, ReferenceOptions, VolumetricScene, inscatter_along_ray, render_inscatter,
+};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Instant;
+
+/// The reference scene of a [`SceneDesc`].
+pub fn volumetric_scene(scene: &SceneDesc) -> VolumetricScene {
+    VolumetricScene {
+        camera: scene.camera,
+        light: scene.light,
+        medium: scene.medium,
+        triangles: scene.world_triangles(),
+    }
+}
+
+/// FNV-1a, 64 bits: a stable hash for cache keys (not for security).
+fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The cache key of a reference image.
+pub fn cache_key(scene: &VolumetricScene, width: u32, height: u32, rel_tol: f64) -> u64 {
+    let mut floats: Vec<f32> = Vec::new();
+    let c = &scene.camera;
+    floats.extend(c.eye.to_array());
+    floats.extend(c.target.to_array());
+    floats.extend(c.up.to_array());
+    floats.extend([c.fov_y_deg, c.near, c.far]);
+    floats.extend(scene.light.position.to_array());
+    floats.extend(scene.light.intensity.to_array());
+    floats.push(scene.medium.beta);
+    for t in &scene.triangles {
+        for v in t {
+            floats.extend(v.to_array());
+        }
+    }
+    let mut h = fnv1a(b"crepuscular inscatter reference v1", 0xcbf2_9ce4_8422_2325);
+    h = fnv1a(&width.to_le_bytes(), h);
+    h = fnv1a(&height.to_le_bytes(), h);
+    h = fnv1a(&rel_tol.to_le_bytes(), h);
+    fnv1a(bytemuck::cast_slice(&floats), h)
+}
+
+/// Where [`cached_inscatter`] keeps a reference.
+pub fn cache_path(
+    dir: &Path,
+    name: &str,
+    scene: &VolumetricScene,
+    w: u32,
+    h: u32,
+    rel_tol: f64,
+) -> PathBuf {
+    let key = cache_key(scene, w, h, rel_tol);
+    dir.join(format!("reference_{name}_{w}x{h}_{key:016x}.f32"))
+}
+
+/// The exact in-scattered radiance of every pixel of a `width × height` image of `scene`, RGB,
+/// row 0 at the top: read from `dir` when cached, else rendered on every core (printing
+/// progress) and stored. Returns the image and whether it came from the cache.
+pub fn cached_inscatter(
+    dir: &Path,
+    scene: &SceneDesc,
+    width: u32,
+    height: u32,
+    rel_tol: f64,
+) -> Result<(Vec<f32>, bool), String> {
+    let vs = volumetric_scene(scene);
+    let path = cache_path(dir, scene.name, &vs, width, height, rel_tol);
+    let n = (width * height * 3) as usize;
+    if let Some(values) = read_f32_file(&path, n) {
+        println!("  reference: cached in {}", path.display());
+        return Ok((values, true));
+    }
+    let start = Instant::now();
+    println!(
+        "  reference: rendering {width}×{height}, {} triangles, rel_tol {rel_tol:e} (cache: {})",
+        vs.triangles.len(),
+        path.display()
+    );
+    let values = render_with_progress(&vs, width, height, rel_tol, |done| {
+        let s = start.elapsed().as_secs_f64();
+        let eta = s * (f64::from(height) / f64::from(done) - 1.0);
+        println!(
+            "  reference: {:3.0}% ({done}/{height} rows) {s:.0} s, about {eta:.0} s left",
+            100.0 * f64::from(done) / f64::from(height)
+        );
+    });
+    println!(
+        "  reference: done in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+    write_f32_file(&path, &values)?;
+    Ok((values, false))
+}
+
+/// Renders the reference row by row on every core, calling `progress(rows_done)` about every
+/// 10% (from whichever thread finishes the row).
+pub fn render_with_progress(
+    scene: &VolumetricScene,
+    width: u32,
+    height: u32,
+    rel_tol: f64,
+    progress: impl Fn(u32) + Sync,
+) -> Vec<f32> {
+    let bvh = Bvh::new(&scene.triangles);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(height as usize);
+    let next_row = AtomicU32::new(0);
+    let done = AtomicU32::new(0);
+    let step = (height / 10).max(1);
+    let work = || {
+        let mut rows: Vec<(u32, Vec<Vec3>)> = Vec::new();
+        loop {
+            let j = next_row.fetch_add(1, Ordering::Relaxed);
+            if j >= height {
+                return rows;
+            }
+            let row = (0..width)
+                .map(|i| {
+                    let (o, d, t_far) = scene.camera.ray(i, j, width, height);
+                    inscatter_along_ray(scene, &bvh, o, d, t_far, rel_tol).0
+                })
+                .collect();
+            rows.push((j, row));
+            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if k.is_multiple_of(step) && k < height {
+                progress(k);
+            }
+        }
+    };
+    let rows = std::thread::scope(|s| {
+        let workers: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
+        let mut rows = work();
+        for w in workers {
+            rows.extend(w.join().expect("a reference thread panicked"));
+        }
+        rows
+    });
+    let mut out = vec![0.0f32; (width * height * 3) as usize];
+    for (j, row) in rows {
+        for (i, v) in row.into_iter().enumerate() {
+            let k = 3 * (j as usize * width as usize + i);
+            out[k..k + 3].copy_from_slice(&v.to_array());
+        }
+    }
+    out
+}
+
+/// Renders a small `width × height` image both with [`render_with_progress`] and with
+/// `reference::render_inscatter`, and returns an error unless they are bit-identical.
+pub fn check_matches_render_inscatter(
+    scene: &SceneDesc,
+    width: u32,
+    height: u32,
+    rel_tol: f64,
+) -> Result<(), String> {
+    let vs = volumetric_scene(scene);
+    let ours = render_with_progress(&vs, width, height, rel_tol, |_| {});
+    let options = ReferenceOptions {
+        rel_tol,
+        threads: 0,
+    };
+    let theirs = render_inscatter(&vs, width, height, &options).map_err(|e| e.to_string())?;
+    let theirs: Vec<f32> = theirs.inscatter.iter().flat_map(|v| v.to_array()).collect();
+    if ours
+        .iter()
+        .map(|v| v.to_bits())
+        .eq(theirs.iter().map(|v| v.to_bits()))
+    {
+        Ok(())
+    } else {
+        Err(format!(
+            "{}: the progress-printing reference differs from render_inscatter at {width}×{height}",
+            scene.name
+        ))
+    }
+}

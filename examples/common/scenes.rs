@@ -1,0 +1,324 @@
+//! The examples' scenes, and their description files.
+//!
+//! A [`SceneDesc`] is what the pass, the reference and the scene render all need: a camera,
+//! one point light, a medium and a list of occluders, each a triangle mesh with a model →
+//! world transform, a Lambert albedo and the analytic shape it stands for. The ground plane
+//! y = 0 is a [`Mesh::quad`] of half size 200, which covers everything a ray can reach within
+//! the far plane (100), so it behaves as the infinite plane the scene file names.
+//!
+//! [`SceneDesc::write_json`] writes `STEM_scene.json` in the format other renderers read
+//! (right-handed, y up, pixel row j = 0 at the top):
+//!
+//! ```json
+//! { "width": 512, "height": 512,
+//!   "camera": { "eye": [0, 2, 8], "target": [0, 1, 0], "up": [0, 1, 0], "fov_y_deg": 45, "near": 0.1, "far": 100 },
+//!   "medium": { "beta": 0.05 },
+//!   "lights": [ { "kind": "point", "position": [2, 5, 1], "intensity": [40, 40, 40] } ],
+//!   "occluders": [ { "sphere": { "center": [0, 1, 0], "radius": 1 } },
+//!                  { "plane":  { "point": [0, 0, 0], "normal": [0, 1, 0] } },
+//!                  { "mesh":   { "obj": "sculpture_crowns.obj", "transform": [16 floats, column-major] } } ] }
+//! ```
+//!
+//! and [`SceneDesc::write_objs`] one OBJ (model space, `v` and `f` lines only) per mesh
+//! occluder, next to it.
+
+use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+use glam::{Mat4, Vec3};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What an occluder is, in the scene file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// An analytic sphere (tessellated by [`Mesh::uv_sphere`] in world space).
+    Sphere {
+        /// Centre, world space.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+    },
+    /// An infinite plane (tessellated by a large [`Mesh::quad`] in world space).
+    Plane {
+        /// A point on the plane.
+        point: Vec3,
+        /// The unit normal.
+        normal: Vec3,
+    },
+    /// A triangle mesh written to the OBJ file `obj` (a name relative to the scene file).
+    Mesh {
+        /// The OBJ's file name.
+        obj: String,
+    },
+}
+
+/// One occluder: its shape, the triangles that render it, and how it is shaded.
+#[derive(Clone, Debug)]
+pub struct SceneOccluder {
+    /// What the scene file calls it.
+    pub shape: Shape,
+    /// The triangles (model space; world space for spheres and planes, whose transform is the
+    /// identity).
+    pub mesh: Mesh,
+    /// Model → world.
+    pub transform: Mat4,
+    /// Lambert albedo (linear RGB) for the scene render.
+    pub albedo: Vec3,
+}
+
+/// A complete scene for the volumetric pass, the reference and the scene render.
+#[derive(Clone, Debug)]
+pub struct SceneDesc {
+    /// A short name used in file names ("sphere", "sculpture").
+    pub name: &'static str,
+    /// The camera.
+    pub camera: Camera,
+    /// The light.
+    pub light: PointLight,
+    /// The medium.
+    pub medium: Medium,
+    /// Everything that casts shadows and ends view rays.
+    pub occluders: Vec<SceneOccluder>,
+    /// Exposure for tone-mapped images of this scene.
+    pub exposure: f32,
+}
+
+impl SceneDesc {
+    /// Every triangle in world space (what the reference and the scene render consume).
+    pub fn world_triangles(&self) -> Vec<[Vec3; 3]> {
+        self.occluders
+            .iter()
+            .flat_map(|o| o.mesh.world_triangles(&o.transform))
+            .collect()
+    }
+
+    /// The number of triangles over all occluders.
+    pub fn triangle_count(&self) -> usize {
+        self.occluders.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+
+    /// The scene file's JSON text for a `width × height` image (see the [module docs](self)).
+    pub fn to_json(&self, width: u32, height: u32) -> String {
+        let c = &self.camera;
+        let l = &self.light;
+        let mut s = format!("{{ \"width\": {width}, \"height\": {height},\n");
+        let _ = writeln!(
+            s,
+            "  \"camera\": {{ \"eye\": {}, \"target\": {}, \"up\": {}, \"fov_y_deg\": {}, \"near\": {}, \"far\": {} }},",
+            vec3(c.eye),
+            vec3(c.target),
+            vec3(c.up),
+            c.fov_y_deg,
+            c.near,
+            c.far
+        );
+        let _ = writeln!(s, "  \"medium\": {{ \"beta\": {} }},", self.medium.beta);
+        let _ = writeln!(
+            s,
+            "  \"lights\": [ {{ \"kind\": \"point\", \"position\": {}, \"intensity\": {} }} ],",
+            vec3(l.position),
+            vec3(l.intensity)
+        );
+        let entries: Vec<String> = self
+            .occluders
+            .iter()
+            .map(|o| match &o.shape {
+                Shape::Sphere { center, radius } => format!(
+                    "{{ \"sphere\": {{ \"center\": {}, \"radius\": {radius} }} }}",
+                    vec3(*center)
+                ),
+                Shape::Plane { point, normal } => format!(
+                    "{{ \"plane\":  {{ \"point\": {}, \"normal\": {} }} }}",
+                    vec3(*point),
+                    vec3(*normal)
+                ),
+                Shape::Mesh { obj } => {
+                    let m: Vec<String> = o
+                        .transform
+                        .to_cols_array()
+                        .iter()
+                        .map(|v| format!("{v}"))
+                        .collect();
+                    format!(
+                        "{{ \"mesh\":   {{ \"obj\": \"{obj}\", \"transform\": [{}] }} }}",
+                        m.join(", ")
+                    )
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "  \"occluders\": [ {} ] }}",
+            entries.join(",\n                 ")
+        );
+        s
+    }
+
+    /// Writes the OBJ of every mesh occluder into `dir` (the files `to_json` names).
+    pub fn write_objs(&self, dir: &Path) -> Result<(), String> {
+        for o in &self.occluders {
+            if let Shape::Mesh { obj } = &o.shape {
+                write_obj(&dir.join(obj), &o.mesh)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes `dir/STEM_scene.json` (the OBJs it names come from [`SceneDesc::write_objs`]).
+    /// Returns its path.
+    pub fn write_json(
+        &self,
+        dir: &Path,
+        stem: &str,
+        width: u32,
+        height: u32,
+    ) -> Result<PathBuf, String> {
+        let path = dir.join(format!("{stem}_scene.json"));
+        std::fs::write(&path, self.to_json(width, height))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(path)
+    }
+}
+
+/// `[x, y, z]` with the shortest decimal that reads back as the same f32.
+fn vec3(v: Vec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+/// Writes `mesh` as a Wavefront OBJ: `v x y z` lines, then `f a b c` (1-based) lines.
+pub fn write_obj(path: &Path, mesh: &Mesh) -> Result<(), String> {
+    let mut s = format!(
+        "# crepuscular example mesh: {} vertices, {} triangles (model space)\n",
+        mesh.positions().len(),
+        mesh.triangle_count()
+    );
+    for p in mesh.positions() {
+        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+    }
+    for t in mesh.indices().chunks_exact(3) {
+        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Concatenates meshes into one.
+pub fn merge_meshes(meshes: &[Mesh]) -> Mesh {
+    let mut positions = Vec::new();
+    let mut indices = Vec::new();
+    for m in meshes {
+        let base = positions.len() as u32;
+        positions.extend_from_slice(m.positions());
+        indices.extend(m.indices().iter().map(|i| i + base));
+    }
+    Mesh::new(positions, indices).expect("a union of valid meshes is valid")
+}
+
+/// The issue's camera: eye (0, 2, 8) looking at (0, 1, 0), y up, 45°, near 0.1, far 100.
+pub fn issue_camera() -> Camera {
+    Camera {
+        eye: Vec3::new(0.0, 2.0, 8.0),
+        target: Vec3::new(0.0, 1.0, 0.0),
+        up: Vec3::Y,
+        fov_y_deg: 45.0,
+        near: 0.1,
+        far: 100.0,
+    }
+}
+
+/// The ground plane y = 0 as a quad of half size 200.
+pub fn ground() -> SceneOccluder {
+    SceneOccluder {
+        shape: Shape::Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Y,
+        },
+        mesh: Mesh::quad(Vec3::ZERO, Vec3::Y, 200.0),
+        transform: Mat4::IDENTITY,
+        albedo: Vec3::splat(0.5),
+    }
+}
+
+/// The issue's scene: a unit sphere at (0, 1, 0) (`uv_sphere` 64×32) over the plane y = 0, a
+/// point light at (2, 5, 1) of intensity 40, β = 0.05, seen by [`issue_camera`].
+pub fn sphere_scene() -> SceneDesc {
+    let center = Vec3::new(0.0, 1.0, 0.0);
+    SceneDesc {
+        name: "sphere",
+        camera: issue_camera(),
+        light: PointLight {
+            position: Vec3::new(2.0, 5.0, 1.0),
+            intensity: Vec3::splat(40.0),
+        },
+        medium: Medium { beta: 0.05 },
+        occluders: vec![
+            SceneOccluder {
+                shape: Shape::Sphere {
+                    center,
+                    radius: 1.0,
+                },
+                mesh: Mesh::uv_sphere(center, 1.0, 64, 32),
+                transform: Mat4::IDENTITY,
+                albedo: Vec3::new(0.7, 0.45, 0.3),
+            },
+            ground(),
+        ],
+        exposure: 2.0,
+    }
+}
+
+/// A self-shadowing sculpture over the same plane, with the same camera and medium: five
+/// stacked [`Mesh::crown`] rings of shrinking radius (240 pleats each, 4,800 triangles), turned
+/// 20° about y, under a louvre of 24 thin slats (boxes) turned 10°. The light sits above the
+/// louvre, so the slats cut the light into sheets that fall through the fog onto the crowns:
+/// 5,088 triangles in two OBJ meshes, plus the ground.
+pub fn sculpture_scene() -> SceneDesc {
+    let crowns: Vec<Mesh> = (0..5)
+        .map(|k| {
+            let k = k as f32;
+            Mesh::crown(
+                Vec3::new(0.0, 0.05 + 0.55 * k, 0.0),
+                1.5 - 0.2 * k,
+                0.4,
+                240,
+            )
+        })
+        .collect();
+    let (slats, pitch, half_width, half_thickness, y) = (24, 0.22f32, 0.06f32, 0.02f32, 3.3f32);
+    let louvre: Vec<Mesh> = (0..slats)
+        .map(|a| {
+            let x = (a as f32 - 0.5 * (slats - 1) as f32) * pitch;
+            Mesh::cuboid(
+                Vec3::new(x - half_width, y - half_thickness, -2.6),
+                Vec3::new(x + half_width, y + half_thickness, 2.6),
+            )
+        })
+        .collect();
+    SceneDesc {
+        name: "sculpture",
+        camera: issue_camera(),
+        light: PointLight {
+            position: Vec3::new(0.4, 5.5, -0.6),
+            intensity: Vec3::splat(80.0),
+        },
+        medium: Medium { beta: 0.05 },
+        occluders: vec![
+            SceneOccluder {
+                shape: Shape::Mesh {
+                    obj: "sculpture_crowns.obj".into(),
+                },
+                mesh: merge_meshes(&crowns),
+                transform: Mat4::from_rotation_y(20f32.to_radians()),
+                albedo: Vec3::new(0.75, 0.6, 0.35),
+            },
+            SceneOccluder {
+                shape: Shape::Mesh {
+                    obj: "sculpture_louvre.obj".into(),
+                },
+                mesh: merge_meshes(&louvre),
+                transform: Mat4::from_rotation_y(10f32.to_radians()),
+                albedo: Vec3::new(0.35, 0.4, 0.5),
+            },
+            ground(),
+        ],
+        exposure: 2.0,
+    }
+}
