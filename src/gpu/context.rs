@@ -428,7 +428,7 @@ fn no_adapter_help() -> String {
     };
     format!(
         "{}, {}. Install a Vulkan driver (on Debian, as root: `{INSTALL_HINT}`, or run \
-         `bash scripts/install-deps.sh`), or point WGPU_BACKEND / WGPU_ADAPTER_NAME at an \
+         `bash .ci/install-deps.sh`), or point WGPU_BACKEND / WGPU_ADAPTER_NAME at an \
          adapter that exists.",
         show("WGPU_BACKEND"),
         show("WGPU_ADAPTER_NAME")

@@ -5,7 +5,7 @@ set -euo pipefail
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo_root"
 
-bash scripts/install-deps.sh
+bash .ci/install-deps.sh
 
 # Mesa's Vulkan loader complains ("XDG_RUNTIME_DIR is invalid") without one.
 if [[ -z "${XDG_RUNTIME_DIR:-}" ]]; then
