@@ -514,14 +514,12 @@ impl VolumetricShadowPass {
         };
         let u = wgpu::BufferUsages::UNIFORM;
         let volume_uniform = buffer("volumetric volume uniform", 64, u);
-        let volume_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric volume"),
-            layout: &layouts.volume,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: volume_uniform.as_entire_binding(),
-            }],
-        });
+        let volume_group = bind_group(
+            device,
+            "volumetric volume",
+            &layouts.volume,
+            &[volume_uniform.as_entire_binding()],
+        );
         Ok(VolumetricShadowPass {
             device: device.clone(),
             white_view: None,
@@ -1101,20 +1099,14 @@ impl VolumetricShadowPass {
         if plan.decision(Stage::Scattering) == Decision::Run {
             self.ensure_compute_pipeline(device, march_entry, kind | (filter << 4))?;
             if self.white_view.is_none() {
-                let white = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("volumetric white texel"),
-                    size: wgpu::Extent3d {
-                        width: 1,
-                        height: 1,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8Unorm,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
+                let white = texture_2d(
+                    device,
+                    "volumetric white texel",
+                    (1, 1),
+                    1,
+                    wgpu::TextureFormat::Rgba8Unorm,
+                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                );
                 queue.write_texture(
                     white.as_image_copy(),
                     &[255; 4],
@@ -1238,58 +1230,41 @@ impl VolumetricShadowPass {
         {
             return;
         }
-        let scatter = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volumetric scattering"),
-            size: wgpu::Extent3d {
-                width: coarse.0,
-                height: coarse.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba32Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
+        let scatter = texture_2d(
+            device,
+            "volumetric scattering",
+            (coarse.0, coarse.1),
+            1,
+            wgpu::TextureFormat::Rgba32Float,
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let depth = |label: &str| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: coarse.0,
-                    height: coarse.1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Depth32Float,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            texture_2d(
+                device,
+                label,
+                (coarse.0, coarse.1),
+                1,
+                wgpu::TextureFormat::Depth32Float,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
+            )
         };
         let near_tex = depth("volumetric volume nearest");
         let far_tex = depth("volumetric volume farthest");
         let near = near_tex.create_view(&Default::default());
         let far = far_tex.create_view(&Default::default());
-        let volume_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric march 2"),
-            layout: &self.layouts.march2,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&near),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&far),
-                },
+        let volume_group = bind_group(
+            device,
+            "volumetric march 2",
+            &self.layouts.march2,
+            &[
+                wgpu::BindingResource::TextureView(&near),
+                wgpu::BindingResource::TextureView(&far),
             ],
-        });
+        );
         self.sized = Some(SizedTargets {
             full,
             scale,
@@ -1308,22 +1283,16 @@ impl VolumetricShadowPass {
         if self.shadow.as_ref().is_some_and(|s| s.size == size) {
             return;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volumetric cube shadow map"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 6,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        let texture = texture_2d(
+            device,
+            "volumetric cube shadow map",
+            (size, size),
+            6,
+            wgpu::TextureFormat::R32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let layer_views = (0..6)
             .map(|k| {
                 texture.create_view(&wgpu::TextureViewDescriptor {
@@ -1340,76 +1309,48 @@ impl VolumetricShadowPass {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volumetric shadow depth"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let moments = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volumetric VSM moments"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 6,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rg32Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
+        let depth = texture_2d(
+            device,
+            "volumetric shadow depth",
+            (size, size),
+            1,
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let moments = texture_2d(
+            device,
+            "volumetric VSM moments",
+            (size, size),
+            6,
+            wgpu::TextureFormat::Rg32Float,
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let moments_view = moments.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        let moments_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric moments"),
-            layout: &self.layouts.moments,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&array_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&moments_view),
-                },
+        let moments_group = bind_group(
+            device,
+            "volumetric moments",
+            &self.layouts.moments,
+            &[
+                self.uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&array_view),
+                wgpu::BindingResource::TextureView(&moments_view),
             ],
-        });
-        let shadow_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric march 1"),
-            layout: &self.layouts.march1,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.faces.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&array_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&moments_view),
-                },
+        );
+        let shadow_group = bind_group(
+            device,
+            "volumetric march 1",
+            &self.layouts.march1,
+            &[
+                self.faces.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&array_view),
+                wgpu::BindingResource::TextureView(&moments_view),
             ],
-        });
+        );
         self.shadow = Some(ShadowTargets {
             size,
             texture,
@@ -1426,37 +1367,26 @@ impl VolumetricShadowPass {
         if self.f_prime.as_ref().is_some_and(|f| f.size == size) {
             return;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volumetric F′ table"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R32Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
+        let texture = texture_2d(
+            device,
+            "volumetric F′ table",
+            (size.0, size.1),
+            1,
+            wgpu::TextureFormat::R32Float,
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&Default::default());
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric f_prime"),
-            layout: &self.layouts.f_prime,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.f_prime_params.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
+        let group = bind_group(
+            device,
+            "volumetric f_prime",
+            &self.layouts.f_prime,
+            &[
+                self.f_prime_params.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&view),
             ],
-        });
+        );
         self.f_prime = Some(FPrimeTarget {
             size,
             texture,
@@ -1476,24 +1406,19 @@ impl VolumetricShadowPass {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("volumetric shadow cube"),
-            layout: &self.layouts.shadow_cube,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &self.face_uniforms,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(size_of::<FaceUniform>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: buffer.as_entire_binding(),
-                },
+        let group = bind_group(
+            device,
+            "volumetric shadow cube",
+            &self.layouts.shadow_cube,
+            &[
+                wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &self.face_uniforms,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size_of::<FaceUniform>() as u64),
+                }),
+                buffer.as_entire_binding(),
             ],
-        });
+        );
         self.models = Some((buffer, capacity, group));
     }
 
@@ -1909,26 +1834,15 @@ impl VolumetricShadowPass {
 
         if plan.runs(Stage::Scattering) {
             let f = self.f_prime.as_ref().ok_or_else(device_missing)?;
-            let group0 = record_group(
+            let group0 = bind_group(
                 &self.device,
+                "volumetric march 0",
                 &self.layouts.march0,
                 &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: self.uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(targets.depth),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::TextureView(&f.view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::TextureView(&sized.scatter_view),
-                    },
+                    self.uniforms.as_entire_binding(),
+                    wgpu::BindingResource::TextureView(targets.depth),
+                    wgpu::BindingResource::TextureView(&f.view),
+                    wgpu::BindingResource::TextureView(&sized.scatter_view),
                 ],
             );
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -1939,13 +1853,11 @@ impl VolumetricShadowPass {
             });
             let white = self.white_view.as_ref().ok_or_else(device_missing)?;
             let texture_view = prepared.light_texture.as_ref().unwrap_or(white);
-            let group3 = record_group(
+            let group3 = bind_group(
                 &self.device,
+                "volumetric march 3",
                 &self.layouts.march3,
-                &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(texture_view),
-                }],
+                &[wgpu::BindingResource::TextureView(texture_view)],
             );
             pass.set_pipeline(&self.compute_pipelines[&(prepared.march_entry, prepared.kind)]);
             pass.set_bind_group(0, &group0, &[]);
@@ -1961,22 +1873,14 @@ impl VolumetricShadowPass {
         }
 
         if plan.runs(Stage::Composite) {
-            let group = record_group(
+            let group = bind_group(
                 &self.device,
+                "volumetric composite",
                 &self.layouts.composite,
                 &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: self.uniforms.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(targets.depth),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::TextureView(&sized.scatter_view),
-                    },
+                    self.uniforms.as_entire_binding(),
+                    wgpu::BindingResource::TextureView(targets.depth),
+                    wgpu::BindingResource::TextureView(&sized.scatter_view),
                 ],
             );
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -2019,15 +1923,49 @@ fn shadow_key(frame: &VolumetricFrame<'_>, size: u32) -> Vec<u32> {
     key
 }
 
-/// A bind group for caller-owned views, made at record time (they may change every frame).
-fn record_group(
+/// A bind group whose entries are `resources` at bindings 0, 1, 2, …
+fn bind_group(
     device: &wgpu::Device,
+    label: &str,
     layout: &wgpu::BindGroupLayout,
-    entries: &[wgpu::BindGroupEntry<'_>],
+    resources: &[wgpu::BindingResource<'_>],
 ) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
+        .iter()
+        .enumerate()
+        .map(|(k, resource)| wgpu::BindGroupEntry {
+            binding: k as u32,
+            resource: resource.clone(),
+        })
+        .collect();
     device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("volumetric record-time group"),
+        label: Some(label),
         layout,
-        entries,
+        entries: &entries,
+    })
+}
+
+/// A single-mip, single-sample 2D texture with `layers` array layers.
+fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    layers: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: layers,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
     })
 }
