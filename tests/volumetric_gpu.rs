@@ -543,6 +543,52 @@ fn bad_input_is_an_error_not_a_panic() {
     );
 }
 
+/// What the scattering stage read on the GPU, read back for its CPU twin.
+struct Readback {
+    u: crepuscular::volumetric::VolumetricUniforms,
+    f_prime: Vec<f32>,
+    f_prime_size: (u32, u32),
+    shadow: Vec<f32>,
+    faces: crepuscular::volumetric::ShadowFaces,
+    depth: Vec<f32>,
+    near: Vec<f32>,
+    far: Vec<f32>,
+}
+
+fn readback(ctx: &GpuContext, pass: &VolumetricShadowPass, f: &Fixture) -> Readback {
+    let fp = pass.f_prime_texture().unwrap();
+    let (vn, vf) = pass.volume_depth_textures().unwrap();
+    Readback {
+        u: pass.uniforms(),
+        f_prime: read_texels(ctx, fp),
+        f_prime_size: (fp.width(), fp.height()),
+        shadow: read_texels(ctx, pass.shadow_map_texture().unwrap()),
+        faces: pass.shadow_faces().unwrap(),
+        depth: read_texels(ctx, &f.depth),
+        near: read_texels(ctx, vn),
+        far: read_texels(ctx, vf),
+    }
+}
+
+impl Readback {
+    /// The twin's inputs for a hybrid frame.
+    fn inputs<'a>(
+        &'a self,
+        moments: Option<&'a [[f32; 2]]>,
+        light_texture: Option<cpu::TexelsRgba<'a>>,
+    ) -> MarchInputs<'a> {
+        MarchInputs {
+            uniforms: &self.u,
+            scene_depth: &self.depth,
+            f_prime: (&self.f_prime, self.f_prime_size),
+            shadow: Some((&self.faces, &self.shadow)),
+            volumes: Some((&self.near, &self.far)),
+            moments,
+            light_texture,
+        }
+    }
+}
+
 fn spot() -> SpotLight {
     SpotLight {
         position: Vec3::new(2.5, 5.0, 1.5),
@@ -588,23 +634,9 @@ fn spotlight_stages_match_their_cpu_twins() {
             placement,
         };
         let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
-        let u = pass.uniforms();
-        assert_eq!(u.sizes[3], if textured { 2 } else { 1 });
-        let fp = read_texels(&ctx, pass.f_prime_texture().unwrap());
-        let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
-        let faces = pass.shadow_faces().unwrap();
-        let scene_depth = read_texels(&ctx, &f.depth);
-        let (vn, vf) = pass.volume_depth_textures().unwrap();
-        let (vn, vf) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
-        let inputs = MarchInputs {
-            uniforms: &u,
-            scene_depth: &scene_depth,
-            f_prime: (&fp, (128, 256)),
-            shadow: Some((&faces, &sm)),
-            volumes: Some((&vn, &vf)),
-            moments: None,
-            light_texture: textured.then_some((&tex_texels[..], (32, 32))),
-        };
+        let r = readback(&ctx, &pass, &f);
+        assert_eq!(r.u.sizes[3], if textured { 2 } else { 1 });
+        let inputs = r.inputs(None, textured.then_some((&tex_texels[..], (32, 32))));
         let cpu = cpu::march(&inputs, plan.scattering);
         let gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
         let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
@@ -770,28 +802,14 @@ fn variance_shadow_maps_match_their_cpu_twins() {
     );
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert!(plan.runs(Stage::Moments), "{plan}");
-    let u = pass.uniforms();
-    let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
+    let r = readback(&ctx, &pass, &f);
     let m_gpu: Vec<f32> = read_texels(&ctx, pass.moments_texture().unwrap());
-    let m_cpu = cpu::moments(&sm, 128, 6, u.spot[1]);
+    let m_cpu = cpu::moments(&r.shadow, 128, 6, r.u.spot[1]);
     let m_cpu_flat: Vec<f32> = m_cpu.iter().flatten().copied().collect();
     let a = agreement(&m_gpu, &m_cpu_flat, 1e-5, 1e-6);
     assert!(a == 1.0, "moments agreement {a}");
-    let fp = read_texels(&ctx, pass.f_prime_texture().unwrap());
-    let faces = pass.shadow_faces().unwrap();
-    let scene_depth = read_texels(&ctx, &f.depth);
-    let (vn, vf) = pass.volume_depth_textures().unwrap();
-    let (vn, vf) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
     let m_pairs: Vec<[f32; 2]> = m_gpu.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-    let inputs = MarchInputs {
-        uniforms: &u,
-        scene_depth: &scene_depth,
-        f_prime: (&fp, (128, 256)),
-        shadow: Some((&faces, &sm)),
-        volumes: Some((&vn, &vf)),
-        moments: Some(&m_pairs),
-        light_texture: None,
-    };
+    let inputs = r.inputs(Some(&m_pairs), None);
     let cpu_out = cpu::march(&inputs, plan.scattering);
     let gpu_out = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
     let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
