@@ -41,7 +41,7 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Modules: [`airlight`], [`sampling`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
+//! Modules: [`airlight`], [`sampling`], [`sh`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
 //! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] is the pass with
 //! one CPU twin per shader ([`volumetric::cpu`]); [`reference`](mod@reference) holds the slow exact ground
 //! truths that the tests and reports measure against. Bad input gives an [`Error`], never a
@@ -54,6 +54,7 @@ mod quad;
 pub mod reference;
 pub mod sampling;
 pub mod scene;
+pub mod sh;
 pub mod volumetric;
 
 pub use error::Error;
