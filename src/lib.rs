@@ -41,13 +41,14 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Modules: [`airlight`], [`sampling`], [`sh`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
+//! Modules: [`airlight`], [`sampling`], [`sh`], [`envmap`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
 //! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] is the pass with
 //! one CPU twin per shader ([`volumetric::cpu`]); [`reference`](mod@reference) holds the slow exact ground
 //! truths that the tests and reports measure against. Bad input gives an [`Error`], never a
 //! panic, a NaN or a wgpu validation error.
 #![warn(missing_docs)]
 pub mod airlight;
+pub mod envmap;
 pub mod error;
 pub mod gpu;
 mod quad;
