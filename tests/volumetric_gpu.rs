@@ -917,3 +917,39 @@ fn seed_sampling_planes_remove_the_crease() {
         "the sampling planes must reduce the largest error jump ({jp} vs {ju})"
     );
 }
+
+/// No output pixel is ever NaN or Inf: an absurdly bright light next to the eye saturates the
+/// Rgba16Float target at its largest value instead of writing +Inf. (Lavapipe saturates f16
+/// writes by itself, so here this checks the whole path for NaN and Inf; the composite's
+/// OUTPUT_MAX clamp is what guarantees it on drivers that do not.)
+#[test]
+fn an_extreme_light_saturates_instead_of_overflowing() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    for (position, intensity) in [
+        (f.camera.eye + Vec3::new(1e-3, 0.0, 0.0), 1e30),
+        (Vec3::new(2.0, 5.0, 1.0), 3e38),
+    ] {
+        for scale in [Scale::Full, Scale::Quarter] {
+            let mut fr = frame(&f, Method::Hybrid { steps: 8 }, scale, Upsample::default());
+            fr.light = PointLight {
+                position,
+                intensity: Vec3::splat(intensity),
+            }
+            .into();
+            let (_, color) = run(&ctx, &mut pass, &f, &fr, 1.0);
+            let out = read_texels(&ctx, &color);
+            assert!(
+                out.iter().all(|v| v.is_finite()),
+                "non-finite output at intensity {intensity}"
+            );
+            let max = out.iter().copied().fold(0.0f32, f32::max);
+            assert!(max <= 65504.0 + 65504.0, "{max}");
+        }
+    }
+}

@@ -26,8 +26,13 @@ fn pixel_distance(pix: vec2<u32>) -> f32 {
     return view_depth_from_depth(u, textureLoad(scene_depth, pix, 0)) * r.w;
 }
 
+// The largest value the colour target holds (65504 for Rgba16Float): in-scattering above it
+// is clamped to it, so an extreme light never writes +Inf (lavapipe saturates f16 writes by
+// itself; not every driver does).
+override OUTPUT_MAX: f32 = 65504.0;
+
 fn output(inscatter: vec3<f32>, t: f32) -> vec4<f32> {
-    return vec4<f32>(inscatter, exp(-u.intensity.w * t));
+    return vec4<f32>(min(inscatter, vec3<f32>(OUTPUT_MAX)), exp(-u.intensity.w * t));
 }
 
 // The continuous coarse coordinate of a full-resolution pixel (coarse texel centres at

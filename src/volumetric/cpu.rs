@@ -457,7 +457,8 @@ fn nearest_depth_texel(
 }
 
 /// Twin of `shaders/volumetric/composite.wgsl` including the blend: returns, per full-resolution
-/// pixel, `background·T + inscatter` in rgb and the background's alpha.
+/// pixel, `background·T + min(inscatter, OUTPUT_MAX)` in rgb and the background's alpha
+/// (`OUTPUT_MAX` = 65504, the Rgba16Float target's largest value).
 pub fn composite(
     u: &VolumetricUniforms,
     scene_depth: &[f32],
@@ -468,6 +469,7 @@ pub fn composite(
     let (w, h) = (u.right[3] as u32, u.up[3] as u32);
     let s = u.forward[3];
     let beta = u.intensity[3];
+    let output_max = 65504.0f32;
     let mut out = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
@@ -537,7 +539,7 @@ pub fn composite(
             };
             let transmittance = (-beta * t).exp();
             let bg = Vec4::from_array(background[(y * w + x) as usize]);
-            let rgb = bg.truncate() * transmittance + inscatter;
+            let rgb = bg.truncate() * transmittance + inscatter.min(Vec3::splat(output_max));
             out.push([rgb.x, rgb.y, rgb.z, bg.w]);
         }
     }

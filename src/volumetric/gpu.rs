@@ -1594,6 +1594,11 @@ impl VolumetricShadowPass {
                     bind_group_layouts: &[Some(&self.layouts.composite)],
                     immediate_size: 0,
                 });
+                // The in-scattering is clamped to what the target can hold (never +Inf).
+                let output_max = match self.config.color_format {
+                    wgpu::TextureFormat::Rgba16Float => 65504.0,
+                    _ => f64::from(f32::MAX),
+                };
                 // colour·T + inscatter, with T in the source alpha; the target's alpha is kept.
                 let blend = wgpu::BlendState {
                     color: wgpu::BlendComponent {
@@ -1622,7 +1627,10 @@ impl VolumetricShadowPass {
                     fragment: Some(wgpu::FragmentState {
                         module: &module,
                         entry_point: Some(entry),
-                        compilation_options: Default::default(),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &[("OUTPUT_MAX", output_max)],
+                            ..Default::default()
+                        },
                         targets: &[Some(wgpu::ColorTargetState {
                             format: self.config.color_format,
                             blend: Some(blend),
