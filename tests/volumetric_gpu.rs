@@ -953,3 +953,41 @@ fn an_extreme_light_saturates_instead_of_overflowing() {
         }
     }
 }
+
+/// A resize recreates only the size-dependent targets: pipelines, the F′ table and the shadow
+/// map stay (and stay reusable); the same size twice recreates nothing.
+#[test]
+fn a_resize_rebuilds_only_what_depends_on_the_size() {
+    let Some(ctx) = common::gpu() else { return };
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 64,
+        f_prime_size: (64, 64),
+        ..Default::default()
+    };
+    let (mut pass, f) = fixture(&ctx, &config);
+    let fr = frame(
+        &f,
+        Method::Hybrid { steps: 8 },
+        Scale::Half,
+        Upsample::default(),
+    );
+    run(&ctx, &mut pass, &f, &fr, 0.0);
+    let scatter = pass.scattering_texture().unwrap().clone();
+    let f_prime = pass.f_prime_texture().unwrap().clone();
+    let shadow = pass.shadow_map_texture().unwrap().clone();
+    let pipelines = pass.built_pipelines();
+    // The same size again: nothing is recreated.
+    pass.prepare(&ctx.device, &ctx.queue, &fr).unwrap();
+    assert!(pass.scattering_texture().unwrap() == &scatter);
+    // A new size: only the size-dependent targets change.
+    let mut bigger = fr;
+    bigger.size = (128, 80);
+    let plan = pass.prepare(&ctx.device, &ctx.queue, &bigger).unwrap();
+    assert!(pass.scattering_texture().unwrap() != &scatter);
+    assert_eq!(pass.scattering_texture().unwrap().width(), 64);
+    assert!(pass.f_prime_texture().unwrap() == &f_prime);
+    assert!(pass.shadow_map_texture().unwrap() == &shadow);
+    assert_eq!(plan.decision(Stage::FPrimeTable), Decision::Reuse, "{plan}");
+    assert_eq!(plan.decision(Stage::ShadowMap), Decision::Reuse, "{plan}");
+    assert_eq!(pass.built_pipelines(), pipelines);
+}
