@@ -41,6 +41,25 @@
 //! # Ok(()) }
 //! ```
 //!
+//! A textured spotlight is the same frame with another light (nothing outside its frustum is
+//! lit or marched):
+//!
+//! ```no_run
+//! # use crepuscular::scene::*; use crepuscular::volumetric::*; use glam::Vec3;
+//! # fn f(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<(), crepuscular::Error> {
+//! let cookie = LightTexture::load(std::path::Path::new("cookie.png"))?;
+//! let texture = crepuscular::gpu::create_light_texture(device, queue, &cookie);
+//! let view = texture.create_view(&Default::default());
+//! let light = Light::Spot {
+//!     light: SpotLight { position: Vec3::new(2.5, 5.0, 1.5), direction: Vec3::new(-2.5, -5.0, -1.5),
+//!                        up: Vec3::Z, fov_deg: 50.0, intensity: Vec3::splat(60.0) },
+//!     texture: Some(&view),
+//!     lit_steps: 150,
+//!     placement: StepPlacement::SeedPlanes,
+//! };
+//! # let _ = light; Ok(()) }
+//! ```
+//!
 //! Modules: [`airlight`], [`sampling`], [`sh`], [`envmap`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
 //! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] is the pass with
 //! one CPU twin per shader ([`volumetric::cpu`]); [`reference`](mod@reference) holds the slow exact ground
