@@ -12,14 +12,23 @@
 //!   without a projected texture: the lit parts are the ray's [`frustum_interval`] minus the
 //!   shadowed intervals, and a textured light is integrated between the exact crossings of its
 //!   texel-centre lines.
+//! - [`render_env_radiance`]: dynamic shadows for image-based lighting — opaque objects lit
+//!   only by an HDR environment map, L_o = ∫ L(ω)·f(ω, ωo)·(n·ω)·V(p, ω) dω with exact
+//!   ray-traced visibility V, by Monte Carlo with multiple importance sampling of the map and
+//!   the BRDF ([`env_radiance_at`], [`EnvIntegrator`] for single points and strategies).
 
 mod airlight;
 mod bvh;
+mod env;
 mod spot;
 mod volumetric;
 
 pub use airlight::{airlight_physical, airlight_physical_segment};
 pub use bvh::Bvh;
+pub use env::{
+    EnvImage, EnvIntegrator, EnvObject, EnvReferenceOptions, EnvScene, EnvStrategy,
+    env_radiance_at, render_env_radiance,
+};
 pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
 pub use volumetric::{
     InscatterImage, ReferenceOptions, VolumetricScene, inscatter_along_ray, point_in_shadow,
