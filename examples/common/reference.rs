@@ -2,21 +2,24 @@
 //!
 //! The reference takes seconds to minutes at 512², so [`cached_inscatter`] stores it as a raw
 //! f32 file in the output folder, named after the scene and size and keyed by a hash of
-//! everything it depends on (camera, light, β, every triangle, size, tolerance): a changed
-//! scene never reads a stale file.
+//! everything it depends on (camera, light, β, every triangle, size, tolerance; for a spotlight
+//! also its frustum and every texel of its texture): a changed scene never reads a stale file.
 //!
-//! It renders each pixel with `reference::inscatter_along_ray` over [`Camera::ray`] and one
-//! shared `Bvh`, which is exactly what `reference::render_inscatter` does row by row, so that
-//! it can print its progress; [`check_matches_render_inscatter`] confirms on a small image
-//! that the two agree bit for bit.
+//! It renders each pixel with `reference::inscatter_along_ray` (point lights) or
+//! `reference::spot_inscatter_along_ray` (spotlights) over [`Camera::ray`] and one shared `Bvh`,
+//! which is exactly what `reference::render_inscatter` and `reference::render_spot_inscatter`
+//! do row by row, so that it can print its progress; [`check_matches_render_inscatter`]
+//! confirms on a small image that the two agree bit for bit.
 //!
 //! [`Camera::ray`]: crepuscular::scene::Camera::ray
 
 use super::image_io::{read_f32_file, write_f32_file};
 use super::scenes::SceneDesc;
 use crepuscular::reference::{
-    Bvh, ReferenceOptions, VolumetricScene, inscatter_along_ray, render_inscatter,
+    Bvh, ReferenceOptions, SpotScene, VolumetricScene, inscatter_along_ray, render_inscatter,
+    render_spot_inscatter, spot_inscatter_along_ray,
 };
+use crepuscular::scene::Camera;
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -30,6 +33,18 @@ pub fn volumetric_scene(scene: &SceneDesc) -> VolumetricScene {
         medium: scene.medium,
         triangles: scene.world_triangles(),
     }
+}
+
+/// The spotlight reference scene of a [`SceneDesc`] with a spotlight, or `None` for a point
+/// light.
+pub fn spot_scene(scene: &SceneDesc) -> Option<SpotScene> {
+    Some(SpotScene {
+        camera: scene.camera,
+        light: scene.spot_light()?,
+        texture: scene.spot.as_ref().map(|s| s.texture.clone()),
+        medium: scene.medium,
+        triangles: scene.world_triangles(),
+    })
 }
 
 /// FNV-1a, 64 bits: a stable hash for cache keys (not for security).
@@ -64,6 +79,43 @@ pub fn cache_key(scene: &VolumetricScene, width: u32, height: u32, rel_tol: f64)
     fnv1a(bytemuck::cast_slice(&floats), h)
 }
 
+/// The cache key of a spotlight reference image.
+pub fn spot_cache_key(scene: &SpotScene, width: u32, height: u32, rel_tol: f64) -> u64 {
+    let mut floats: Vec<f32> = Vec::new();
+    let c = &scene.camera;
+    floats.extend(c.eye.to_array());
+    floats.extend(c.target.to_array());
+    floats.extend(c.up.to_array());
+    floats.extend([c.fov_y_deg, c.near, c.far]);
+    let l = &scene.light;
+    floats.extend(l.position.to_array());
+    floats.extend(l.direction.to_array());
+    floats.extend(l.up.to_array());
+    floats.push(l.fov_deg);
+    floats.extend(l.intensity.to_array());
+    floats.push(scene.medium.beta);
+    let mut h = fnv1a(
+        b"crepuscular spot inscatter reference v1",
+        0xcbf2_9ce4_8422_2325,
+    );
+    if let Some(t) = &scene.texture {
+        h = fnv1a(&t.width().to_le_bytes(), h);
+        h = fnv1a(&t.height().to_le_bytes(), h);
+        for v in t.texels() {
+            floats.extend(v.to_array());
+        }
+    }
+    for t in &scene.triangles {
+        for v in t {
+            floats.extend(v.to_array());
+        }
+    }
+    h = fnv1a(&width.to_le_bytes(), h);
+    h = fnv1a(&height.to_le_bytes(), h);
+    h = fnv1a(&rel_tol.to_le_bytes(), h);
+    fnv1a(bytemuck::cast_slice(&floats), h)
+}
+
 /// Where [`cached_inscatter`] keeps a reference.
 pub fn cache_path(
     dir: &Path,
@@ -79,7 +131,8 @@ pub fn cache_path(
 
 /// The exact in-scattered radiance of every pixel of a `width × height` image of `scene`, RGB,
 /// row 0 at the top: read from `dir` when cached, else rendered on every core (printing
-/// progress) and stored. Returns the image and whether it came from the cache.
+/// progress) and stored. Point lights use `reference::inscatter_along_ray`, spotlights
+/// `reference::spot_inscatter_along_ray`. Returns the image and whether it came from the cache.
 pub fn cached_inscatter(
     dir: &Path,
     scene: &SceneDesc,
@@ -88,7 +141,17 @@ pub fn cached_inscatter(
     rel_tol: f64,
 ) -> Result<(Vec<f32>, bool), String> {
     let vs = volumetric_scene(scene);
-    let path = cache_path(dir, scene.name, &vs, width, height, rel_tol);
+    let spot = spot_scene(scene);
+    let path = match &spot {
+        None => cache_path(dir, &scene.name, &vs, width, height, rel_tol),
+        Some(ss) => {
+            let key = spot_cache_key(ss, width, height, rel_tol);
+            dir.join(format!(
+                "reference_{}_{width}x{height}_{key:016x}.f32",
+                scene.name
+            ))
+        }
+    };
     let n = (width * height * 3) as usize;
     if let Some(values) = read_f32_file(&path, n) {
         println!("  reference: cached in {}", path.display());
@@ -96,18 +159,23 @@ pub fn cached_inscatter(
     }
     let start = Instant::now();
     println!(
-        "  reference: rendering {width}×{height}, {} triangles, rel_tol {rel_tol:e} (cache: {})",
+        "  reference: rendering {width}×{height}, {} triangles, rel_tol {rel_tol:e}{} (cache: {})",
         vs.triangles.len(),
+        if spot.is_some() { ", spotlight" } else { "" },
         path.display()
     );
-    let values = render_with_progress(&vs, width, height, rel_tol, |done| {
+    let progress = |done: u32| {
         let s = start.elapsed().as_secs_f64();
         let eta = s * (f64::from(height) / f64::from(done) - 1.0);
         println!(
             "  reference: {:3.0}% ({done}/{height} rows) {s:.0} s, about {eta:.0} s left",
             100.0 * f64::from(done) / f64::from(height)
         );
-    });
+    };
+    let values = match &spot {
+        None => render_with_progress(&vs, width, height, rel_tol, progress),
+        Some(ss) => render_spot_with_progress(ss, width, height, rel_tol, progress),
+    };
     println!(
         "  reference: done in {:.1} s",
         start.elapsed().as_secs_f64()
@@ -126,6 +194,34 @@ pub fn render_with_progress(
     progress: impl Fn(u32) + Sync,
 ) -> Vec<f32> {
     let bvh = Bvh::new(&scene.triangles);
+    render_rows(&scene.camera, width, height, progress, |o, d, t_far| {
+        inscatter_along_ray(scene, &bvh, o, d, t_far, rel_tol).0
+    })
+}
+
+/// [`render_with_progress`] for a spotlight.
+pub fn render_spot_with_progress(
+    scene: &SpotScene,
+    width: u32,
+    height: u32,
+    rel_tol: f64,
+    progress: impl Fn(u32) + Sync,
+) -> Vec<f32> {
+    let bvh = Bvh::new(&scene.triangles);
+    render_rows(&scene.camera, width, height, progress, |o, d, t_far| {
+        spot_inscatter_along_ray(scene, &bvh, o, d, t_far, rel_tol).0
+    })
+}
+
+/// `per_ray(origin, dir, t_far)` for every pixel ray of `camera`, row by row on every core,
+/// calling `progress(rows_done)` about every 10%. RGB, row 0 at the top.
+fn render_rows(
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    progress: impl Fn(u32) + Sync,
+    per_ray: impl Fn(Vec3, Vec3, f32) -> Vec3 + Sync,
+) -> Vec<f32> {
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(height as usize);
@@ -141,8 +237,8 @@ pub fn render_with_progress(
             }
             let row = (0..width)
                 .map(|i| {
-                    let (o, d, t_far) = scene.camera.ray(i, j, width, height);
-                    inscatter_along_ray(scene, &bvh, o, d, t_far, rel_tol).0
+                    let (o, d, t_far) = camera.ray(i, j, width, height);
+                    per_ray(o, d, t_far)
                 })
                 .collect();
             rows.push((j, row));
@@ -170,21 +266,34 @@ pub fn render_with_progress(
     out
 }
 
-/// Renders a small `width × height` image both with [`render_with_progress`] and with
-/// `reference::render_inscatter`, and returns an error unless they are bit-identical.
+/// Renders a small `width × height` image both with [`render_with_progress`] (or
+/// [`render_spot_with_progress`]) and with `reference::render_inscatter` (or
+/// `reference::render_spot_inscatter`), and returns an error unless they are bit-identical.
 pub fn check_matches_render_inscatter(
     scene: &SceneDesc,
     width: u32,
     height: u32,
     rel_tol: f64,
 ) -> Result<(), String> {
-    let vs = volumetric_scene(scene);
-    let ours = render_with_progress(&vs, width, height, rel_tol, |_| {});
     let options = ReferenceOptions {
         rel_tol,
         threads: 0,
     };
-    let theirs = render_inscatter(&vs, width, height, &options).map_err(|e| e.to_string())?;
+    let (ours, theirs) = match spot_scene(scene) {
+        None => {
+            let vs = volumetric_scene(scene);
+            let ours = render_with_progress(&vs, width, height, rel_tol, |_| {});
+            let theirs =
+                render_inscatter(&vs, width, height, &options).map_err(|e| e.to_string())?;
+            (ours, theirs)
+        }
+        Some(ss) => {
+            let ours = render_spot_with_progress(&ss, width, height, rel_tol, |_| {});
+            let theirs =
+                render_spot_inscatter(&ss, width, height, &options).map_err(|e| e.to_string())?;
+            (ours, theirs)
+        }
+    };
     let theirs: Vec<f32> = theirs.inscatter.iter().flat_map(|v| v.to_array()).collect();
     if ours
         .iter()

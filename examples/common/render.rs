@@ -7,6 +7,8 @@
 //!
 //! The shading is the pass's light, unshadowed: Lambert with albedo ρ lit by the point light
 //! through the medium, L = ρ/π · I · max(0, n·l) · e^(−β·d)/d² (d the distance to the light),
+//! times, for a textured spotlight, its texture at the point (0 outside the frustum: the
+//! lookup of `SpotLight::texture_uv` and `LightTexture::sample`, as the pass's march does it),
 //! two-sided (the normal is turned towards the eye, so open meshes shade on both faces), flat
 //! per triangle except on spheres. Surfaces receive no shadows: the volumetric pass darkens only
 //! the air, and the colour's own attenuation towards the eye, e^(−β·t), is the pass's
@@ -14,8 +16,8 @@
 
 use super::image_io::f16_to_f32;
 use super::scenes::{SceneDesc, Shape};
-use crepuscular::gpu::{GpuContext, GpuTimer};
-use crepuscular::scene::{Camera, Medium, PointLight};
+use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture};
+use crepuscular::scene::{Camera, LightTexture, Medium, PointLight, SpotLight};
 use glam::Vec3;
 use wgpu::util::DeviceExt as _;
 
@@ -235,6 +237,11 @@ struct SceneUniforms {
     /// xyz light position; w β.
     light: [f32; 4],
     intensity: [f32; 4],
+    /// The spotlight's frame: right (w: 1 for a spotlight, 0 for a point light), up (w: tan φ/2)
+    /// and forward.
+    spot_right: [f32; 4],
+    spot_up: [f32; 4],
+    spot_forward: [f32; 4],
 }
 
 const SHADER: &str = r#"
@@ -243,8 +250,40 @@ struct SceneUniforms {
     eye: vec4<f32>,
     light: vec4<f32>,      // xyz position, w beta
     intensity: vec4<f32>,
+    spot_right: vec4<f32>,   // w: 1 for a spotlight
+    spot_up: vec4<f32>,      // w: tan(fov / 2)
+    spot_forward: vec4<f32>,
 }
 @group(0) @binding(0) var<uniform> u: SceneUniforms;
+// The spotlight's texture (1×1 white for a point light).
+@group(0) @binding(1) var light_texture: texture_2d<f32>;
+
+// The spotlight's texture at p, 0 outside its frustum (SpotLight::texture_uv, then the
+// bilinear, edge-clamped LightTexture::sample); 1 for a point light.
+fn emission(p: vec3<f32>) -> vec3<f32> {
+    if u.spot_right.w < 0.5 {
+        return vec3<f32>(1.0);
+    }
+    let d = p - u.light.xyz;
+    let pf = dot(d, u.spot_forward.xyz);
+    let pr = dot(d, u.spot_right.xyz);
+    let pu = dot(d, u.spot_up.xyz);
+    let t = u.spot_up.w;
+    if !(pf > 0.0 && abs(pr) <= t * pf && abs(pu) <= t * pf) {
+        return vec3<f32>(0.0);
+    }
+    let uv = vec2<f32>(0.5 + pr / (2.0 * t * pf), 0.5 - pu / (2.0 * t * pf));
+    let size = textureDimensions(light_texture);
+    let st = clamp(uv * vec2<f32>(size) - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(size - vec2<u32>(1u)));
+    let base = vec2<u32>(floor(st));
+    let f = st - vec2<f32>(base);
+    let next = min(base + vec2<u32>(1u), size - vec2<u32>(1u));
+    let a = textureLoad(light_texture, base, 0).rgb;
+    let b = textureLoad(light_texture, vec2<u32>(next.x, base.y), 0).rgb;
+    let c = textureLoad(light_texture, vec2<u32>(base.x, next.y), 0).rgb;
+    let e = textureLoad(light_texture, next, 0).rgb;
+    return mix(mix(a, b, f.x), mix(c, e, f.x), f.y);
+}
 
 struct Varyings {
     @builtin(position) clip: vec4<f32>,
@@ -267,7 +306,7 @@ fn fs_scene(v: Varyings) -> @location(0) vec4<f32> {
     let to_light = u.light.xyz - v.world;
     let d = length(to_light);
     let cos_i = max(dot(n, to_light / d), 0.0);
-    let irradiance = u.intensity.rgb * cos_i * exp(-u.light.w * d) / (d * d);
+    let irradiance = u.intensity.rgb * emission(v.world) * cos_i * exp(-u.light.w * d) / (d * d);
     return vec4<f32>(v.albedo * irradiance * 0.31830988618, 1.0);
 }
 "#;
@@ -276,6 +315,8 @@ fn fs_scene(v: Varyings) -> @location(0) vec4<f32> {
 /// the [module docs](self)).
 pub struct SceneRenderer {
     pipeline: wgpu::RenderPipeline,
+    /// The spotlight's texture (1×1 white for a point light), bound with the uniforms.
+    _light_texture: wgpu::Texture,
     uniforms: wgpu::Buffer,
     group: wgpu::BindGroup,
     vertices: wgpu::Buffer,
@@ -284,7 +325,8 @@ pub struct SceneRenderer {
 
 impl SceneRenderer {
     /// Builds the pipeline for `color_format` and uploads the world-space triangles of `scene`
-    /// (position, normal, albedo per vertex: non-indexed, so each triangle has its own normal).
+    /// (position, normal, albedo per vertex: non-indexed, so each triangle has its own normal)
+    /// and a spotlight's texture.
     pub fn new(ctx: &GpuContext, scene: &SceneDesc, color_format: wgpu::TextureFormat) -> Self {
         let device = &ctx.device;
         let mut data: Vec<[f32; 9]> = Vec::new();
@@ -350,16 +392,30 @@ impl SceneRenderer {
             multiview_mask: None,
             cache: None,
         });
+        let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
+        let light_texture = create_light_texture(
+            device,
+            &ctx.queue,
+            scene.spot.as_ref().map_or(&white, |s| &s.texture),
+        );
+        let texture_view = light_texture.create_view(&Default::default());
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene uniforms"),
             layout: &pipeline.get_bind_group_layout(0),
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&texture_view),
+                },
+            ],
         });
         SceneRenderer {
             pipeline,
+            _light_texture: light_texture,
             uniforms,
             group,
             vertices,
@@ -367,21 +423,33 @@ impl SceneRenderer {
         }
     }
 
-    /// Writes the frame's camera, light and medium for a `size` target.
+    /// Writes the frame's camera, light and medium for a `size` target: a point light, or,
+    /// with `spot`, the spotlight at `light.position` (whose texture `new` uploaded).
     pub fn prepare(
         &self,
         queue: &wgpu::Queue,
         camera: &Camera,
         light: &PointLight,
+        spot: Option<&SpotLight>,
         medium: &Medium,
         size: (u32, u32),
     ) {
         let view_proj = camera.projection(size.0 as f32 / size.1 as f32) * camera.view();
+        let (right, up, forward, tan_half, is_spot) = match spot {
+            Some(s) => {
+                let (r, u, f) = s.basis();
+                (r, u, f, s.tan_half_fov(), 1.0)
+            }
+            None => (Vec3::X, Vec3::Y, Vec3::Z, 1.0, 0.0),
+        };
         let u = SceneUniforms {
             view_proj: view_proj.to_cols_array(),
             eye: camera.eye.extend(1.0).to_array(),
             light: light.position.extend(medium.beta).to_array(),
             intensity: light.intensity.extend(0.0).to_array(),
+            spot_right: right.extend(is_spot).to_array(),
+            spot_up: up.extend(tan_half).to_array(),
+            spot_forward: forward.extend(0.0).to_array(),
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
     }

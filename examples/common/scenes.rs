@@ -1,10 +1,11 @@
 //! The examples' scenes, and their description files.
 //!
 //! A [`SceneDesc`] is what the pass, the reference and the scene render all need: a camera,
-//! one point light, a medium and a list of occluders, each a triangle mesh with a model →
-//! world transform, a Lambert albedo and the analytic shape it stands for. The ground plane
-//! y = 0 is a [`Mesh::quad`] of half size 200, which covers everything a ray can reach within
-//! the far plane (100), so it behaves as the infinite plane the scene file names.
+//! one light (a point light, or a textured spotlight: [`SceneDesc::spot`]), a medium and a list
+//! of occluders, each a triangle mesh with a model → world transform, a Lambert albedo and the
+//! analytic shape it stands for. The ground plane y = 0 is a [`Mesh::quad`] of half size 200,
+//! which covers everything a ray can reach within the far plane (100), so it behaves as the
+//! infinite plane the scene file names.
 //!
 //! [`SceneDesc::write_json`] writes `STEM_scene.json` in the format other renderers read
 //! (right-handed, y up, pixel row j = 0 at the top):
@@ -19,10 +20,25 @@
 //!                  { "mesh":   { "obj": "sculpture_crowns.obj", "transform": [16 floats, column-major] } } ] }
 //! ```
 //!
-//! and [`SceneDesc::write_objs`] one OBJ (model space, `v` and `f` lines only) per mesh
-//! occluder, next to it.
+//! and [`SceneDesc::write_assets`] one OBJ (model space, `v` and `f` lines only) per mesh
+//! occluder, next to it, and a spotlight's texture.
+//!
+//! A spotlight (the `spotlights` scenes) is written as
+//!
+//! ```json
+//!   "lights": [ { "kind": "spot", "position": [2.5, 5, 1.5], "direction": [-2.5, -4, -1.5], "up": [0, 1, 0],
+//!                 "fov_deg": 35, "frustum": "square", "intensity": [60, 60, 60], "texture": "spotlights_cookie.exr" } ],
+//! ```
+//!
+//! with `crepuscular::scene::SpotLight`'s conventions: a square frustum (a pyramid with its
+//! apex at `position`) of full angle `fov_deg` about `direction`, no light outside it; in the
+//! light's frame (right r = f × u, up u, forward f) a point p has texture coordinate
+//! uv = (½ + p_r/(2·tan(φ/2)·p_f), ½ − p_u/(2·tan(φ/2)·p_f)), texel row 0 at the top, bilinear
+//! between texel centres and clamped to the edge; the radiant intensity towards p is
+//! `intensity` × texture(uv). The texture file is linear RGB, 32-bit float OpenEXR.
 
-use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+use super::image_io::write_exr;
+use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -65,15 +81,35 @@ pub struct SceneOccluder {
     pub albedo: Vec3,
 }
 
+/// What makes a scene's light a textured spotlight: its frustum and its projected texture. The
+/// apex and the intensity are the scene's [`SceneDesc::light`].
+#[derive(Clone, Debug)]
+pub struct SpotDesc {
+    /// The direction the frustum points in.
+    pub direction: Vec3,
+    /// The texture's up direction.
+    pub up: Vec3,
+    /// Full field of view of the square frustum, degrees.
+    pub fov_deg: f32,
+    /// The projected texture (linear RGB).
+    pub texture: LightTexture,
+    /// The texture's file name, relative to the scene file (written by
+    /// [`SceneDesc::write_assets`]).
+    pub texture_file: String,
+}
+
 /// A complete scene for the volumetric pass, the reference and the scene render.
 #[derive(Clone, Debug)]
 pub struct SceneDesc {
-    /// A short name used in file names ("sphere", "sculpture").
-    pub name: &'static str,
+    /// A short name used in file names ("sphere", "sculpture", "spotlights").
+    pub name: String,
     /// The camera.
     pub camera: Camera,
-    /// The light.
+    /// The light: a point light, or, with [`SceneDesc::spot`], the spotlight's apex and
+    /// intensity.
     pub light: PointLight,
+    /// `Some` for a textured spotlight at `light.position` (see [`SceneDesc::spot_light`]).
+    pub spot: Option<SpotDesc>,
     /// The medium.
     pub medium: Medium,
     /// Everything that casts shadows and ends view rays.
@@ -96,6 +132,17 @@ impl SceneDesc {
         self.occluders.iter().map(|o| o.mesh.triangle_count()).sum()
     }
 
+    /// The spotlight (apex and intensity from [`SceneDesc::light`]), or `None` for a point light.
+    pub fn spot_light(&self) -> Option<SpotLight> {
+        self.spot.as_ref().map(|s| SpotLight {
+            position: self.light.position,
+            direction: s.direction,
+            up: s.up,
+            fov_deg: s.fov_deg,
+            intensity: self.light.intensity,
+        })
+    }
+
     /// The scene file's JSON text for a `width × height` image (see the [module docs](self)).
     pub fn to_json(&self, width: u32, height: u32) -> String {
         let c = &self.camera;
@@ -112,12 +159,28 @@ impl SceneDesc {
             c.far
         );
         let _ = writeln!(s, "  \"medium\": {{ \"beta\": {} }},", self.medium.beta);
-        let _ = writeln!(
-            s,
-            "  \"lights\": [ {{ \"kind\": \"point\", \"position\": {}, \"intensity\": {} }} ],",
-            vec3(l.position),
-            vec3(l.intensity)
-        );
+        match &self.spot {
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  \"lights\": [ {{ \"kind\": \"point\", \"position\": {}, \"intensity\": {} }} ],",
+                    vec3(l.position),
+                    vec3(l.intensity)
+                );
+            }
+            Some(spot) => {
+                let _ = writeln!(
+                    s,
+                    "  \"lights\": [ {{ \"kind\": \"spot\", \"position\": {}, \"direction\": {}, \"up\": {}, \"fov_deg\": {}, \"frustum\": \"square\", \"intensity\": {}, \"texture\": \"{}\" }} ],",
+                    vec3(l.position),
+                    vec3(spot.direction),
+                    vec3(spot.up),
+                    spot.fov_deg,
+                    vec3(l.intensity),
+                    spot.texture_file
+                );
+            }
+        }
         let entries: Vec<String> = self
             .occluders
             .iter()
@@ -153,17 +216,23 @@ impl SceneDesc {
         s
     }
 
-    /// Writes the OBJ of every mesh occluder into `dir` (the files `to_json` names).
-    pub fn write_objs(&self, dir: &Path) -> Result<(), String> {
+    /// Writes the files `to_json` names into `dir`: the OBJ of every mesh occluder, and a
+    /// spotlight's texture (linear RGB, 32-bit float EXR, so it reads back exactly).
+    pub fn write_assets(&self, dir: &Path) -> Result<(), String> {
         for o in &self.occluders {
             if let Shape::Mesh { obj } = &o.shape {
                 write_obj(&dir.join(obj), &o.mesh)?;
             }
         }
+        if let Some(spot) = &self.spot {
+            let t = &spot.texture;
+            let rgb: Vec<f32> = t.texels().iter().flat_map(|v| v.to_array()).collect();
+            write_exr(&dir.join(&spot.texture_file), t.width(), t.height(), &rgb)?;
+        }
         Ok(())
     }
 
-    /// Writes `dir/STEM_scene.json` (the OBJs it names come from [`SceneDesc::write_objs`]).
+    /// Writes `dir/STEM_scene.json` (the files it names come from [`SceneDesc::write_assets`]).
     /// Returns its path.
     pub fn write_json(
         &self,
@@ -242,12 +311,13 @@ pub fn ground() -> SceneOccluder {
 pub fn sphere_scene() -> SceneDesc {
     let center = Vec3::new(0.0, 1.0, 0.0);
     SceneDesc {
-        name: "sphere",
+        name: "sphere".into(),
         camera: issue_camera(),
         light: PointLight {
             position: Vec3::new(2.0, 5.0, 1.0),
             intensity: Vec3::splat(40.0),
         },
+        spot: None,
         medium: Medium { beta: 0.05 },
         occluders: vec![
             SceneOccluder {
@@ -293,12 +363,13 @@ pub fn sculpture_scene() -> SceneDesc {
         })
         .collect();
     SceneDesc {
-        name: "sculpture",
+        name: "sculpture".into(),
         camera: issue_camera(),
         light: PointLight {
             position: Vec3::new(0.4, 5.5, -0.6),
             intensity: Vec3::splat(80.0),
         },
+        spot: None,
         medium: Medium { beta: 0.05 },
         occluders: vec![
             SceneOccluder {
@@ -316,6 +387,51 @@ pub fn sculpture_scene() -> SceneDesc {
                 mesh: merge_meshes(&louvre),
                 transform: Mat4::from_rotation_y(10f32.to_radians()),
                 albedo: Vec3::new(0.35, 0.4, 0.5),
+            },
+            ground(),
+        ],
+        exposure: 2.0,
+    }
+}
+
+/// Where the spotlight of [`spotlight_scene`] sits: above and to the side of the sphere, as in
+/// the crate's spotlight accuracy test.
+pub const SPOT_POSITION: Vec3 = Vec3::new(2.5, 5.0, 1.5);
+/// What it is aimed at: the sphere's centre, which is also the camera's target.
+pub const SPOT_TARGET: Vec3 = Vec3::new(0.0, 1.0, 0.0);
+
+/// The issue's sphere over the plane, seen by [`issue_camera`], under a textured spotlight
+/// instead of the point light: the square frustum of full angle `fov_deg` from
+/// [`SPOT_POSITION`] aimed at [`SPOT_TARGET`], projecting [`LightTexture::cookie`]`(64)` (four
+/// coloured sectors split by a dark cross, dark outside a disc) with intensity 60, β = 0.05. The
+/// sphere's shadow runs down the middle of four coloured shafts. At 35° the frustum reaches
+/// about a third of the view; at 90° nearly all of it.
+pub fn spotlight_scene(name: &str, fov_deg: f32) -> SceneDesc {
+    let center = Vec3::new(0.0, 1.0, 0.0);
+    SceneDesc {
+        name: name.into(),
+        camera: issue_camera(),
+        light: PointLight {
+            position: SPOT_POSITION,
+            intensity: Vec3::splat(60.0),
+        },
+        spot: Some(SpotDesc {
+            direction: SPOT_TARGET - SPOT_POSITION,
+            up: Vec3::Y,
+            fov_deg,
+            texture: LightTexture::cookie(64),
+            texture_file: "spotlights_cookie.exr".into(),
+        }),
+        medium: Medium { beta: 0.05 },
+        occluders: vec![
+            SceneOccluder {
+                shape: Shape::Sphere {
+                    center,
+                    radius: 1.0,
+                },
+                mesh: Mesh::uv_sphere(center, 1.0, 64, 32),
+                transform: Mat4::IDENTITY,
+                albedo: Vec3::new(0.7, 0.45, 0.3),
             },
             ground(),
         ],
