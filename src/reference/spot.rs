@@ -56,7 +56,9 @@ use super::airlight::{
     push_graded_breakpoints,
 };
 use super::bvh::{Bvh, unit_ray};
-use super::volumetric::{InscatterImage, ReferenceOptions, check_image_args, render_image};
+use super::volumetric::{
+    InscatterImage, ReferenceOptions, check_image_args, ray_prologue, render_image,
+};
 use crate::Error;
 use crate::quad::integrate_breaks;
 use crate::scene::{Camera, LightTexture, Medium, SpotLight};
@@ -147,20 +149,9 @@ pub fn spot_inscatter_along_ray(
     t_max: f32,
     rel_tol: f64,
 ) -> (Vec3, f32) {
-    let Some((o, d)) = unit_ray(origin, dir) else {
+    let Some((o, d, t_end, rel_tol)) = ray_prologue(bvh, origin, dir, t_max, rel_tol) else {
         return (Vec3::ZERO, 0.0);
     };
-    let t_max = if t_max.is_nan() {
-        0.0
-    } else {
-        f64::from(t_max.clamp(0.0, f32::MAX))
-    };
-    let rel_tol = if rel_tol.is_nan() {
-        1e-6
-    } else {
-        rel_tol.clamp(1e-14, 0.5)
-    };
-    let t_end = bvh.first_hit_f64(o, d, t_max).unwrap_or(t_max);
     let beta = f64::from(scene.medium.beta);
     let intensity = scene.light.intensity;
     let dark = (Vec3::ZERO, t_end as f32);

@@ -125,6 +125,31 @@ impl ReferenceOptions {
     }
 }
 
+/// The common start of a per-ray reference integral: the unit ray in f64 (`None` for a zero or
+/// non-finite direction), where it ends (the first hit within `t_max`, NaN read as 0), and the
+/// quadrature tolerance clamped to [1e-14, 0.5] (NaN read as 1e-6).
+pub(super) fn ray_prologue(
+    bvh: &Bvh,
+    origin: Vec3,
+    dir: Vec3,
+    t_max: f32,
+    rel_tol: f64,
+) -> Option<(DVec3, DVec3, f64, f64)> {
+    let (o, d) = unit_ray(origin, dir)?;
+    let t_max = if t_max.is_nan() {
+        0.0
+    } else {
+        f64::from(t_max.clamp(0.0, f32::MAX))
+    };
+    let rel_tol = if rel_tol.is_nan() {
+        1e-6
+    } else {
+        rel_tol.clamp(1e-14, 0.5)
+    };
+    let t_end = bvh.first_hit_f64(o, d, t_max).unwrap_or(t_max);
+    Some((o, d, t_end, rel_tol))
+}
+
 /// The in-scattered radiance of every pixel, and where each pixel's ray ends.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InscatterImage {
@@ -259,20 +284,9 @@ pub fn inscatter_along_ray(
     t_max: f32,
     rel_tol: f64,
 ) -> (Vec3, f32) {
-    let Some((o, d)) = unit_ray(origin, dir) else {
+    let Some((o, d, t_end, rel_tol)) = ray_prologue(bvh, origin, dir, t_max, rel_tol) else {
         return (Vec3::ZERO, 0.0);
     };
-    let t_max = if t_max.is_nan() {
-        0.0
-    } else {
-        f64::from(t_max.clamp(0.0, f32::MAX))
-    };
-    let rel_tol = if rel_tol.is_nan() {
-        1e-6
-    } else {
-        rel_tol.clamp(1e-14, 0.5)
-    };
-    let t_end = bvh.first_hit_f64(o, d, t_max).unwrap_or(t_max);
     let beta = f64::from(scene.medium.beta);
     let intensity = scene.light.intensity;
     let light = scene.light.position;
