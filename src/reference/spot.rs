@@ -57,7 +57,8 @@ use super::airlight::{
 };
 use super::bvh::{Bvh, unit_ray};
 use super::volumetric::{
-    InscatterImage, ReferenceOptions, check_image_args, ray_prologue, render_image,
+    InscatterImage, ReferenceOptions, check_image_args, check_medium_and_triangles, ray_prologue,
+    render_image,
 };
 use crate::Error;
 use crate::quad::integrate_breaks;
@@ -88,22 +89,7 @@ impl SpotScene {
     pub fn validate(&self) -> Result<(), Error> {
         self.camera.validate()?;
         self.light.validate()?;
-        let bad = |name: &'static str, reason: String| Err(Error::InvalidArgument { name, reason });
-        let beta = self.medium.beta;
-        if !(beta.is_finite() && beta >= 0.0) {
-            return bad(
-                "medium.beta",
-                format!("must be finite and >= 0, got {beta}"),
-            );
-        }
-        if let Some(k) = self
-            .triangles
-            .iter()
-            .position(|t| !t.iter().all(|v| v.is_finite()))
-        {
-            return bad("triangles", format!("triangle {k} has a non-finite vertex"));
-        }
-        Ok(())
+        check_medium_and_triangles(&self.medium, &self.triangles)
     }
 }
 

@@ -76,21 +76,7 @@ impl VolumetricScene {
                 format!("every channel must be finite and >= 0, got {i}"),
             );
         }
-        let beta = self.medium.beta;
-        if !(beta.is_finite() && beta >= 0.0) {
-            return bad(
-                "medium.beta",
-                format!("must be finite and >= 0, got {beta}"),
-            );
-        }
-        if let Some(k) = self
-            .triangles
-            .iter()
-            .position(|t| !t.iter().all(|v| v.is_finite()))
-        {
-            return bad("triangles", format!("triangle {k} has a non-finite vertex"));
-        }
-        Ok(())
+        check_medium_and_triangles(&self.medium, &self.triangles)
     }
 }
 
@@ -123,6 +109,29 @@ impl ReferenceOptions {
         }
         Ok(())
     }
+}
+
+/// The checks every volumetric reference scene shares: `beta` finite and ≥ 0, every vertex
+/// finite.
+pub(super) fn check_medium_and_triangles(
+    medium: &Medium,
+    triangles: &[[Vec3; 3]],
+) -> Result<(), Error> {
+    let bad = |name: &'static str, reason: String| Err(Error::InvalidArgument { name, reason });
+    let beta = medium.beta;
+    if !(beta.is_finite() && beta >= 0.0) {
+        return bad(
+            "medium.beta",
+            format!("must be finite and >= 0, got {beta}"),
+        );
+    }
+    if let Some(k) = triangles
+        .iter()
+        .position(|t| !t.iter().all(|v| v.is_finite()))
+    {
+        return bad("triangles", format!("triangle {k} has a non-finite vertex"));
+    }
+    Ok(())
 }
 
 /// The common start of a per-ray reference integral: the unit ray in f64 (`None` for a zero or
