@@ -110,6 +110,33 @@ fn scenes() -> Vec<Scene> {
     ]
 }
 
+/// A pass with the meshes inserted, their occluders and world triangles, and the caller's depth
+/// buffer of them seen from `camera`.
+fn pass_for(
+    ctx: &GpuContext,
+    config: &VolumetricShadowConfig,
+    meshes: &[(Mesh, Mat4)],
+    camera: &Camera,
+) -> (
+    VolumetricShadowPass,
+    Vec<Occluder>,
+    Vec<[Vec3; 3]>,
+    wgpu::Texture,
+) {
+    let mut pass = VolumetricShadowPass::new(&ctx.device, config).unwrap();
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (m, t) in meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(ctx, camera, &triangles, SIZE);
+    (pass, occluders, triangles, depth)
+}
+
 /// The GPU in-scattering at scale 1 (the scattering texture itself), per pixel.
 fn gpu_inscatter(
     ctx: &GpuContext,
@@ -121,17 +148,7 @@ fn gpu_inscatter(
         f_prime_size: (512, 1024),
         ..Default::default()
     };
-    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &scene.meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
-    let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
+    let (mut pass, occluders, _, depth) = pass_for(ctx, &config, &scene.meshes, &scene.camera);
     let frame = VolumetricFrame {
         camera: scene.camera,
         light: scene.light.into(),
@@ -421,17 +438,7 @@ fn spotlights_match_the_exact_reference() {
         f_prime_size: (512, 1024),
         ..Default::default()
     };
-    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
-    let depth = render_depth(&ctx, &camera, &triangles, SIZE);
+    let (mut pass, occluders, triangles, depth) = pass_for(&ctx, &config, &meshes, &camera);
     for (name, light, textured) in cases {
         let scene = SpotScene {
             camera,
@@ -534,17 +541,7 @@ fn upsampled_scattering_matches_the_reference() {
         f_prime_size: (512, 1024),
         ..Default::default()
     };
-    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &scene.meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
-    let depth = render_depth(&ctx, &scene.camera, &triangles, SIZE);
+    let (mut pass, occluders, _, depth) = pass_for(&ctx, &config, &scene.meshes, &scene.camera);
     let mut composite = |scale: Scale, upsample: Upsample| {
         let frame = VolumetricFrame {
             camera: scene.camera,
