@@ -67,6 +67,7 @@
 //! panic, a NaN or a wgpu validation error.
 #![warn(missing_docs)]
 pub mod airlight;
+pub mod env;
 pub mod envmap;
 pub mod error;
 pub mod gpu;

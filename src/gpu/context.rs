@@ -307,13 +307,15 @@ impl GpuContext {
     pub fn read_texture_f32(&self, texture: &wgpu::Texture) -> Result<Vec<f32>, Error> {
         let format = texture.format();
         let channels: u32 = match format {
-            wgpu::TextureFormat::R32Float => 1,
+            wgpu::TextureFormat::R32Float | wgpu::TextureFormat::Depth32Float => 1,
             wgpu::TextureFormat::Rg32Float => 2,
             wgpu::TextureFormat::Rgba32Float => 4,
             other => {
                 return Err(Error::InvalidArgument {
                     name: "texture",
-                    reason: format!("expected R32Float, Rg32Float or Rgba32Float, got {other:?}"),
+                    reason: format!(
+                        "expected R32Float, Rg32Float, Rgba32Float or Depth32Float, got {other:?}"
+                    ),
                 });
             }
         };
@@ -354,7 +356,11 @@ impl GpuContext {
                 texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
+                aspect: if format == wgpu::TextureFormat::Depth32Float {
+                    wgpu::TextureAspect::DepthOnly
+                } else {
+                    wgpu::TextureAspect::All
+                },
             },
             wgpu::TexelCopyBufferInfo {
                 buffer: &staging,

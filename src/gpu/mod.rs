@@ -19,5 +19,5 @@ pub use context::GpuContext;
 pub use shaders::{
     SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
 };
-pub use tables::{create_f_table_texture, create_light_texture, f32_to_f16};
+pub use tables::{create_f_table_texture, create_light_texture, f16_to_f32, f32_to_f16};
 pub use timing::{GpuTimer, ScopeTiming};

@@ -114,9 +114,34 @@ pub fn f32_to_f16(x: f32) -> u16 {
     sign | half as u16
 }
 
+/// f32 from IEEE 754 binary16 (exact).
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let mant = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => mant * 2f32.powi(-24),
+        31 => {
+            if mant == 0.0 {
+                f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        e => (1.0 + mant / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::f32_to_f16;
+    use super::{f16_to_f32, f32_to_f16};
+
+    #[test]
+    fn f16_round_trips() {
+        for x in [0.0f32, 1.0, -2.0, 0.5, 65504.0, 2f32.powi(-24), 3.140625] {
+            assert_eq!(f16_to_f32(f32_to_f16(x)), x);
+        }
+    }
 
     #[test]
     fn f16_conversion_is_exact_where_it_must_be() {

@@ -1,0 +1,106 @@
+// Shared by the environment-light shaders: the real SH basis (CPU twin: crate::sh::eval_basis,
+// via env::cpu::sh_basis_f32), the frame's directions and the 2×2 PCF shadow test (CPU twin:
+// env::cpu::shadow_lit / biased_point).
+
+const ENV_PI: f32 = 3.14159265358979;
+const SQRT2: f32 = 1.41421356237;
+const MAX_COEFFS: u32 = 36u;
+
+// Bands L of the visibility expansion (2..6): L² coefficients.
+override BANDS: u32 = 4u;
+
+struct Model {
+    model: mat4x4<f32>,
+    // The inverse transpose of the model's 3×3, as three columns.
+    normal0: vec4<f32>,
+    normal1: vec4<f32>,
+    normal2: vec4<f32>,
+}
+
+// One sampled direction and its orthographic shadow map.
+struct Direction {
+    view_proj: mat4x4<f32>,
+    // xyz: world unit direction towards the environment; w: SH weight w_k.
+    dir: vec4<f32>,
+    // rgb: L(ω_k)/(N·p_k) (brute force); w: the map's texel size in world units.
+    radiance: vec4<f32>,
+}
+
+fn normal_matrix(m: Model) -> mat3x3<f32> {
+    return mat3x3<f32>(m.normal0.xyz, m.normal1.xyz, m.normal2.xyz);
+}
+
+// K_l^m = √((2l + 1)/(4π) · (l − m)!/(l + m)!).
+fn sh_k(l: u32, m: u32) -> f32 {
+    var ratio = 1.0;
+    for (var k = l - m + 1u; k <= l + m; k++) {
+        ratio /= f32(k);
+    }
+    return sqrt(f32(2u * l + 1u) / (4.0 * ENV_PI) * ratio);
+}
+
+// Every basis function of BANDS bands at `dir` (index l(l + 1) + m). Written with
+// P̃_l^m = P_l^m / sin^m θ and (x + iy)^m = sin^m θ·e^{imφ}, so there is no atan2 and the poles
+// need no special case.
+fn sh_basis(dir: vec3<f32>) -> array<f32, 36> {
+    var out: array<f32, 36>;
+    let len = length(dir);
+    if !(len > 0.0) {
+        return out;
+    }
+    let d = dir / len;
+    let z = clamp(d.z, -1.0, 1.0);
+    var c = 1.0;
+    var s = 0.0;
+    var pmm = 1.0;
+    for (var m = 0u; m < BANDS; m++) {
+        if m > 0u {
+            let c2 = c * d.x - s * d.y;
+            s = c * d.y + s * d.x;
+            c = c2;
+            pmm *= f32(2u * m - 1u);
+        }
+        var prev2 = 0.0;
+        var prev1 = 0.0;
+        for (var l = m; l < BANDS; l++) {
+            var p: f32;
+            if l == m {
+                p = pmm;
+            } else if l == m + 1u {
+                p = z * f32(2u * m + 1u) * pmm;
+            } else {
+                p = (z * f32(2u * l - 1u) * prev1 - f32(l + m - 1u) * prev2) / f32(l - m);
+            }
+            prev2 = prev1;
+            prev1 = p;
+            let k = sh_k(l, m);
+            let base = l * (l + 1u);
+            if m == 0u {
+                out[base] = k * p;
+            } else {
+                out[base + m] = SQRT2 * k * p * c;
+                out[base - m] = SQRT2 * k * p * s;
+            }
+        }
+    }
+    return out;
+}
+
+// The receiver point a shadow test looks up: offset along the normal and towards the light,
+// in texels of that map.
+const NORMAL_OFFSET_TEXELS: f32 = 1.5;
+const LIGHT_OFFSET_TEXELS: f32 = 1.0;
+
+fn biased_point(p: vec3<f32>, n: vec3<f32>, dir: vec3<f32>, texel: f32) -> vec3<f32> {
+    return p + n * (NORMAL_OFFSET_TEXELS * texel) + dir * (LIGHT_OFFSET_TEXELS * texel);
+}
+
+// Clip-space position in map `view_proj` → (uv, depth); the caller tests the range.
+fn shadow_coords(view_proj: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
+    let c = view_proj * vec4<f32>(p, 1.0);
+    return vec3<f32>(0.5 * c.x + 0.5, 0.5 - 0.5 * c.y, c.z);
+}
+
+fn in_map(t: vec3<f32>) -> bool {
+    return t.x >= 0.0 && t.x <= 1.0 && t.y >= 0.0 && t.y <= 1.0 && t.z >= 0.0 && t.z <= 1.0;
+}

@@ -1,0 +1,380 @@
+// Stages 4–5: drawing the receivers into the caller's HDR colour and depth (CPU twins:
+// env::cpu::shade and env::cpu::shade_brute_force).
+//
+// vs_shade interpolates the vertex's SH visibility (9 vec4 varyings, up to 6 bands).
+// fs_lambert: albedo/π·clamp(Σ v_i T_i(n), 0, E_unshadowed(n)), T from the lighting table.
+// fs_phong / fs_ggx: the same diffuse term plus filtered importance sampling of the lobe:
+//   M samples, each looked up at mip level l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and attenuated by
+//   clamp(V_SH(ω), 0, 1).
+// fs_brute: the N directions as shadow-mapped directional lights, evaluated per pixel.
+
+//!include "env/common.wgsl"
+
+// The largest value written (the colour target's finite range).
+override OUTPUT_MAX: f32 = 65504.0;
+
+struct FrameUniform {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    // x, y: level-0 size of the map; z: largest mip level; w: glossy samples M.
+    env_info: vec4<f32>,
+    // World → map rotation, as three columns.
+    to_map0: vec4<f32>,
+    to_map1: vec4<f32>,
+    to_map2: vec4<f32>,
+    // x, y: lighting table size; z: direction count N.
+    table_info: vec4<u32>,
+}
+
+struct Draw {
+    instance: u32,
+    // Offset of the instance's coefficients in `coeffs` (floats), or 0xffffffff for V ≡ 1.
+    vis_offset: u32,
+    kind: u32,
+    pad: u32,
+    albedo: vec4<f32>,
+    // Phong: specular; GGX: f0.
+    specular: vec4<f32>,
+    // x: Phong exponent or GGX roughness.
+    params: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> fu: FrameUniform;
+@group(0) @binding(1) var<storage, read> models: array<Model>;
+@group(0) @binding(2) var<storage, read> coeffs: array<f32>;
+@group(0) @binding(3) var<storage, read> table: array<vec4<f32>>;
+@group(0) @binding(4) var env_map: texture_2d<f32>;
+@group(0) @binding(5) var env_sampler: sampler;
+@group(0) @binding(6) var<storage, read> dirs: array<Direction>;
+@group(0) @binding(7) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(8) var shadow_sampler: sampler_comparison;
+
+@group(1) @binding(0) var<uniform> draw: Draw;
+@group(1) @binding(1) var albedo_tex: texture_2d<f32>;
+@group(1) @binding(2) var gloss_tex: texture_2d<f32>;
+@group(1) @binding(3) var material_sampler: sampler;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) v0: vec4<f32>,
+    @location(4) v1: vec4<f32>,
+    @location(5) v2: vec4<f32>,
+    @location(6) v3: vec4<f32>,
+    @location(7) v4: vec4<f32>,
+    @location(8) v5: vec4<f32>,
+    @location(9) v6: vec4<f32>,
+    @location(10) v7: vec4<f32>,
+    @location(11) v8: vec4<f32>,
+}
+
+const NO_VISIBILITY: u32 = 0xffffffffu;
+
+@vertex
+fn vs_shade(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @builtin(vertex_index) vi: u32,
+) -> VsOut {
+    let m = models[draw.instance];
+    let world = m.model * vec4<f32>(position, 1.0);
+    var out: VsOut;
+    out.clip = fu.view_proj * world;
+    out.world = world.xyz;
+    out.normal = normal_matrix(m) * normal;
+    out.uv = uv;
+    var v: array<f32, 36>;
+    let count = BANDS * BANDS;
+    if draw.vis_offset == NO_VISIBILITY {
+        v[0] = 2.0 * sqrt(ENV_PI);
+    } else {
+        let base = draw.vis_offset + vi * count;
+        for (var i = 0u; i < count; i++) {
+            v[i] = coeffs[base + i];
+        }
+    }
+    out.v0 = vec4<f32>(v[0], v[1], v[2], v[3]);
+    out.v1 = vec4<f32>(v[4], v[5], v[6], v[7]);
+    out.v2 = vec4<f32>(v[8], v[9], v[10], v[11]);
+    out.v3 = vec4<f32>(v[12], v[13], v[14], v[15]);
+    out.v4 = vec4<f32>(v[16], v[17], v[18], v[19]);
+    out.v5 = vec4<f32>(v[20], v[21], v[22], v[23]);
+    out.v6 = vec4<f32>(v[24], v[25], v[26], v[27]);
+    out.v7 = vec4<f32>(v[28], v[29], v[30], v[31]);
+    out.v8 = vec4<f32>(v[32], v[33], v[34], v[35]);
+    return out;
+}
+
+fn unpack(in: VsOut) -> array<f32, 36> {
+    var v: array<f32, 36>;
+    let q = array<vec4<f32>, 9>(in.v0, in.v1, in.v2, in.v3, in.v4, in.v5, in.v6, in.v7, in.v8);
+    for (var i = 0u; i < 9u; i++) {
+        v[4u * i] = q[i].x;
+        v[4u * i + 1u] = q[i].y;
+        v[4u * i + 2u] = q[i].z;
+        v[4u * i + 3u] = q[i].w;
+    }
+    return v;
+}
+
+// Bilinear lookup of the lighting table at world normal n, dotted with v, clamped to
+// [0, E_unshadowed(n)] (CPU twins: lighting_lookup, shadowed_irradiance).
+fn shadowed_irradiance(v: array<f32, 36>, n: vec3<f32>) -> vec3<f32> {
+    let size = fu.table_info.xy;
+    let theta = acos(clamp(n.z, -1.0, 1.0));
+    var phi = atan2(n.y, n.x);
+    if phi < 0.0 {
+        phi += 2.0 * ENV_PI;
+    }
+    let tx = phi / (2.0 * ENV_PI) * f32(size.x) - 0.5;
+    let ty = theta / ENV_PI * f32(size.y) - 0.5;
+    let x0 = floor(tx);
+    let y0 = floor(ty);
+    let fx = tx - x0;
+    let fy = ty - y0;
+    let w = i32(size.x);
+    let h = i32(size.y);
+    let xa = u32(((i32(x0) % w) + w) % w);
+    let xb = u32(((i32(x0) + 1) % w + w) % w);
+    let ya = u32(clamp(i32(y0), 0, h - 1));
+    let yb = u32(clamp(i32(y0) + 1, 0, h - 1));
+    let count = BANDS * BANDS;
+    let ca = (ya * size.x + xa) * count;
+    let cb = (ya * size.x + xb) * count;
+    let cc = (yb * size.x + xa) * count;
+    let cd = (yb * size.x + xb) * count;
+    var e = vec3<f32>(0.0);
+    var t0 = vec3<f32>(0.0);
+    for (var i = 0u; i < count; i++) {
+        let top = table[ca + i].xyz * (1.0 - fx) + table[cb + i].xyz * fx;
+        let bottom = table[cc + i].xyz * (1.0 - fx) + table[cd + i].xyz * fx;
+        let t = top * (1.0 - fy) + bottom * fy;
+        if i == 0u {
+            t0 = t;
+        }
+        e += t * v[i];
+    }
+    let unshadowed = max(t0 * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
+    return clamp(e, vec3<f32>(0.0), unshadowed);
+}
+
+fn visibility_in(v: array<f32, 36>, w: vec3<f32>) -> f32 {
+    let y = sh_basis(w);
+    var s = 0.0;
+    for (var i = 0u; i < BANDS * BANDS; i++) {
+        s += v[i] * y[i];
+    }
+    return clamp(s, 0.0, 1.0);
+}
+
+fn to_map(w: vec3<f32>) -> vec3<f32> {
+    return mat3x3<f32>(fu.to_map0.xyz, fu.to_map1.xyz, fu.to_map2.xyz) * w;
+}
+
+// The mip level of filtered importance sampling (CPU twin: EnvironmentMap::fis_level).
+fn fis_level(d: vec3<f32>, pdf: f32) -> f32 {
+    let w = fu.env_info.x;
+    let h = fu.env_info.y;
+    let max_level = fu.env_info.z;
+    let min_sin = sin(ENV_PI / (2.0 * h));
+    let sin_theta = max(sqrt(max(1.0 - d.z * d.z, 0.0)), min_sin);
+    let omega_p = 2.0 * ENV_PI * ENV_PI * sin_theta / (w * h);
+    let omega_s = 1.0 / (fu.env_info.w * pdf);
+    let l = 0.5 * log2(omega_s / omega_p) + 1.0;
+    if l >= 0.0 && l <= max_level {
+        return l;
+    }
+    if l < 0.0 {
+        return 0.0;
+    }
+    return max_level;
+}
+
+fn env_lookup(wi: vec3<f32>, pdf: f32) -> vec3<f32> {
+    let d = normalize(to_map(wi));
+    var phi = atan2(d.y, d.x);
+    if phi < 0.0 {
+        phi += 2.0 * ENV_PI;
+    }
+    let uv = vec2<f32>(phi / (2.0 * ENV_PI), acos(clamp(d.z, -1.0, 1.0)) / ENV_PI);
+    return textureSampleLevel(env_map, env_sampler, uv, fis_level(d, pdf)).xyz;
+}
+
+fn lobe_point(i: u32, m: u32) -> vec2<f32> {
+    return vec2<f32>((f32(i) + 0.5) / f32(m), f32(reverseBits(i)) * 2.3283064365386963e-10);
+}
+
+fn orthonormal(n: vec3<f32>) -> mat2x3<f32> {
+    // glam's any_orthonormal_vector (Frisvad / Duff et al.), so the CPU twin picks the same frame.
+    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    let t = vec3<f32>(b, sign + n.y * n.y * a, -n.y);
+    return mat2x3<f32>(t, cross(n, t));
+}
+
+struct Surface {
+    n: vec3<f32>,
+    wo: vec3<f32>,
+    albedo: vec3<f32>,
+    gloss: f32,
+}
+
+fn surface(in: VsOut, front: bool) -> Surface {
+    var s: Surface;
+    var n = normalize(in.normal);
+    if !front {
+        n = -n;
+    }
+    s.n = n;
+    s.wo = normalize(fu.eye.xyz - in.world);
+    s.albedo = draw.albedo.xyz * textureSample(albedo_tex, material_sampler, in.uv).xyz;
+    s.gloss = textureSample(gloss_tex, material_sampler, in.uv).x;
+    return s;
+}
+
+fn finish(c: vec3<f32>) -> vec4<f32> {
+    // Never NaN, never beyond the target's range.
+    let safe = select(c, vec3<f32>(0.0), c != c);
+    return vec4<f32>(clamp(safe, vec3<f32>(0.0), vec3<f32>(OUTPUT_MAX)), 1.0);
+}
+
+@fragment
+fn fs_lambert(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let s = surface(in, front);
+    let e = shadowed_irradiance(unpack(in), s.n);
+    return finish(s.albedo / ENV_PI * e);
+}
+
+@fragment
+fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let s = surface(in, front);
+    let v = unpack(in);
+    let n = s.n;
+    let wo = s.wo;
+    let cos_o = max(dot(n, wo), 1e-6);
+    let exponent = draw.params.x * s.gloss;
+    let r = 2.0 * cos_o * n - wo;
+    let frame = orthonormal(r);
+    let m = u32(fu.env_info.w);
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < m; i++) {
+        let xi = lobe_point(i, m);
+        let cos_a = pow(xi.x, 1.0 / (exponent + 1.0));
+        let sin_a = sqrt(max(1.0 - cos_a * cos_a, 0.0));
+        let phi = 2.0 * ENV_PI * xi.y;
+        let wi = frame[0] * (sin_a * cos(phi)) + frame[1] * (sin_a * sin(phi)) + r * cos_a;
+        let cos_i = dot(n, wi);
+        if cos_i <= 0.0 {
+            continue;
+        }
+        let pdf = (exponent + 1.0) / (2.0 * ENV_PI) * pow(cos_a, exponent);
+        let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
+        sum += env_lookup(wi, pdf) * (weight * visibility_in(v, wi));
+    }
+    let e = shadowed_irradiance(v, n);
+    return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
+}
+
+@fragment
+fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let s = surface(in, front);
+    let v = unpack(in);
+    let n = s.n;
+    let wo = s.wo;
+    let cos_o = max(dot(n, wo), 1e-6);
+    let roughness = clamp(draw.params.x * s.gloss, 0.01, 1.0);
+    let alpha = roughness * roughness;
+    let a2 = alpha * alpha;
+    let f0 = draw.specular.xyz;
+    let frame = orthonormal(n);
+    let m = u32(fu.env_info.w);
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < m; i++) {
+        let xi = lobe_point(i, m);
+        let tan2 = a2 * xi.x / (1.0 - xi.x);
+        let cos_h = 1.0 / sqrt(1.0 + tan2);
+        let sin_h = sqrt(max(1.0 - cos_h * cos_h, 0.0));
+        let phi = 2.0 * ENV_PI * xi.y;
+        let h = frame[0] * (sin_h * cos(phi)) + frame[1] * (sin_h * sin(phi)) + n * cos_h;
+        let oh = dot(wo, h);
+        let wi = 2.0 * oh * h - wo;
+        let cos_i = dot(n, wi);
+        if cos_i <= 0.0 || oh <= 0.0 {
+            continue;
+        }
+        let denom = cos_h * cos_h * a2 + sin_h * sin_h;
+        let d = a2 / (ENV_PI * denom * denom);
+        let pdf = d * cos_h / (4.0 * oh);
+        let fresnel = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(wi, h), 0.0, 1.0), 5.0);
+        let vis = 0.5 / (cos_i * sqrt(cos_o * cos_o * (1.0 - a2) + a2)
+            + cos_o * sqrt(cos_i * cos_i * (1.0 - a2) + a2));
+        let weight = fresnel * (4.0 * vis * cos_i * oh / cos_h);
+        sum += env_lookup(wi, pdf) * weight * visibility_in(v, wi);
+    }
+    let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
+    let e = shadowed_irradiance(v, n);
+    return finish(s.albedo / ENV_PI * (vec3<f32>(1.0) - f_view) * e + sum / f32(m));
+}
+
+// Material::brdf in f32 (zero unless both cosines are positive).
+fn brdf(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>, albedo: vec3<f32>, gloss: f32) -> vec3<f32> {
+    let cos_i = dot(n, wi);
+    let cos_o = dot(n, wo);
+    if !(cos_i > 0.0 && cos_o > 0.0) {
+        return vec3<f32>(0.0);
+    }
+    if draw.kind == 0u {
+        return albedo / ENV_PI;
+    }
+    if draw.kind == 1u {
+        let e = draw.params.x * gloss;
+        let c = dot(2.0 * cos_o * n - wo, wi);
+        var lobe = 0.0;
+        if c > 0.0 {
+            lobe = (e + 2.0) / (2.0 * ENV_PI) * pow(c, e);
+        }
+        return albedo / ENV_PI + draw.specular.xyz * lobe;
+    }
+    let roughness = clamp(draw.params.x * gloss, 0.01, 1.0);
+    let alpha = roughness * roughness;
+    let a2 = alpha * alpha;
+    let h = normalize(wi + wo);
+    let cos_h = dot(n, h);
+    let sin2_h = max(1.0 - cos_h * cos_h, 0.0);
+    let denom = cos_h * cos_h * a2 + sin2_h;
+    let d = a2 / (ENV_PI * denom * denom);
+    let vis = 0.5 / (cos_i * sqrt(cos_o * cos_o * (1.0 - a2) + a2)
+        + cos_o * sqrt(cos_i * cos_i * (1.0 - a2) + a2));
+    let f0 = draw.specular.xyz;
+    let fresnel = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(wi, h), 0.0, 1.0), 5.0);
+    return albedo / ENV_PI * (vec3<f32>(1.0) - fresnel) + fresnel * (d * vis);
+}
+
+@fragment
+fn fs_brute(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let s = surface(in, front);
+    var sum = vec3<f32>(0.0);
+    let count = fu.table_info.z;
+    for (var k = 0u; k < count; k++) {
+        let d = dirs[k];
+        let w = d.dir.xyz;
+        let c = dot(s.n, w);
+        if c <= 0.0 {
+            continue;
+        }
+        let t = shadow_coords(d.view_proj, biased_point(in.world, s.n, w, d.radiance.w));
+        var lit = 1.0;
+        if in_map(t) {
+            lit = textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
+        }
+        if lit <= 0.0 {
+            continue;
+        }
+        sum += brdf(s.n, w, s.wo, s.albedo, s.gloss) * d.radiance.xyz * (c * lit);
+    }
+    return finish(sum);
+}

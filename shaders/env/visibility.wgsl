@@ -1,0 +1,65 @@
+// Stage 3: per-vertex SH visibility (CPU twin: env::cpu::vertex_visibility). For each vertex of
+// one receiving instance: v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above the
+// vertex's horizon, V_k the 2×2 PCF test of map k, then the ringing window per band.
+
+//!include "env/common.wgsl"
+
+struct VisParams {
+    instance: u32,
+    vertex_count: u32,
+    // Where this instance's coefficients start in `coeffs` (in floats).
+    out_offset: u32,
+    direction_count: u32,
+    // The window factor of band l in window[l / 4][l % 4].
+    window: array<vec4<f32>, 2>,
+}
+
+@group(0) @binding(0) var<uniform> params: VisParams;
+@group(0) @binding(1) var<storage, read> models: array<Model>;
+@group(0) @binding(2) var<storage, read> dirs: array<Direction>;
+@group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
+@group(0) @binding(4) var shadow_sampler: sampler_comparison;
+@group(0) @binding(5) var<storage, read_write> coeffs: array<f32>;
+// Interleaved vertices: position (3), normal (3), uv (2).
+@group(1) @binding(0) var<storage, read> vertices: array<f32>;
+
+@compute @workgroup_size(64)
+fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
+    let vi = id.x;
+    if vi >= params.vertex_count {
+        return;
+    }
+    let m = models[params.instance];
+    let b = vi * 8u;
+    let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
+    let n = normalize(normal_matrix(m) * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
+    var v: array<f32, 36>;
+    let count = BANDS * BANDS;
+    for (var k = 0u; k < params.direction_count; k++) {
+        let d = dirs[k];
+        let w = d.dir.xyz;
+        if dot(n, w) <= 0.0 {
+            continue;
+        }
+        let t = shadow_coords(d.view_proj, biased_point(p, n, w, d.radiance.w));
+        if !in_map(t) {
+            continue;
+        }
+        let lit = textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
+        let occlusion = 1.0 - lit;
+        if occlusion > 0.0 {
+            let y = sh_basis(w);
+            for (var i = 0u; i < count; i++) {
+                v[i] -= d.dir.w * occlusion * y[i];
+            }
+        }
+    }
+    v[0] += 2.0 * sqrt(ENV_PI);
+    let out = params.out_offset + vi * count;
+    for (var l = 0u; l < BANDS; l++) {
+        let f = params.window[l / 4u][l % 4u];
+        for (var i = l * l; i < (l + 1u) * (l + 1u); i++) {
+            coeffs[out + i] = v[i] * f;
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! Dynamic shadows for image-based lighting (Colbert & Křivánek, ShaderX7 4.3): objects lit by
+//! an HDR environment map, with shadows that follow moving geometry.
+//!
+//! # A frame
+//! 1. **Directions** (CPU, only when the map changes): N directions ω_k drawn ∝ luminance·sin θ
+//!    with [`EnvMapSampler`](crate::sampling::EnvMapSampler) and the folded Hammersley points
+//!    ([`folded_hammersley`](crate::sampling::folded_hammersley)), turned to the world by the
+//!    environment's rotation ([`EnvShadowPass::set_environment`]). [`cpu::draw_directions`].
+//! 2. **Shadow maps**: one orthographic depth map per direction, fitted to the projected
+//!    bounds of the casters, in one `Depth32Float` texture array ([`cpu::fit_shadow_map`]).
+//! 3. **Visibility** (compute): for each receiving object, at each vertex, the N maps are
+//!    tested (2×2 PCF) and the occlusion O = 1 − V is projected onto `bands` bands of real
+//!    spherical harmonics ([`crate::sh`]):
+//!    `v = P(1) − Σ_k w_k·O_k·y(ω_k)`, `w_k = 4π·(1/p_k)/Σ_j(1/p_j)`, with P(1) the exact
+//!    projection of V ≡ 1 (2√π in coefficient 0). So an unoccluded vertex gets exactly P(1),
+//!    and the self-normalised weights make the projection of a constant exact whatever the
+//!    directions. Directions below a vertex's horizon (n·ω ≤ 0) count as visible: they reach
+//!    no shading, and leaving them unoccluded removes the largest step (the horizon) from the
+//!    projected function, and so most of the ringing. The coefficients are then windowed
+//!    ([`ShWindow`]). [`cpu::vertex_visibility`].
+//! 4. **Diffuse**: `E(n) = Σ_i v_i·T_i(n)`, with T_i(n) the SH projection of
+//!    L(ω)·max(0, n·ω), tabulated over world normals on the CPU when the map changes
+//!    ([`cpu::lighting_table`], multi-threaded; a compute-shader version lost part of its sum
+//!    on llvmpipe), clamped to [0, E_unshadowed(n)]. Radiance is albedo/π·E.
+//!    With V ≡ 1 this is the exact unshadowed irradiance at every band count.
+//! 5. **Glossy**: filtered importance sampling (GPU Gems 3 ch. 20): M samples of the Phong or
+//!    GGX lobe, each looked up in the mip-mapped map at l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and
+//!    weighted by clamp(V_SH(ω), 0, 1). [`cpu::shade`].
+//!
+//! [`EnvMethod::BruteForce`] replaces 3–5 by the N directions as N shadow-mapped directional
+//! lights evaluated at every pixel: the baseline the bench measures against.
+//!
+//! `docs/env_shadows.md` has the design, the choices made where the paper is silent, and the
+//! measured error.
+
+pub mod cpu;
+mod gpu;
+mod mesh;
+mod plan;
+pub mod scenes;
+
+pub use crate::volumetric::Decision;
+pub use gpu::{EnvMeshId, EnvShadowPass, EnvTextureId};
+pub use mesh::{EnvMesh, EnvVertex};
+pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
+
+use crate::scene::{Camera, Material};
+use glam::Mat4;
+
+/// The ringing window applied to the visibility coefficients (see [`crate::sh`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShWindow {
+    /// No window: the plain truncated expansion.
+    None,
+    /// σ_l = ½(1 + cos(πl/L)) ([`crate::sh::hanning_window`]): the default.
+    #[default]
+    Hanning,
+    /// σ_l = sinc(l/L) ([`crate::sh::lanczos_window`]).
+    Lanczos,
+}
+
+impl ShWindow {
+    /// The per-band factors for `bands` bands.
+    pub fn factors(self, bands: usize) -> Vec<f64> {
+        match self {
+            ShWindow::None => vec![1.0; bands],
+            ShWindow::Hanning => crate::sh::hanning_window(bands),
+            ShWindow::Lanczos => crate::sh::lanczos_window(bands),
+        }
+    }
+}
+
+/// How shadowed lighting is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EnvMethod {
+    /// The paper's method: per-vertex SH visibility, SH diffuse, filtered importance sampling
+    /// for glossy lobes.
+    #[default]
+    ShVisibility,
+    /// The baseline: every pixel evaluates all N shadow maps and treats the N directions as
+    /// directional lights of radiance L(ω_k)/(N·p_k) (diffuse and glossy alike).
+    BruteForce,
+}
+
+/// The pass's fixed configuration (see [`EnvShadowPass::new`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvShadowConfig {
+    /// N, the number of sampled directions and shadow maps (1 to 256; default 64: at 64 the
+    /// bench's boxes scene is within 10% of its converged shadow error, and 64 maps of 256² are
+    /// 16 MiB).
+    pub directions: u32,
+    /// The side of each orthographic shadow map (16 to 4096; default 256).
+    pub shadow_map_size: u32,
+    /// SH bands L for visibility (2 to 6; default 4, 16 coefficients).
+    pub bands: u32,
+    /// The ringing window (default Hanning).
+    pub window: ShWindow,
+    /// Samples per pixel of the glossy lobe (1 to 1024; default 32).
+    pub glossy_samples: u32,
+    /// The size of the diffuse lighting table over world normals (lat-long; default 32×16).
+    pub lighting_table_size: (u32, u32),
+    /// The widest map level integrated into the lighting table (default 64: the table is
+    /// computed from the first mip level at most this wide).
+    pub lighting_env_width: u32,
+    /// The caller's colour target format: `Rgba16Float` or `Rgba32Float`.
+    pub color_format: wgpu::TextureFormat,
+    /// The caller's depth target format: `Depth32Float` or `Depth24Plus`. Depth is standard
+    /// (0 near, 1 far, compare `Less`), as [`Camera::projection`] gives.
+    pub depth_format: wgpu::TextureFormat,
+}
+
+impl Default for EnvShadowConfig {
+    fn default() -> Self {
+        EnvShadowConfig {
+            directions: 64,
+            shadow_map_size: 256,
+            bands: 4,
+            window: ShWindow::Hanning,
+            glossy_samples: 32,
+            lighting_table_size: (32, 16),
+            lighting_env_width: 64,
+            color_format: wgpu::TextureFormat::Rgba16Float,
+            depth_format: wgpu::TextureFormat::Depth32Float,
+        }
+    }
+}
+
+/// A material: a BRDF, optionally varied over the surface by textures looked up at the
+/// mesh's UVs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvMaterial {
+    /// The BRDF ([`Material`]; Lambert, Phong or GGX).
+    pub brdf: Material,
+    /// Multiplies the BRDF's albedo per channel (RGB, linear).
+    pub albedo_texture: Option<EnvTextureId>,
+    /// Its red channel multiplies the Phong exponent or the GGX roughness (the roughness is
+    /// then clamped to \[0.01, 1\]); ignored for Lambert.
+    pub gloss_texture: Option<EnvTextureId>,
+}
+
+impl From<Material> for EnvMaterial {
+    fn from(brdf: Material) -> Self {
+        EnvMaterial {
+            brdf,
+            albedo_texture: None,
+            gloss_texture: None,
+        }
+    }
+}
+
+/// One object of a frame: a mesh placed in the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvInstance {
+    /// The mesh ([`EnvShadowPass::insert_mesh`]).
+    pub mesh: EnvMeshId,
+    /// Model → world (must be invertible).
+    pub transform: Mat4,
+    /// The material.
+    pub material: EnvMaterial,
+    /// Whether it is drawn into the shadow maps.
+    pub casts: bool,
+    /// Whether it is drawn (shaded) into the caller's targets.
+    pub receives: bool,
+}
+
+/// Everything one frame needs.
+#[derive(Clone, Copy, Debug)]
+pub struct EnvFrame<'a> {
+    /// The camera; the pass renders with `camera.projection(width/height) · camera.view()`.
+    pub camera: Camera,
+    /// The objects.
+    pub instances: &'a [EnvInstance],
+    /// SH visibility (the paper) or the brute-force baseline.
+    pub method: EnvMethod,
+    /// The size of the caller's targets.
+    pub size: (u32, u32),
+}
+
+/// The caller's targets.
+#[derive(Clone, Copy, Debug)]
+pub struct EnvTargets<'a> {
+    /// HDR colour ([`EnvShadowConfig::color_format`]), `RENDER_ATTACHMENT`.
+    pub color: &'a wgpu::TextureView,
+    /// Depth ([`EnvShadowConfig::depth_format`]), `RENDER_ATTACHMENT`.
+    pub depth: &'a wgpu::TextureView,
+    /// `Some(colour)`: clear colour to it and depth to 1 first; `None`: draw over what is there.
+    pub clear: Option<wgpu::Color>,
+}
