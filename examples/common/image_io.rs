@@ -44,14 +44,18 @@ pub fn write_png_tonemapped(
     exposure: f32,
 ) -> Result<(), String> {
     assert_eq!(rgb.len(), (width * height * 3) as usize, "write_png: size");
-    let bytes: Vec<u8> = rgb
-        .iter()
-        .map(|&v| (srgb_encode(tone_map(v, exposure)) * 255.0 + 0.5) as u8)
-        .collect();
-    image::RgbImage::from_raw(width, height, bytes)
+    image::RgbImage::from_raw(width, height, tone_map_srgb8(rgb, exposure))
         .expect("the buffer has width·height·3 bytes")
         .save(path)
         .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The 8-bit sRGB values [`write_png_tonemapped`] writes: [`tone_map`], [`srgb_encode`], then
+/// rounded to 0..=255.
+pub fn tone_map_srgb8(rgb: &[f32], exposure: f32) -> Vec<u8> {
+    rgb.iter()
+        .map(|&v| (srgb_encode(tone_map(v, exposure)) * 255.0 + 0.5) as u8)
+        .collect()
 }
 
 /// Drops every fourth value: RGBA texels → RGB.

@@ -145,8 +145,35 @@ impl SceneDesc {
 
     /// The scene file's JSON text for a `width × height` image (see the [module docs](self)).
     pub fn to_json(&self, width: u32, height: u32) -> String {
-        let c = &self.camera;
+        self.to_json_with_lights(width, height, std::slice::from_ref(self))
+    }
+
+    /// This scene's `"lights"` entry: a point light, or a spotlight naming its texture file.
+    fn light_json(&self) -> String {
         let l = &self.light;
+        match &self.spot {
+            None => format!(
+                "{{ \"kind\": \"point\", \"position\": {}, \"intensity\": {} }}",
+                vec3(l.position),
+                vec3(l.intensity)
+            ),
+            Some(spot) => format!(
+                "{{ \"kind\": \"spot\", \"position\": {}, \"direction\": {}, \"up\": {}, \"fov_deg\": {}, \"frustum\": \"square\", \"intensity\": {}, \"texture\": \"{}\" }}",
+                vec3(l.position),
+                vec3(spot.direction),
+                vec3(spot.up),
+                spot.fov_deg,
+                vec3(l.intensity),
+                spot.texture_file
+            ),
+        }
+    }
+
+    /// The scene file's JSON text with the camera, medium and occluders of `self` and the light
+    /// of every scene in `lights` (a scene lit by several lights, each of which the volumetric
+    /// pass renders on its own: see `fog::render_fog`).
+    pub fn to_json_with_lights(&self, width: u32, height: u32, lights: &[SceneDesc]) -> String {
+        let c = &self.camera;
         let mut s = format!("{{ \"width\": {width}, \"height\": {height},\n");
         let _ = writeln!(
             s,
@@ -159,28 +186,8 @@ impl SceneDesc {
             c.far
         );
         let _ = writeln!(s, "  \"medium\": {{ \"beta\": {} }},", self.medium.beta);
-        match &self.spot {
-            None => {
-                let _ = writeln!(
-                    s,
-                    "  \"lights\": [ {{ \"kind\": \"point\", \"position\": {}, \"intensity\": {} }} ],",
-                    vec3(l.position),
-                    vec3(l.intensity)
-                );
-            }
-            Some(spot) => {
-                let _ = writeln!(
-                    s,
-                    "  \"lights\": [ {{ \"kind\": \"spot\", \"position\": {}, \"direction\": {}, \"up\": {}, \"fov_deg\": {}, \"frustum\": \"square\", \"intensity\": {}, \"texture\": \"{}\" }} ],",
-                    vec3(l.position),
-                    vec3(spot.direction),
-                    vec3(spot.up),
-                    spot.fov_deg,
-                    vec3(l.intensity),
-                    spot.texture_file
-                );
-            }
-        }
+        let lights: Vec<String> = lights.iter().map(SceneDesc::light_json).collect();
+        let _ = writeln!(s, "  \"lights\": [ {} ],", lights.join(",\n              "));
         let entries: Vec<String> = self
             .occluders
             .iter()
@@ -241,8 +248,21 @@ impl SceneDesc {
         width: u32,
         height: u32,
     ) -> Result<PathBuf, String> {
+        self.write_json_with_lights(dir, stem, width, height, std::slice::from_ref(self))
+    }
+
+    /// [`SceneDesc::write_json`] with the lights of every scene in `lights`
+    /// ([`SceneDesc::to_json_with_lights`]).
+    pub fn write_json_with_lights(
+        &self,
+        dir: &Path,
+        stem: &str,
+        width: u32,
+        height: u32,
+        lights: &[SceneDesc],
+    ) -> Result<PathBuf, String> {
         let path = dir.join(format!("{stem}_scene.json"));
-        std::fs::write(&path, self.to_json(width, height))
+        std::fs::write(&path, self.to_json_with_lights(width, height, lights))
             .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(path)
     }
@@ -437,4 +457,197 @@ pub fn spotlight_scene(name: &str, fov_deg: f32) -> SceneDesc {
         ],
         exposure: 2.0,
     }
+}
+
+/// Reads the triangles of a Wavefront OBJ file: `v x y z` and `f` lines (`f a b c …`, each
+/// index optionally `a/t/n`, negative indices counted from the end); polygons are split into
+/// triangle fans; every other line is ignored.
+pub fn read_obj(path: &Path) -> Result<Mesh, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut positions = Vec::new();
+    let mut indices = Vec::new();
+    for (number, line) in text.lines().enumerate() {
+        let bad = |what: &str| format!("{}:{}: {what}", path.display(), number + 1);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let xyz: Vec<f32> = words
+                    .take(3)
+                    .map(|w| w.parse::<f32>().map_err(|_| bad("bad vertex")))
+                    .collect::<Result<_, _>>()?;
+                if xyz.len() != 3 {
+                    return Err(bad("a vertex needs x y z"));
+                }
+                positions.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
+            }
+            Some("f") => {
+                let face: Vec<u32> = words
+                    .map(|w| {
+                        let k: i64 = w
+                            .split('/')
+                            .next()
+                            .and_then(|i| i.parse().ok())
+                            .ok_or_else(|| bad("bad face index"))?;
+                        let n = positions.len() as i64;
+                        let k = if k < 0 { n + k } else { k - 1 };
+                        (0..n)
+                            .contains(&k)
+                            .then_some(k as u32)
+                            .ok_or_else(|| bad("face index out of range"))
+                    })
+                    .collect::<Result<_, _>>()?;
+                for k in 1..face.len().saturating_sub(1) {
+                    indices.extend_from_slice(&[face[0], face[k], face[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    Mesh::new(positions, indices).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The sculpture scene's camera, light and medium with a user's mesh instead of the crowns and
+/// the louvre: the mesh scaled uniformly so that its largest extent is 3, centred on the y axis
+/// and standing on the ground (written to the scene file as `obj`).
+pub fn mesh_sculpture_scene(name: &str, mesh: Mesh, obj: &str) -> SceneDesc {
+    let (lo, hi) = mesh.positions().iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let scale = 3.0 / (hi - lo).max_element().max(1e-12);
+    let base = Vec3::new(0.5 * (lo.x + hi.x), lo.y, 0.5 * (lo.z + hi.z));
+    let transform = Mat4::from_scale(Vec3::splat(scale)) * Mat4::from_translation(-base);
+    let mut scene = sculpture_scene();
+    scene.name = name.into();
+    scene.occluders = vec![
+        SceneOccluder {
+            shape: Shape::Mesh { obj: obj.into() },
+            mesh,
+            transform,
+            albedo: Vec3::new(0.75, 0.6, 0.35),
+        },
+        ground(),
+    ];
+    scene
+}
+
+/// A `size`² texture of vertical colour bands (magenta, cyan, white, orange) with dark gaps
+/// between them: a "venetian blind" slide.
+pub fn stripes_texture(size: u32) -> LightTexture {
+    let colours = [
+        Vec3::new(1.0, 0.15, 0.8),
+        Vec3::new(0.1, 0.9, 1.0),
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(1.0, 0.5, 0.05),
+    ];
+    let texels = (0..size * size)
+        .map(|k| {
+            let band = 8.0 * ((k % size) as f32 + 0.5) / size as f32;
+            if band.fract() < 0.3 {
+                Vec3::ZERO
+            } else {
+                colours[band as usize % 4]
+            }
+        })
+        .collect();
+    LightTexture::new(size, size, texels).expect("a valid texture")
+}
+
+/// A `size`² texture: a blue-to-amber vertical gradient behind a dark 6 × 6 grid (a gobo).
+pub fn grid_texture(size: u32) -> LightTexture {
+    let texels = (0..size * size)
+        .map(|k| {
+            let (x, y) = (
+                ((k % size) as f32 + 0.5) / size as f32,
+                ((k / size) as f32 + 0.5) / size as f32,
+            );
+            let line = |t: f32| (6.0 * t).fract() < 0.18;
+            if line(x) || line(y) {
+                Vec3::ZERO
+            } else {
+                Vec3::new(0.2, 0.35, 1.0).lerp(Vec3::new(1.0, 0.6, 0.1), y)
+            }
+        })
+        .collect();
+    LightTexture::new(size, size, texels).expect("a valid texture")
+}
+
+/// Several textured spotlights on one stage: the sphere of [`sphere_scene`] and two square
+/// pillars over the ground, seen by [`issue_camera`] through β = 0.05, lit by three spotlights
+/// (a four-colour cookie from the front left, colour stripes from the right, a gradient grid
+/// from behind). One [`SceneDesc`] per light, all with the same camera, medium and occluders:
+/// the volumetric pass renders one light at a time (see `fog::render_fog`).
+pub fn spotlights_scene(name: &str) -> Vec<SceneDesc> {
+    let center = Vec3::new(0.0, 1.0, 0.0);
+    let pillar = |x: f32, z: f32| SceneOccluder {
+        shape: Shape::Mesh {
+            obj: format!(
+                "{name}_pillar_{}.obj",
+                if x < 0.0 { "left" } else { "right" }
+            ),
+        },
+        mesh: Mesh::cuboid(Vec3::new(-0.2, 0.0, -0.2), Vec3::new(0.2, 2.6, 0.2)),
+        transform: Mat4::from_translation(Vec3::new(x, 0.0, z)),
+        albedo: Vec3::splat(0.6),
+    };
+    let occluders = vec![
+        SceneOccluder {
+            shape: Shape::Sphere {
+                center,
+                radius: 1.0,
+            },
+            mesh: Mesh::uv_sphere(center, 1.0, 64, 32),
+            transform: Mat4::IDENTITY,
+            albedo: Vec3::new(0.7, 0.7, 0.7),
+        },
+        pillar(-2.0, -1.0),
+        pillar(1.9, -1.4),
+        ground(),
+    ];
+    let spot = |position: Vec3, target: Vec3, fov_deg: f32, intensity: f32, texture, file: &str| {
+        SceneDesc {
+            name: name.into(),
+            camera: issue_camera(),
+            light: PointLight {
+                position,
+                intensity: Vec3::splat(intensity),
+            },
+            spot: Some(SpotDesc {
+                direction: target - position,
+                up: Vec3::Y,
+                fov_deg,
+                texture,
+                texture_file: format!("{name}_{file}.exr"),
+            }),
+            medium: Medium { beta: 0.05 },
+            occluders: occluders.clone(),
+            exposure: 2.0,
+        }
+    };
+    vec![
+        spot(
+            Vec3::new(-2.5, 5.0, 2.0),
+            Vec3::new(0.0, 0.5, 0.0),
+            40.0,
+            50.0,
+            LightTexture::cookie(64),
+            "cookie",
+        ),
+        spot(
+            Vec3::new(3.5, 4.5, 0.0),
+            Vec3::new(0.0, 0.8, -0.5),
+            35.0,
+            50.0,
+            stripes_texture(64),
+            "stripes",
+        ),
+        spot(
+            Vec3::new(0.5, 6.0, -4.5),
+            Vec3::new(0.0, 0.3, 0.5),
+            38.0,
+            70.0,
+            grid_texture(64),
+            "grid",
+        ),
+    ]
 }

@@ -1,0 +1,236 @@
+//! One fog frame from a scene description to images: what the `fog_sphere`, `fog_sculpture`
+//! and `fog_spotlights` examples do, and what `tests/image_regression_fog.rs` checks.
+//!
+//! [`render_fog`] goes through the steps an application takes around `VolumetricShadowPass`,
+//! once per light:
+//!
+//! 1. render its own scene (here [`SceneRenderer`]: depth with `Camera::projection`, and a
+//!    Lambert-shaded HDR colour lit by this light only);
+//! 2. build a pass, hand it the shadow-casting meshes (`insert_mesh`), and describe the frame
+//!    (`VolumetricFrame`: camera, light, medium, occluders, method, scale);
+//! 3. `prepare`: the pass uploads what the frame needs and returns its `VolumetricPlan` (which
+//!    stages run, are reused or skipped, and why);
+//! 4. `record` into the application's own encoder, after the scene: the pass blends
+//!    colour·e^(−β·t) + in-scattering into the colour target;
+//! 5. submit, and read the targets back.
+//!
+//! # Several lights
+//!
+//! The pass renders one light: its composite multiplies what the colour target holds by the
+//! transmittance T = e^(−β·t) along the eye ray and adds that light's in-scattering S_k. With n
+//! lights the right image is
+//!
+//! ```text
+//! final = T · (L_1 + … + L_n) + S_1 + … + S_n
+//! ```
+//!
+//! (L_k: the surface radiance due to light k), with T applied **once** to the surfaces. Letting
+//! every light's pass composite into one shared target would instead attenuate the surfaces n
+//! times and light k's in-scattering by the passes after it. [`render_fog`] uses linearity:
+//! light k's pass composites into a target of its own that holds the surfaces lit by light k
+//! alone, giving T·L_k + S_k, and the targets are then added. The sum is exactly the image
+//! above: T·L_1 + S_1 + … + T·L_n + S_n = T·(L_1 + … + L_n) + S_1 + … + S_n. (Light that is
+//! no one light's, such as an ambient or emissive term, would go into exactly one of the
+//! targets.) A target cleared to black gets 0·T + S_k = S_k, the in-scattering alone; that is
+//! how the `_inscatter.exr` images are made, and it is the other way to combine lights in an
+//! engine: composite the first light over the scene, and add the others' black-cleared targets
+//! with an additive blend. This headless example adds the read-back images on the CPU.
+
+use super::image_io::rgba_to_rgb;
+use super::render::{
+    HDR_FORMAT, SceneRenderer, color_target, depth_target, read_rgba, record_clear, wait_idle,
+};
+use super::scenes::SceneDesc;
+use crepuscular::gpu::{GpuContext, create_light_texture};
+use crepuscular::volumetric::{
+    Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame, VolumetricPlan,
+    VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+};
+use std::time::Instant;
+
+/// The pass's per-frame choices, the same for every light.
+#[derive(Clone, Copy, Debug)]
+pub struct FogSettings {
+    /// Hybrid or brute force, and the steps.
+    pub method: Method,
+    /// Scattering resolution.
+    pub scale: Scale,
+    /// The upsampling filter (unused at `Scale::Full`).
+    pub upsample: Upsample,
+    /// A textured spotlight's steps over each lit stretch outside the shadow volumes.
+    pub lit_steps: u32,
+}
+
+impl Default for FogSettings {
+    /// The seed's hybrid (50 steps between the shadow-volume crossings) at half resolution,
+    /// 50 steps over a textured spotlight's lit stretches.
+    fn default() -> Self {
+        FogSettings {
+            method: Method::Hybrid { steps: 50 },
+            scale: Scale::Half,
+            upsample: Upsample::default(),
+            lit_steps: 50,
+        }
+    }
+}
+
+/// A rendered fog frame: linear RGB, three values per pixel, row 0 at the top.
+pub struct FogImage {
+    /// Width and height.
+    pub size: (u32, u32),
+    /// The final image: T·(surfaces) + the in-scattering of every light.
+    pub color: Vec<f32>,
+    /// The in-scattering of every light, summed (what the pass adds to a black target).
+    pub inscatter: Vec<f32>,
+    /// Each light's plan, in the order of the lights.
+    pub plans: Vec<VolumetricPlan>,
+    /// Wall-clock milliseconds of each light's submission (scene render and the pass recorded
+    /// twice), from submit until the device is idle.
+    pub gpu_ms: Vec<f64>,
+}
+
+/// Renders `lights` (scenes sharing a camera, medium and occluders, one light each) at `size`
+/// and combines them as the [module docs](self) explain.
+pub fn render_fog(
+    ctx: &GpuContext,
+    lights: &[SceneDesc],
+    size: (u32, u32),
+    settings: &FogSettings,
+) -> Result<FogImage, String> {
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let n = (size.0 * size.1 * 3) as usize;
+    let mut image = FogImage {
+        size,
+        color: vec![0.0; n],
+        inscatter: vec![0.0; n],
+        plans: Vec::new(),
+        gpu_ms: Vec::new(),
+    };
+    let depth = depth_target(ctx, size);
+    let depth_view = depth.create_view(&Default::default());
+    // Light k's surfaces, then T·L_k + S_k; and a black target that gets S_k alone.
+    let lit = color_target(ctx, "lit by one light", size, HDR_FORMAT);
+    let lit_view = lit.create_view(&Default::default());
+    let alone = color_target(ctx, "in-scattering alone", size, HDR_FORMAT);
+    let alone_view = alone.create_view(&Default::default());
+
+    for scene in lights {
+        // Step 1: the application's own scene renderer, lit by this light.
+        let renderer = SceneRenderer::new(ctx, scene, HDR_FORMAT);
+        let spot = scene.spot_light();
+        renderer.prepare(
+            queue,
+            &scene.camera,
+            &scene.light,
+            spot.as_ref(),
+            &scene.medium,
+            size,
+        );
+
+        // Step 2: the pass, its occluders, and the frame.
+        let config = VolumetricShadowConfig {
+            color_format: HDR_FORMAT,
+            ..Default::default()
+        };
+        let mut pass = VolumetricShadowPass::new(device, &config).map_err(|e| e.to_string())?;
+        let occluders: Vec<Occluder> = scene
+            .occluders
+            .iter()
+            .map(|o| Occluder {
+                mesh: pass.insert_mesh(device, &o.mesh),
+                transform: o.transform,
+            })
+            .collect();
+        let texture = scene
+            .spot
+            .as_ref()
+            .map(|s| create_light_texture(device, queue, &s.texture));
+        let texture_view = texture.as_ref().map(|t| t.create_view(&Default::default()));
+        let light = match spot {
+            Some(light) => Light::Spot {
+                light,
+                texture: texture_view.as_ref(),
+                lit_steps: settings.lit_steps,
+                placement: StepPlacement::Uniform,
+            },
+            None => Light::Point(scene.light),
+        };
+        let frame = VolumetricFrame {
+            camera: scene.camera,
+            light,
+            medium: scene.medium,
+            occluders: &occluders,
+            method: settings.method,
+            scale: settings.scale,
+            upsample: settings.upsample,
+            size,
+        };
+
+        // Step 3: prepare, and keep the plan (plain data: print it, test it).
+        let plan = pass
+            .prepare(device, queue, &frame)
+            .map_err(|e| e.to_string())?;
+
+        // Step 4: record the scene, then the pass, into one encoder of our own. The pass is
+        // recorded twice: over the scene (T·L_k + S_k) and over black (S_k alone).
+        let mut encoder = device.create_command_encoder(&Default::default());
+        renderer.record(&mut encoder, &depth_view, &lit_view, None);
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &lit_view,
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        record_clear(&mut encoder, &alone_view, [0.0, 0.0, 0.0, 1.0]);
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &alone_view,
+            },
+        )
+        .map_err(|e| e.to_string())?;
+
+        // Step 5: submit (the pass never does), wait, read back, and add this light's share.
+        let start = Instant::now();
+        queue.submit([encoder.finish()]);
+        wait_idle(ctx);
+        image.gpu_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let lit_rgb = rgba_to_rgb(&read_rgba(ctx, &lit));
+        let alone_rgb = rgba_to_rgb(&read_rgba(ctx, &alone));
+        for (sum, v) in image.color.iter_mut().zip(&lit_rgb) {
+            *sum += v;
+        }
+        for (sum, v) in image.inscatter.iter_mut().zip(&alone_rgb) {
+            *sum += v;
+        }
+        image.plans.push(plan);
+    }
+    Ok(image)
+}
+
+/// Writes `DIR/NAME.png` (tone-mapped with the scene's exposure), `DIR/NAME_inscatter.exr`
+/// (linear), `DIR/NAME_scene.json` naming every light, and the OBJ and texture files it names.
+/// Returns the paths written, the PNG first.
+pub fn write_fog_outputs(
+    dir: &std::path::Path,
+    name: &str,
+    lights: &[SceneDesc],
+    image: &FogImage,
+) -> Result<Vec<std::path::PathBuf>, String> {
+    use super::image_io::{write_exr, write_png_tonemapped};
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let (w, h) = image.size;
+    let scene = &lights[0];
+    let png = dir.join(format!("{name}.png"));
+    write_png_tonemapped(&png, w, h, &image.color, scene.exposure)?;
+    let exr = dir.join(format!("{name}_inscatter.exr"));
+    write_exr(&exr, w, h, &image.inscatter)?;
+    for light in lights {
+        light.write_assets(dir)?;
+    }
+    let json = scene.write_json_with_lights(dir, name, w, h, lights)?;
+    Ok(vec![png, exr, json])
+}
