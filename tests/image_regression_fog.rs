@@ -180,3 +180,30 @@ fn fog_spotlights_matches_its_reference_image() {
         SPOTLIGHTS,
     );
 }
+
+/// `fog_sculpture --mesh` reads OBJ files with `read_obj`: what `write_obj` writes reads back
+/// exactly, and polygons, `v/t/n` indices and negative indices are understood.
+#[test]
+fn read_obj_reads_what_write_obj_writes_and_polygons() {
+    use example_common::scenes::{read_obj, write_obj};
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("image_regression_fog_obj");
+    std::fs::create_dir_all(&dir).expect("folder");
+    let mesh = sculpture_scene().occluders[0].mesh.clone();
+    let path = dir.join("crowns.obj");
+    write_obj(&path, &mesh).expect("write_obj");
+    assert_eq!(read_obj(&path).expect("read_obj"), mesh);
+
+    let path = dir.join("quad.obj");
+    std::fs::write(
+        &path,
+        "# a quad as one polygon\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 -2//1 -1//1\n",
+    )
+    .expect("write");
+    let quad = read_obj(&path).expect("read_obj");
+    assert_eq!(quad.indices(), &[0, 1, 2, 0, 2, 3]);
+    std::fs::write(&path, "v 0 0 0\nf 1 2 3\n").expect("write");
+    assert!(
+        read_obj(&path).is_err(),
+        "an index past the vertices is an error"
+    );
+}
