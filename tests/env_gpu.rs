@@ -36,10 +36,12 @@ fn lighting_table_and_visibility_equal_their_cpu_twins() {
     let Some(ctx) = common::gpu() else { return };
     let scene = scenes::boxes(12);
     let env = EnvironmentMap::sky(64, 32, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
-    for bands in [2u32, 3, 4, 6] {
+    // 256 directions at 6 bands too: long loops are where llvmpipe lost work before (see
+    // env::cpu::lighting_table).
+    for (bands, directions) in [(2u32, 16u32), (3, 16), (4, 64), (6, 256)] {
         let cfg = EnvShadowConfig {
             bands,
-            directions: 16,
+            directions,
             shadow_map_size: 64,
             ..config()
         };
@@ -51,16 +53,13 @@ fn lighting_table_and_visibility_equal_their_cpu_twins() {
         render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, (8, 8));
         let b = bands as usize;
         let b2 = b * b;
-        // The lighting table.
+        // The lighting table (computed on the CPU; this checks the upload and its layout,
+        // which the shader's lookup reads).
         let gpu: Vec<[f32; 4]> = ctx
             .read_buffer(loaded.pass.lighting_table_buffer())
             .unwrap();
         let level = cpu::lighting_level(&env, cfg.lighting_env_width);
         let cpu_table = cpu::lighting_table(&level, y_up(), b, cfg.lighting_table_size);
-        println!(
-            "bands {bands} T0 cell0 gpu {:?} cpu {}",
-            gpu[0], cpu_table[0]
-        );
         let scale = cpu_table
             .iter()
             .map(|c| c.abs().max_element())
@@ -123,5 +122,624 @@ fn lighting_table_and_visibility_equal_their_cpu_twins() {
             "{count} of {} vertices",
             offset / b2
         );
+    }
+}
+
+/// Renders `scene` under `env` with both methods and the ground truth; returns the relative
+/// RMSEs (SH, brute force) and the three images.
+fn errors(
+    ctx: &crepuscular::gpu::GpuContext,
+    scene: &scenes::EnvSceneDesc,
+    env: &EnvironmentMap,
+    cfg: &EnvShadowConfig,
+    size: (u32, u32),
+    samples: u32,
+) -> (f64, f64, Vec<Vec3>, Vec<Vec3>, Vec<Vec3>, Vec<bool>) {
+    let mut loaded = load(ctx, cfg, scene);
+    loaded
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, env, y_up())
+        .unwrap();
+    let (_, sh) = render(ctx, &mut loaded, scene, EnvMethod::ShVisibility, size);
+    let (_, brute) = render(ctx, &mut loaded, scene, EnvMethod::BruteForce, size);
+    let (truth, hit) = reference(scene, env, size, samples);
+    for img in [&sh, &brute] {
+        assert!(img.iter().all(|c| c.is_finite() && c.min_element() >= 0.0));
+    }
+    (
+        relative_rmse(&sh, &truth, &hit),
+        relative_rmse(&brute, &truth, &hit),
+        sh,
+        brute,
+        truth,
+        hit,
+    )
+}
+
+#[test]
+fn ambient_occlusion_sky_and_studio_match_the_ground_truth() {
+    let Some(ctx) = common::gpu() else { return };
+    let scene = scenes::boxes(32);
+    // (map, SH tolerance, brute-force tolerance): measured at 48², 64 directions, 4 bands,
+    // 256 reference samples (constant 0.065 / 0.041, sky 0.105 / 0.019, studio 0.165 / 0.022),
+    // with about 1.5× headroom. The SH error is the method's: low
+    // bands blur the shadows (most under the sky's small sun).
+    let cases = [
+        (
+            "constant",
+            EnvironmentMap::constant(32, 16, Vec3::ONE),
+            0.10,
+            0.06,
+        ),
+        (
+            "sky",
+            EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0),
+            0.16,
+            0.04,
+        ),
+        ("studio", EnvironmentMap::studio(128, 64, 20.0), 0.25, 0.035),
+    ];
+    for (name, env, tol_sh, tol_brute) in cases {
+        let (sh, brute, ..) = errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+        println!("{name}: relative RMSE SH {sh:.4}, brute force {brute:.4}");
+        assert!(sh < tol_sh, "{name}: SH {sh}");
+        assert!(brute < tol_brute, "{name}: brute force {brute}");
+    }
+}
+
+#[test]
+fn a_single_bright_texel_casts_a_hard_shadow() {
+    let Some(ctx) = common::gpu() else { return };
+    // One texel of 5000 in a black 64×32 map: a sun at the texel's direction.
+    let (w, h) = (64u32, 32u32);
+    let mut texels = vec![Vec3::ZERO; (w * h) as usize];
+    texels[(6 * w + 10) as usize] = Vec3::splat(5000.0);
+    let env = EnvironmentMap::new(w, h, texels).unwrap();
+    let scene = scenes::boxes(32);
+    let (sh, brute, sh_img, brute_img, truth, hit) =
+        errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+    println!("single texel: relative RMSE SH {sh:.4}, brute force {brute:.4}");
+    // All N directions fall in the one texel: brute force is N copies of one hard shadow
+    // (exact up to the map's resolution and PCF); SH smooths the step over the band limit.
+    // Measured: SH 0.183, brute force 0.031.
+    assert!(brute < 0.05, "{brute}");
+    assert!(sh < 0.28, "{sh}");
+    // The shadow is there: the darkest ground pixels of the truth are dark in both renders.
+    let lum = |c: Vec3| 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z;
+    let lit_max = truth.iter().map(|c| lum(*c)).fold(0.0, f32::max);
+    let shadowed: Vec<usize> = (0..truth.len())
+        .filter(|&k| hit[k] && lum(truth[k]) < 0.02 * lit_max)
+        .collect();
+    assert!(shadowed.len() > 20, "the scene has shadowed pixels");
+    let mean =
+        |img: &[Vec3]| shadowed.iter().map(|&k| lum(img[k])).sum::<f32>() / shadowed.len() as f32;
+    println!(
+        "mean shadowed / brightest: brute {:.3}, SH {:.3}",
+        mean(&brute_img) / lit_max,
+        mean(&sh_img) / lit_max
+    );
+    assert!(mean(&brute_img) < 0.1 * lit_max);
+    assert!(mean(&sh_img) < 0.35 * lit_max);
+}
+
+fn sphere_on_plane(material: crepuscular::scene::Material) -> scenes::EnvSceneDesc {
+    let mut s = scenes::boxes(24);
+    s.objects.truncate(1);
+    let c = Vec3::new(0.0, 0.7, 0.0);
+    s.objects.push(scenes::SceneObject {
+        shape: scenes::Shape::Sphere {
+            center: c,
+            radius: 0.7,
+        },
+        mesh: EnvMesh::sphere(c, 0.7, 48, 24),
+        transform: glam::Mat4::IDENTITY,
+        material,
+        albedo_texture: None,
+        gloss_texture: None,
+    });
+    s
+}
+
+#[test]
+fn glossy_lobe_limits_match_the_ground_truth() {
+    use crepuscular::scene::Material;
+    let Some(ctx) = common::gpu() else { return };
+    let env = EnvironmentMap::studio(128, 64, 20.0);
+    // (name, material, SH tolerance): measured at 48², 32 lobe samples (0.141, 0.163, 0.219,
+    // 0.137), with 1.5× headroom; brute force, N directional lights, cannot follow a sharp lobe
+    // (2.5 and 1.0) and is not asserted. A very
+    // sharp lobe is a mirror lookup at mip 0 (error from the map's bilinear filter against the
+    // reference's nearest texel, and from the SH visibility); a very rough one is FIS of a
+    // wide lobe from the top mip levels.
+    let cases = [
+        (
+            "phong e=1e4",
+            Material::Phong {
+                albedo: Vec3::splat(0.1),
+                specular: Vec3::splat(0.8),
+                exponent: 1e4,
+            },
+            0.21,
+        ),
+        (
+            "phong e=2",
+            Material::Phong {
+                albedo: Vec3::splat(0.1),
+                specular: Vec3::splat(0.8),
+                exponent: 2.0,
+            },
+            0.25,
+        ),
+        (
+            "ggx r=0.01",
+            Material::Ggx {
+                albedo: Vec3::splat(0.1),
+                f0: Vec3::splat(0.9),
+                roughness: 0.01,
+            },
+            0.33,
+        ),
+        (
+            "ggx r=1",
+            Material::Ggx {
+                albedo: Vec3::splat(0.1),
+                f0: Vec3::splat(0.9),
+                roughness: 1.0,
+            },
+            0.21,
+        ),
+    ];
+    for (name, material, tol) in cases {
+        // Sharp lobes on the flat ground (the reference shades with the triangles' geometric
+        // normals, the pass with interpolated ones: on a tessellated sphere a mirror would
+        // measure the tessellation), rough ones on a sphere.
+        let scene = if name.contains("1e4") || name.contains("0.01") {
+            let mut s = scenes::boxes(32);
+            s.objects[0].material = material;
+            s
+        } else {
+            sphere_on_plane(material)
+        };
+        let (sh, brute, ..) = errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+        println!("{name}: relative RMSE SH {sh:.4}, brute force {brute:.4}");
+        assert!(sh < tol, "{name}: {sh}");
+    }
+}
+
+#[test]
+fn the_plan_leaves_out_what_the_scene_does_not_need() {
+    use crepuscular::scene::{Material, Mesh};
+    let Some(ctx) = common::gpu() else { return };
+    let env = EnvironmentMap::sky(64, 32, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
+    let size = (16, 16);
+
+    // Diffuse only: no glossy pipeline is built.
+    let scene = scenes::boxes(8);
+    let mut loaded = load(&ctx, &config(), &scene);
+    loaded
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .unwrap();
+    let (plan, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    assert!(plan.runs(EnvStage::Diffuse) && plan.decision(EnvStage::Glossy) == Decision::Skip);
+    let built = loaded.pass.built_pipelines();
+    assert!(
+        !built
+            .iter()
+            .any(|p| p == "fs_phong" || p == "fs_ggx" || p == "fs_brute"),
+        "{built:?}"
+    );
+    for stage in [
+        EnvStage::Directions,
+        EnvStage::LightingTable,
+        EnvStage::ShadowMaps,
+        EnvStage::Visibility,
+    ] {
+        assert!(plan.runs(stage), "{stage:?}\n{plan}");
+    }
+
+    // Static geometry under an unchanged map: nothing is recomputed.
+    let (again, img_a) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    for stage in [
+        EnvStage::Directions,
+        EnvStage::LightingTable,
+        EnvStage::ShadowMaps,
+        EnvStage::Visibility,
+    ] {
+        assert_eq!(again.decision(stage), Decision::Reuse, "{stage:?}\n{again}");
+    }
+    assert!(
+        again
+            .objects
+            .iter()
+            .all(|o| o.visibility == Decision::Reuse)
+    );
+    // ... and reusing gives the same image as recomputing.
+    let (_, img_b) = {
+        let mut fresh = load(&ctx, &config(), &scene);
+        fresh
+            .pass
+            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .unwrap();
+        render(&ctx, &mut fresh, &scene, EnvMethod::ShVisibility, size)
+    };
+    assert_eq!(img_a, img_b);
+
+    // Moving one box recomputes the maps and the visibility; a new map the table too.
+    loaded.instances[1].transform = glam::Mat4::from_translation(Vec3::new(0.05, 0.0, 0.0));
+    let (moved, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    assert!(moved.runs(EnvStage::ShadowMaps) && moved.runs(EnvStage::Visibility));
+    assert_eq!(moved.decision(EnvStage::LightingTable), Decision::Reuse);
+    loaded
+        .pass
+        .set_environment(
+            &ctx.device,
+            &ctx.queue,
+            &EnvironmentMap::studio(64, 32, 10.0),
+            y_up(),
+        )
+        .unwrap();
+    let (new_map, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    assert!(new_map.runs(EnvStage::LightingTable) && new_map.runs(EnvStage::ShadowMaps));
+
+    // A receiver out of every caster's reach skips visibility (V ≡ 1); a convex object alone
+    // cannot shadow itself.
+    let mut pass = EnvShadowPass::new(&ctx.device, &config()).unwrap();
+    pass.set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .unwrap();
+    let ball = pass.insert_mesh(&ctx.device, &EnvMesh::sphere(Vec3::ZERO, 0.5, 16, 8));
+    let crown = pass.insert_mesh(
+        &ctx.device,
+        &EnvMesh::from_mesh_flat(&Mesh::crown(Vec3::ZERO, 1.0, 0.8, 10)),
+    );
+    let inst = |mesh, at: Vec3| EnvInstance {
+        mesh,
+        transform: glam::Mat4::from_translation(at),
+        material: Material::Lambert {
+            albedo: Vec3::splat(0.5),
+        }
+        .into(),
+        casts: true,
+        receives: true,
+    };
+    let cam = scene.camera;
+    let frame = |instances| frame_of(cam, instances, size);
+    // A convex ball alone cannot shadow itself.
+    let single = [inst(ball, Vec3::ZERO)];
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, &frame(&single))
+        .unwrap();
+    assert_eq!(plan.object(0), Decision::Skip, "{plan}");
+    assert_eq!(plan.decision(EnvStage::Visibility), Decision::Skip);
+    // Two balls 300 apart along x: a shadow reaches across only for directions within
+    // 1/300 rad of the horizontal line between them.
+    let far = [
+        inst(ball, Vec3::ZERO),
+        inst(ball, Vec3::new(300.0, 0.0, 0.0)),
+    ];
+    let plan = pass.prepare(&ctx.device, &ctx.queue, &frame(&far)).unwrap();
+    assert_eq!(
+        (plan.object(0), plan.object(1)),
+        (Decision::Skip, Decision::Skip),
+        "{plan}"
+    );
+    // One ball above the other: the lower one is in the upper one's reach, not the reverse
+    // unless the map's dim lower half is sampled (it is: the ground colour is not black).
+    let stacked = [inst(ball, Vec3::new(0.0, 1.5, 0.0)), inst(ball, Vec3::ZERO)];
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, &frame(&stacked))
+        .unwrap();
+    assert_eq!(plan.object(1), Decision::Run, "{plan}");
+    // One non-convex receiver and no other caster still shadows itself.
+    let alone = [inst(crown, Vec3::ZERO)];
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, &frame(&alone))
+        .unwrap();
+    assert_eq!(plan.object(0), Decision::Run, "{plan}");
+    // No caster at all: no shadow maps.
+    let mut lone = [inst(crown, Vec3::ZERO)];
+    lone[0].casts = false;
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, &frame(&lone))
+        .unwrap();
+    assert_eq!(plan.decision(EnvStage::ShadowMaps), Decision::Skip);
+    assert_eq!(plan.object(0), Decision::Skip);
+    // Brute force builds no table and no visibility.
+    let plan = pass
+        .prepare(
+            &ctx.device,
+            &ctx.queue,
+            &EnvFrame {
+                method: EnvMethod::BruteForce,
+                ..frame(&stacked)
+            },
+        )
+        .unwrap();
+    assert!(plan.runs(EnvStage::BruteForce));
+    for stage in [
+        EnvStage::LightingTable,
+        EnvStage::Visibility,
+        EnvStage::Diffuse,
+        EnvStage::Glossy,
+    ] {
+        assert_eq!(plan.decision(stage), Decision::Skip, "{stage:?}");
+    }
+}
+
+#[test]
+fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
+    use crepuscular::scene::Material;
+    let Some(ctx) = common::gpu() else { return };
+    let mut scene = scenes::boxes(8);
+    scene.objects[1].material = Material::Phong {
+        albedo: Vec3::splat(0.3),
+        specular: Vec3::splat(0.7),
+        exponent: 1e6,
+    };
+    scene.objects[2].material = Material::Ggx {
+        albedo: Vec3::splat(0.3),
+        f0: Vec3::splat(1.0),
+        roughness: 0.01,
+    };
+    let mut one = vec![Vec3::ZERO; 64 * 32];
+    one[3] = Vec3::splat(1e30); // a single texel near the pole, beyond f16's range
+    let maps = [
+        ("black", EnvironmentMap::constant(16, 8, Vec3::ZERO)),
+        ("1×1", EnvironmentMap::constant(1, 1, Vec3::splat(2.0))),
+        ("single texel", EnvironmentMap::new(64, 32, one).unwrap()),
+        (
+            "2×1 huge",
+            EnvironmentMap::constant(2, 1, Vec3::splat(3e38)),
+        ),
+    ];
+    for (name, env) in &maps {
+        for method in [EnvMethod::ShVisibility, EnvMethod::BruteForce] {
+            let mut loaded = load(&ctx, &config(), &scene);
+            loaded
+                .pass
+                .set_environment(&ctx.device, &ctx.queue, env, y_up())
+                .unwrap();
+            let (plan, img) = render(&ctx, &mut loaded, &scene, method, (24, 24));
+            assert!(
+                img.iter().all(|c| c.is_finite() && c.min_element() >= 0.0),
+                "{name} {method:?}\n{plan}"
+            );
+            if *name == "black" {
+                assert!(img.iter().all(|c| *c == Vec3::ZERO));
+                assert_eq!(plan.decision(EnvStage::ShadowMaps), Decision::Skip);
+            }
+        }
+    }
+
+    // Errors, never panics or validation errors.
+    let bad = |c: EnvShadowConfig| EnvShadowPass::new(&ctx.device, &c).is_err();
+    assert!(bad(EnvShadowConfig {
+        bands: 7,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        bands: 1,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        directions: 0,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        directions: 257,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        shadow_map_size: 8,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        glossy_samples: 0,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        color_format: wgpu::TextureFormat::Rgba8Unorm,
+        ..config()
+    }));
+    assert!(bad(EnvShadowConfig {
+        depth_format: wgpu::TextureFormat::Depth16Unorm,
+        ..config()
+    }));
+    let mut loaded = load(&ctx, &config(), &scene);
+    let cam = scene.camera;
+    let frame = |instances, size| frame_of(cam, instances, size);
+    assert!(
+        loaded
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame(&loaded.instances, (8, 8)))
+            .is_err(),
+        "no map yet"
+    );
+    let env = EnvironmentMap::constant(8, 4, Vec3::ONE);
+    assert!(
+        loaded
+            .pass
+            .set_environment(
+                &ctx.device,
+                &ctx.queue,
+                &env,
+                glam::Mat3::from_diagonal(Vec3::new(1.0, 1.0, -1.0))
+            )
+            .is_err()
+    );
+    assert!(
+        loaded
+            .pass
+            .set_environment(
+                &ctx.device,
+                &ctx.queue,
+                &env,
+                glam::Mat3::from_diagonal(Vec3::splat(2.0))
+            )
+            .is_err()
+    );
+    loaded
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .unwrap();
+    assert!(
+        loaded
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame(&loaded.instances, (0, 8)))
+            .is_err()
+    );
+    let mut broken = loaded.instances.clone();
+    broken[0].transform = glam::Mat4::ZERO;
+    assert!(
+        loaded
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame(&broken, (8, 8)))
+            .is_err()
+    );
+    let mut broken = loaded.instances.clone();
+    broken[0].material = Material::Lambert {
+        albedo: Vec3::new(f32::NAN, 0.0, 0.0),
+    }
+    .into();
+    assert!(
+        loaded
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame(&broken, (8, 8)))
+            .is_err()
+    );
+    let mut camera = scene.camera;
+    camera.near = -1.0;
+    assert!(
+        loaded
+            .pass
+            .prepare(
+                &ctx.device,
+                &ctx.queue,
+                &EnvFrame {
+                    camera,
+                    ..frame(&loaded.instances, (8, 8))
+                }
+            )
+            .is_err()
+    );
+    // Record before prepare, and targets of the wrong size or format.
+    let fresh = EnvShadowPass::new(&ctx.device, &config()).unwrap();
+    let (c, d) = targets(&ctx, (8, 8));
+    let (cv, dv) = (
+        c.create_view(&Default::default()),
+        d.create_view(&Default::default()),
+    );
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    let t = |color, depth| EnvTargets {
+        color,
+        depth,
+        clear: None,
+    };
+    assert!(fresh.record(&mut encoder, &t(&cv, &dv)).is_err());
+    let prepare = |pass: &mut EnvShadowPass, size| {
+        pass.prepare(&ctx.device, &ctx.queue, &frame(&loaded.instances, size))
+            .unwrap();
+    };
+    prepare(&mut loaded.pass, (9, 8));
+    assert!(loaded.pass.record(&mut encoder, &t(&cv, &dv)).is_err());
+    prepare(&mut loaded.pass, (8, 8));
+    assert!(loaded.pass.record(&mut encoder, &t(&dv, &cv)).is_err());
+    loaded.pass.record(&mut encoder, &t(&cv, &dv)).unwrap();
+    ctx.queue.submit([encoder.finish()]);
+}
+
+fn frame_of(
+    camera: crepuscular::scene::Camera,
+    instances: &[EnvInstance],
+    size: (u32, u32),
+) -> EnvFrame<'_> {
+    EnvFrame {
+        camera,
+        instances,
+        method: EnvMethod::ShVisibility,
+        size,
+    }
+}
+
+#[test]
+fn shading_equals_its_cpu_twin() {
+    use crepuscular::scene::Material;
+    let Some(ctx) = common::gpu() else { return };
+    let env = EnvironmentMap::studio(64, 32, 20.0);
+    let cfg = EnvShadowConfig {
+        glossy_samples: 16,
+        ..config()
+    };
+    let materials = [
+        Material::Lambert {
+            albedo: Vec3::new(0.8, 0.5, 0.3),
+        },
+        Material::Phong {
+            albedo: Vec3::splat(0.2),
+            specular: Vec3::splat(0.7),
+            exponent: 20.0,
+        },
+        Material::Ggx {
+            albedo: Vec3::splat(0.2),
+            f0: Vec3::splat(0.5),
+            roughness: 0.4,
+        },
+    ];
+    // A quad facing the camera, casting nothing (V ≡ 1), seen at an angle.
+    let mut scene = scenes::boxes(4);
+    scene.objects.truncate(1);
+    scene.objects[0].mesh = EnvMesh::plane(Vec3::ZERO, Vec3::new(0.0, 0.4, 1.0), 2.0, 2);
+    scene.camera.eye = Vec3::new(0.6, 0.5, 3.0);
+    scene.camera.target = Vec3::ZERO;
+    let n = Vec3::new(0.0, 0.4, 1.0).normalize();
+    let size = (16, 16);
+    let mips = cpu::EnvMips::new(&env);
+    let level = cpu::lighting_level(&env, cfg.lighting_env_width);
+    let table = cpu::lighting_table(&level, y_up(), 4, cfg.lighting_table_size);
+    let mut free = vec![0.0f32; 16];
+    free[0] = 2.0 * std::f32::consts::PI.sqrt();
+    for material in materials {
+        scene.objects[0].material = material;
+        let mut loaded = load(&ctx, &cfg, &scene);
+        loaded.instances[0].casts = false;
+        loaded
+            .pass
+            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .unwrap();
+        let (_, sh) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+        let (_, brute) = render(&ctx, &mut loaded, &scene, EnvMethod::BruteForce, size);
+        let dirs = loaded.pass.directions().to_vec();
+        let mut worst = (0.0f32, 0.0f32);
+        for j in 0..size.1 {
+            for i in 0..size.0 {
+                let (o, d, _) = scene.camera.ray(i, j, size.0, size.1);
+                let t = -o.dot(n) / d.dot(n);
+                let p = o + t * d;
+                let wo = (scene.camera.eye - p).normalize();
+                let lighting = cpu::lighting_lookup(&table, cfg.lighting_table_size, 4, n);
+                let want = cpu::shade(&cpu::ShadeInputs {
+                    material,
+                    n,
+                    wo,
+                    visibility: &free,
+                    lighting: &lighting,
+                    env: &mips,
+                    to_map: y_up().transpose(),
+                    samples: cfg.glossy_samples,
+                });
+                let want_brute = cpu::shade_brute_force(&material, n, wo, &dirs, |_| 1.0);
+                let k = (j * size.0 + i) as usize;
+                let rel =
+                    |a: Vec3, b: Vec3| (a - b).abs().max_element() / b.max_element().max(1e-3);
+                worst.0 = worst.0.max(rel(sh[k], want));
+                worst.1 = worst.1.max(rel(brute[k], want_brute));
+            }
+        }
+        println!(
+            "{material:?}: worst relative difference SH {:.2e}, brute force {:.2e}",
+            worst.0, worst.1
+        );
+        // Measured: ≤ 2.4e-4 (SH, FIS through the mip-mapped map), ≤ 5e-6 (brute force).
+        assert!(worst.0 < 2e-3 && worst.1 < 1e-4, "{worst:?}");
     }
 }

@@ -22,7 +22,7 @@ struct FrameUniform {
     to_map0: vec4<f32>,
     to_map1: vec4<f32>,
     to_map2: vec4<f32>,
-    // x, y: lighting table size; z: direction count N.
+    // x, y: lighting table size; z: direction count N; w: 1 if the shadow maps hold casters.
     table_info: vec4<u32>,
 }
 
@@ -368,7 +368,7 @@ fn fs_brute(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         }
         let t = shadow_coords(d.view_proj, biased_point(in.world, s.n, w, d.radiance.w));
         var lit = 1.0;
-        if in_map(t) {
+        if fu.table_info.w == 1u && in_map(t) {
             lit = textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
         }
         if lit <= 0.0 {

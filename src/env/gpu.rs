@@ -1300,7 +1300,7 @@ impl EnvShadowPass {
                 self.config.lighting_table_size.0,
                 self.config.lighting_table_size.1,
                 n,
-                0,
+                u32::from(has_shadows),
             ],
         };
         queue.write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(&fu));
