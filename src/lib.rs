@@ -5,8 +5,10 @@
 //! - [`volumetric::VolumetricShadowPass`]: light shafts through fog from a point light (Wyman &
 //!   Ramsey 2008), with every unshadowed stretch of every eye ray integrated analytically by a
 //!   numerically stable form of the Sun et al. 2005 airlight ([`airlight`]).
-//! - Dynamic shadows for image-based lighting (Colbert & Křivánek 2008): the environment-map
-//!   importance sampling is here ([`sampling`]); the pass itself is still to come.
+//! - [`env::EnvShadowPass`]: dynamic shadows for image-based lighting (Colbert & Křivánek
+//!   2008): shadow maps from directions importance-sampled from an HDR map ([`sampling`]),
+//!   folded into per-vertex spherical-harmonic visibility ([`sh`]), SH diffuse and filtered
+//!   importance sampling for glossy lobes.
 //!
 //! The passes record into a `wgpu::CommandEncoder` that you own and never submit:
 //!
@@ -60,9 +62,46 @@
 //! # let _ = light; Ok(()) }
 //! ```
 //!
+//! Environment light works the same way: a map and its rotation once, then per frame the
+//! instances, `prepare` and `record`. The pass draws the receivers into your HDR colour and
+//! depth targets:
+//!
+//! ```no_run
+//! use crepuscular::env::*;
+//! use crepuscular::envmap::EnvironmentMap;
+//! use crepuscular::scene::{Camera, Material};
+//! use glam::{Mat3, Mat4, Vec3};
+//! # fn frame(device: &wgpu::Device, queue: &wgpu::Queue, depth: &wgpu::TextureView,
+//! #          hdr: &wgpu::TextureView) -> Result<(), crepuscular::Error> {
+//! // Once: the pass, the meshes, and the map (z up in the file; y up in this world).
+//! let mut pass = EnvShadowPass::new(device, &EnvShadowConfig::default())?;
+//! let ground = pass.insert_mesh(device, &EnvMesh::plane(Vec3::ZERO, Vec3::Y, 4.0, 48));
+//! let cube = pass.insert_mesh(device, &EnvMesh::cuboid(Vec3::ZERO, Vec3::ONE, 6));
+//! let sky = EnvironmentMap::sky(512, 256, Vec3::new(0.4, 0.3, 0.85), 3.0, 300.0);
+//! pass.set_environment(device, queue, &sky, Mat3::from_rotation_x(-std::f32::consts::FRAC_PI_2))?;
+//!
+//! // Every frame: where things are, then prepare and record.
+//! let grey = EnvMaterial::from(Material::Lambert { albedo: Vec3::splat(0.5) });
+//! let instances = [
+//!     EnvInstance { mesh: ground, transform: Mat4::IDENTITY, material: grey, casts: true, receives: true },
+//!     EnvInstance { mesh: cube, transform: Mat4::from_translation(Vec3::new(-0.5, 0.0, -0.5)),
+//!                   material: grey, casts: true, receives: true },
+//! ];
+//! let camera = Camera { eye: Vec3::new(3.0, 3.0, 4.0), target: Vec3::ZERO, up: Vec3::Y,
+//!                       fov_y_deg: 40.0, near: 0.1, far: 50.0 };
+//! let plan = pass.prepare(device, queue, &EnvFrame {
+//!     camera, instances: &instances, method: EnvMethod::ShVisibility, size: (1280, 720),
+//! })?;
+//! println!("{plan}"); // a static scene reuses its shadow maps and visibility next frame
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! pass.record(&mut encoder, &EnvTargets { color: hdr, depth, clear: Some(wgpu::Color::BLACK) })?;
+//! queue.submit([encoder.finish()]);
+//! # Ok(()) }
+//! ```
+//!
 //! Modules: [`airlight`], [`sampling`], [`sh`], [`envmap`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
-//! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] is the pass with
-//! one CPU twin per shader ([`volumetric::cpu`]); [`reference`](mod@reference) holds the slow exact ground
+//! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] and [`env`](mod@env) are
+//! the passes, each with one CPU twin per shader ([`volumetric::cpu`], [`env::cpu`]); [`reference`](mod@reference) holds the slow exact ground
 //! truths that the tests and reports measure against. Bad input gives an [`Error`], never a
 //! panic, a NaN or a wgpu validation error.
 #![warn(missing_docs)]
