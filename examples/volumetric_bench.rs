@@ -144,6 +144,11 @@ const OPTS: &[Opt] = &[
         help: "also write the report here (default docs/volumetric_bench.md; not with --quick or --scene)",
     },
     Opt {
+        name: "--csv",
+        takes_value: true,
+        help: "also write one line per scene and method here (what the report command reads)",
+    },
+    Opt {
         name: "--quick",
         takes_value: false,
         help: "a small smoke run: 128×128, 2 frames, a shorter sweep; docs/ is not written",
@@ -1240,6 +1245,14 @@ fn run_scene(
     let (reference, reference_cached) =
         cached_inscatter(bench.out, &scene, w, h, REFERENCE_REL_TOL)?;
     let reference_seconds = start.elapsed().as_secs_f64();
+    write_exr(
+        &bench
+            .out
+            .join(format!("{}_reference_inscatter.exr", scene.name)),
+        w,
+        h,
+        &reference,
+    )?;
     let coverage = spot_coverage(&scene, &reference, bench.size);
     if let Some(c) = coverage {
         println!(
@@ -2206,6 +2219,7 @@ struct Options {
     only: Option<Vec<String>>,
     verbose: bool,
     docs: Option<PathBuf>,
+    csv: Option<PathBuf>,
 }
 
 /// Parses the command line and runs the benchmark; exits with 1 on an error.
@@ -2253,6 +2267,9 @@ fn main() {
         },
         only,
         verbose: args.flag("--verbose"),
+        csv: args
+            .has("--csv")
+            .then(|| PathBuf::from(args.value("--csv", String::new()))),
     };
     if options.size.0 == 0
         || options.size.1 == 0
@@ -2266,6 +2283,39 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
+}
+
+/// One line per (scene, variant): what `examples/report.rs` reads. Columns: scene, method,
+/// steps, scale, vsm, planes, the pass time per frame with every stage running and steady (ms,
+/// on the run's basis), relative RMSE, p99 relative error, the image's file stem, and the
+/// scene render's own time (ms; the "no volumetrics" frame).
+fn write_csv(path: &Path, reports: &[SceneReport]) -> Result<(), String> {
+    let mut out = String::from(
+        "scene,method,steps,scale,vsm,planes,rebuild_ms,steady_ms,rel_rmse,p99_rel,stem,scene_ms\n",
+    );
+    for r in reports {
+        for m in &r.results {
+            let v = m.variant;
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{:.6},{:.6},{:.6e},{:.6e},{}_{},{:.6}",
+                r.scene.name,
+                v.label().replace(", ", " + "),
+                v.steps().unwrap_or(0),
+                v.scale_label(),
+                v.vsm,
+                v.planes,
+                m.pass_ms(false),
+                m.pass_ms(true),
+                m.error.rel_rmse,
+                m.error.p99_rel,
+                r.scene.name,
+                v.stem(),
+                r.scene_render_ms
+            );
+        }
+    }
+    std::fs::write(path, out).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// `git describe` of the crate this example was built from, or why there is none.
@@ -2356,6 +2406,9 @@ fn run(args: &Args, options: &Options, started: Instant) -> Result<(), String> {
     let mut reports = Vec::new();
     for (scene, setup) in jobs {
         reports.push(run_scene(&mut bench, scene, &config, setup)?);
+    }
+    if let Some(csv) = &options.csv {
+        write_csv(csv, &reports)?;
     }
     let of_kind =
         |k: Kind| -> Vec<&SceneReport> { reports.iter().filter(|r| r.setup.kind == k).collect() };

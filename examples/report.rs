@@ -1,0 +1,714 @@
+//! `report`: the error-against-run-time report, in one command.
+//!
+//! ```sh
+//! cargo run --release --example report            # docs/report/<adapter>/…, 512², 5 frames
+//! cargo run --release --example report -- --quick # 128², 2 frames: a smoke run (to out/report)
+//! ```
+//!
+//! It runs, on the adapter `GpuContext::new` picks (`WGPU_ADAPTER_NAME` selects another):
+//!
+//! 1. `volumetric_bench` (every fog scene with every method over its sweep: brute-force and
+//!    hybrid step counts, scattering at 1, 1/2 and 1/4, spotlight planes, VSM), timed with
+//!    timestamp queries over several frames (the median), each against its exact reference
+//!    (cached on disk, with progress while it builds);
+//! 2. `env_bench` (the boxes and robot scenes: N ∈ {8 … 256}, bands 2 to 6, and brute force,
+//!    against the converged Monte Carlo ground truth, cached);
+//! 3. `stability` (the stiff and extreme cases of both passes: maximum error and NaN/Inf count);
+//!
+//! each as a child `cargo run`, reads their CSV files and writes into
+//! `docs/report/<adapter>/`: `README.md` (adapter, driver and date; the seed's Table 4.2.1 as
+//! we measure it; log–log plots of error against time with one curve per method, PNG; a
+//! gallery of images and difference images; the speed-up at equal error read off the curves),
+//! the benches' own reports, `stability.md`, `plots/` and `gallery/`. Then it rewrites
+//! `docs/report/README.md` and `docs/report/stability.md` as indexes of every adapter's
+//! report found there, so a run on another adapter lands beside the first with nothing edited
+//! by hand.
+//!
+//! The plots need a TrueType font for their labels: `DejaVuSans.ttf` from `fonts-dejavu-core`
+//! (`apt-get install fonts-dejavu-core`), or any file named by `CREPUSCULAR_FONT`.
+
+mod common;
+
+use common::args::{Args, Opt};
+use crepuscular::gpu::GpuContext;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const OPTS: &[Opt] = &[
+    Opt {
+        name: "--out",
+        takes_value: true,
+        help: "report root (default docs/report; out/report with --quick)",
+    },
+    Opt {
+        name: "--width",
+        takes_value: true,
+        help: "image side (default 512; 128 with --quick)",
+    },
+    Opt {
+        name: "--frames",
+        takes_value: true,
+        help: "timed frames per method (default 5; 2 with --quick)",
+    },
+    Opt {
+        name: "--samples",
+        takes_value: true,
+        help: "ground-truth samples per pixel of the environment scenes (default 256)",
+    },
+    Opt {
+        name: "--skip-benches",
+        takes_value: false,
+        help: "only rebuild the report from the CSV files already in the output folder",
+    },
+    Opt {
+        name: "--quick",
+        takes_value: false,
+        help: "a smoke run: 128², 2 frames, the benches' short sweeps",
+    },
+];
+
+/// One measured point: a method at one setting on one scene.
+#[derive(Clone, Debug)]
+struct Point {
+    scene: String,
+    /// The curve it belongs to ("hybrid, 1/2", "SH, N sweep", …).
+    curve: String,
+    /// The setting along the curve (steps, N or bands).
+    param: u32,
+    time_ms: f64,
+    rel_rmse: f64,
+    p99: f64,
+    /// Image and reference EXR paths (for the gallery).
+    image: Option<PathBuf>,
+    reference: Option<PathBuf>,
+    /// The scene render's own time (volumetric scenes).
+    scene_ms: f64,
+}
+
+fn main() {
+    let args = Args::parse("The error-against-run-time report of both passes.", OPTS);
+    let quick = args.flag("--quick");
+    let root = PathBuf::from(args.value(
+        "--out",
+        if quick {
+            "out/report".to_string()
+        } else {
+            format!("{}/docs/report", env!("CARGO_MANIFEST_DIR"))
+        },
+    ));
+    let side: u32 = args.value("--width", if quick { 128 } else { 512 });
+    let frames: u32 = args.value("--frames", if quick { 2 } else { 5 });
+    let samples: u32 = args.value("--samples", 256);
+    if let Err(e) = run(
+        &root,
+        side,
+        frames,
+        samples,
+        quick,
+        args.flag("--skip-benches"),
+    ) {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// A file-name-safe name for the adapter: "llvmpipe", "nvidia-h100-80gb-hbm3", …
+fn slug(name: &str) -> String {
+    let mut s: String = name
+        .to_lowercase()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect();
+    while s.contains("--") {
+        s = s.replace("--", "-");
+    }
+    s.trim_matches('-').chars().take(40).collect()
+}
+
+fn cargo_example(name: &str, args: &[String]) -> Result<(), String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    println!(
+        "report: cargo run --release --example {name} -- {}",
+        args.join(" ")
+    );
+    let status = Command::new(cargo)
+        .args(["run", "--release", "--example", name, "--"])
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .map_err(|e| format!("running {name}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{name} failed: {status}"))
+    }
+}
+
+fn run(
+    root: &Path,
+    side: u32,
+    frames: u32,
+    samples: u32,
+    quick: bool,
+    skip: bool,
+) -> Result<(), String> {
+    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    let adapter = ctx.adapter.get_info();
+    let folder = root.join(slug(&adapter.name));
+    let work = folder.join("work");
+    for d in [
+        &folder,
+        &work,
+        &folder.join("plots"),
+        &folder.join("gallery"),
+    ] {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let s = |p: &Path| p.display().to_string();
+    if !skip {
+        let mut vol = vec![
+            "--out".into(),
+            s(&work.join("volumetric")),
+            "--width".into(),
+            side.to_string(),
+            "--height".into(),
+            side.to_string(),
+            "--frames".into(),
+            frames.to_string(),
+            "--csv".into(),
+            s(&work.join("volumetric.csv")),
+        ];
+        let mut env = vec![
+            "--out".into(),
+            s(&work.join("env")),
+            "--width".into(),
+            side.to_string(),
+            "--height".into(),
+            side.to_string(),
+            "--samples".into(),
+            samples.to_string(),
+            "--csv".into(),
+            s(&work.join("env.csv")),
+            "--docs".into(),
+            s(&folder.join("env_bench.md")),
+        ];
+        if quick {
+            vol.push("--quick".into());
+            env.push("--quick".into());
+        } else {
+            vol.extend(["--docs".into(), s(&folder.join("volumetric_bench.md"))]);
+        }
+        cargo_example("volumetric_bench", &vol)?;
+        cargo_example("env_bench", &env)?;
+        let mut stab = vec!["--out".into(), s(&folder)];
+        if quick {
+            stab.push("--quick".into());
+        }
+        cargo_example("stability", &stab)?;
+    }
+    let mut points = read_volumetric(&work.join("volumetric.csv"), &work.join("volumetric"))?;
+    points.extend(read_env(&work.join("env.csv"))?);
+    let font = load_font();
+    let mut md = String::new();
+    let date = common::image_io::today();
+    let _ = writeln!(
+        md,
+        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
+        adapter.name,
+        adapter.name,
+        adapter.device_type,
+        adapter.backend,
+        adapter.driver,
+        adapter.driver_info
+    );
+    md += "Errors are relative RMSE against the converged references (exact visibility; cached under `work/`). Times are per frame of the pass, as the benches define them (on a CPU adapter, wall-clock time from submit to idle, since its timestamps miss work; on a GPU, the sum of the stages' timestamps). The benches' full reports are beside this file: [volumetric_bench.md](volumetric_bench.md), [env_bench.md](env_bench.md); the stiff and extreme cases are in [stability.md](stability.md).\n\n";
+    md += &table_4_2_1(&points);
+    md += "\n## Error against time\n\nLog–log, one curve per method; lower left is better. Each point is one setting (steps, N or bands, labelled).\n\n";
+    let scenes: Vec<String> = {
+        let mut v: Vec<String> = points.iter().map(|p| p.scene.clone()).collect();
+        v.dedup();
+        v
+    };
+    for scene in &scenes {
+        let path = folder.join("plots").join(format!("{scene}.png"));
+        let of: Vec<&Point> = points.iter().filter(|p| &p.scene == scene).collect();
+        plot(&path, scene, &of, font.as_deref())?;
+        let _ = writeln!(md, "### {scene}\n\n![{scene}](plots/{scene}.png)\n");
+        md += &speedup_table(&of);
+    }
+    md += "\n## Gallery\n\nEach row: the reference, then each method's image and its difference from the reference (|image − reference|, ×10 relative to the reference's mean, black = 0, white ≥ 10% of the mean).\n\n";
+    md += &gallery(&folder, &points)?;
+    std::fs::write(folder.join("README.md"), &md).map_err(|e| e.to_string())?;
+    write_indexes(root)?;
+    println!("report: wrote {}", folder.join("README.md").display());
+    Ok(())
+}
+
+fn parse_csv(path: &Path) -> Result<Vec<BTreeMap<String, String>>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    Ok(lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            header
+                .iter()
+                .map(|h| h.to_string())
+                .zip(l.split(',').map(str::to_string))
+                .collect()
+        })
+        .collect())
+}
+
+fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row.get(key)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+fn read_volumetric(csv: &Path, dir: &Path) -> Result<Vec<Point>, String> {
+    Ok(parse_csv(csv)?
+        .into_iter()
+        .map(|r| {
+            let scale = r["scale"].clone();
+            let method = r["method"].clone();
+            let curve = if method == "no volumetrics" || scale == "1" {
+                method.clone()
+            } else {
+                format!("{method}, {scale}")
+            };
+            Point {
+                scene: r["scene"].clone(),
+                curve,
+                param: num(&r, "steps") as u32,
+                time_ms: num(&r, "rebuild_ms"),
+                rel_rmse: num(&r, "rel_rmse"),
+                p99: num(&r, "p99_rel"),
+                image: Some(dir.join(format!("{}_inscatter.exr", r["stem"]))),
+                reference: Some(dir.join(format!("{}_reference_inscatter.exr", r["scene"]))),
+                scene_ms: num(&r, "scene_ms"),
+            }
+        })
+        .collect())
+}
+
+fn read_env(csv: &Path) -> Result<Vec<Point>, String> {
+    if !csv.exists() {
+        eprintln!(
+            "report: {} is missing: no environment scenes",
+            csv.display()
+        );
+        return Ok(Vec::new());
+    }
+    Ok(parse_csv(csv)?
+        .into_iter()
+        .map(|r| Point {
+            scene: format!("env_{}", r["scene"]),
+            curve: r["curve"].clone(),
+            param: num(&r, "param") as u32,
+            time_ms: num(&r, "time_ms"),
+            rel_rmse: num(&r, "rel_rmse"),
+            p99: num(&r, "p99"),
+            image: r.get("image").map(PathBuf::from),
+            reference: r.get("reference").map(PathBuf::from),
+            scene_ms: 0.0,
+        })
+        .collect())
+}
+
+/// The seed's Table 4.2.1: frame time (and rate) of each fog scene with no volumetrics, brute
+/// force, the point-light hybrid and the textured hybrid, at 150 steps (or the nearest run).
+fn table_4_2_1(points: &[Point]) -> String {
+    let mut out = String::from(
+        "## The seed's Table 4.2.1, measured\n\nFrame time = the scene's own render + the pass (ms), and frames per second from it. 150 steps (the seed's figure), or the nearest step count the run measured.\n\n| scene | no volumetrics | brute force | point hybrid | textured hybrid |\n|---|---|---|---|---|\n",
+    );
+    let mut scenes: Vec<&str> = points
+        .iter()
+        .filter(|p| p.curve == "no volumetrics")
+        .map(|p| p.scene.as_str())
+        .collect();
+    scenes.dedup();
+    for scene in scenes {
+        let of = |curve: &str| {
+            points
+                .iter()
+                .filter(|p| p.scene == scene && p.curve == curve)
+                .min_by_key(|p| (i64::from(p.param) - 150).abs())
+        };
+        let base = of("no volumetrics").map_or(0.0, |p| p.scene_ms);
+        let cell = |p: Option<&Point>| match p {
+            Some(p) => format!(
+                "{:.1} ms ({:.0} FPS{})",
+                base + p.time_ms,
+                1e3 / (base + p.time_ms),
+                if p.param > 0 {
+                    format!(", {} steps", p.param)
+                } else {
+                    String::new()
+                }
+            ),
+            None => "—".into(),
+        };
+        let spot = scene.contains("spot");
+        let hybrid = of("hybrid");
+        let _ = writeln!(
+            out,
+            "| {scene} | {:.1} ms ({:.0} FPS) | {} | {} | {} |",
+            base,
+            1e3 / base.max(1e-9),
+            cell(of("brute force")),
+            if spot { "—".into() } else { cell(hybrid) },
+            if spot { cell(hybrid) } else { "—".into() },
+        );
+    }
+    out += "\nThe seed's figures (a 2008 GPU) are not comparable in absolute terms; the ratios between columns are what carries over.\n";
+    out
+}
+
+/// Log-log interpolation of the `baseline` curve's time at error `e` (its points sorted by
+/// time, taking the first segment whose errors bracket `e`).
+fn time_at_error(baseline: &[&Point], e: f64) -> Option<f64> {
+    let mut b: Vec<&&Point> = baseline.iter().collect();
+    b.sort_by(|x, y| x.time_ms.total_cmp(&y.time_ms));
+    for w in b.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        let (lo, hi) = (p.rel_rmse.min(q.rel_rmse), p.rel_rmse.max(q.rel_rmse));
+        if e >= lo && e <= hi && hi > lo {
+            let t = (e.ln() - p.rel_rmse.ln()) / (q.rel_rmse.ln() - p.rel_rmse.ln());
+            return Some((p.time_ms.ln() + t * (q.time_ms.ln() - p.time_ms.ln())).exp());
+        }
+    }
+    None
+}
+
+/// The speed-up at equal error of every method's points over the scene's baseline (brute force).
+fn speedup_table(of: &[&Point]) -> String {
+    let baseline_name = if of.iter().any(|p| p.curve == "brute force") {
+        "brute force"
+    } else {
+        "brute force, N sweep"
+    };
+    let baseline: Vec<&Point> = of
+        .iter()
+        .filter(|p| p.curve == baseline_name)
+        .copied()
+        .collect();
+    if baseline.len() < 2 {
+        return String::new();
+    }
+    let mut out = format!(
+        "Speed-up at equal error over {baseline_name} (its time interpolated log–log at each point's error; — where that error is outside its range):\n\n| method | setting | time (ms) | rel. RMSE | p99 rel. error | {baseline_name} at that error (ms) | speed-up |\n|---|---|---|---|---|---|---|\n"
+    );
+    for p in of
+        .iter()
+        .filter(|p| p.curve != baseline_name && p.curve != "no volumetrics")
+    {
+        let (t, s) = match time_at_error(&baseline, p.rel_rmse) {
+            Some(t) => (format!("{t:.1}"), format!("×{:.2}", t / p.time_ms)),
+            None => ("—".into(), "—".into()),
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.1} | {:.4} | {:.4} | {t} | {s} |",
+            p.curve, p.param, p.time_ms, p.rel_rmse, p.p99
+        );
+    }
+    out.push('\n');
+    out
+}
+
+fn load_font() -> Option<Vec<u8>> {
+    let path = std::env::var("CREPUSCULAR_FONT")
+        .unwrap_or_else(|_| "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into());
+    match std::fs::read(&path) {
+        Ok(bytes) => Some(bytes),
+        Err(e) => {
+            eprintln!(
+                "report: no font at {path} ({e}); plots will have no labels (apt-get install fonts-dejavu-core, or set CREPUSCULAR_FONT)"
+            );
+            None
+        }
+    }
+}
+
+fn plot(path: &Path, scene: &str, points: &[&Point], font: Option<&[u8]>) -> Result<(), String> {
+    use plotters::prelude::*;
+    let (w, h) = (900u32, 600u32);
+    let mut buffer = vec![0u8; (w * h * 3) as usize];
+    let data: Vec<&&Point> = points
+        .iter()
+        .filter(|p| {
+            p.curve != "no volumetrics"
+                && p.time_ms > 0.0
+                && p.rel_rmse > 0.0
+                && p.rel_rmse.is_finite()
+        })
+        .collect();
+    if data.is_empty() {
+        return Ok(());
+    }
+    let (tmin, tmax) = data.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.time_ms), b.max(p.time_ms))
+    });
+    let (emin, emax) = data.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.rel_rmse), b.max(p.rel_rmse))
+    });
+    let has_font = font.is_some_and(|f| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            Box::leak(f.to_vec().into_boxed_slice()),
+        )
+        .is_ok()
+    });
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut builder = ChartBuilder::on(&root);
+        builder.margin(20);
+        if has_font {
+            builder
+                .caption(
+                    format!("{scene}: relative RMSE against time per frame"),
+                    ("sans-serif", 22),
+                )
+                .x_label_area_size(45)
+                .y_label_area_size(70);
+        }
+        let mut chart = builder
+            .build_cartesian_2d(
+                (tmin * 0.7..tmax * 1.4).log_scale(),
+                (emin * 0.7..emax * 1.4).log_scale(),
+            )
+            .map_err(|e| e.to_string())?;
+        if has_font {
+            chart
+                .configure_mesh()
+                .x_desc("time per frame (ms)")
+                .y_desc("relative RMSE")
+                .draw()
+                .map_err(|e| e.to_string())?;
+        } else {
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .disable_y_mesh()
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+        let mut curves: Vec<&str> = data.iter().map(|p| p.curve.as_str()).collect();
+        curves.sort();
+        curves.dedup();
+        for (k, curve) in curves.iter().enumerate() {
+            let colour = Palette99::pick(k).to_rgba();
+            let mut pts: Vec<(f64, f64, u32)> = data
+                .iter()
+                .filter(|p| p.curve == *curve)
+                .map(|p| (p.time_ms, p.rel_rmse, p.param))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let series = chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.0, p.1)),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?;
+            if has_font {
+                series.label(curve.to_string()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|p| Circle::new((p.0, p.1), 4, colour.filled())),
+                )
+                .map_err(|e| e.to_string())?;
+            if has_font {
+                chart
+                    .draw_series(pts.iter().map(|p| {
+                        Text::new(
+                            p.2.to_string(),
+                            (p.0, p.1),
+                            ("sans-serif", 13).into_font().color(&BLACK),
+                        )
+                    }))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        if has_font {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    image::RgbImage::from_raw(w, h, buffer)
+        .ok_or("plot buffer")?
+        .save(path)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn read_exr(path: &Path) -> Option<(u32, u32, Vec<f32>)> {
+    let img = image::open(path).ok()?.to_rgb32f();
+    Some((img.width(), img.height(), img.into_raw()))
+}
+
+/// Tone-mapped image and difference image PNGs for one row of the gallery per scene.
+fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
+    let mut md = String::new();
+    let mut scenes: Vec<&str> = points.iter().map(|p| p.scene.as_str()).collect();
+    scenes.dedup();
+    for scene in scenes {
+        // One image per curve: the point closest to the median time of that curve.
+        let mut picks: Vec<&Point> = Vec::new();
+        let mut curves: Vec<&str> = points
+            .iter()
+            .filter(|p| p.scene == scene && p.curve != "no volumetrics")
+            .map(|p| p.curve.as_str())
+            .collect();
+        curves.sort();
+        curves.dedup();
+        for c in curves {
+            let mut of: Vec<&Point> = points
+                .iter()
+                .filter(|p| p.scene == scene && p.curve == c && p.image.is_some())
+                .collect();
+            of.sort_by(|a, b| a.time_ms.total_cmp(&b.time_ms));
+            if let Some(p) = of.get(of.len() / 2) {
+                picks.push(p);
+            }
+        }
+        let Some(reference) = picks
+            .iter()
+            .find_map(|p| p.reference.as_ref())
+            .and_then(|r| read_exr(r))
+        else {
+            continue;
+        };
+        let (w, h, refv) = reference;
+        let mean = (refv.iter().map(|&v| f64::from(v)).sum::<f64>() / refv.len().max(1) as f64)
+            .max(1e-30) as f32;
+        let exposure = 0.5 / mean;
+        let save = |name: &str, rgb: &[f32]| -> Result<String, String> {
+            let file = format!("gallery/{scene}_{name}.png");
+            let bytes = common::image_io::tone_map_srgb8(rgb, exposure);
+            image::RgbImage::from_raw(w, h, bytes)
+                .ok_or("image size")?
+                .save(folder.join(&file))
+                .map_err(|e| e.to_string())?;
+            Ok(file)
+        };
+        let reffile = save("reference", &refv)?;
+        let _ = writeln!(
+            md,
+            "### {scene}\n\n| reference | {} |\n|---|{}\n| ![reference]({reffile}) | {} |\n| | {} |\n",
+            picks
+                .iter()
+                .map(|p| format!("{} {}", p.curve, p.param))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            "---|".repeat(picks.len()),
+            picks
+                .iter()
+                .map(|p| {
+                    let name = format!("{}_{}", p.curve.replace([' ', ',', '/'], "_"), p.param);
+                    match p.image.as_ref().and_then(|i| read_exr(i)) {
+                        Some((iw, ih, img)) if (iw, ih) == (w, h) => save(&name, &img)
+                            .map(|f| format!("![{name}]({f})"))
+                            .unwrap_or_default(),
+                        _ => "—".into(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" | "),
+            picks
+                .iter()
+                .map(|p| {
+                    let name =
+                        format!("{}_{}_diff", p.curve.replace([' ', ',', '/'], "_"), p.param);
+                    match p.image.as_ref().and_then(|i| read_exr(i)) {
+                        Some((iw, ih, img)) if (iw, ih) == (w, h) => {
+                            let bytes: Vec<u8> = img
+                                .iter()
+                                .zip(&refv)
+                                .map(|(a, b)| {
+                                    (((a - b).abs() / (0.1 * mean)).min(1.0) * 255.0) as u8
+                                })
+                                .collect();
+                            let file = format!("gallery/{scene}_{name}.png");
+                            match image::RgbImage::from_raw(w, h, bytes)
+                                .map(|i| i.save(folder.join(&file)))
+                            {
+                                Some(Ok(())) => {
+                                    format!("![{name}]({file}) rel. RMSE {:.4}", p.rel_rmse)
+                                }
+                                _ => "—".into(),
+                            }
+                        }
+                        _ => "—".into(),
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+    }
+    Ok(md)
+}
+
+/// `docs/report/README.md` and `docs/report/stability.md`: every adapter folder's report,
+/// linked, with its Table 4.2.1 and its stability tables inlined.
+fn write_indexes(root: &Path) -> Result<(), String> {
+    let mut folders: Vec<PathBuf> = std::fs::read_dir(root)
+        .map_err(|e| e.to_string())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("README.md").exists())
+        .collect();
+    folders.sort();
+    let mut index = String::from(
+        "# Reports\n\nOne folder per adapter, each made by `cargo run --release --example report` on that adapter (nothing edited by hand). Run it on another adapter and its report appears here beside the others.\n\n",
+    );
+    let mut stability = String::from(
+        "# Stability: stiff and extreme cases\n\nFor each adapter, the stability sweep of both passes (maximum error against the reference, NaN and Inf pixel counts, which must be 0). A reduced version of the same sweep runs in CI (`tests/stability.rs`).\n\n",
+    );
+    for f in &folders {
+        let name = f
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let text = std::fs::read_to_string(f.join("README.md")).unwrap_or_default();
+        let title = text
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim_start_matches("# ")
+            .to_string();
+        let adapter_line = text
+            .lines()
+            .find(|l| l.starts_with("Adapter:"))
+            .unwrap_or("")
+            .to_string();
+        let table: String = text
+            .split("## The seed's Table 4.2.1, measured")
+            .nth(1)
+            .map(|t| t.split("\n## ").next().unwrap_or("").to_string())
+            .unwrap_or_default();
+        let _ = writeln!(
+            index,
+            "## [{name}]({name}/README.md)\n\n{title}. {adapter_line}\n\nThe seed's Table 4.2.1 on this adapter:\n{table}\n"
+        );
+        if let Ok(s) = std::fs::read_to_string(f.join("stability.md")) {
+            let body: String = s.lines().skip(1).collect::<Vec<_>>().join("\n");
+            let _ = writeln!(stability, "## [{name}]({name}/stability.md)\n{body}\n");
+        }
+    }
+    std::fs::write(root.join("README.md"), index).map_err(|e| e.to_string())?;
+    std::fs::write(root.join("stability.md"), stability).map_err(|e| e.to_string())
+}
