@@ -24,45 +24,43 @@
 mod common;
 #[path = "../examples/common/mod.rs"]
 mod example_common;
+#[path = "support/flip.rs"]
+mod flip;
 
 use example_common::fog::{FogSettings, render_fog};
 use example_common::image_io::tone_map_srgb8;
 use example_common::scenes::{SceneDesc, sculpture_scene, sphere_scene, spotlights_scene};
+use flip::{Thresholds, compare};
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Render size of every scene.
 const SIZE: (u32, u32) = (128, 128);
 
-/// What a scene's image may differ from its reference by: the mean and the 99th percentile of
-/// the per-pixel FLIP error. The largest single pixel is printed, not tested (one pixel at a
-/// shadow edge can flip on a rounding difference).
-///
-/// Chosen from measurements on lavapipe (Mesa 22.3.6, llvmpipe, LLVM 15), against the blessed
-/// images at 128×128, as (mean, p99):
-///
-/// | change | sphere | sculpture | spotlights |
-/// |---|---|---|---|
-/// | none (the render is deterministic) | 0, 0 | 0, 0 | 0, 0 |
-/// | light moved by 0.001 along (1, 1, 1): invisible | 0.0020, 0.011 | 0.0065, 0.034 | 0.0069, 0.035 |
-/// | light moved by 0.01 | 0.013, 0.028 | 0.016, 0.077 | 0.036, 0.18 |
-/// | light moved by 0.05 | 0.041, 0.079 | 0.038, 0.20 | 0.11, 0.50 |
-/// | β 0.05 → 0.055 | 0.062, 0.078 | 0.058, 0.10 | 0.054, 0.13 |
-/// | intensity × 1.05 | 0.075, 0.090 | 0.071, 0.088 | 0.052, 0.11 |
-/// | hybrid 48 steps instead of 50 | 0.00004, 0.0001 | 0.014, 0.13 | 0.0002, 0.004 |
-/// | full-resolution scattering instead of half | 0.0013, 0.020 | 0.019, 0.15 | 0.009, 0.084 |
-///
-/// Each threshold is about twice the error of the invisible 0.001 move (room for another
-/// driver's rounding of the shadow maps, to which the sculpture's slats and the textured
-/// spotlights are the most sensitive), and the tests fail the 0.01 move and every larger change
-/// above (the sculpture's 0.01 move only just, on the mean). Changing the step count or the
-/// scattering resolution passes on the sphere and the spotlights, where it barely changes the
-/// image, and fails on the sculpture.
-#[derive(Clone, Copy, Debug)]
-struct Thresholds {
-    mean: f32,
-    p99: f32,
-}
+// What a scene's image may differ from its reference by: the mean and the 99th percentile of
+// the per-pixel FLIP error. The largest single pixel is printed, not tested (one pixel at a
+// shadow edge can flip on a rounding difference).
+//
+// Chosen from measurements on lavapipe (Mesa 22.3.6, llvmpipe, LLVM 15), against the blessed
+// images at 128×128, as (mean, p99):
+//
+// | change | sphere | sculpture | spotlights |
+// |---|---|---|---|
+// | none (the render is deterministic) | 0, 0 | 0, 0 | 0, 0 |
+// | light moved by 0.001 along (1, 1, 1): invisible | 0.0020, 0.011 | 0.0065, 0.034 | 0.0069, 0.035 |
+// | light moved by 0.01 | 0.013, 0.028 | 0.016, 0.077 | 0.036, 0.18 |
+// | light moved by 0.05 | 0.041, 0.079 | 0.038, 0.20 | 0.11, 0.50 |
+// | β 0.05 → 0.055 | 0.062, 0.078 | 0.058, 0.10 | 0.054, 0.13 |
+// | intensity × 1.05 | 0.075, 0.090 | 0.071, 0.088 | 0.052, 0.11 |
+// | hybrid 48 steps instead of 50 | 0.00004, 0.0001 | 0.014, 0.13 | 0.0002, 0.004 |
+// | full-resolution scattering instead of half | 0.0013, 0.020 | 0.019, 0.15 | 0.009, 0.084 |
+//
+// Each threshold is about twice the error of the invisible 0.001 move (room for another
+// driver's rounding of the shadow maps, to which the sculpture's slats and the textured
+// spotlights are the most sensitive), and the tests fail the 0.01 move and every larger change
+// above (the sculpture's 0.01 move only just, on the mean). Changing the step count or the
+// scattering resolution passes on the sphere and the spotlights, where it barely changes the
+// image, and fails on the sculpture.
 
 /// The sphere: smooth gradients only, so the tightest.
 const SPHERE: Thresholds = Thresholds {
@@ -80,23 +78,6 @@ const SPOTLIGHTS: Thresholds = Thresholds {
     p99: 0.10,
 };
 
-fn reference_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/reference_images")
-        .join(format!("{name}.png"))
-}
-
-fn failure_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("image_regression_fog")
-}
-
-fn save_png(path: &std::path::Path, (w, h): (u32, u32), rgb8: Vec<u8>) {
-    image::RgbImage::from_raw(w, h, rgb8)
-        .expect("width·height·3 bytes")
-        .save(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-}
-
 /// Renders `lights` (one scene per light), and compares the result with the reference `name`.
 fn check(name: &str, lights: &[SceneDesc], limit: Thresholds) {
     let Some(ctx) = common::gpu() else { return };
@@ -104,62 +85,14 @@ fn check(name: &str, lights: &[SceneDesc], limit: Thresholds) {
     let image = render_fog(&ctx, lights, SIZE, &FogSettings::default()).expect("render_fog");
     let render_ms = start.elapsed().as_secs_f64() * 1e3;
     let actual = tone_map_srgb8(&image.color, lights[0].exposure);
-    let path = reference_path(name);
-    if std::env::var_os("CREPUSCULAR_BLESS").is_some_and(|v| !v.is_empty()) {
-        std::fs::create_dir_all(path.parent().expect("a folder")).expect("reference folder");
-        save_png(&path, SIZE, actual);
-        println!("{name}: blessed {}", path.display());
-        return;
-    }
-    let reference = image::open(&path)
-        .unwrap_or_else(|e| {
-            panic!(
-                "{}: {e}; create it with CREPUSCULAR_BLESS=1 cargo test --release --test image_regression_fog",
-                path.display()
-            )
-        })
-        .to_rgb8();
-    assert_eq!(reference.dimensions(), SIZE, "{}: size", path.display());
-
-    let (w, h) = SIZE;
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw()),
-        nv_flip::FlipImageRgb8::with_data(w, h, &actual),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    compare(
+        "image_regression_fog",
+        name,
+        SIZE,
+        actual,
+        limit,
+        &format!("; rendered in {render_ms:.0} ms"),
     );
-    let mut pool = nv_flip::FlipPool::from_image(&error);
-    let (mean, p99, max) = (
-        pool.mean(),
-        pool.get_percentile(0.99, false),
-        pool.max_value(),
-    );
-    println!(
-        "{name}: FLIP mean {mean:.5} (≤ {}), p99 {p99:.5} (≤ {}), max {max:.5}; rendered in \
-         {render_ms:.0} ms",
-        limit.mean, limit.p99
-    );
-    if mean > limit.mean || p99 > limit.p99 {
-        let dir = failure_dir();
-        std::fs::create_dir_all(&dir).expect("failure folder");
-        let actual_path = dir.join(format!("{name}_actual.png"));
-        let flip_path = dir.join(format!("{name}_flip.png"));
-        save_png(&actual_path, SIZE, actual);
-        save_png(
-            &flip_path,
-            SIZE,
-            error.apply_color_lut(&nv_flip::magma_lut()).to_vec(),
-        );
-        panic!(
-            "{name} differs from {}: FLIP mean {mean:.5} (max {}), p99 {p99:.5} (max {}).\n  \
-             actual: {}\n  FLIP error map: {}\nIf the change is intended, regenerate with \
-             CREPUSCULAR_BLESS=1 (see this file's docs).",
-            path.display(),
-            limit.mean,
-            limit.p99,
-            actual_path.display(),
-            flip_path.display()
-        );
-    }
 }
 
 #[test]

@@ -1,0 +1,95 @@
+//! The comparison of the image regression tests: a rendered 8-bit sRGB image against
+//! `tests/reference_images/NAME.png` by NVIDIA's FLIP (the `nv-flip` crate: the reference
+//! implementation's LDR metric at its default 67 pixels per degree; 0 for identical pixels, 1
+//! for the largest perceptible difference). `CREPUSCULAR_BLESS=1` writes the reference instead;
+//! on failure the actual image and the FLIP error map (magma colours) go to
+//! `target/tmp/TEST/` and their paths are printed.
+
+use std::path::PathBuf;
+
+/// What an image may differ from its reference by: the mean and the 99th percentile of the
+/// per-pixel FLIP error. The largest single pixel is printed, not tested.
+#[derive(Clone, Copy, Debug)]
+pub struct Thresholds {
+    pub mean: f32,
+    pub p99: f32,
+}
+
+fn reference_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reference_images")
+        .join(format!("{name}.png"))
+}
+
+fn save_png(path: &std::path::Path, (w, h): (u32, u32), rgb8: Vec<u8>) {
+    image::RgbImage::from_raw(w, h, rgb8)
+        .expect("width·height·3 bytes")
+        .save(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+}
+
+/// Compares `actual` (RGB8, `size`) with the reference `name` of test binary `test`; blesses
+/// instead under `CREPUSCULAR_BLESS`. Panics (after writing the images) above `limit`.
+pub fn compare(
+    test: &str,
+    name: &str,
+    size: (u32, u32),
+    actual: Vec<u8>,
+    limit: Thresholds,
+    note: &str,
+) {
+    let path = reference_path(name);
+    if std::env::var_os("CREPUSCULAR_BLESS").is_some_and(|v| !v.is_empty()) {
+        std::fs::create_dir_all(path.parent().expect("a folder")).expect("reference folder");
+        save_png(&path, size, actual);
+        println!("{name}: blessed {}", path.display());
+        return;
+    }
+    let reference = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}; create it with CREPUSCULAR_BLESS=1 cargo test --release --test {test}",
+                path.display()
+            )
+        })
+        .to_rgb8();
+    assert_eq!(reference.dimensions(), size, "{}: size", path.display());
+    let (w, h) = size;
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw()),
+        nv_flip::FlipImageRgb8::with_data(w, h, &actual),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&error);
+    let (mean, p99, max) = (
+        pool.mean(),
+        pool.get_percentile(0.99, false),
+        pool.max_value(),
+    );
+    println!(
+        "{name}: FLIP mean {mean:.5} (≤ {}), p99 {p99:.5} (≤ {}), max {max:.5}{note}",
+        limit.mean, limit.p99
+    );
+    if mean > limit.mean || p99 > limit.p99 {
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(test);
+        std::fs::create_dir_all(&dir).expect("failure folder");
+        let actual_path = dir.join(format!("{name}_actual.png"));
+        let flip_path = dir.join(format!("{name}_flip.png"));
+        save_png(&actual_path, size, actual);
+        save_png(
+            &flip_path,
+            size,
+            error.apply_color_lut(&nv_flip::magma_lut()).to_vec(),
+        );
+        panic!(
+            "{name} differs from {}: FLIP mean {mean:.5} (max {}), p99 {p99:.5} (max {}).\n  \
+             actual: {}\n  FLIP error map: {}\nIf the change is intended, regenerate with \
+             CREPUSCULAR_BLESS=1 (see the test's docs).",
+            path.display(),
+            limit.mean,
+            limit.p99,
+            actual_path.display(),
+            flip_path.display()
+        );
+    }
+}
