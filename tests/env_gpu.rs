@@ -743,3 +743,126 @@ fn shading_equals_its_cpu_twin() {
         assert!(worst.0 < 2e-3 && worst.1 < 1e-4, "{worst:?}");
     }
 }
+
+#[test]
+fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
+    let Some(ctx) = common::gpu() else { return };
+    let env = EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
+    let size = (48, 48);
+    // The boxes on a ground plane of only 2×2 quads: per vertex it cannot hold a shadow.
+    let mut scene = scenes::boxes(32);
+    scene.objects[0].mesh = EnvMesh::plane(glam::Vec3::ZERO, Vec3::Y, 3.0, 2);
+    let render_with = |atlas: Option<u32>| {
+        let mut loaded = load(&ctx, &config(), &scene);
+        if let Some(a) = atlas {
+            loaded.instances[0].mesh = loaded
+                .pass
+                .insert_mesh_with_atlas(&ctx.device, &scene.objects[0].mesh, a)
+                .unwrap();
+        }
+        loaded
+            .pass
+            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .unwrap();
+        let (plan, img) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+        (loaded, plan, img)
+    };
+    let (_, _, per_vertex) = render_with(None);
+    let (loaded, plan, per_texel) = render_with(Some(128));
+    println!("{plan}");
+    assert!(plan.objects[0].reason.contains("per texel"), "{plan}");
+    let (truth, hit) = reference(&scene, &env, size, 256);
+    let (ev, et) = (
+        relative_rmse(&per_vertex, &truth, &hit),
+        relative_rmse(&per_texel, &truth, &hit),
+    );
+    println!("coarse ground: relative RMSE per vertex {ev:.4}, per texel (128²) {et:.4}");
+    assert!(
+        et < 0.8 * ev && et < 0.16,
+        "per texel {et}, per vertex {ev}"
+    );
+
+    // The atlas holds the plane's world positions (an affine function of uv) and its normal,
+    // and the texel coefficients equal the CPU twin at those points.
+    let (pos_tex, nrm_tex) = loaded.pass.atlas_textures(0).expect("atlas ran");
+    let pos = ctx.read_texture_f32(pos_tex).unwrap();
+    let nrm = ctx.read_texture_f32(nrm_tex).unwrap();
+    let a = 128usize;
+    let (t, b) = {
+        let t = Vec3::Y.any_orthonormal_vector();
+        (t, Vec3::Y.cross(t))
+    };
+    let maps = ctx
+        .read_texture_f32(loaded.pass.shadow_map_texture().unwrap())
+        .unwrap();
+    let cfg = config();
+    let layer = (cfg.shadow_map_size * cfg.shadow_map_size) as usize;
+    let dirs = loaded.pass.directions().to_vec();
+    let fits = loaded.pass.shadow_fits().to_vec();
+    let texels: Vec<f32> = fits.iter().map(|f| f.texel).collect();
+    let coeffs: Vec<f32> = ctx.read_buffer(loaded.pass.coefficients_buffer()).unwrap();
+    let window = cfg.window.factors(4);
+    let mut worst = 0.0f32;
+    for y in (0..a).step_by(7) {
+        for x in (0..a).step_by(5) {
+            let k = 4 * (y * a + x);
+            assert_eq!(pos[k + 3], 1.0, "texel ({x}, {y}) covered");
+            let (fu, fv) = (
+                (x as f32 + 0.5) / a as f32,
+                1.0 - (y as f32 + 0.5) / a as f32,
+            );
+            let want = t * 3.0 * (2.0 * fu - 1.0) + b * 3.0 * (2.0 * fv - 1.0);
+            let got = Vec3::new(pos[k], pos[k + 1], pos[k + 2]);
+            assert!((got - want).length() < 1e-4, "({x}, {y}): {got} vs {want}");
+            let n = Vec3::new(nrm[k], nrm[k + 1], nrm[k + 2]);
+            assert!((n - Vec3::Y).length() < 1e-5);
+            let cpu_v = cpu::vertex_visibility(4, &window, got, n, &dirs, &texels, |j, q| {
+                cpu::shadow_lit(
+                    &maps[j * layer..(j + 1) * layer],
+                    cfg.shadow_map_size,
+                    &fits[j].view_proj,
+                    q,
+                )
+            });
+            let gpu_v = &coeffs[(y * a + x) * 16..(y * a + x + 1) * 16];
+            worst = cpu_v
+                .iter()
+                .zip(gpu_v)
+                .map(|(p, q)| (p - q).abs())
+                .fold(worst, f32::max);
+        }
+    }
+    println!("texel coefficients: worst difference from the CPU twin {worst:.2e}");
+    assert!(worst < 1e-3, "{worst}");
+    // Bad atlases are errors.
+    let mut pass = EnvShadowPass::new(&ctx.device, &config()).unwrap();
+    assert!(
+        pass.insert_mesh_with_atlas(&ctx.device, &scene.objects[0].mesh, 2)
+            .is_err()
+    );
+    let outside = EnvMesh::new(
+        vec![
+            EnvVertex {
+                position: [0.0; 3],
+                normal: [0.0, 1.0, 0.0],
+                uv: [0.0, 0.0],
+            },
+            EnvVertex {
+                position: [1.0, 0.0, 0.0],
+                normal: [0.0, 1.0, 0.0],
+                uv: [1.5, 0.0],
+            },
+            EnvVertex {
+                position: [0.0, 0.0, 1.0],
+                normal: [0.0, 1.0, 0.0],
+                uv: [0.0, 1.0],
+            },
+        ],
+        vec![0, 1, 2],
+    )
+    .unwrap();
+    assert!(
+        pass.insert_mesh_with_atlas(&ctx.device, &outside, 64)
+            .is_err()
+    );
+}

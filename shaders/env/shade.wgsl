@@ -31,7 +31,8 @@ struct Draw {
     // Offset of the instance's coefficients in `coeffs` (floats), or 0xffffffff for V ≡ 1.
     vis_offset: u32,
     kind: u32,
-    pad: u32,
+    // 0: visibility per vertex; else the side of the UV atlas holding it per texel.
+    atlas: u32,
     albedo: vec4<f32>,
     // Phong: specular; GGX: f0.
     specular: vec4<f32>,
@@ -88,7 +89,7 @@ fn vs_shade(
     out.uv = uv;
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
-    if draw.vis_offset == NO_VISIBILITY {
+    if draw.vis_offset == NO_VISIBILITY || draw.atlas > 0u {
         v[0] = 2.0 * sqrt(ENV_PI);
     } else {
         let base = draw.vis_offset + vi * count;
@@ -116,6 +117,34 @@ fn unpack(in: VsOut) -> array<f32, 36> {
         v[4u * i + 1u] = q[i].y;
         v[4u * i + 2u] = q[i].z;
         v[4u * i + 3u] = q[i].w;
+    }
+    return v;
+}
+
+// The visibility coefficients at a pixel: interpolated from the vertices, or looked up
+// bilinearly in the instance's UV atlas (texel centres at (i + ½)/size, clamped to the edge).
+fn coefficients(in: VsOut) -> array<f32, 36> {
+    if draw.atlas == 0u || draw.vis_offset == NO_VISIBILITY {
+        return unpack(in);
+    }
+    let size = i32(draw.atlas);
+    let t = in.uv * f32(size) - 0.5;
+    let t0 = floor(t);
+    let f = t - t0;
+    let x0 = clamp(i32(t0.x), 0, size - 1);
+    let x1 = clamp(i32(t0.x) + 1, 0, size - 1);
+    let y0 = clamp(i32(t0.y), 0, size - 1);
+    let y1 = clamp(i32(t0.y) + 1, 0, size - 1);
+    let count = BANDS * BANDS;
+    let a = draw.vis_offset + u32(y0 * size + x0) * count;
+    let b = draw.vis_offset + u32(y0 * size + x1) * count;
+    let c = draw.vis_offset + u32(y1 * size + x0) * count;
+    let d = draw.vis_offset + u32(y1 * size + x1) * count;
+    var v: array<f32, 36>;
+    for (var i = 0u; i < count; i++) {
+        let top = coeffs[a + i] * (1.0 - f.x) + coeffs[b + i] * f.x;
+        let bottom = coeffs[c + i] * (1.0 - f.x) + coeffs[d + i] * f.x;
+        v[i] = top * (1.0 - f.y) + bottom * f.y;
     }
     return v;
 }
@@ -245,14 +274,14 @@ fn finish(c: vec3<f32>) -> vec4<f32> {
 @fragment
 fn fs_lambert(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let e = shadowed_irradiance(unpack(in), s.n);
+    let e = shadowed_irradiance(coefficients(in), s.n);
     return finish(s.albedo / ENV_PI * e);
 }
 
 @fragment
 fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let v = unpack(in);
+    let v = coefficients(in);
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);
@@ -282,7 +311,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
 @fragment
 fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let v = unpack(in);
+    let v = coefficients(in);
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);

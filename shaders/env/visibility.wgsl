@@ -1,6 +1,8 @@
-// Stage 3: per-vertex SH visibility (CPU twin: env::cpu::vertex_visibility). For each vertex of
-// one receiving instance: v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above the
-// vertex's horizon, V_k the 2×2 PCF test of map k, then the ringing window per band.
+// Stage 3: SH visibility (CPU twin: env::cpu::vertex_visibility). For each vertex of one
+// receiving instance (`visibility`), or each texel of its UV atlas (`visibility_texel`, from
+// the world positions and normals env/atlas.wgsl rasterised into the atlas):
+// v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above the point's horizon, V_k the
+// 2×2 PCF test of map k, then the ringing window per band.
 
 //!include "env/common.wgsl"
 
@@ -12,6 +14,8 @@ struct VisParams {
     direction_count: u32,
     // The window factor of band l in window[l / 4][l % 4].
     window: array<vec4<f32>, 2>,
+    // x: the atlas side (texel entry only).
+    atlas: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: VisParams;
@@ -22,17 +26,12 @@ struct VisParams {
 @group(0) @binding(5) var<storage, read_write> coeffs: array<f32>;
 // Interleaved vertices: position (3), normal (3), uv (2).
 @group(1) @binding(0) var<storage, read> vertices: array<f32>;
+// The atlas: world position (w = 1 where a triangle covers the texel) and world normal.
+@group(2) @binding(0) var atlas_position: texture_2d<f32>;
+@group(2) @binding(1) var atlas_normal: texture_2d<f32>;
 
-@compute @workgroup_size(64)
-fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
-    let vi = id.x;
-    if vi >= params.vertex_count {
-        return;
-    }
-    let m = models[params.instance];
-    let b = vi * 8u;
-    let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
-    let n = normalize(normal_matrix(m) * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
+// The windowed visibility coefficients of world point p with unit normal n.
+fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
     for (var k = 0u; k < params.direction_count; k++) {
@@ -55,11 +54,69 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     v[0] += 2.0 * sqrt(ENV_PI);
-    let out = params.out_offset + vi * count;
     for (var l = 0u; l < BANDS; l++) {
         let f = params.window[l / 4u][l % 4u];
         for (var i = l * l; i < (l + 1u) * (l + 1u); i++) {
-            coeffs[out + i] = v[i] * f;
+            v[i] *= f;
         }
     }
+    return v;
+}
+
+fn store(index: u32, v: array<f32, 36>) {
+    let count = BANDS * BANDS;
+    let out = params.out_offset + index * count;
+    for (var i = 0u; i < count; i++) {
+        coeffs[out + i] = v[i];
+    }
+}
+
+@compute @workgroup_size(64)
+fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
+    let vi = id.x;
+    if vi >= params.vertex_count {
+        return;
+    }
+    let m = models[params.instance];
+    let b = vi * 8u;
+    let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
+    let n = normalize(normal_matrix(m) * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
+    store(vi, visibility_at(p, n));
+}
+
+// One atlas texel. Texels no triangle covers take the nearest covered texel within 2 (so that
+// bilinear lookups at chart edges do not mix in empty texels); texels with none stay
+// unoccluded.
+@compute @workgroup_size(64)
+fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = params.atlas.x;
+    if id.x >= size * size {
+        return;
+    }
+    let x = i32(id.x % size);
+    let y = i32(id.x / size);
+    var best = vec2<i32>(-1, -1);
+    var best_d = 1000;
+    for (var dy = -2; dy <= 2; dy++) {
+        for (var dx = -2; dx <= 2; dx++) {
+            let q = vec2<i32>(x + dx, y + dy);
+            if q.x < 0 || q.y < 0 || q.x >= i32(size) || q.y >= i32(size) {
+                continue;
+            }
+            let d = dx * dx + dy * dy;
+            if d < best_d && textureLoad(atlas_position, q, 0).w > 0.0 {
+                best = q;
+                best_d = d;
+            }
+        }
+    }
+    if best.x < 0 {
+        var free: array<f32, 36>;
+        free[0] = 2.0 * sqrt(ENV_PI);
+        store(id.x, free);
+        return;
+    }
+    let p = textureLoad(atlas_position, best, 0).xyz;
+    let n = normalize(textureLoad(atlas_normal, best, 0).xyz);
+    store(id.x, visibility_at(p, n));
 }

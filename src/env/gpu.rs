@@ -47,6 +47,7 @@ struct VisParams {
     out_offset: u32,
     direction_count: u32,
     window: [[f32; 4]; 2],
+    atlas: [u32; 4],
 }
 
 #[repr(C)]
@@ -65,7 +66,7 @@ struct DrawUniform {
     instance: u32,
     vis_offset: u32,
     kind: u32,
-    pad: u32,
+    atlas: u32,
     albedo: [f32; 4],
     specular: [f32; 4],
     params: [f32; 4],
@@ -79,12 +80,25 @@ struct GpuMesh {
     bounds: (Vec3, Vec3),
     convex: bool,
     group: wgpu::BindGroup,
+    /// 0: visibility per vertex; else per texel of a `atlas`² UV atlas.
+    atlas: u32,
+}
+
+/// One receiver's UV atlas: world position and normal per texel, rasterised each frame its
+/// visibility runs.
+struct Atlas {
+    size: u32,
+    position: wgpu::TextureView,
+    normal: wgpu::TextureView,
+    group: wgpu::BindGroup,
 }
 
 struct Layouts {
     shadow: wgpu::BindGroupLayout,
     vis: wgpu::BindGroupLayout,
     mesh: wgpu::BindGroupLayout,
+    atlas_draw: wgpu::BindGroupLayout,
+    atlas: wgpu::BindGroupLayout,
     frame: wgpu::BindGroupLayout,
     draw: wgpu::BindGroupLayout,
 }
@@ -130,7 +144,8 @@ struct Prepared {
     run_lighting: bool,
     run_shadow: bool,
     shadow_draws: Vec<(usize, u32)>,
-    vis_dispatches: Vec<(usize, u32, u32)>,
+    /// (mesh, parameter offset, invocations, atlas instance).
+    vis_dispatches: Vec<(usize, u32, u32, Option<usize>)>,
     draws: Vec<DrawCmd>,
     layers: u32,
     shadow_key: Vec<u32>,
@@ -172,6 +187,8 @@ pub struct EnvShadowPass {
     vis_group: Option<wgpu::BindGroup>,
     frame_group: Option<wgpu::BindGroup>,
     draw_groups: HashMap<(u32, u32), wgpu::BindGroup>,
+    atlases: HashMap<usize, Atlas>,
+    atlas_draw_group: Option<wgpu::BindGroup>,
     render_pipelines: HashMap<&'static str, wgpu::RenderPipeline>,
     compute_pipelines: HashMap<&'static str, wgpu::ComputePipeline>,
     prepared: Option<Prepared>,
@@ -451,6 +468,27 @@ impl EnvShadowPass {
                 ],
             ),
             mesh: layout(device, "env mesh", &[entry(0, S::COMPUTE, storage(true))]),
+            atlas_draw: layout(
+                device,
+                "env atlas draw",
+                &[entry(0, S::VERTEX, storage(true))],
+            ),
+            atlas: layout(
+                device,
+                "env atlas",
+                &[
+                    entry(
+                        0,
+                        S::COMPUTE,
+                        texture(wgpu::TextureSampleType::Float { filterable: false }, d2),
+                    ),
+                    entry(
+                        1,
+                        S::COMPUTE,
+                        texture(wgpu::TextureSampleType::Float { filterable: false }, d2),
+                    ),
+                ],
+            ),
             frame: layout(
                 device,
                 "env frame",
@@ -569,6 +607,8 @@ impl EnvShadowPass {
             vis_group: None,
             frame_group: None,
             draw_groups: HashMap::new(),
+            atlases: HashMap::new(),
+            atlas_draw_group: None,
             render_pipelines: HashMap::new(),
             compute_pipelines: HashMap::new(),
             prepared: None,
@@ -613,8 +653,42 @@ impl EnvShadowPass {
             bounds: mesh.bounds(),
             convex: mesh.is_convex(),
             group,
+            atlas: 0,
         });
         EnvMeshId(self.meshes.len() as u32 - 1)
+    }
+
+    /// Uploads a receiver whose visibility is computed **per texel** of a `size`² UV atlas (the
+    /// paper's alternative to per-vertex visibility) instead of per vertex: its UVs must lie in
+    /// \[0, 1\]² and must not overlap (each surface point its own texel). Shading looks the
+    /// coefficients up bilinearly at the pixel's UV, so shadows no longer need dense vertices.
+    ///
+    /// Errors: `size` outside 4..=4096 or the device's texture limit, or a UV outside \[0, 1\].
+    pub fn insert_mesh_with_atlas(
+        &mut self,
+        device: &wgpu::Device,
+        mesh: &EnvMesh,
+        size: u32,
+    ) -> Result<EnvMeshId, Error> {
+        if !(4..=4096).contains(&size) || size > device.limits().max_texture_dimension_2d {
+            return Err(invalid(
+                "size",
+                format!("the atlas side must be in 4..=4096, got {size}"),
+            ));
+        }
+        if let Some(v) = mesh
+            .vertices()
+            .iter()
+            .find(|v| !v.uv.iter().all(|c| (0.0..=1.0).contains(c)))
+        {
+            return Err(invalid(
+                "mesh",
+                format!("atlas UVs must lie in [0, 1]², got {:?}", v.uv),
+            ));
+        }
+        let id = self.insert_mesh(device, mesh);
+        self.meshes[id.0 as usize].atlas = size;
+        Ok(id)
     }
 
     /// Uploads a material texture (linear RGB, as `Rgba16Float`; see [`super::EnvMaterial`]).
@@ -1076,14 +1150,20 @@ impl EnvShadowPass {
                 });
                 if own || other {
                     needs.push(i);
+                    let per = match mesh.atlas {
+                        0 => "per vertex".to_string(),
+                        a => format!("per texel of a {a}² atlas"),
+                    };
                     (
                         Decision::Run,
-                        if other {
-                            "other casters reach it"
-                        } else {
-                            "it can shadow itself (not convex)"
-                        }
-                        .to_string(),
+                        format!(
+                            "{}, {per}",
+                            if other {
+                                "other casters reach it"
+                            } else {
+                                "it can shadow itself (not convex)"
+                            }
+                        ),
                     )
                 } else {
                     (
@@ -1113,7 +1193,13 @@ impl EnvShadowPass {
             vis_key.push(inst.mesh.0);
             vis_key.extend(inst.transform.to_cols_array().map(f32::to_bits));
             offsets.insert(i, total as u32);
-            total += u64::from(self.meshes[inst.mesh.0 as usize].vertex_count) * u64::from(b2);
+            let mesh = &self.meshes[inst.mesh.0 as usize];
+            let points = if mesh.atlas > 0 {
+                u64::from(mesh.atlas) * u64::from(mesh.atlas)
+            } else {
+                u64::from(mesh.vertex_count)
+            };
+            total += points * u64::from(b2);
         }
         let coeffs_new = self.coeffs.ensure(device, total.max(1) * 4);
         dirty |= coeffs_new;
@@ -1167,6 +1253,50 @@ impl EnvShadowPass {
             .vis_params
             .ensure(device, (needs.len().max(1) as u64) * STRIDE);
         let mut vis_dispatches = Vec::new();
+        for &i in &needs {
+            let size = self.meshes[frame.instances[i].mesh.0 as usize].atlas;
+            if size > 0 && !self.atlases.get(&i).is_some_and(|a| a.size == size) {
+                let target = |label| {
+                    device
+                        .create_texture(&wgpu::TextureDescriptor {
+                            label: Some(label),
+                            size: wgpu::Extent3d {
+                                width: size,
+                                height: size,
+                                depth_or_array_layers: 1,
+                            },
+                            mip_level_count: 1,
+                            sample_count: 1,
+                            dimension: wgpu::TextureDimension::D2,
+                            format: wgpu::TextureFormat::Rgba32Float,
+                            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                                | wgpu::TextureUsages::TEXTURE_BINDING
+                                | wgpu::TextureUsages::COPY_SRC,
+                            view_formats: &[],
+                        })
+                        .create_view(&Default::default())
+                };
+                let (position, normal) = (target("env atlas position"), target("env atlas normal"));
+                let group = bind_group(
+                    device,
+                    "env atlas",
+                    &self.layouts.atlas,
+                    &[
+                        wgpu::BindingResource::TextureView(&position),
+                        wgpu::BindingResource::TextureView(&normal),
+                    ],
+                );
+                self.atlases.insert(
+                    i,
+                    Atlas {
+                        size,
+                        position,
+                        normal,
+                        group,
+                    },
+                );
+            }
+        }
         for (k, &i) in needs.iter().enumerate() {
             let mesh = &self.meshes[frame.instances[i].mesh.0 as usize];
             let p = VisParams {
@@ -1175,6 +1305,7 @@ impl EnvShadowPass {
                 out_offset: offsets[&i],
                 direction_count: n,
                 window: wv,
+                atlas: [mesh.atlas, 0, 0, 0],
             };
             queue.write_buffer(
                 &self.vis_params.buffer,
@@ -1184,7 +1315,12 @@ impl EnvShadowPass {
             vis_dispatches.push((
                 frame.instances[i].mesh.0 as usize,
                 (k as u64 * STRIDE) as u32,
-                mesh.vertex_count,
+                if mesh.atlas > 0 {
+                    mesh.atlas * mesh.atlas
+                } else {
+                    mesh.vertex_count
+                },
+                (mesh.atlas > 0).then_some(i),
             ));
         }
 
@@ -1219,7 +1355,7 @@ impl EnvShadowPass {
                 instance: i as u32,
                 vis_offset,
                 kind,
-                pad: 0,
+                atlas: self.meshes[inst.mesh.0 as usize].atlas,
                 albedo: albedo.extend(0.0).into(),
                 specular: specular.extend(0.0).into(),
                 params: Vec4::new(param, 0.0, 0.0, 0.0).into(),
@@ -1308,6 +1444,13 @@ impl EnvShadowPass {
         // Pipelines and bind groups.
         if run_vis {
             self.ensure_compute(device, "visibility")?;
+            if needs
+                .iter()
+                .any(|&i| self.meshes[frame.instances[i].mesh.0 as usize].atlas > 0)
+            {
+                self.ensure_compute(device, "visibility_texel")?;
+                self.ensure_render(device, "atlas")?;
+            }
         }
         if run_shadow {
             self.ensure_render(device, "shadow")?;
@@ -1370,6 +1513,12 @@ impl EnvShadowPass {
         let (Some(env), Some(shadow)) = (self.env.as_ref(), self.shadow.as_ref()) else {
             return;
         };
+        self.atlas_draw_group = Some(bind_group(
+            device,
+            "env atlas draw",
+            &self.layouts.atlas_draw,
+            &[self.models.buffer.as_entire_binding()],
+        ));
         self.shadow_group = Some(bind_group(
             device,
             "env shadow",
@@ -1414,11 +1563,12 @@ impl EnvShadowPass {
         if self.compute_pipelines.contains_key(entry) {
             return Ok(());
         }
-        let (file, layouts) = (
-            "env/visibility.wgsl",
-            [Some(&self.layouts.vis), Some(&self.layouts.mesh)],
-        );
-        let module = create_shader_module(device, file)?;
+        let layouts: Vec<Option<&wgpu::BindGroupLayout>> = if entry == "visibility_texel" {
+            vec![Some(&self.layouts.vis), None, Some(&self.layouts.atlas)]
+        } else {
+            vec![Some(&self.layouts.vis), Some(&self.layouts.mesh)]
+        };
+        let module = create_shader_module(device, "env/visibility.wgsl")?;
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(entry),
             bind_group_layouts: &layouts,
@@ -1455,7 +1605,40 @@ impl EnvShadowPass {
             },
         };
         let constants = [("BANDS", f64::from(self.config.bands))];
-        let pipeline = if entry == "shadow" {
+        let pipeline = if entry == "atlas" {
+            let module = create_shader_module(device, "env/atlas.wgsl")?;
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(entry),
+                bind_group_layouts: &[Some(&self.layouts.atlas_draw)],
+                immediate_size: 0,
+            });
+            let target = Some(wgpu::ColorTargetState {
+                format: wgpu::TextureFormat::Rgba32Float,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("env atlas"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_atlas"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(vertex_layout)],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_atlas"),
+                    compilation_options: Default::default(),
+                    targets: &[target.clone(), target],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        } else if entry == "shadow" {
             let module = create_shader_module(device, "env/shadow.wgsl")?;
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
@@ -1648,6 +1831,41 @@ impl EnvShadowPass {
                 }
             }
         }
+        for &(mesh, _, _, atlas) in &p.vis_dispatches {
+            let Some(instance) = atlas else { continue };
+            let (Some(a), Some(group)) =
+                (self.atlases.get(&instance), self.atlas_draw_group.as_ref())
+            else {
+                return Err(invalid("record", "atlas targets missing"));
+            };
+            let clear = wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                store: wgpu::StoreOp::Store,
+            };
+            let attachment = |view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: clear,
+                })
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("env atlas"),
+                color_attachments: &[attachment(&a.position), attachment(&a.normal)],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let m = &self.meshes[mesh];
+            pass.set_pipeline(&self.render_pipelines["atlas"]);
+            pass.set_bind_group(0, group, &[]);
+            pass.set_vertex_buffer(0, m.vertices.slice(..));
+            pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+            let instance = instance as u32;
+            pass.draw_indexed(0..m.index_count, 0, instance..instance + 1);
+        }
         if !p.vis_dispatches.is_empty() {
             let group = self
                 .vis_group
@@ -1659,11 +1877,20 @@ impl EnvShadowPass {
                 label: Some("env visibility"),
                 timestamp_writes: ts,
             });
-            pass.set_pipeline(pipeline);
-            for &(mesh, offset, vertices) in &p.vis_dispatches {
-                pass.set_bind_group(0, group, &[offset]);
-                pass.set_bind_group(1, &self.meshes[mesh].group, &[]);
-                pass.dispatch_workgroups(vertices.div_ceil(64), 1, 1);
+            for &(mesh, offset, count, atlas) in &p.vis_dispatches {
+                match atlas.and_then(|i| self.atlases.get(&i)) {
+                    Some(a) => {
+                        pass.set_pipeline(&self.compute_pipelines["visibility_texel"]);
+                        pass.set_bind_group(0, group, &[offset]);
+                        pass.set_bind_group(2, &a.group, &[]);
+                    }
+                    None => {
+                        pass.set_pipeline(pipeline);
+                        pass.set_bind_group(0, group, &[offset]);
+                        pass.set_bind_group(1, &self.meshes[mesh].group, &[]);
+                    }
+                }
+                pass.dispatch_workgroups(count.div_ceil(64), 1, 1);
             }
         }
         {
@@ -1725,6 +1952,14 @@ impl EnvShadowPass {
         }
         self.recorded_any.store(true, Ordering::Release);
         Ok(())
+    }
+
+    /// The UV-atlas targets (world position with w = 1 where covered, world normal;
+    /// `Rgba32Float`) of receiving instance `instance`, once its texel visibility has run.
+    pub fn atlas_textures(&self, instance: usize) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
+        self.atlases
+            .get(&instance)
+            .map(|a| (a.position.texture(), a.normal.texture()))
     }
 
     /// The plan of the last `prepare`.

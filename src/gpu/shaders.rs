@@ -38,6 +38,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("airlight.wgsl", include_str!("../../shaders/airlight.wgsl")),
     ("airlight_eval.wgsl", include_str!("../../shaders/airlight_eval.wgsl")),
     ("common/constants.wgsl", include_str!("../../shaders/common/constants.wgsl")),
+    ("env/atlas.wgsl", include_str!("../../shaders/env/atlas.wgsl")),
     ("env/common.wgsl", include_str!("../../shaders/env/common.wgsl")),
     ("env/shade.wgsl", include_str!("../../shaders/env/shade.wgsl")),
     ("env/shadow.wgsl", include_str!("../../shaders/env/shadow.wgsl")),
