@@ -1255,7 +1255,7 @@ impl EnvShadowPass {
         let mut vis_dispatches = Vec::new();
         for &i in &needs {
             let size = self.meshes[frame.instances[i].mesh.0 as usize].atlas;
-            if size > 0 && !self.atlases.get(&i).is_some_and(|a| a.size == size) {
+            if size > 0 && self.atlases.get(&i).is_none_or(|a| a.size != size) {
                 let target = |label| {
                     device
                         .create_texture(&wgpu::TextureDescriptor {
