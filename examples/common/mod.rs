@@ -1,6 +1,7 @@
 //! Pieces shared by the crate's examples (`volumetric_bench`, `fog_sphere`, `fog_sculpture`,
-//! `fog_spotlights`) and by `tests/image_regression_fog.rs`: everything an application does
-//! *around* `VolumetricShadowPass`.
+//! `fog_spotlights`, `env_boxes`, `env_robot`, `env_bench`, `paper_scenes`) and by
+//! `tests/image_regression_fog.rs`: everything an application does *around*
+//! `VolumetricShadowPass` and `EnvShadowPass`.
 //!
 //! Use it from an example with `#[path = "common/mod.rs"] mod common;`.
 //!
@@ -12,12 +13,14 @@
 //! | [`image_io`] | linear EXR, tone-mapped PNG, raw f32 files |
 //! | [`reference`] | the exact CPU in-scattering (`reference::render_inscatter`, `reference::render_spot_inscatter`), cached on disk, with progress |
 //! | [`fog`] | one fog frame from scene to images, one pass per light, the lights combined (T applied once to the surfaces, the in-scattering summed), and the files the fog examples write |
+//! | [`env`] | the environment-light examples: a scene and its map loaded into `EnvShadowPass`, one frame rendered and read back, `NAME_scene.json` with its assets, luminance errors and the cached ground truth |
 //! | [`metrics`] | relative RMSE, percentile and maximum relative errors, medians |
 //!
 //! Not every example uses every item, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
 pub mod args;
+pub mod env;
 pub mod fog;
 pub mod image_io;
 pub mod metrics;
