@@ -90,6 +90,16 @@ const OPTS: &[Opt] = &[
         help: "comma-separated scenes: boxes,robot (default both)",
     },
     Opt {
+        name: "--csv",
+        takes_value: true,
+        help: "also write one line per row here (what the report command reads)",
+    },
+    Opt {
+        name: "--quick",
+        takes_value: false,
+        help: "a smoke run: N ∈ {8, 64}, bands {2, 4}",
+    },
+    Opt {
         name: "--docs",
         takes_value: true,
         help: "also write the report here (default docs/env_bench.md for a default run)",
@@ -155,11 +165,16 @@ fn main() {
     let samples = args.value("--samples", 256u32);
     let frames = args.value("--frames", 5usize).max(1);
     let scenes: String = args.value("--scene", "boxes,robot".to_string());
+    let quick = args.flag("--quick");
+    let csv = args
+        .has("--csv")
+        .then(|| PathBuf::from(args.value("--csv", String::new())));
     let default_run = !args.has("--scene")
         && !args.has("--width")
         && !args.has("--height")
         && !args.has("--samples")
-        && !args.has("--frames");
+        && !args.has("--frames")
+        && !args.has("--quick");
     let docs = if args.has("--docs") {
         Some(PathBuf::from(args.value("--docs", String::new())))
     } else if default_run {
@@ -167,21 +182,38 @@ fn main() {
     } else {
         None
     };
-    if let Err(e) = run(&args, &out, size, samples, frames, &scenes, docs.as_deref()) {
+    let options = RunOptions {
+        size,
+        samples,
+        frames,
+        quick,
+        csv,
+    };
+    if let Err(e) = run(&args, &out, &options, &scenes, docs.as_deref()) {
         eprintln!("env_bench: {e}");
         std::process::exit(1);
     }
 }
 
-fn run(
-    args: &Args,
-    out: &Path,
+/// What `main` parsed besides the output paths.
+struct RunOptions {
     size: (u32, u32),
     samples: u32,
     frames: usize,
+    /// N ∈ {8, 64} and bands {2, 4} only: a smoke run (the report's `--quick`).
+    quick: bool,
+    /// Also write one line per row here (what `examples/report.rs` reads).
+    csv: Option<PathBuf>,
+}
+
+fn run(
+    args: &Args,
+    out: &Path,
+    options: &RunOptions,
     scenes: &str,
     docs: Option<&Path>,
 ) -> Result<(), String> {
+    let (size, samples, frames) = (options.size, options.samples, options.frames);
     let started = Instant::now();
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let ctx = GpuContext::new().map_err(|e| e.to_string())?;
@@ -194,7 +226,23 @@ fn run(
             "robot" => common::env::robot_setup(None),
             other => return Err(format!("unknown scene {other:?} (boxes, robot)")),
         };
-        reports.push(bench_scene(&ctx, out, setup, size, samples, frames)?);
+        reports.push(bench_scene(
+            &ctx,
+            out,
+            setup,
+            size,
+            samples,
+            frames,
+            options.quick,
+        )?);
+    }
+    if let Some(csv) = &options.csv {
+        write_csv(
+            csv,
+            out,
+            &reports,
+            ctx.info.device_type == wgpu::DeviceType::Cpu,
+        )?;
     }
     let total_s = started.elapsed().as_secs_f64();
     let md = report(args, &adapter, size, samples, frames, &reports, total_s);
@@ -209,6 +257,48 @@ fn run(
     Ok(())
 }
 
+/// One line per measured row for `examples/report.rs`: scene, curve ("SH N sweep",
+/// "SH bands sweep (N = 64)", "brute force N sweep"), param (N or bands), time per frame
+/// (wall-clock on a CPU adapter, whose timestamps miss work; else the stages' timestamps), the
+/// relative RMSE, the p99 absolute error, the image and the reference EXR. The row N = 64,
+/// 4 bands belongs to both SH curves.
+fn write_csv(path: &Path, out: &Path, reports: &[SceneReport], wall: bool) -> Result<(), String> {
+    let mut text = String::from("scene,curve,param,time_ms,rel_rmse,p99,image,reference\n");
+    for r in reports {
+        let name = &r.setup.name;
+        let reference = out.join(format!("{name}_reference_radiance.exr"));
+        for row in &r.rows {
+            let time = if wall {
+                row.wall_ms
+            } else {
+                row.timestamps_ms()
+            };
+            let mut curves = Vec::new();
+            match row.method {
+                EnvMethod::BruteForce => curves.push(("brute force N sweep", row.directions)),
+                EnvMethod::ShVisibility => {
+                    if row.bands == 4 {
+                        curves.push(("SH N sweep", row.directions));
+                    }
+                    if row.directions == 64 {
+                        curves.push(("SH bands sweep (N = 64)", row.bands));
+                    }
+                }
+            }
+            for (curve, param) in curves {
+                text += &format!(
+                    "{name},{curve},{param},{time:.6},{:.6e},{:.6e},{},{}\n",
+                    row.errors.rel_rmse,
+                    row.errors.p99_abs,
+                    out.join(format!("{}_radiance.exr", row.stem)).display(),
+                    reference.display()
+                );
+            }
+        }
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 fn bench_scene(
     ctx: &GpuContext,
     out: &Path,
@@ -216,6 +306,7 @@ fn bench_scene(
     size: (u32, u32),
     samples: u32,
     frames: usize,
+    quick: bool,
 ) -> Result<SceneReport, String> {
     let name = setup.name.clone();
     println!(
@@ -245,11 +336,11 @@ fn bench_scene(
     write_env_json(out, &format!("{name}_reference"), &setup, size.0, size.1)?;
 
     let mut configs: Vec<(EnvMethod, u32, u32)> = Vec::new();
-    for &n in &DIRECTIONS {
+    for &n in DIRECTIONS.iter().filter(|&&n| !quick || n == 8 || n == 64) {
         configs.push((EnvMethod::ShVisibility, n, 4));
         configs.push((EnvMethod::BruteForce, n, 4));
     }
-    for &b in &BANDS {
+    for &b in BANDS.iter().filter(|&&b| !quick || b == 2) {
         if b != 4 {
             configs.push((EnvMethod::ShVisibility, 64, b));
         }

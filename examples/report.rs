@@ -73,7 +73,7 @@ const OPTS: &[Opt] = &[
 #[derive(Clone, Debug)]
 struct Point {
     scene: String,
-    /// The curve it belongs to ("hybrid, 1/2", "SH, N sweep", …).
+    /// The curve it belongs to ("hybrid, 1/2", "SH N sweep", …).
     curve: String,
     /// The setting along the curve (steps, N or bands).
     param: u32,
@@ -388,7 +388,7 @@ fn speedup_table(of: &[&Point]) -> String {
     let baseline_name = if of.iter().any(|p| p.curve == "brute force") {
         "brute force"
     } else {
-        "brute force, N sweep"
+        "brute force N sweep"
     };
     let baseline: Vec<&Point> = of
         .iter()
