@@ -1,0 +1,93 @@
+//! The reduced stability sweep in CI: every stiff and extreme case of `tests/support/stability.rs`
+//! (the same definition `examples/stability.rs` runs at full size for
+//! `docs/report/stability.md`), at 16–20 pixels a side: NaN = Inf = 0 in every image the pass
+//! writes, and the error against the CPU ground truth within the case's bound.
+
+mod common;
+#[path = "support/stability.rs"]
+mod stability;
+
+use stability::{CaseResult, env_cases, run_case, volumetric_cases};
+
+fn run_all(cases: Vec<stability::Case>) {
+    let Some(ctx) = common::gpu() else { return };
+    let start = std::time::Instant::now();
+    let results: Vec<CaseResult> = cases
+        .iter()
+        .map(|c| {
+            let r = run_case(&ctx, c);
+            println!(
+                "{:?} {:36} NaN {} Inf {} of {} px | {} | {:.2} + {:.2} s",
+                r.pass,
+                r.name,
+                r.nan_count,
+                r.inf_count,
+                r.pixels,
+                r.summary(),
+                r.gpu_seconds,
+                r.reference_seconds
+            );
+            r
+        })
+        .collect();
+    println!("{}: {:.1} s", ctx.describe(), start.elapsed().as_secs_f64());
+    let failed: Vec<String> = results
+        .iter()
+        .filter(|r| !r.passed())
+        .map(|r| {
+            format!(
+                "{}: NaN {} Inf {}, {}",
+                r.name,
+                r.nan_count,
+                r.inf_count,
+                r.summary()
+            )
+        })
+        .collect();
+    assert!(failed.is_empty(), "failed cases:\n{}", failed.join("\n"));
+}
+
+#[test]
+fn volumetric_extreme_cases_are_finite_and_bounded() {
+    run_all(volumetric_cases(false));
+}
+
+#[test]
+fn env_extreme_cases_are_finite_and_bounded() {
+    run_all(env_cases(false));
+}
+
+/// A bug in `env::cpu::lighting_table` (and so in the GPU's SH diffuse, which reads that
+/// table): the table is a midpoint sum over the texel centres of the lighting level, which for
+/// a map of a few texels is the map itself. Under a constant map of radiance L with no
+/// occlusion (V ≡ 1, v = P(1) = 2√π in coefficient 0), E(n) = Σ v_i·T_i(n) must be π·L for every
+/// normal ("the exact unshadowed irradiance at every band count", `src/env/mod.rs`); for an
+/// upward normal under a 1×1 map the sum has one texel, on the horizon, and gives 0; a 4×2 map
+/// gives about 1.4·π·L. The GPU's SH diffuse is 5× too dark (1×1) and 36% too bright (4×2)
+/// against `reference::render_env_radiance` (the sweep's `1×1 environment` and
+/// `4×2 environment` cases); brute force is right. CPU only.
+#[test]
+#[ignore = "bug in src/env/cpu.rs lighting_table: see docs/report/stability.md"]
+fn bug_sh_lighting_table_of_a_tiny_map_is_not_its_irradiance() {
+    use crepuscular::env::cpu;
+    use crepuscular::envmap::EnvironmentMap;
+    use glam::{Mat3, Vec3};
+    let y_up = Mat3::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+    let size = (32, 16);
+    let mut report = Vec::new();
+    for (w, h) in [(32u32, 16u32), (4, 2), (2, 1), (1, 1)] {
+        let env = EnvironmentMap::constant(w, h, Vec3::splat(2.0));
+        let level = cpu::lighting_level(&env, 64);
+        let table = cpu::lighting_table(&level, y_up, 4, size);
+        let t = cpu::lighting_lookup(&table, size, 4, Vec3::Y);
+        let e = 2.0 * std::f32::consts::PI.sqrt() * t[0].x;
+        let want = std::f32::consts::PI * 2.0;
+        report.push(format!("{w}×{h}: E(up) = {e:.4}, want π·L = {want:.4}"));
+        if (e - want).abs() > 0.02 * want {
+            report.push("  ^ wrong".into());
+        }
+    }
+    let text = report.join("\n");
+    println!("{text}");
+    assert!(!text.contains("wrong"), "{text}");
+}
