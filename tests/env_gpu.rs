@@ -3,6 +3,7 @@
 
 mod common;
 #[path = "support/env_render.rs"]
+#[allow(dead_code)] // Each test binary uses a different subset.
 mod env_render;
 
 use crepuscular::env::scenes;

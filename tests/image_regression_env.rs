@@ -12,6 +12,7 @@
 
 mod common;
 #[path = "support/env_render.rs"]
+#[allow(dead_code)] // Each test binary uses a different subset.
 mod env_render;
 #[path = "../examples/common/mod.rs"]
 mod example_common;

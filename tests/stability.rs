@@ -57,18 +57,13 @@ fn env_extreme_cases_are_finite_and_bounded() {
     run_all(env_cases(false));
 }
 
-/// A bug in `env::cpu::lighting_table` (and so in the GPU's SH diffuse, which reads that
-/// table): the table is a midpoint sum over the texel centres of the lighting level, which for
-/// a map of a few texels is the map itself. Under a constant map of radiance L with no
-/// occlusion (V ≡ 1, v = P(1) = 2√π in coefficient 0), E(n) = Σ v_i·T_i(n) must be π·L for every
-/// normal ("the exact unshadowed irradiance at every band count", `src/env/mod.rs`); for an
-/// upward normal under a 1×1 map the sum has one texel, on the horizon, and gives 0; a 4×2 map
-/// gives about 1.4·π·L. The GPU's SH diffuse is 5× too dark (1×1) and 36% too bright (4×2)
-/// against `reference::render_env_radiance` (the sweep's `1×1 environment` and
-/// `4×2 environment` cases); brute force is right. CPU only.
+/// Found by this sweep: `env::cpu::lighting_table` used to sum the lighting level at its texel
+/// centres, which for a map of a few texels misplaces the light badly (a 1×1 map gave an upward
+/// normal 1.23 instead of π·L, 5× too dark; a 4×2 map 40% too bright). It now integrates
+/// sub-cells of each texel (`env::cpu::lighting_subdivisions`). Under a constant map of
+/// radiance L with no occlusion, E(n) = 2√π·T_0(n) must be π·L for every map size. CPU only.
 #[test]
-#[ignore = "bug in src/env/cpu.rs lighting_table: see docs/report/stability.md"]
-fn bug_sh_lighting_table_of_a_tiny_map_is_not_its_irradiance() {
+fn the_lighting_table_of_a_tiny_map_is_its_irradiance() {
     use crepuscular::env::cpu;
     use crepuscular::envmap::EnvironmentMap;
     use glam::{Mat3, Vec3};

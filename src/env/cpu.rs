@@ -223,9 +223,20 @@ pub fn texel_direction(x: u32, y: u32, w: u32, h: u32) -> Vec3 {
     )
 }
 
+/// Sub-cells per texel side that [`lighting_table`] integrates: enough that the level is
+/// integrated on a grid of at least 64×32 cells (a texel of a coarse map spans a large part of
+/// the hemisphere, and one point per texel misplaces its light badly: a 1×1 map would give
+/// 1.23 instead of π under unit radiance).
+pub fn lighting_subdivisions(width: u32, height: u32) -> (u32, u32) {
+    (64u32.div_ceil(width.max(1)), 32u32.div_ceil(height.max(1)))
+}
+
 /// The diffuse lighting table: for each world normal n at the texel centres of a `size` lat-long
-/// grid (z up), the SH coefficients T_i(n) = Σ_texels L·max(0, n·ω)·y_i(ω)·ΔΩ of `level`
-/// (map directions turned to the world by `to_world`), RGB. Layout `[(ty·tw + tx)·L² + i]`.
+/// grid (z up), the SH coefficients T_i(n) = ∫ L(ω)·max(0, n·ω)·y_i(ω) dω of `level` (map
+/// directions turned to the world by `to_world`), RGB, the map taken as piecewise constant per
+/// texel and integrated over sub-cells of each texel ([`lighting_subdivisions`]), each at its
+/// centre with its exact solid angle. Layout `[(ty·tw + tx)·L² + i]`. Rows of normals are
+/// computed on all cores.
 pub fn lighting_table(
     level: &EnvironmentMap,
     to_world: Mat3,
@@ -234,28 +245,30 @@ pub fn lighting_table(
 ) -> Vec<Vec3> {
     let r = sh::orthonormal(to_world).as_mat3();
     let (ew, eh) = (level.width(), level.height());
+    let (sx, sy) = lighting_subdivisions(ew, eh);
+    let (gw, gh) = (ew * sx, eh * sy);
     let count = bands * bands;
-    // Precompute each texel's world direction, ΔΩ·L and basis.
-    let mut texels = Vec::new();
-    for ey in 0..eh {
-        let t0 = PI * ey as f32 / eh as f32;
-        let t1 = PI * (ey + 1) as f32 / eh as f32;
-        let d_omega = 2.0 * PI / ew as f32 * (t0.cos() - t1.cos());
-        for ex in 0..ew {
-            let l = level.texels()[(ey * ew + ex) as usize];
+    // Every sub-cell's world direction, ΔΩ·L and basis.
+    let mut cells = Vec::new();
+    for gy in 0..gh {
+        let t0 = PI * gy as f32 / gh as f32;
+        let t1 = PI * (gy + 1) as f32 / gh as f32;
+        let d_omega = 2.0 * PI / gw as f32 * (t0.cos() - t1.cos());
+        for gx in 0..gw {
+            let l = level.texels()[((gy / sy) * ew + gx / sx) as usize];
             if l.max_element() <= 0.0 {
                 continue;
             }
-            let w = r * texel_direction(ex, ey, ew, eh);
-            texels.push((w, l * d_omega, sh_basis_f32(bands, w)));
+            let w = r * texel_direction(gx, gy, gw, gh);
+            cells.push((w, l * d_omega, sh_basis_f32(bands, w)));
         }
     }
-    let mut out = vec![Vec3::ZERO; (size.0 * size.1) as usize * count];
-    for ty in 0..size.1 {
+    let row = |ty: u32| {
+        let mut out = vec![Vec3::ZERO; size.0 as usize * count];
         for tx in 0..size.0 {
             let n = texel_direction(tx, ty, size.0, size.1);
-            let base = ((ty * size.0 + tx) as usize) * count;
-            for (w, l, y) in &texels {
+            let base = tx as usize * count;
+            for (w, l, y) in &cells {
                 let c = n.dot(*w);
                 if c <= 0.0 {
                     continue;
@@ -265,8 +278,32 @@ pub fn lighting_table(
                 }
             }
         }
-    }
-    out
+        out
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(size.1 as usize)
+        .max(1);
+    let mut rows: Vec<Vec<Vec3>> = vec![Vec::new(); size.1 as usize];
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let row = &row;
+                scope.spawn(move || {
+                    (0..size.1)
+                        .filter(|ty| *ty as usize % threads == t)
+                        .map(|ty| (ty, row(ty)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (ty, r) in h.join().unwrap_or_default() {
+                rows[ty as usize] = r;
+            }
+        }
+    });
+    rows.into_iter().flatten().collect()
 }
 
 /// Bilinear lookup of [`lighting_table`] at world normal `n` (φ wraps, θ clamps), as

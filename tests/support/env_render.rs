@@ -1,8 +1,6 @@
 //! Renders an environment-light scene with `EnvShadowPass` and reads it back (shared by the
 //! environment tests).
 
-#![allow(dead_code)] // Each test binary uses a different subset.
-
 use crepuscular::env::scenes::{EnvSceneDesc, reference_objects};
 use crepuscular::env::*;
 use crepuscular::envmap::EnvironmentMap;

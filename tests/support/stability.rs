@@ -446,8 +446,6 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
 // Environment cases.
 
 /// The reproducer of the SH diffuse lighting table's error on maps of a few texels.
-pub const TINY_MAP_BUG: &str = "bug_sh_lighting_table_of_a_tiny_map_is_not_its_irradiance";
-
 fn sky() -> EnvironmentMap {
     EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0)
 }
@@ -542,24 +540,18 @@ pub fn env_cases(full: bool) -> Vec<Case> {
             Bound::RelRmse(0.16),
             with(&|c| c.env = EnvironmentMap::constant(32, 16, Vec3::splat(2.0))),
         ),
-        Case {
-            caveat: Some(Caveat::Bug(TINY_MAP_BUG)),
-            ..case(
-                "1×1 environment",
-                "a 1×1 map (constant 2): one texel, one mip level",
-                Bound::RelRmse(0.9),
-                with(&|c| c.env = EnvironmentMap::constant(1, 1, Vec3::splat(2.0))),
-            )
-        },
-        Case {
-            caveat: Some(Caveat::Bug(TINY_MAP_BUG)),
-            ..case(
-                "4×2 environment",
-                "a 4×2 map (constant 2)",
-                Bound::RelRmse(0.5),
-                with(&|c| c.env = EnvironmentMap::constant(4, 2, Vec3::splat(2.0))),
-            )
-        },
+        case(
+            "1×1 environment",
+            "a 1×1 map (constant 2): one texel, one mip level",
+            Bound::RelRmse(0.16),
+            with(&|c| c.env = EnvironmentMap::constant(1, 1, Vec3::splat(2.0))),
+        ),
+        case(
+            "4×2 environment",
+            "a 4×2 map (constant 2)",
+            Bound::RelRmse(0.16),
+            with(&|c| c.env = EnvironmentMap::constant(4, 2, Vec3::splat(2.0))),
+        ),
         case(
             "single bright texel",
             "one texel of 5000 in a black 64×32 map (a sun)",
