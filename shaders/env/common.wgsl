@@ -30,13 +30,17 @@ fn normal_matrix(m: Model) -> mat3x3<f32> {
     return mat3x3<f32>(m.normal0.xyz, m.normal1.xyz, m.normal2.xyz);
 }
 
-// K_l^m = √((2l + 1)/(4π) · (l − m)!/(l + m)!).
+// K_l^m = √((2l + 1)/(4π) · (l − m)!/(l + m)!) for 0 ≤ m ≤ l < 6, at l(l + 1)/2 + m.
+var<private> SH_K: array<f32, 21> = array<f32, 21>(
+    2.820947918e-01, 4.886025119e-01, 3.454941495e-01, 6.307831305e-01, 2.575161347e-01,
+    1.287580673e-01, 7.463526652e-01, 2.154534561e-01, 6.813236510e-02, 2.781492158e-02,
+    8.462843753e-01, 1.892349392e-01, 4.460310290e-02, 1.192068068e-02, 4.214597071e-03,
+    9.356025796e-01, 1.708168792e-01, 3.228135587e-02, 6.589404174e-03, 1.553137459e-03,
+    4.911451888e-04,
+);
+
 fn sh_k(l: u32, m: u32) -> f32 {
-    var ratio = 1.0;
-    for (var k = l - m + 1u; k <= l + m; k++) {
-        ratio /= f32(k);
-    }
-    return sqrt(f32(2u * l + 1u) / (4.0 * ENV_PI) * ratio);
+    return SH_K[l * (l + 1u) / 2u + m];
 }
 
 // Every basis function of BANDS bands at `dir` (index l(l + 1) + m). Written with
@@ -84,6 +88,51 @@ fn sh_basis(dir: vec3<f32>) -> array<f32, 36> {
         }
     }
     return out;
+}
+
+// Σ_i v_i·y_i(dir) over BANDS bands: the expansion `v` evaluated at `dir`, the same
+// recurrence as sh_basis without storing the basis (and `v` by pointer, not copied).
+fn sh_dot(v: ptr<function, array<f32, 36>>, dir: vec3<f32>) -> f32 {
+    let len = length(dir);
+    if !(len > 0.0) {
+        return 0.0;
+    }
+    let d = dir / len;
+    let z = clamp(d.z, -1.0, 1.0);
+    var c = 1.0;
+    var s = 0.0;
+    var pmm = 1.0;
+    var sum = 0.0;
+    for (var m = 0u; m < BANDS; m++) {
+        if m > 0u {
+            let c2 = c * d.x - s * d.y;
+            s = c * d.y + s * d.x;
+            c = c2;
+            pmm *= f32(2u * m - 1u);
+        }
+        var prev2 = 0.0;
+        var prev1 = 0.0;
+        for (var l = m; l < BANDS; l++) {
+            var p: f32;
+            if l == m {
+                p = pmm;
+            } else if l == m + 1u {
+                p = z * f32(2u * m + 1u) * pmm;
+            } else {
+                p = (z * f32(2u * l - 1u) * prev1 - f32(l + m - 1u) * prev2) / f32(l - m);
+            }
+            prev2 = prev1;
+            prev1 = p;
+            let k = sh_k(l, m) * p;
+            let base = l * (l + 1u);
+            if m == 0u {
+                sum += (*v)[base] * k;
+            } else {
+                sum += SQRT2 * k * ((*v)[base + m] * c + (*v)[base - m] * s);
+            }
+        }
+    }
+    return sum;
 }
 
 // The receiver point a shadow test looks up: offset along the normal and towards the light,

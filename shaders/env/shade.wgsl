@@ -190,13 +190,8 @@ fn shadowed_irradiance(v: array<f32, 36>, n: vec3<f32>) -> vec3<f32> {
     return clamp(e, vec3<f32>(0.0), unshadowed);
 }
 
-fn visibility_in(v: array<f32, 36>, w: vec3<f32>) -> f32 {
-    let y = sh_basis(w);
-    var s = 0.0;
-    for (var i = 0u; i < BANDS * BANDS; i++) {
-        s += v[i] * y[i];
-    }
-    return clamp(s, 0.0, 1.0);
+fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
+    return clamp(sh_dot(v, w), 0.0, 1.0);
 }
 
 fn to_map(w: vec3<f32>) -> vec3<f32> {
@@ -281,7 +276,7 @@ fn fs_lambert(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec
 @fragment
 fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let v = coefficients(in);
+    var v = coefficients(in);
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);
@@ -302,7 +297,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         }
         let pdf = (exponent + 1.0) / (2.0 * ENV_PI) * pow(cos_a, exponent);
         let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
-        sum += env_lookup(wi, pdf) * (weight * visibility_in(v, wi));
+        sum += env_lookup(wi, pdf) * (weight * visibility_in(&v, wi));
     }
     let e = shadowed_irradiance(v, n);
     return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
@@ -311,7 +306,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
 @fragment
 fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let v = coefficients(in);
+    var v = coefficients(in);
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);
@@ -342,7 +337,7 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         let vis = 0.5 / (cos_i * sqrt(cos_o * cos_o * (1.0 - a2) + a2)
             + cos_o * sqrt(cos_i * cos_i * (1.0 - a2) + a2));
         let weight = fresnel * (4.0 * vis * cos_i * oh / cos_h);
-        sum += env_lookup(wi, pdf) * weight * visibility_in(v, wi);
+        sum += env_lookup(wi, pdf) * weight * visibility_in(&v, wi);
     }
     let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
     let e = shadowed_irradiance(v, n);
