@@ -166,7 +166,14 @@ fn run(
     ] {
         std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
     }
-    let s = |p: &Path| p.display().to_string();
+    // Paths relative to the crate when they are inside it (the children run there), so that
+    // the reports name no machine's folders.
+    let s = |p: &Path| {
+        p.strip_prefix(env!("CARGO_MANIFEST_DIR"))
+            .unwrap_or(p)
+            .display()
+            .to_string()
+    };
     if !skip {
         let mut vol = vec![
             "--out".into(),
@@ -210,27 +217,44 @@ fn run(
     }
     let mut points = read_volumetric(&work.join("volumetric.csv"), &work.join("volumetric"))?;
     points.extend(read_env(&work.join("env.csv"))?);
+    // Scenes with at least one curve of two or more points (the volumetric bench's frustum
+    // crossover scenes measure one setting per method; they are in volumetric_bench.md).
+    let scenes: Vec<String> = {
+        let mut v: Vec<String> = points.iter().map(|p| p.scene.clone()).collect();
+        v.dedup();
+        v.retain(|scene| {
+            let mut curves: Vec<&str> = points
+                .iter()
+                .filter(|p| &p.scene == scene)
+                .map(|p| p.curve.as_str())
+                .collect();
+            curves.sort();
+            curves.windows(2).any(|w| w[0] == w[1])
+        });
+        v
+    };
+    points.retain(|p| scenes.contains(&p.scene));
     let font = load_font();
     let mut md = String::new();
     let date = common::image_io::today();
     let _ = writeln!(
         md,
-        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
+        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report -- {}` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
         adapter.name,
         adapter.name,
         adapter.device_type,
         adapter.backend,
         adapter.driver,
-        adapter.driver_info
+        adapter.driver_info,
+        std::env::args()
+            .skip(1)
+            .filter(|a| a != "--skip-benches")
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     md += "Errors are relative RMSE against the converged references (exact visibility; cached under `work/`). Times are per frame of the pass, as the benches define them (on a CPU adapter, wall-clock time from submit to idle, since its timestamps miss work; on a GPU, the sum of the stages' timestamps). The benches' full reports are beside this file: [volumetric_bench.md](volumetric_bench.md), [env_bench.md](env_bench.md); the stiff and extreme cases are in [stability.md](stability.md).\n\n";
     md += &table_4_2_1(&points);
     md += "\n## Error against time\n\nLog–log, one curve per method; lower left is better. Each point is one setting (steps, N or bands, labelled).\n\n";
-    let scenes: Vec<String> = {
-        let mut v: Vec<String> = points.iter().map(|p| p.scene.clone()).collect();
-        v.dedup();
-        v
-    };
     for scene in &scenes {
         let path = folder.join("plots").join(format!("{scene}.png"));
         let of: Vec<&Point> = points.iter().filter(|p| &p.scene == scene).collect();
