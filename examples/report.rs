@@ -239,18 +239,24 @@ fn run(
     let date = common::image_io::today();
     let _ = writeln!(
         md,
-        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report -- {}` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
+        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report{}` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
         adapter.name,
         adapter.name,
         adapter.device_type,
         adapter.backend,
         adapter.driver,
         adapter.driver_info,
-        std::env::args()
-            .skip(1)
-            .filter(|a| a != "--skip-benches")
-            .collect::<Vec<_>>()
-            .join(" ")
+        {
+            let args: Vec<String> = std::env::args()
+                .skip(1)
+                .filter(|a| a != "--skip-benches")
+                .collect();
+            if args.is_empty() {
+                String::new()
+            } else {
+                format!(" -- {}", args.join(" "))
+            }
+        }
     );
     md += "Errors are relative RMSE against the converged references (exact visibility; cached under `work/`). Times are per frame of the pass, as the benches define them (on a CPU adapter, wall-clock time from submit to idle, since its timestamps miss work; on a GPU, the sum of the stages' timestamps). The benches' full reports are beside this file: [volumetric_bench.md](volumetric_bench.md), [env_bench.md](env_bench.md); the stiff and extreme cases are in [stability.md](stability.md).\n\n";
     md += &table_4_2_1(&points);
