@@ -5,6 +5,7 @@ use super::plan::{EnvShadowPlan, EnvStage, ObjectPlan};
 use super::{Decision, EnvFrame, EnvMesh, EnvMethod, EnvShadowConfig, EnvTargets, EnvVertex};
 use crate::Error;
 use crate::envmap::EnvironmentMap;
+use crate::gpu::bind_group;
 use crate::gpu::{GpuTimer, create_shader_module, f32_to_f16};
 use crate::scene::{LightTexture, Material};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -255,27 +256,6 @@ fn layout(
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(label),
         entries,
-    })
-}
-
-fn bind_group(
-    device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    resources: &[wgpu::BindingResource<'_>],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
-        .iter()
-        .enumerate()
-        .map(|(k, resource)| wgpu::BindGroupEntry {
-            binding: k as u32,
-            resource: resource.clone(),
-        })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &entries,
     })
 }
 

@@ -21,3 +21,25 @@ pub use shaders::{
 };
 pub use tables::{create_f_table_texture, create_light_texture, f16_to_f32, f32_to_f16};
 pub use timing::{GpuTimer, ScopeTiming};
+
+/// A bind group whose entries are `resources` at bindings 0, 1, 2, … (the passes' helper).
+pub(crate) fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    resources: &[wgpu::BindingResource<'_>],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
+        .iter()
+        .enumerate()
+        .map(|(k, resource)| wgpu::BindGroupEntry {
+            binding: k as u32,
+            resource: resource.clone(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}

@@ -7,6 +7,7 @@ use super::{
     VolumetricTargets,
 };
 use crate::Error;
+use crate::gpu::bind_group;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::scene::{Camera, Mesh, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
@@ -1929,28 +1930,6 @@ fn shadow_key(frame: &VolumetricFrame<'_>, size: u32) -> Vec<u32> {
         key.extend(o.transform.to_cols_array().map(f32::to_bits));
     }
     key
-}
-
-/// A bind group whose entries are `resources` at bindings 0, 1, 2, …
-fn bind_group(
-    device: &wgpu::Device,
-    label: &str,
-    layout: &wgpu::BindGroupLayout,
-    resources: &[wgpu::BindingResource<'_>],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
-        .iter()
-        .enumerate()
-        .map(|(k, resource)| wgpu::BindGroupEntry {
-            binding: k as u32,
-            resource: resource.clone(),
-        })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &entries,
-    })
 }
 
 /// A single-mip, single-sample 2D texture with `layers` array layers.
