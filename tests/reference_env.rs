@@ -511,6 +511,25 @@ fn images_are_deterministic_for_every_thread_count() {
     assert_eq!(one, render(2, 5));
     assert_eq!(one, render(3, 5));
     assert_ne!(one.radiance, render(2, 6).radiance);
+    // Progress is reported once per row, up to the height, and changes nothing.
+    let seen = std::sync::Mutex::new(Vec::new());
+    let with_progress = crepuscular::reference::render_env_radiance_with_progress(
+        &s,
+        32,
+        24,
+        &EnvReferenceOptions {
+            samples: 32,
+            threads: 2,
+            seed: 5,
+            ..Default::default()
+        },
+        &|done| seen.lock().unwrap().push(done),
+    )
+    .unwrap();
+    assert_eq!(with_progress, one);
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort();
+    assert_eq!(seen, (1..=24).collect::<Vec<u32>>());
     // The plane ends: the top rows see nothing, and are black.
     assert!(one.hit.iter().any(|&h| h) && one.hit.iter().any(|&h| !h));
     for (l, &hit) in one.radiance.iter().zip(&one.hit) {

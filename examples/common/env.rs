@@ -77,7 +77,9 @@ use crepuscular::env::{
 };
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming};
-use crepuscular::reference::{EnvReferenceOptions, EnvScene, render_env_radiance};
+use crepuscular::reference::{
+    EnvReferenceOptions, EnvScene, render_env_radiance, render_env_radiance_with_progress,
+};
 use crepuscular::scene::{LightTexture, Material};
 use glam::{Mat3, Vec2, Vec3};
 use std::fmt::Write as _;
@@ -690,8 +692,8 @@ pub fn env_cache_key(
 
 /// The ground truth of `setup` at `size` with `samples` samples per pixel: RGB (three values
 /// per pixel) and the hit mask, read from `dir/cache/` when cached, else rendered on every
-/// core and stored. Prints what it does; while rendering, a line every 15 s with the elapsed
-/// time and an estimate of the total from a 32×32 pilot render. Returns the image, the mask
+/// core and stored. Prints what it does, with an estimate of the total from a 32×32 pilot
+/// render, and shows a progress bar over the rows while rendering (on a terminal). Returns the image, the mask
 /// and whether it came from the cache.
 pub fn cached_env_reference(
     dir: &Path,
@@ -732,26 +734,12 @@ pub fn cached_env_reference(
         path.display()
     );
     let start = Instant::now();
-    let done = std::sync::atomic::AtomicBool::new(false);
-    let image = std::thread::scope(|s| {
-        s.spawn(|| {
-            let mut last = Instant::now();
-            while !done.load(std::sync::atomic::Ordering::Relaxed) {
-                std::thread::sleep(std::time::Duration::from_millis(200));
-                if last.elapsed().as_secs_f64() >= 15.0 {
-                    last = Instant::now();
-                    println!(
-                        "  reference: {:.0} s of about {estimate:.0} s",
-                        start.elapsed().as_secs_f64()
-                    );
-                }
-            }
-        });
-        let image = render_env_radiance(&scene, w, h, &options);
-        done.store(true, std::sync::atomic::Ordering::Relaxed);
-        image
+    let bar = super::progress::bar(u64::from(h), "reference rows");
+    let image = render_env_radiance_with_progress(&scene, w, h, &options, &|done| {
+        bar.set_position(u64::from(done))
     })
     .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
     println!(
         "  reference: done in {:.1} s",
         start.elapsed().as_secs_f64()

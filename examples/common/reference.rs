@@ -164,18 +164,13 @@ pub fn cached_inscatter(
         if spot.is_some() { ", spotlight" } else { "" },
         path.display()
     );
-    let progress = |done: u32| {
-        let s = start.elapsed().as_secs_f64();
-        let eta = s * (f64::from(height) / f64::from(done) - 1.0);
-        println!(
-            "  reference: {:3.0}% ({done}/{height} rows) {s:.0} s, about {eta:.0} s left",
-            100.0 * f64::from(done) / f64::from(height)
-        );
-    };
+    let bar = super::progress::bar(u64::from(height), "reference rows");
+    let progress = |done: u32| bar.set_position(u64::from(done));
     let values = match &spot {
         None => render_with_progress(&vs, width, height, rel_tol, progress),
         Some(ss) => render_spot_with_progress(ss, width, height, rel_tol, progress),
     };
+    bar.finish_and_clear();
     println!(
         "  reference: done in {:.1} s",
         start.elapsed().as_secs_f64()
@@ -184,8 +179,8 @@ pub fn cached_inscatter(
     Ok((values, false))
 }
 
-/// Renders the reference row by row on every core, calling `progress(rows_done)` about every
-/// 10% (from whichever thread finishes the row).
+/// Renders the reference row by row on every core, calling `progress(rows_done)` after every
+/// row (from whichever thread finishes it).
 pub fn render_with_progress(
     scene: &VolumetricScene,
     width: u32,
@@ -214,7 +209,7 @@ pub fn render_spot_with_progress(
 }
 
 /// `per_ray(origin, dir, t_far)` for every pixel ray of `camera`, row by row on every core,
-/// calling `progress(rows_done)` about every 10%. RGB, row 0 at the top.
+/// calling `progress(rows_done)` after every row. RGB, row 0 at the top.
 fn render_rows(
     camera: &Camera,
     width: u32,
@@ -227,7 +222,6 @@ fn render_rows(
         .min(height as usize);
     let next_row = AtomicU32::new(0);
     let done = AtomicU32::new(0);
-    let step = (height / 10).max(1);
     let work = || {
         let mut rows: Vec<(u32, Vec<Vec3>)> = Vec::new();
         loop {
@@ -242,10 +236,7 @@ fn render_rows(
                 })
                 .collect();
             rows.push((j, row));
-            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if k.is_multiple_of(step) && k < height {
-                progress(k);
-            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
         }
     };
     let rows = std::thread::scope(|s| {

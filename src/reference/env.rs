@@ -284,6 +284,18 @@ pub fn render_env_radiance(
     height: u32,
     options: &EnvReferenceOptions,
 ) -> Result<EnvImage, Error> {
+    render_env_radiance_with_progress(scene, width, height, options, &|_| {})
+}
+
+/// [`render_env_radiance`], calling `progress(rows_done)` after every finished row (from
+/// whichever worker thread finished it), for progress bars. The image does not depend on it.
+pub fn render_env_radiance_with_progress(
+    scene: &EnvScene,
+    width: u32,
+    height: u32,
+    options: &EnvReferenceOptions,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<EnvImage, Error> {
     scene.validate()?;
     options.validate()?;
     if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
@@ -317,6 +329,7 @@ pub fn render_env_radiance(
     }
     .min(height as usize);
     let next_row = AtomicU32::new(0);
+    let done = AtomicU32::new(0);
     type Row = (u32, Vec<(Vec3, bool)>);
     let render_rows = || {
         let mut rows: Vec<Row> = Vec::new();
@@ -326,6 +339,7 @@ pub fn render_env_radiance(
                 return rows;
             }
             rows.push((j, (0..width).map(|i| shade(i, j)).collect()));
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
         }
     };
     let rows: Vec<Row> = std::thread::scope(|s| {

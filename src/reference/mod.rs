@@ -27,7 +27,7 @@ pub use airlight::{airlight_physical, airlight_physical_segment};
 pub use bvh::Bvh;
 pub use env::{
     EnvImage, EnvIntegrator, EnvObject, EnvReferenceOptions, EnvScene, EnvStrategy,
-    env_radiance_at, render_env_radiance,
+    env_radiance_at, render_env_radiance, render_env_radiance_with_progress,
 };
 pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
 pub use volumetric::{
