@@ -867,3 +867,82 @@ fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
             .is_err()
     );
 }
+
+#[test]
+fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
+    let Some(ctx) = common::gpu() else { return };
+    let cfg = EnvShadowConfig {
+        color_format: wgpu::TextureFormat::Rgba16Float,
+        depth_format: wgpu::TextureFormat::Depth24Plus,
+        ..Default::default()
+    };
+    let scene = scenes::robot(4);
+    let mut loaded = load(&ctx, &cfg, &scene);
+    loaded
+        .pass
+        .set_environment(
+            &ctx.device,
+            &ctx.queue,
+            &EnvironmentMap::studio(32, 16, 20.0),
+            y_up(),
+        )
+        .unwrap();
+    let size = (24, 16);
+    let make = |format| {
+        ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+    };
+    let (color, depth) = (make(cfg.color_format), make(cfg.depth_format));
+    let (cv, dv) = (
+        color.create_view(&Default::default()),
+        depth.create_view(&Default::default()),
+    );
+    for method in [EnvMethod::ShVisibility, EnvMethod::BruteForce] {
+        let frame = EnvFrame {
+            camera: scene.camera,
+            instances: &loaded.instances,
+            method,
+            size,
+        };
+        loaded
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame)
+            .unwrap();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        let mut timer = crepuscular::gpu::GpuTimer::new(&ctx.device, &ctx.queue, 8);
+        loaded
+            .pass
+            .record_timed(
+                &mut encoder,
+                &EnvTargets {
+                    color: &cv,
+                    depth: &dv,
+                    clear: Some(wgpu::Color::BLACK),
+                },
+                &mut timer,
+            )
+            .unwrap();
+        timer.resolve(&mut encoder);
+        ctx.queue.submit([encoder.finish()]);
+        // More passes than the timer has scopes: the rest are simply not timed.
+        let scopes = timer.read(&ctx.device).unwrap();
+        assert!(scopes.len() <= 8);
+    }
+    let built = loaded.pass.built_pipelines();
+    assert!(
+        built.iter().any(|p| p == "fs_ggx") && built.iter().any(|p| p == "fs_phong"),
+        "{built:?}"
+    );
+}
