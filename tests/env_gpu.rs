@@ -946,3 +946,42 @@ fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
         "{built:?}"
     );
 }
+
+#[test]
+fn visibility_beyond_the_storage_limit_is_an_error() {
+    let Some(ctx) = common::gpu() else { return };
+    let scene = scenes::boxes(4);
+    let mut loaded = load(
+        &ctx,
+        &EnvShadowConfig {
+            bands: 6,
+            ..config()
+        },
+        &scene,
+    );
+    // A 4096² atlas at 6 bands needs 2.3 GiB of coefficients.
+    loaded.instances[0].mesh = loaded
+        .pass
+        .insert_mesh_with_atlas(&ctx.device, &scene.objects[0].mesh, 4096)
+        .unwrap();
+    loaded
+        .pass
+        .set_environment(
+            &ctx.device,
+            &ctx.queue,
+            &EnvironmentMap::studio(32, 16, 20.0),
+            y_up(),
+        )
+        .unwrap();
+    let frame = EnvFrame {
+        camera: scene.camera,
+        instances: &loaded.instances,
+        method: EnvMethod::ShVisibility,
+        size: (8, 8),
+    };
+    let err = loaded
+        .pass
+        .prepare(&ctx.device, &ctx.queue, &frame)
+        .unwrap_err();
+    assert!(err.to_string().contains("storage binding"), "{err}");
+}

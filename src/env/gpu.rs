@@ -287,7 +287,11 @@ impl Grow {
         if bytes <= self.size {
             return false;
         }
-        let size = bytes.next_power_of_two().max(256);
+        // Room to grow, but never past what one storage binding may hold (the buffers are bound
+        // whole).
+        let limits = device.limits();
+        let cap = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let size = bytes.next_power_of_two().max(256).min(cap).max(bytes);
         self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("crepuscular env buffer"),
             size,
@@ -1180,6 +1184,19 @@ impl EnvShadowPass {
                 u64::from(mesh.vertex_count)
             };
             total += points * u64::from(b2);
+        }
+        let limits = device.limits();
+        let max_binding =
+            u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        if total * 4 > max_binding {
+            return Err(invalid(
+                "instances",
+                format!(
+                    "the receivers' visibility needs {} MiB of coefficients, more than the device's {} MiB storage binding (fewer vertices, smaller atlases or fewer bands)",
+                    total * 4 >> 20,
+                    max_binding >> 20
+                ),
+            ));
         }
         let coeffs_new = self.coeffs.ensure(device, total.max(1) * 4);
         dirty |= coeffs_new;
