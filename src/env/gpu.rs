@@ -290,7 +290,9 @@ impl Grow {
         // Room to grow, but never past what one storage binding may hold (the buffers are bound
         // whole).
         let limits = device.limits();
-        let cap = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let size = bytes.next_power_of_two().max(256).min(cap).max(bytes);
         self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("crepuscular env buffer"),
@@ -1186,14 +1188,15 @@ impl EnvShadowPass {
             total += points * u64::from(b2);
         }
         let limits = device.limits();
-        let max_binding =
-            u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let max_binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         if total * 4 > max_binding {
             return Err(invalid(
                 "instances",
                 format!(
                     "the receivers' visibility needs {} MiB of coefficients, more than the device's {} MiB storage binding (fewer vertices, smaller atlases or fewer bands)",
-                    total * 4 >> 20,
+                    (total * 4) >> 20,
                     max_binding >> 20
                 ),
             ));
