@@ -161,3 +161,93 @@ fn texture_read_back_strips_row_padding() {
     );
     assert_eq!(ctx.read_texture_f32(&texture).unwrap(), texels);
 }
+
+/// Counts the inner iterations of an `outer × inner` loop nest in one invocation.
+const LOOP_WGSL: &str = r#"
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@group(0) @binding(1) var<uniform> k: vec4<u32>;
+
+@compute @workgroup_size(1)
+fn main() {
+    var count = 0.0;
+    for (var i = 0u; i < k.x; i++) {
+        for (var j = 0u; j < k.y; j++) {
+            count += 1.0;
+        }
+    }
+    out[0] = count;
+}
+"#;
+
+/// llvmpipe stops every loop of an invocation after 65535 iterations (gallivm's loop limiter)
+/// without an error: a shader that loops more silently computes less. This is why the SH
+/// lighting table (an invocation per normal would loop over every map texel) is computed on
+/// the CPU. This test measures the cap, and checks that loops within the budget the passes'
+/// shaders stay under (a few 10⁴ iterations: `env/visibility.wgsl` at 256 directions and 6
+/// bands, FIS at 1024 samples) run in full.
+#[test]
+fn loops_within_the_shaders_budget_run_in_full() {
+    let Some(ctx) = common::gpu() else { return };
+    let module = ctx
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("loop count"),
+            source: wgpu::ShaderSource::Wgsl(LOOP_WGSL.into()),
+        });
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("loop count"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let count = |outer: u32, inner: u32| -> f32 {
+        let out = ctx.storage_buffer("loop count", &[0.0f32; 4]);
+        let k = ctx.uniform_buffer("loop sizes", &[outer, inner, 0, 0]);
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: out.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: k.as_entire_binding(),
+                },
+            ],
+        });
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        ctx.queue.submit([encoder.finish()]);
+        ctx.read_buffer::<f32>(&out).unwrap()[0]
+    };
+    for (outer, inner) in [(256, 64), (200, 250), (1024, 40)] {
+        assert_eq!(
+            count(outer, inner),
+            (outer * inner) as f32,
+            "{outer}×{inner}"
+        );
+    }
+    let big = count(1000, 1000);
+    println!(
+        "a 1000×1000 loop nest counted {big} iterations on {} ({})",
+        ctx.info.name,
+        if big < 1e6 { "capped" } else { "in full" }
+    );
+    if ctx.info.name.contains("llvmpipe") {
+        assert!(
+            big < 1e6,
+            "llvmpipe no longer caps loops: the lighting table could move to the GPU"
+        );
+    }
+}

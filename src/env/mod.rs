@@ -20,8 +20,9 @@
 //!    ([`ShWindow`]). [`cpu::vertex_visibility`].
 //! 4. **Diffuse**: `E(n) = Σ_i v_i·T_i(n)`, with T_i(n) the SH projection of
 //!    L(ω)·max(0, n·ω), tabulated over world normals on the CPU when the map changes
-//!    ([`cpu::lighting_table`], multi-threaded; a compute-shader version lost part of its sum
-//!    on llvmpipe), clamped to [0, E_unshadowed(n)]. Radiance is albedo/π·E.
+//!    ([`cpu::lighting_table`], multi-threaded: a compute-shader version loops over every map
+//!    texel per normal, and llvmpipe silently stops a loop after 65535 iterations, see
+//!    `tests/gpu_context.rs`), clamped to [0, E_unshadowed(n)]. Radiance is albedo/π·E.
 //!    With V ≡ 1 this is the exact unshadowed irradiance at every band count.
 //! 5. **Glossy**: filtered importance sampling (GPU Gems 3 ch. 20): M samples of the Phong or
 //!    GGX lobe, each looked up in the mip-mapped map at l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and
