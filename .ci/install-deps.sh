@@ -1,23 +1,40 @@
 #!/usr/bin/env bash
-# Installs a software Vulkan driver (Mesa's lavapipe) when no Vulkan driver is present, so the
-# GPU tests and the demo run on a machine without a GPU. Idempotent: does nothing when an ICD
-# manifest already exists. Needs root (or sudo) and apt-get (Debian/Ubuntu) only when installing.
+# Installs what the tests, examples and demo need beyond the Rust toolchain, on Debian/Ubuntu:
+# - a software Vulkan driver (Mesa's lavapipe) when no Vulkan driver is present, so the GPU
+#   tests and the demo run on a machine without a GPU;
+# - a C++ compiler when there is none (the `nv-flip` dev-dependency builds NVIDIA's FLIP from
+#   C++ source for the image regression tests).
+# Idempotent: installs nothing that is already there. Needs root (or sudo) and apt-get only
+# when installing.
 set -euo pipefail
+
+packages=()
 
 icds=(/usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json)
 found=()
 for icd in "${icds[@]}"; do
     [[ -e "$icd" ]] && found+=("$icd")
 done
-
 if ((${#found[@]} > 0)); then
-    echo "install-deps: Vulkan driver present (${found[*]}); nothing to install."
+    echo "install-deps: Vulkan driver present (${found[*]})."
+else
+    echo "install-deps: no Vulkan driver found; will install mesa-vulkan-drivers libvulkan1 (lavapipe)."
+    packages+=(mesa-vulkan-drivers libvulkan1)
+fi
+
+if command -v c++ >/dev/null 2>&1 || command -v g++ >/dev/null 2>&1; then
+    echo "install-deps: C++ compiler present."
+else
+    echo "install-deps: no C++ compiler found; will install g++ (for nv-flip)."
+    packages+=(g++)
+fi
+
+if ((${#packages[@]} == 0)); then
     exit 0
 fi
 
 if ! command -v apt-get >/dev/null 2>&1; then
-    echo "install-deps: no Vulkan driver found and no apt-get; install a Vulkan driver" \
-        "(Mesa lavapipe: mesa-vulkan-drivers) by hand." >&2
+    echo "install-deps: missing ${packages[*]} and no apt-get; install them by hand." >&2
     exit 1
 fi
 
@@ -26,14 +43,12 @@ if [[ "$(id -u)" != 0 ]]; then
     if command -v sudo >/dev/null 2>&1; then
         sudo=(sudo)
     else
-        echo "install-deps: no Vulkan driver found; run as root to install" \
-            "mesa-vulkan-drivers libvulkan1." >&2
+        echo "install-deps: run as root to install ${packages[*]}." >&2
         exit 1
     fi
 fi
 
-echo "install-deps: no Vulkan driver found; installing mesa-vulkan-drivers libvulkan1 (lavapipe)."
 export DEBIAN_FRONTEND=noninteractive
 "${sudo[@]}" apt-get update -q
-"${sudo[@]}" apt-get install -y -q --no-install-recommends mesa-vulkan-drivers libvulkan1
-echo "install-deps: installed:" /usr/share/vulkan/icd.d/*.json
+"${sudo[@]}" apt-get install -y -q --no-install-recommends "${packages[@]}"
+echo "install-deps: installed ${packages[*]}."
