@@ -10,7 +10,6 @@ use crate::gpu::{GpuTimer, create_shader_module, f32_to_f16};
 use crate::scene::{LightTexture, Material};
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// A mesh uploaded with [`EnvShadowPass::insert_mesh`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -142,13 +141,11 @@ struct DrawCmd {
 struct Prepared {
     plan: EnvShadowPlan,
     size: (u32, u32),
-    run_lighting: bool,
     run_shadow: bool,
     shadow_draws: Vec<(usize, u32)>,
     /// (mesh, parameter offset, invocations, atlas instance).
     vis_dispatches: Vec<(usize, u32, u32, Option<usize>)>,
     draws: Vec<DrawCmd>,
-    layers: u32,
     shadow_key: Vec<u32>,
     vis_key: Vec<u32>,
 }
@@ -193,12 +190,9 @@ pub struct EnvShadowPass {
     render_pipelines: HashMap<&'static str, wgpu::RenderPipeline>,
     compute_pipelines: HashMap<&'static str, wgpu::ComputePipeline>,
     prepared: Option<Prepared>,
-    /// The environment generation whose lighting table has been recorded.
-    lighting_recorded: AtomicU64,
     /// The keys of the last recorded shadow maps and visibility.
     recorded_shadow_key: std::sync::Mutex<Option<Vec<u32>>>,
     recorded_vis_key: std::sync::Mutex<Option<Vec<u32>>>,
-    recorded_any: AtomicBool,
 }
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
@@ -598,10 +592,8 @@ impl EnvShadowPass {
             render_pipelines: HashMap::new(),
             compute_pipelines: HashMap::new(),
             prepared: None,
-            lighting_recorded: AtomicU64::new(0),
             recorded_shadow_key: std::sync::Mutex::new(None),
             recorded_vis_key: std::sync::Mutex::new(None),
-            recorded_any: AtomicBool::new(false),
         };
         Ok(pass)
     }
@@ -1038,21 +1030,19 @@ impl EnvShadowPass {
                 "the map has not changed",
             );
         }
-        let run_lighting;
+        // The table is built and uploaded by `set_environment`, like the directions.
         if brute {
             plan.set(
                 EnvStage::LightingTable,
                 Decision::Skip,
                 "brute force lights every pixel from the N directions",
             );
-            run_lighting = false;
-        } else if self.lighting_recorded.load(Ordering::Acquire) == generation {
+        } else if generation == self.last_generation {
             plan.set(
                 EnvStage::LightingTable,
                 Decision::Reuse,
                 "the map has not changed",
             );
-            run_lighting = false;
         } else {
             plan.set(
                 EnvStage::LightingTable,
@@ -1062,7 +1052,6 @@ impl EnvShadowPass {
                     env.lighting_ms
                 ),
             );
-            run_lighting = true;
         }
         let mut shadow_key = vec![generation as u32, (generation >> 32) as u32, size, n];
         for &i in &casters {
@@ -1497,12 +1486,10 @@ impl EnvShadowPass {
         self.prepared = Some(Prepared {
             plan: plan.clone(),
             size: frame.size,
-            run_lighting,
             run_shadow,
             shadow_draws,
             vis_dispatches: if run_vis { vis_dispatches } else { Vec::new() },
             draws,
-            layers: n,
             shadow_key,
             vis_key,
         });
@@ -1793,17 +1780,13 @@ impl EnvShadowPass {
             .as_ref()
             .ok_or_else(|| invalid("record", "call prepare first"))?;
         self.check_targets(targets, p.size)?;
-        let env = self
-            .env
-            .as_ref()
-            .ok_or_else(|| invalid("record", "no environment"))?;
         if p.run_shadow {
             let (Some(shadow), Some(group)) = (self.shadow.as_ref(), self.shadow_group.as_ref())
             else {
                 return Err(invalid("record", "shadow maps missing"));
             };
             let pipeline = &self.render_pipelines["shadow"];
-            for k in 0..p.layers {
+            for k in 0..p.plan.directions {
                 let name = format!("shadow {k}");
                 let ts = timer.as_mut().and_then(|t| t.render_pass(&name));
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -1936,10 +1919,6 @@ impl EnvShadowPass {
                 pass.draw_indexed(0..m.index_count, 0, d.instance..d.instance + 1);
             }
         }
-        if p.run_lighting {
-            self.lighting_recorded
-                .store(env.generation, Ordering::Release);
-        }
         if p.run_shadow
             && let Ok(mut k) = self.recorded_shadow_key.lock()
         {
@@ -1950,7 +1929,6 @@ impl EnvShadowPass {
         {
             *k = Some(p.vis_key.clone());
         }
-        self.recorded_any.store(true, Ordering::Release);
         Ok(())
     }
 
