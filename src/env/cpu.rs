@@ -310,35 +310,58 @@ pub fn lighting_table(
 /// `shaders/env/shade.wgsl` does it.
 pub fn lighting_lookup(table: &[Vec3], size: (u32, u32), bands: usize, n: Vec3) -> Vec<Vec3> {
     let count = bands * bands;
-    let n = n.normalize_or(Vec3::Z);
-    let theta = n.z.clamp(-1.0, 1.0).acos();
-    let mut phi = n.y.atan2(n.x);
+    let (cells, weights) = latlong_bilinear(n, size);
+    (0..count)
+        .map(|i| {
+            cells
+                .iter()
+                .zip(weights)
+                .map(|(c, w)| table[c * count + i] * w)
+                .sum()
+        })
+        .collect()
+}
+
+/// The lat-long coordinates (u = φ/2π, v = θ/π, z up) of direction `d`.
+fn latlong_uv(d: Vec3) -> glam::Vec2 {
+    let d = d.normalize_or(Vec3::Z);
+    let mut phi = d.y.atan2(d.x);
     if phi < 0.0 {
         phi += 2.0 * PI;
     }
-    let tx = phi / (2.0 * PI) * size.0 as f32 - 0.5;
-    let ty = theta / PI * size.1 as f32 - 0.5;
+    glam::Vec2::new(phi / (2.0 * PI), d.z.clamp(-1.0, 1.0).acos() / PI)
+}
+
+/// The four texels (row-major indices) and bilinear weights of a `size` lat-long grid around
+/// direction `d`, texel centres at (i + ½)/w, φ wrapping and θ clamping to the edge rows: the
+/// lookups of `shaders/env/shade.wgsl` (the lighting table, and the sampler's filtering of
+/// the mip chain).
+fn latlong_bilinear(d: Vec3, size: (u32, u32)) -> ([usize; 4], [f32; 4]) {
+    let uv = latlong_uv(d);
+    let (w, h) = (i64::from(size.0), i64::from(size.1));
+    let tx = uv.x * size.0 as f32 - 0.5;
+    let ty = uv.y * size.1 as f32 - 0.5;
     let (x0, y0) = (tx.floor(), ty.floor());
     let (fx, fy) = (tx - x0, ty - y0);
-    let (w, h) = (size.0 as i64, size.1 as i64);
     let cell = |x: f32, y: f32| {
         let xi = (x as i64).rem_euclid(w);
         let yi = (y as i64).clamp(0, h - 1);
-        ((yi * w + xi) as usize) * count
+        (yi * w + xi) as usize
     };
-    let (a, b, c, d) = (
-        cell(x0, y0),
-        cell(x0 + 1.0, y0),
-        cell(x0, y0 + 1.0),
-        cell(x0 + 1.0, y0 + 1.0),
-    );
-    (0..count)
-        .map(|i| {
-            let top = table[a + i] * (1.0 - fx) + table[b + i] * fx;
-            let bottom = table[c + i] * (1.0 - fx) + table[d + i] * fx;
-            top * (1.0 - fy) + bottom * fy
-        })
-        .collect()
+    (
+        [
+            cell(x0, y0),
+            cell(x0 + 1.0, y0),
+            cell(x0, y0 + 1.0),
+            cell(x0 + 1.0, y0 + 1.0),
+        ],
+        [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ],
+    )
 }
 
 /// Shadowed irradiance from visibility coefficients and the looked-up table:
@@ -390,33 +413,17 @@ impl EnvMips {
 
     /// Trilinear lookup in map direction `d` at level `level`.
     pub fn sample(&self, d: Vec3, level: f32) -> Vec3 {
-        let d = d.normalize_or(Vec3::Z);
-        let u = {
-            let mut phi = d.y.atan2(d.x);
-            if phi < 0.0 {
-                phi += 2.0 * PI;
-            }
-            phi / (2.0 * PI)
-        };
-        let v = d.z.clamp(-1.0, 1.0).acos() / PI;
         let level = level.clamp(0.0, self.max_level());
         let l0 = level.floor() as usize;
         let l1 = (l0 + 1).min(self.levels.len() - 1);
         let f = level - l0 as f32;
         let bilinear = |m: &EnvironmentMap| {
-            let (w, h) = (m.width() as i64, m.height() as i64);
-            let tx = u * w as f32 - 0.5;
-            let ty = v * h as f32 - 0.5;
-            let (x0, y0) = (tx.floor(), ty.floor());
-            let (fx, fy) = (tx - x0, ty - y0);
-            let at = |x: f32, y: f32| {
-                let xi = (x as i64).rem_euclid(w);
-                let yi = (y as i64).clamp(0, h - 1);
-                m.texels()[(yi * w + xi) as usize]
-            };
-            let top = at(x0, y0) * (1.0 - fx) + at(x0 + 1.0, y0) * fx;
-            let bottom = at(x0, y0 + 1.0) * (1.0 - fx) + at(x0 + 1.0, y0 + 1.0) * fx;
-            top * (1.0 - fy) + bottom * fy
+            let (cells, weights) = latlong_bilinear(d, (m.width(), m.height()));
+            cells
+                .iter()
+                .zip(weights)
+                .map(|(c, w)| m.texels()[*c] * w)
+                .sum::<Vec3>()
         };
         bilinear(&self.levels[l0]) * (1.0 - f) + bilinear(&self.levels[l1]) * f
     }
