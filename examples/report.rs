@@ -236,7 +236,7 @@ fn run(
     points.retain(|p| scenes.contains(&p.scene));
     let font = load_font();
     let mut md = String::new();
-    let date = common::image_io::today();
+    let date = common::provenance::today();
     let _ = writeln!(
         md,
         "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report{}` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",

@@ -119,14 +119,3 @@ pub fn f16_to_f32(h: u16) -> f32 {
         e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
     }
 }
-
-/// Today's date and time as `date` prints it ("unknown" without it).
-pub fn today() -> String {
-    std::process::Command::new("date")
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "unknown".into())
-}

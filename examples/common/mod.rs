@@ -14,6 +14,7 @@
 //! | [`reference`] | the exact CPU in-scattering (`reference::render_inscatter`, `reference::render_spot_inscatter`), cached on disk, with progress |
 //! | [`fog`] | one fog frame from scene to images, one pass per light, the lights combined (T applied once to the surfaces, the in-scattering summed), and the files the fog examples write |
 //! | [`env`] | the environment-light examples: a scene and its map loaded into `EnvShadowPass`, one frame rendered and read back, `NAME_scene.json` with its assets, luminance errors and the cached ground truth |
+//! | [`provenance`] | the date and the crate revision for generated reports |
 //! | [`progress`] | progress bars for the long references |
 //! | [`metrics`] | relative RMSE, percentile and maximum relative errors, medians |
 //!
@@ -26,6 +27,7 @@ pub mod fog;
 pub mod image_io;
 pub mod metrics;
 pub mod progress;
+pub mod provenance;
 pub mod reference;
 pub mod render;
 pub mod scenes;
