@@ -70,10 +70,9 @@
 use super::image_io::{read_f32_file, write_exr, write_f32_file, write_png_tonemapped};
 use super::metrics::percentile;
 use super::render::{depth_target, wait_idle};
-use crepuscular::env::scenes::{EnvSceneDesc, SceneObject, Shape, reference_objects};
+use crepuscular::env::scenes::{EnvSceneDesc, SceneObject, Shape};
 use crepuscular::env::{
-    EnvFrame, EnvInstance, EnvMaterial, EnvMethod, EnvShadowConfig, EnvShadowPass, EnvShadowPlan,
-    EnvTargets,
+    EnvFrame, EnvInstance, EnvMethod, EnvShadowConfig, EnvShadowPass, EnvShadowPlan, EnvTargets,
 };
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming};
@@ -115,12 +114,7 @@ impl EnvSetup {
 
     /// The ground-truth scene.
     pub fn reference_scene(&self) -> EnvScene {
-        EnvScene {
-            camera: self.scene.camera,
-            environment: self.env.clone(),
-            to_world: to_world(),
-            objects: reference_objects(&self.scene.objects),
-        }
+        self.scene.reference_scene(&self.env, to_world())
     }
 
     /// The number of triangles.
@@ -128,7 +122,7 @@ impl EnvSetup {
         self.scene
             .objects
             .iter()
-            .map(|o| o.mesh.indices().len() / 3)
+            .map(|o| o.mesh.triangle_count())
             .sum()
     }
 }
@@ -205,29 +199,7 @@ pub fn load_env(
 ) -> Result<LoadedEnv, String> {
     let (device, queue) = (&ctx.device, &ctx.queue);
     let mut pass = EnvShadowPass::new(device, config).map_err(|e| e.to_string())?;
-    let mut instances = Vec::new();
-    for o in &setup.scene.objects {
-        let mesh = pass.insert_mesh(device, &o.mesh);
-        let albedo_texture = o
-            .albedo_texture
-            .as_ref()
-            .map(|t| pass.insert_texture(device, queue, t));
-        let gloss_texture = o
-            .gloss_texture
-            .as_ref()
-            .map(|t| pass.insert_texture(device, queue, t));
-        instances.push(EnvInstance {
-            mesh,
-            transform: o.transform,
-            material: EnvMaterial {
-                brdf: o.material,
-                albedo_texture,
-                gloss_texture,
-            },
-            casts: true,
-            receives: true,
-        });
-    }
+    let instances = setup.scene.insert_into(&mut pass, device, queue);
     let start = Instant::now();
     pass.set_environment(device, queue, &setup.env, to_world())
         .map_err(|e| e.to_string())?;

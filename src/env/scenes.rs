@@ -6,10 +6,11 @@
 //! images) and what the ground truth needs ([`reference_objects`] turns each object into
 //! [`EnvObject`]s, one per distinct textured material, at triangle granularity).
 
-use super::EnvMesh;
-use crate::reference::EnvObject;
+use super::{EnvInstance, EnvMaterial, EnvMesh, EnvShadowPass};
+use crate::envmap::EnvironmentMap;
+use crate::reference::{EnvObject, EnvScene};
 use crate::scene::{Camera, LightTexture, Material};
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// What an object is, for the scene file (`NAME_scene.json`).
 #[derive(Clone, Debug, PartialEq)]
@@ -65,6 +66,51 @@ pub struct EnvSceneDesc {
     pub camera: Camera,
     /// The objects.
     pub objects: Vec<SceneObject>,
+}
+
+impl EnvSceneDesc {
+    /// Inserts every object's mesh and textures into `pass` and returns the instances of the
+    /// scene, in object order (every object casts and receives).
+    pub fn insert_into(
+        &self,
+        pass: &mut EnvShadowPass,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Vec<EnvInstance> {
+        self.objects
+            .iter()
+            .map(|o| {
+                let mesh = pass.insert_mesh(device, &o.mesh);
+                let mut texture = |t: &Option<LightTexture>| {
+                    t.as_ref().map(|t| pass.insert_texture(device, queue, t))
+                };
+                let (albedo_texture, gloss_texture) =
+                    (texture(&o.albedo_texture), texture(&o.gloss_texture));
+                EnvInstance {
+                    mesh,
+                    transform: o.transform,
+                    material: EnvMaterial {
+                        brdf: o.material,
+                        albedo_texture,
+                        gloss_texture,
+                    },
+                    casts: true,
+                    receives: true,
+                }
+            })
+            .collect()
+    }
+
+    /// The ground-truth scene ([`EnvScene`]) of this scene under `environment`, placed in the
+    /// world by `to_world`.
+    pub fn reference_scene(&self, environment: &EnvironmentMap, to_world: Mat3) -> EnvScene {
+        EnvScene {
+            camera: self.camera,
+            environment: environment.clone(),
+            to_world,
+            objects: reference_objects(&self.objects),
+        }
+    }
 }
 
 fn lambert(c: f32) -> Material {

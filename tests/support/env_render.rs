@@ -1,11 +1,11 @@
 //! Renders an environment-light scene with `EnvShadowPass` and reads it back (shared by the
 //! environment tests).
 
-use crepuscular::env::scenes::{EnvSceneDesc, reference_objects};
+use crepuscular::env::scenes::EnvSceneDesc;
 use crepuscular::env::*;
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::GpuContext;
-use crepuscular::reference::{EnvReferenceOptions, EnvScene, render_env_radiance};
+use crepuscular::reference::{EnvReferenceOptions, render_env_radiance};
 use glam::{Mat3, Vec3};
 
 /// The y-up world with the map's +z at +y.
@@ -21,29 +21,7 @@ pub struct Loaded {
 
 pub fn load(ctx: &GpuContext, config: &EnvShadowConfig, scene: &EnvSceneDesc) -> Loaded {
     let mut pass = EnvShadowPass::new(&ctx.device, config).expect("pass");
-    let mut instances = Vec::new();
-    for o in &scene.objects {
-        let mesh = pass.insert_mesh(&ctx.device, &o.mesh);
-        let albedo_texture = o
-            .albedo_texture
-            .as_ref()
-            .map(|t| pass.insert_texture(&ctx.device, &ctx.queue, t));
-        let gloss_texture = o
-            .gloss_texture
-            .as_ref()
-            .map(|t| pass.insert_texture(&ctx.device, &ctx.queue, t));
-        instances.push(EnvInstance {
-            mesh,
-            transform: o.transform,
-            material: EnvMaterial {
-                brdf: o.material,
-                albedo_texture,
-                gloss_texture,
-            },
-            casts: true,
-            receives: true,
-        });
-    }
+    let instances = scene.insert_into(&mut pass, &ctx.device, &ctx.queue);
     Loaded { pass, instances }
 }
 
@@ -122,12 +100,7 @@ pub fn reference(
     size: (u32, u32),
     samples: u32,
 ) -> (Vec<Vec3>, Vec<bool>) {
-    let s = EnvScene {
-        camera: scene.camera,
-        environment: env.clone(),
-        to_world: y_up(),
-        objects: reference_objects(&scene.objects),
-    };
+    let s = scene.reference_scene(env, y_up());
     let img = render_env_radiance(
         &s,
         size.0,
