@@ -22,7 +22,6 @@ use crepuscular::reference::{
 use crepuscular::scene::Camera;
 use glam::Vec3;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Instant;
 
 /// The reference scene of a [`SceneDesc`].
@@ -217,44 +216,23 @@ fn render_rows(
     progress: impl Fn(u32) + Sync,
     per_ray: impl Fn(Vec3, Vec3, f32) -> Vec3 + Sync,
 ) -> Vec<f32> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(height as usize);
-    let next_row = AtomicU32::new(0);
-    let done = AtomicU32::new(0);
-    let work = || {
-        let mut rows: Vec<(u32, Vec<Vec3>)> = Vec::new();
-        loop {
-            let j = next_row.fetch_add(1, Ordering::Relaxed);
-            if j >= height {
-                return rows;
-            }
-            let row = (0..width)
+    let rows = crepuscular::reference::parallel_rows(
+        height,
+        0,
+        |j| {
+            (0..width)
                 .map(|i| {
                     let (o, d, t_far) = camera.ray(i, j, width, height);
                     per_ray(o, d, t_far)
                 })
-                .collect();
-            rows.push((j, row));
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-        }
-    };
-    let rows = std::thread::scope(|s| {
-        let workers: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
-        let mut rows = work();
-        for w in workers {
-            rows.extend(w.join().expect("a reference thread panicked"));
-        }
-        rows
-    });
-    let mut out = vec![0.0f32; (width * height * 3) as usize];
-    for (j, row) in rows {
-        for (i, v) in row.into_iter().enumerate() {
-            let k = 3 * (j as usize * width as usize + i);
-            out[k..k + 3].copy_from_slice(&v.to_array());
-        }
-    }
-    out
+                .collect::<Vec<Vec3>>()
+        },
+        &progress,
+    );
+    rows.into_iter()
+        .flatten()
+        .flat_map(|v| v.to_array())
+        .collect()
 }
 
 /// Renders a small `width × height` image both with [`render_with_progress`] (or

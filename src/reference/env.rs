@@ -80,7 +80,6 @@ use crate::sampling::{EnvMapSampler, hammersley};
 use crate::scene::{Camera, Material};
 use glam::{DMat3, DVec2, DVec3, Mat3, Vec2, Vec3};
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The largest image side [`render_env_radiance`] accepts.
 const MAX_SIDE: u32 = 16384;
@@ -323,47 +322,19 @@ pub fn render_env_radiance_with_progress(
         (to_f32(l), true)
     };
 
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .min(height as usize);
-    let next_row = AtomicU32::new(0);
-    let done = AtomicU32::new(0);
-    type Row = (u32, Vec<(Vec3, bool)>);
-    let render_rows = || {
-        let mut rows: Vec<Row> = Vec::new();
-        loop {
-            let j = next_row.fetch_add(1, Ordering::Relaxed);
-            if j >= height {
-                return rows;
-            }
-            rows.push((j, (0..width).map(|i| shade(i, j)).collect()));
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-        }
-    };
-    let rows: Vec<Row> = std::thread::scope(|s| {
-        let workers: Vec<_> = (1..threads).map(|_| s.spawn(render_rows)).collect();
-        let mut rows = render_rows();
-        for w in workers {
-            rows.extend(w.join().expect("a reference worker thread panicked"));
-        }
-        rows
-    });
-    let n = width as usize * height as usize;
-    let mut image = EnvImage {
+    let rows = super::parallel_rows(
+        height,
+        options.threads,
+        |j| (0..width).map(|i| shade(i, j)).collect::<Vec<_>>(),
+        progress,
+    );
+    let (radiance, hit) = rows.into_iter().flatten().unzip();
+    let image = EnvImage {
         width,
         height,
-        radiance: vec![Vec3::ZERO; n],
-        hit: vec![false; n],
+        radiance,
+        hit,
     };
-    for (j, row) in rows {
-        let at = j as usize * width as usize;
-        for (k, (l, hit)) in row.into_iter().enumerate() {
-            image.radiance[at + k] = l;
-            image.hit[at + k] = hit;
-        }
-    }
     Ok(image)
 }
 

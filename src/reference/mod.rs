@@ -20,6 +20,7 @@
 mod airlight;
 mod bvh;
 mod env;
+mod rows;
 mod spot;
 mod volumetric;
 
@@ -29,6 +30,7 @@ pub use env::{
     EnvImage, EnvIntegrator, EnvObject, EnvReferenceOptions, EnvScene, EnvStrategy,
     env_radiance_at, render_env_radiance, render_env_radiance_with_progress,
 };
+pub use rows::parallel_rows;
 pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
 pub use volumetric::{
     InscatterImage, ReferenceOptions, VolumetricScene, inscatter_along_ray, point_in_shadow,

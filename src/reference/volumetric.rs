@@ -41,7 +41,6 @@ use super::bvh::{Bvh, moller_trumbore, unit_ray};
 use crate::Error;
 use crate::scene::{Camera, Medium, PointLight};
 use glam::{DVec3, Vec3};
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The largest image side [`render_inscatter`] accepts.
 const MAX_SIDE: u32 = 16384;
@@ -214,50 +213,26 @@ pub(super) fn render_image(
     per_ray: impl Fn(Vec3, Vec3, f32) -> (Vec3, f32) + Sync,
 ) -> Result<InscatterImage, Error> {
     check_image_args(width, height, options)?;
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .min(height as usize);
-    let next_row = AtomicU32::new(0);
-    type Row = (u32, Vec<Vec3>, Vec<f32>);
-    let render_rows = || {
-        let mut rows: Vec<Row> = Vec::new();
-        loop {
-            let j = next_row.fetch_add(1, Ordering::Relaxed);
-            if j >= height {
-                return rows;
-            }
-            let (mut colour, mut length) = (Vec::with_capacity(width as usize), Vec::new());
-            for i in 0..width {
-                let (o, d, t_far) = camera.ray(i, j, width, height);
-                let (c, t) = per_ray(o, d, t_far);
-                colour.push(c);
-                length.push(t);
-            }
-            rows.push((j, colour, length));
-        }
-    };
-    let rows: Vec<Row> = std::thread::scope(|s| {
-        let workers: Vec<_> = (1..threads).map(|_| s.spawn(render_rows)).collect();
-        let mut rows = render_rows();
-        for w in workers {
-            rows.extend(w.join().expect("a reference worker thread panicked"));
-        }
-        rows
-    });
-    let n = width as usize * height as usize;
-    let mut image = InscatterImage {
+    let rows = super::parallel_rows(
+        height,
+        options.threads,
+        |j| {
+            (0..width)
+                .map(|i| {
+                    let (o, d, t_far) = camera.ray(i, j, width, height);
+                    per_ray(o, d, t_far)
+                })
+                .collect::<Vec<_>>()
+        },
+        &|_| {},
+    );
+    let (inscatter, ray_length) = rows.into_iter().flatten().unzip();
+    let image = InscatterImage {
         width,
         height,
-        inscatter: vec![Vec3::ZERO; n],
-        ray_length: vec![0.0; n],
+        inscatter,
+        ray_length,
     };
-    for (j, colour, length) in rows {
-        let at = j as usize * width as usize;
-        image.inscatter[at..at + width as usize].copy_from_slice(&colour);
-        image.ray_length[at..at + width as usize].copy_from_slice(&length);
-    }
     Ok(image)
 }
 
