@@ -627,16 +627,47 @@ fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
         let mean = (refv.iter().map(|&v| f64::from(v)).sum::<f64>() / refv.len().max(1) as f64)
             .max(1e-30) as f32;
         let exposure = 0.5 / mean;
-        let save = |name: &str, rgb: &[f32]| -> Result<String, String> {
+        // Writes `gallery/SCENE_NAME.png` from RGB8 bytes; the Markdown path.
+        let save = |name: &str, bytes: Vec<u8>| -> Result<String, String> {
             let file = format!("gallery/{scene}_{name}.png");
-            let bytes = common::image_io::tone_map_srgb8(rgb, exposure);
             image::RgbImage::from_raw(w, h, bytes)
                 .ok_or("image size")?
                 .save(folder.join(&file))
                 .map_err(|e| e.to_string())?;
             Ok(file)
         };
-        let reffile = save("reference", &refv)?;
+        let reffile = save(
+            "reference",
+            common::image_io::tone_map_srgb8(&refv, exposure),
+        )?;
+        // Each pick's image is read once, for its tone-mapped tile and its difference tile.
+        let (mut images, mut diffs) = (Vec::new(), Vec::new());
+        for p in &picks {
+            let name = format!("{}_{}", p.curve.replace([' ', ',', '/'], "_"), p.param);
+            match p.image.as_ref().and_then(|i| read_exr(i)) {
+                Some((iw, ih, img)) if (iw, ih) == (w, h) => {
+                    images.push(
+                        save(&name, common::image_io::tone_map_srgb8(&img, exposure))
+                            .map(|f| format!("![{name}]({f})"))
+                            .unwrap_or_default(),
+                    );
+                    let bytes: Vec<u8> = img
+                        .iter()
+                        .zip(&refv)
+                        .map(|(a, b)| (((a - b).abs() / (0.1 * mean)).min(1.0) * 255.0) as u8)
+                        .collect();
+                    diffs.push(
+                        save(&format!("{name}_diff"), bytes)
+                            .map(|f| format!("![{name}_diff]({f}) rel. RMSE {:.4}", p.rel_rmse))
+                            .unwrap_or_else(|_| "—".into()),
+                    );
+                }
+                _ => {
+                    images.push("—".into());
+                    diffs.push("—".into());
+                }
+            }
+        }
         let _ = writeln!(
             md,
             "### {scene}\n\n| reference | {} |\n|---|{}\n| ![reference]({reffile}) | {} |\n| | {} |\n",
@@ -646,48 +677,8 @@ fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
                 .collect::<Vec<_>>()
                 .join(" | "),
             "---|".repeat(picks.len()),
-            picks
-                .iter()
-                .map(|p| {
-                    let name = format!("{}_{}", p.curve.replace([' ', ',', '/'], "_"), p.param);
-                    match p.image.as_ref().and_then(|i| read_exr(i)) {
-                        Some((iw, ih, img)) if (iw, ih) == (w, h) => save(&name, &img)
-                            .map(|f| format!("![{name}]({f})"))
-                            .unwrap_or_default(),
-                        _ => "—".into(),
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(" | "),
-            picks
-                .iter()
-                .map(|p| {
-                    let name =
-                        format!("{}_{}_diff", p.curve.replace([' ', ',', '/'], "_"), p.param);
-                    match p.image.as_ref().and_then(|i| read_exr(i)) {
-                        Some((iw, ih, img)) if (iw, ih) == (w, h) => {
-                            let bytes: Vec<u8> = img
-                                .iter()
-                                .zip(&refv)
-                                .map(|(a, b)| {
-                                    (((a - b).abs() / (0.1 * mean)).min(1.0) * 255.0) as u8
-                                })
-                                .collect();
-                            let file = format!("gallery/{scene}_{name}.png");
-                            match image::RgbImage::from_raw(w, h, bytes)
-                                .map(|i| i.save(folder.join(&file)))
-                            {
-                                Some(Ok(())) => {
-                                    format!("![{name}]({file}) rel. RMSE {:.4}", p.rel_rmse)
-                                }
-                                _ => "—".into(),
-                            }
-                        }
-                        _ => "—".into(),
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(" | ")
+            images.join(" | "),
+            diffs.join(" | ")
         );
     }
     Ok(md)
