@@ -106,16 +106,3 @@ pub fn read_f32_file(path: &Path, expected_len: usize) -> Option<Vec<f32>> {
             .collect(),
     )
 }
-
-/// IEEE 754 half → f32 (for `Rgba16Float` read-back).
-pub fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = i32::from((h >> 10) & 0x1f);
-    let frac = f32::from(h & 0x3ff);
-    match exp {
-        0 => sign * frac * 2f32.powi(-24),
-        31 if frac == 0.0 => sign * f32::INFINITY,
-        31 => f32::NAN,
-        e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
-    }
-}

@@ -14,8 +14,8 @@
 //! the air, and the colour's own attenuation towards the eye, e^(−β·t), is the pass's
 //! composite's job. The sky is black.
 
-use super::image_io::f16_to_f32;
 use super::scenes::{SceneDesc, Shape};
+use crepuscular::gpu::f16_to_f32;
 use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture};
 use crepuscular::scene::{Camera, LightTexture, Medium, PointLight, SpotLight};
 use glam::Vec3;

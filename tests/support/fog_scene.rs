@@ -193,7 +193,9 @@ pub fn read_texels(ctx: &GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
         let bytes = &data[(l * row) as usize..(l * row + w * bpp) as usize];
         if half {
             for c in bytes.chunks_exact(2) {
-                out.push(f16_to_f32(u16::from_le_bytes([c[0], c[1]])));
+                out.push(crepuscular::gpu::f16_to_f32(u16::from_le_bytes([
+                    c[0], c[1],
+                ])));
             }
         } else {
             out.extend(
@@ -204,24 +206,6 @@ pub fn read_texels(ctx: &GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
         }
     }
     out
-}
-
-/// IEEE half → f32.
-pub fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = i32::from((h >> 10) & 0x1f);
-    let frac = f32::from(h & 0x3ff);
-    match exp {
-        0 => sign * frac * 2f32.powi(-24),
-        31 => {
-            if frac == 0.0 {
-                sign * f32::INFINITY
-            } else {
-                f32::NAN
-            }
-        }
-        e => sign * (1.0 + frac / 1024.0) * 2f32.powi(e - 15),
-    }
 }
 
 /// An HDR colour target (Rgba16Float, RENDER_ATTACHMENT | COPY_SRC | COPY_DST) filled with
