@@ -158,8 +158,9 @@ pub fn biased_point(p: Vec3, n: Vec3, dir: Vec3, texel: f32) -> Vec3 {
     p + n * (NORMAL_OFFSET_TEXELS * texel) + dir * (LIGHT_OFFSET_TEXELS * texel)
 }
 
-/// The SH basis of `shaders/env/common.wgsl` (f32, the same recurrence as [`sh::eval_basis`]
-/// written with (x + iy)^m in place of sin θ·e^{imφ}).
+/// The twin of `sh_basis` in `shaders/env/common.wgsl`: [`sh::eval_basis`] in f64, rounded to
+/// f32. (The shader runs the same recurrence in f32, written with (x + iy)^m in place of
+/// sin^m θ·e^{imφ}; the twin tests bound the difference.)
 pub fn sh_basis_f32(bands: usize, dir: Vec3) -> Vec<f32> {
     let mut out = vec![0.0f64; bands * bands];
     sh::eval_basis(bands, dir.as_dvec3(), &mut out);
