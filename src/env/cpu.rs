@@ -392,7 +392,7 @@ impl EnvMips {
                     .iter()
                     .map(|t| {
                         Vec3::from(t.to_array().map(|c| {
-                            crate::gpu::f16_to_f32(crate::gpu::f32_to_f16(c.min(ENV_TEXTURE_MAX)))
+                            crate::f16::f16_to_f32(crate::f16::f32_to_f16(c.min(ENV_TEXTURE_MAX)))
                         }))
                     })
                     .collect();

@@ -6,6 +6,7 @@ use super::{Decision, EnvFrame, EnvMesh, EnvMethod, EnvShadowConfig, EnvTargets,
 use crate::Error;
 use crate::envmap::EnvironmentMap;
 use crate::gpu::bind_group;
+use crate::gpu::targets::check_target;
 use crate::gpu::{GpuTimer, create_shader_module, f32_to_f16};
 use crate::scene::{LightTexture, Material};
 use glam::{Mat3, Mat4, Vec3, Vec4};
@@ -1716,35 +1717,21 @@ impl EnvShadowPass {
     }
 
     fn check_targets(&self, targets: &EnvTargets<'_>, size: (u32, u32)) -> Result<(), Error> {
-        let check = |name: &'static str, t: &wgpu::Texture, format: wgpu::TextureFormat| {
-            if t.format() != format {
-                return Err(invalid(
-                    name,
-                    format!("expected {format:?}, got {:?}", t.format()),
-                ));
-            }
-            if (t.width(), t.height()) != size {
-                return Err(invalid(
-                    name,
-                    format!(
-                        "expected {}×{} (the prepared size), got {}×{}",
-                        size.0,
-                        size.1,
-                        t.width(),
-                        t.height()
-                    ),
-                ));
-            }
-            if !t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
-                return Err(invalid(name, "needs TextureUsages::RENDER_ATTACHMENT"));
-            }
-            if t.sample_count() != 1 {
-                return Err(invalid(name, "must not be multisampled"));
-            }
-            Ok(())
-        };
-        check("color", targets.color.texture(), self.config.color_format)?;
-        check("depth", targets.depth.texture(), self.config.depth_format)
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        check_target(
+            "color",
+            targets.color.texture(),
+            self.config.color_format,
+            usage,
+            size,
+        )?;
+        check_target(
+            "depth",
+            targets.depth.texture(),
+            self.config.depth_format,
+            usage,
+            size,
+        )
     }
 
     /// Records the prepared frame into `encoder` (never submits).

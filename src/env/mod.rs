@@ -40,7 +40,7 @@ mod mesh;
 mod plan;
 pub mod scenes;
 
-pub use crate::volumetric::Decision;
+pub use crate::plan::Decision;
 pub use gpu::{EnvMeshId, EnvShadowPass, EnvTextureId};
 pub use mesh::{EnvMesh, EnvVertex};
 pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};

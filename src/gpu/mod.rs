@@ -13,13 +13,15 @@
 pub mod context;
 pub mod shaders;
 pub mod tables;
+pub(crate) mod targets;
 pub mod timing;
 
+pub use crate::f16::{f16_to_f32, f32_to_f16};
 pub use context::GpuContext;
 pub use shaders::{
     SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
 };
-pub use tables::{create_f_table_texture, create_light_texture, f16_to_f32, f32_to_f16};
+pub use tables::{create_f_table_texture, create_light_texture};
 pub use timing::{GpuTimer, ScopeTiming};
 
 /// A bind group whose entries are `resources` at bindings 0, 1, 2, … (the passes' helper).

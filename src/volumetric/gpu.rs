@@ -8,6 +8,7 @@ use super::{
 };
 use crate::Error;
 use crate::gpu::bind_group;
+use crate::gpu::targets::check_target;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::scene::{Camera, Mesh, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
@@ -1653,49 +1654,19 @@ impl VolumetricShadowPass {
         targets: &VolumetricTargets<'_>,
         full: (u32, u32),
     ) -> Result<(), Error> {
-        let depth = targets.depth.texture();
-        let color = targets.color.texture();
-        let check = |name: &'static str, t: &wgpu::Texture, format, usage: wgpu::TextureUsages| {
-            if t.format() != format {
-                return Err(invalid(
-                    name,
-                    format!("format {:?}, expected {format:?}", t.format()),
-                ));
-            }
-            if !t.usage().contains(usage) {
-                return Err(invalid(
-                    name,
-                    format!("usage {:?} lacks {usage:?}", t.usage()),
-                ));
-            }
-            if (t.width(), t.height()) != full {
-                return Err(invalid(
-                    name,
-                    format!(
-                        "size {}×{}, but the frame was prepared for {}×{}",
-                        t.width(),
-                        t.height(),
-                        full.0,
-                        full.1
-                    ),
-                ));
-            }
-            if t.sample_count() != 1 {
-                return Err(invalid(name, "multisampled targets are not supported"));
-            }
-            Ok(())
-        };
-        check(
+        check_target(
             "targets.depth",
-            depth,
+            targets.depth.texture(),
             self.config.depth_format,
             wgpu::TextureUsages::TEXTURE_BINDING,
+            full,
         )?;
-        check(
+        check_target(
             "targets.color",
-            color,
+            targets.color.texture(),
             self.config.color_format,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
+            full,
         )
     }
 

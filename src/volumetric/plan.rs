@@ -1,5 +1,6 @@
 //! What a frame will record, and why: the plan `VolumetricShadowPass::prepare` returns.
 
+pub use crate::plan::Decision;
 use std::fmt;
 
 /// A stage of the volumetric pass, in recording order.
@@ -33,17 +34,6 @@ impl Stage {
         Stage::Upsample,
         Stage::Composite,
     ];
-}
-
-/// Whether a stage records work this frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Decision {
-    /// The stage records GPU work.
-    Run,
-    /// The stage's output from an earlier frame is still valid and is used as it is.
-    Reuse,
-    /// The stage is not needed by this frame.
-    Skip,
 }
 
 /// How the scattering stage integrates each ray.

@@ -1,0 +1,41 @@
+//! Checks on caller-owned target views, shared by both passes' `record`.
+
+use crate::Error;
+
+/// Checks that the texture behind a caller's view has the configured `format`, the `usage` the
+/// pass needs, the `size` the frame was prepared for, and one sample. `name` is the field of
+/// the targets struct, used in the error.
+pub(crate) fn check_target(
+    name: &'static str,
+    texture: &wgpu::Texture,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    size: (u32, u32),
+) -> Result<(), Error> {
+    let invalid = |reason: String| Error::InvalidArgument { name, reason };
+    if texture.format() != format {
+        return Err(invalid(format!(
+            "format {:?}, expected {format:?}",
+            texture.format()
+        )));
+    }
+    if !texture.usage().contains(usage) {
+        return Err(invalid(format!(
+            "usage {:?} lacks {usage:?}",
+            texture.usage()
+        )));
+    }
+    if (texture.width(), texture.height()) != size {
+        return Err(invalid(format!(
+            "size {}×{}, but the frame was prepared for {}×{}",
+            texture.width(),
+            texture.height(),
+            size.0,
+            size.1
+        )));
+    }
+    if texture.sample_count() != 1 {
+        return Err(invalid("multisampled targets are not supported".into()));
+    }
+    Ok(())
+}
