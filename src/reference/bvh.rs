@@ -6,7 +6,7 @@
 //! Boxes are padded by a relative 1e-9, so culling is conservative: the decisions are always
 //! made by the exact per-triangle tests, never by a box.
 
-use super::volumetric::{merge_intervals, shadow_interval};
+use super::intervals::{merge_intervals, shadow_interval};
 use glam::{DVec3, Vec3};
 
 /// Triangles per leaf.

@@ -20,6 +20,7 @@
 mod airlight;
 mod bvh;
 mod env;
+mod intervals;
 mod rows;
 mod spot;
 mod volumetric;
