@@ -1,0 +1,193 @@
+//! Which triangle (and object) a hit of the reference's [`Bvh`] belongs to, and its
+//! geometric normal.
+
+use super::scene::EnvScene;
+use crate::reference::bvh::moller_trumbore;
+// Named only in the docs.
+#[cfg(doc)]
+use crate::reference::bvh::Bvh;
+use glam::DVec3;
+
+/// Which triangle (and object) a [`Bvh`] hit belongs to: the [`Bvh`] reports only distances,
+/// so the hit is looked up again among the triangles near it. Triangles are grouped into
+/// spatial clusters of at most [`CLUSTER_SIZE`] (median splits along the widest axis); the
+/// clusters whose padded box holds the hit point are searched by the same f64
+/// Möller–Trumbore the [`Bvh`] runs, so the hit triangle reproduces the hit distance bit for
+/// bit.
+pub(super) struct TriangleLocator {
+    /// (triangle, object index), in cluster order.
+    triangles: Vec<([DVec3; 3], usize)>,
+    /// (min, max, range into `triangles`).
+    clusters: Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
+}
+
+/// Triangles per [`TriangleLocator`] cluster.
+const CLUSTER_SIZE: usize = 16;
+
+impl TriangleLocator {
+    pub(super) fn new(scene: &EnvScene) -> TriangleLocator {
+        let mut triangles: Vec<([DVec3; 3], usize)> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(|(k, o)| {
+                o.triangles
+                    .iter()
+                    .map(move |t| (t.map(|v| v.as_dvec3()), k))
+            })
+            .filter(|(t, _)| t.iter().all(|v| v.is_finite()))
+            .collect();
+        let mut clusters = Vec::new();
+        Self::split(&mut triangles, 0, &mut clusters);
+        TriangleLocator {
+            triangles,
+            clusters,
+        }
+    }
+
+    fn split(
+        items: &mut [([DVec3; 3], usize)],
+        offset: usize,
+        clusters: &mut Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
+    ) {
+        if items.is_empty() {
+            return;
+        }
+        let (lo, hi) = items.iter().flat_map(|(t, _)| t.iter()).fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
+        if items.len() <= CLUSTER_SIZE {
+            let pad = 1e-9 * (hi - lo).length().max(lo.abs().max(hi.abs()).max_element()) + 1e-300;
+            clusters.push((lo - pad, hi + pad, offset..offset + items.len()));
+            return;
+        }
+        let e = hi - lo;
+        let axis = if e.x >= e.y && e.x >= e.z {
+            0
+        } else if e.y >= e.z {
+            1
+        } else {
+            2
+        };
+        let centroid = |t: &[DVec3; 3]| t[0][axis] + t[1][axis] + t[2][axis];
+        let mid = items.len() / 2;
+        items.select_nth_unstable_by(mid, |a, b| centroid(&a.0).total_cmp(&centroid(&b.0)));
+        let (left, right) = items.split_at_mut(mid);
+        Self::split(left, offset, clusters);
+        Self::split(right, offset + mid, clusters);
+    }
+
+    /// The object and the unit geometric normal (v₁ − v₀) × (v₂ − v₀) of the triangle that the
+    /// ray o + t·d (d unit) hits at `t`: the triangle whose hit distance is closest to `t`
+    /// (equal, for the triangle the [`Bvh`] found), the first in cluster order on ties.
+    pub(super) fn find(&self, o: DVec3, d: DVec3, t: f64) -> (usize, DVec3) {
+        let p = o + t * d;
+        // (gap to `t`, index) of the closest hit so far.
+        let consider = |best: Option<(f64, usize)>, k: usize| match moller_trumbore(
+            o,
+            d,
+            &self.triangles[k].0,
+        ) {
+            Some(tk) if best.is_none_or(|(g, _)| (tk - t).abs() < g) => Some(((tk - t).abs(), k)),
+            _ => best,
+        };
+        let mut best = self
+            .clusters
+            .iter()
+            .filter(|(lo, hi, _)| p.cmpge(*lo).all() && p.cmple(*hi).all())
+            .flat_map(|(_, _, range)| range.clone())
+            .fold(None, consider);
+        if best.is_none() {
+            // Not reached when `t` comes from a Bvh over the same triangles; a backstop.
+            best = (0..self.triangles.len()).fold(None, consider);
+        }
+        let k = best.map_or(0, |(_, k)| k);
+        let Some(([a, b, c], object)) = self.triangles.get(k).copied() else {
+            return (0, DVec3::Z);
+        };
+        (object, (b - a).cross(c - a).normalize_or(DVec3::Z))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::unit_f64;
+    use super::*;
+    use crate::envmap::EnvironmentMap;
+    use crate::reference::bvh::{Bvh, unit_ray};
+    use crate::reference::env::EnvObject;
+    use crate::scene::{Camera, Material};
+    use glam::{Mat3, Vec3};
+
+    #[test]
+    fn the_locator_finds_the_triangle_the_bvh_hits() {
+        // Many small triangles in two objects; every hit must come back with its own normal.
+        let mut state = 17u64;
+        let mut objects = Vec::new();
+        for k in 0..2 {
+            let mut triangles = Vec::new();
+            for _ in 0..300 {
+                let c = DVec3::new(
+                    unit_f64(&mut state),
+                    unit_f64(&mut state),
+                    unit_f64(&mut state),
+                ) * 4.0;
+                let v = |s: &mut u64| {
+                    (c + DVec3::new(unit_f64(s), unit_f64(s), unit_f64(s)) * 0.5).as_vec3()
+                };
+                triangles.push([v(&mut state), v(&mut state), v(&mut state)]);
+            }
+            objects.push(EnvObject {
+                triangles,
+                material: Material::Lambert {
+                    albedo: Vec3::splat(0.1 * k as f32),
+                },
+            });
+        }
+        let scene = EnvScene {
+            camera: Camera {
+                eye: Vec3::new(2.0, 2.0, -6.0),
+                target: Vec3::splat(2.0),
+                up: Vec3::Y,
+                fov_y_deg: 60.0,
+                near: 0.1,
+                far: 100.0,
+            },
+            environment: EnvironmentMap::constant(4, 2, Vec3::ONE),
+            to_world: Mat3::IDENTITY,
+            objects,
+        };
+        let all = scene.all_triangles();
+        let bvh = Bvh::new(&all);
+        let locator = TriangleLocator::new(&scene);
+        let mut hits = 0;
+        for j in 0..40 {
+            for i in 0..40 {
+                let (o, d, t_far) = scene.camera.ray(i, j, 40, 40);
+                let (o, d) = unit_ray(o, d).unwrap();
+                let Some(t) = bvh.first_hit_f64(o, d, f64::from(t_far)) else {
+                    continue;
+                };
+                hits += 1;
+                // Brute force: the nearest triangle, in scene order.
+                let (k, _) = all
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, tri)| {
+                        moller_trumbore(o, d, &tri.map(|v| v.as_dvec3()))
+                            .filter(|&tk| tk > 0.0)
+                            .map(|tk| (k, tk))
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap();
+                let [a, b, c] = all[k].map(|v| v.as_dvec3());
+                let normal = (b - a).cross(c - a).normalize();
+                let (object, found) = locator.find(o, d, t);
+                assert_eq!(object, k / 300);
+                assert!(found.cross(normal).length() < 1e-9, "{found} vs {normal}");
+            }
+        }
+        assert!(hits > 100, "{hits}");
+    }
+}
