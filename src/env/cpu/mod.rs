@@ -1,0 +1,39 @@
+//! CPU twins of the environment-light pass: one module per shader of `shaders/env/` (and one
+//! per CPU-only step), the same arithmetic in plain Rust, so that tests can compare the GPU's
+//! output with them on small inputs and the maths can be read without wgpu. No twin depends
+//! on the pass's GPU code (`env::stages`, `env::pass`).
+//!
+//! | stage | shader | twin |
+//! |---|---|---|
+//! | directions | (CPU only, at `set_environment`) | [`directions`]: [`draw_directions`] |
+//! | shared functions | `env/common.wgsl` | [`common`]: [`sh_basis_f32`], [`shadow_lit`], [`biased_point`] |
+//! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`caster_reaches`] |
+//! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
+//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`] |
+//! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
+//! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
+//! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_brute_force`] |
+
+pub mod atlas;
+pub mod common;
+pub mod directions;
+pub mod environment;
+pub mod lighting;
+pub mod shade;
+pub mod shadow;
+pub mod visibility;
+
+pub use atlas::{AtlasTexel, rasterize_atlas};
+pub use common::{
+    LIGHT_OFFSET_TEXELS, NORMAL_OFFSET_TEXELS, biased_point, sh_basis_f32, shadow_lit,
+};
+pub use directions::{SampledDirection, draw_directions};
+pub use environment::{ENV_TEXTURE_MAX, EnvMips};
+pub use lighting::{
+    lighting_level, lighting_lookup, lighting_subdivisions, lighting_table, texel_direction,
+};
+pub use shade::{
+    ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
+};
+pub use shadow::{ShadowFit, caster_reaches, fit_shadow_map};
+pub use visibility::{atlas_source, texel_visibility, vertex_visibility};

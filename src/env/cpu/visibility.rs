@@ -1,0 +1,116 @@
+//! CPU twin of `shaders/env/visibility.wgsl`: the windowed SH visibility of one point,
+//! v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above its horizon.
+
+use super::common::{biased_point, sh_basis_f32};
+use super::directions::SampledDirection;
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// The visibility coefficients of one vertex at world position `p`, unit normal `n`:
+/// v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over directions above the horizon, windowed. `lit(k, q)`
+/// is the PCF test of map k at point q ([`shadow_lit`] on read-back maps), `texels[k]` map k's
+/// texel size.
+pub fn vertex_visibility(
+    bands: usize,
+    window: &[f64],
+    p: Vec3,
+    n: Vec3,
+    directions: &[SampledDirection],
+    texels: &[f32],
+    lit: impl Fn(usize, Vec3) -> f32,
+) -> Vec<f32> {
+    let count = bands * bands;
+    let mut v = vec![0.0f32; count];
+    for (k, d) in directions.iter().enumerate() {
+        if n.dot(d.dir) <= 0.0 {
+            continue;
+        }
+        let occlusion = 1.0 - lit(k, biased_point(p, n, d.dir, texels[k]));
+        if occlusion > 0.0 {
+            let y = sh_basis_f32(bands, d.dir);
+            for i in 0..count {
+                v[i] -= d.weight * occlusion * y[i];
+            }
+        }
+    }
+    v[0] += 2.0 * PI.sqrt();
+    for l in 0..bands {
+        for c in &mut v[l * l..(l + 1) * (l + 1)] {
+            *c *= window[l] as f32;
+        }
+    }
+    v
+}
+
+/// The atlas texel whose point `visibility_texel` uses for texel (x, y) of a `size`² atlas
+/// (`covered[y·size + x]` where a triangle covers it): the texel itself if covered, else the
+/// nearest covered texel within 2 (in x then y scan order among equals, as the shader finds
+/// the first strictly nearer one), else `None`.
+pub fn atlas_source(covered: &[bool], size: u32, x: u32, y: u32) -> Option<(u32, u32)> {
+    let (x, y, s) = (i64::from(x), i64::from(y), i64::from(size));
+    let mut best = None;
+    let mut best_d = 1000;
+    for dy in -2..=2i64 {
+        for dx in -2..=2i64 {
+            let (qx, qy) = (x + dx, y + dy);
+            if qx < 0 || qy < 0 || qx >= s || qy >= s {
+                continue;
+            }
+            let d = dx * dx + dy * dy;
+            if d < best_d && covered[(qy * s + qx) as usize] {
+                best = Some((qx as u32, qy as u32));
+                best_d = d;
+            }
+        }
+    }
+    best
+}
+
+/// The coefficients `visibility_texel` stores for an atlas texel whose [`atlas_source`] is
+/// `source` (its world point and unit normal): [`vertex_visibility`] there, or for a texel
+/// with no covered texel near it the unoccluded P(1) = 2√π in coefficient 0 (not windowed).
+pub fn texel_visibility(
+    bands: usize,
+    window: &[f64],
+    source: Option<(Vec3, Vec3)>,
+    directions: &[SampledDirection],
+    texels: &[f32],
+    lit: impl Fn(usize, Vec3) -> f32,
+) -> Vec<f32> {
+    match source {
+        Some((p, n)) => vertex_visibility(bands, window, p, n, directions, texels, lit),
+        None => {
+            let mut v = vec![0.0f32; bands * bands];
+            v[0] = 2.0 * PI.sqrt();
+            v
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_empty_texel_takes_the_nearest_covered_one_within_two() {
+        let size = 8;
+        let mut covered = vec![false; 64];
+        covered[3 * 8 + 3] = true;
+        covered[3 * 8 + 6] = true;
+        assert_eq!(atlas_source(&covered, size, 3, 3), Some((3, 3)));
+        assert_eq!(atlas_source(&covered, size, 4, 3), Some((3, 3)));
+        assert_eq!(atlas_source(&covered, size, 5, 4), Some((6, 3)));
+        // (1, 1) is 2 away diagonally from (3, 3): d² = 8 is within the 5×5 window.
+        assert_eq!(atlas_source(&covered, size, 1, 1), Some((3, 3)));
+        assert_eq!(atlas_source(&covered, size, 0, 0), None);
+        assert_eq!(atlas_source(&covered, size, 3, 7), None);
+    }
+
+    #[test]
+    fn a_texel_far_from_every_chart_is_unoccluded() {
+        let v = texel_visibility(3, &[0.5; 3], None, &[], &[], |_, _| 0.0);
+        assert_eq!(v.len(), 9);
+        assert!((v[0] - 2.0 * PI.sqrt()).abs() < 1e-6);
+        assert!(v[1..].iter().all(|&c| c == 0.0));
+    }
+}
