@@ -30,7 +30,7 @@ fn vs_atlas(
     var out: VsOut;
     out.clip = vec4<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y, 0.5, 1.0);
     out.world = (m.model * vec4<f32>(position, 1.0)).xyz;
-    out.normal = normal_matrix(m) * normal;
+    out.normal = m.normal * normal;
     return out;
 }
 

@@ -1,6 +1,8 @@
 // Shared by the environment-light shaders: the real SH basis (CPU twin: crate::sh::eval_basis,
 // via env::cpu::sh_basis_f32), the frame's directions and the 2×2 PCF shadow test (CPU twin:
-// env::cpu::shadow_lit / biased_point).
+// env::cpu::shadow_lit / biased_point), and the structs shared with the CPU (env/uniforms.wgsl).
+
+//!include "env/uniforms.wgsl"
 
 const ENV_PI: f32 = 3.14159265358979;
 const SQRT2: f32 = 1.41421356237;
@@ -8,27 +10,6 @@ const MAX_COEFFS: u32 = 36u;
 
 // Bands L of the visibility expansion (2..6): L² coefficients.
 override BANDS: u32 = 4u;
-
-struct Model {
-    model: mat4x4<f32>,
-    // The inverse transpose of the model's 3×3, as three columns.
-    normal0: vec4<f32>,
-    normal1: vec4<f32>,
-    normal2: vec4<f32>,
-}
-
-// One sampled direction and its orthographic shadow map.
-struct Direction {
-    view_proj: mat4x4<f32>,
-    // xyz: world unit direction towards the environment; w: SH weight w_k.
-    dir: vec4<f32>,
-    // rgb: L(ω_k)/(N·p_k) (brute force); w: the map's texel size in world units.
-    radiance: vec4<f32>,
-}
-
-fn normal_matrix(m: Model) -> mat3x3<f32> {
-    return mat3x3<f32>(m.normal0.xyz, m.normal1.xyz, m.normal2.xyz);
-}
 
 // K_l^m = √((2l + 1)/(4π) · (l − m)!/(l + m)!) for 0 ≤ m ≤ l < 6, at l(l + 1)/2 + m.
 var<private> SH_K: array<f32, 21> = array<f32, 21>(

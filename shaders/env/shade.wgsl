@@ -13,33 +13,6 @@
 // The largest value written (the colour target's finite range).
 override OUTPUT_MAX: f32 = 65504.0;
 
-struct FrameUniform {
-    view_proj: mat4x4<f32>,
-    eye: vec4<f32>,
-    // x, y: level-0 size of the map; z: largest mip level; w: glossy samples M.
-    env_info: vec4<f32>,
-    // World → map rotation, as three columns.
-    to_map0: vec4<f32>,
-    to_map1: vec4<f32>,
-    to_map2: vec4<f32>,
-    // x, y: lighting table size; z: direction count N; w: 1 if the shadow maps hold casters.
-    table_info: vec4<u32>,
-}
-
-struct Draw {
-    instance: u32,
-    // Offset of the instance's coefficients in `coeffs` (floats), or 0xffffffff for V ≡ 1.
-    vis_offset: u32,
-    kind: u32,
-    // 0: visibility per vertex; else the side of the UV atlas holding it per texel.
-    atlas: u32,
-    albedo: vec4<f32>,
-    // Phong: specular; GGX: f0.
-    specular: vec4<f32>,
-    // x: Phong exponent or GGX roughness.
-    params: vec4<f32>,
-}
-
 @group(0) @binding(0) var<uniform> fu: FrameUniform;
 @group(0) @binding(1) var<storage, read> models: array<Model>;
 @group(0) @binding(2) var<storage, read> coeffs: array<f32>;
@@ -71,8 +44,6 @@ struct VsOut {
     @location(11) v8: vec4<f32>,
 }
 
-const NO_VISIBILITY: u32 = 0xffffffffu;
-
 @vertex
 fn vs_shade(
     @location(0) position: vec3<f32>,
@@ -85,11 +56,11 @@ fn vs_shade(
     var out: VsOut;
     out.clip = fu.view_proj * world;
     out.world = world.xyz;
-    out.normal = normal_matrix(m) * normal;
+    out.normal = m.normal * normal;
     out.uv = uv;
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
-    if draw.vis_offset == NO_VISIBILITY || draw.atlas > 0u {
+    if draw.vis_offset == NO_VISIBILITY || draw.atlas_size > 0u {
         v[0] = 2.0 * sqrt(ENV_PI);
     } else {
         let base = draw.vis_offset + vi * count;
@@ -124,10 +95,10 @@ fn unpack(in: VsOut) -> array<f32, 36> {
 // The visibility coefficients at a pixel: interpolated from the vertices, or looked up
 // bilinearly in the instance's UV atlas (texel centres at (i + ½)/size, clamped to the edge).
 fn coefficients(in: VsOut) -> array<f32, 36> {
-    if draw.atlas == 0u || draw.vis_offset == NO_VISIBILITY {
+    if draw.atlas_size == 0u || draw.vis_offset == NO_VISIBILITY {
         return unpack(in);
     }
-    let size = i32(draw.atlas);
+    let size = i32(draw.atlas_size);
     let t = in.uv * f32(size) - 0.5;
     let t0 = floor(t);
     let f = t - t0;
@@ -152,7 +123,7 @@ fn coefficients(in: VsOut) -> array<f32, 36> {
 // Bilinear lookup of the lighting table at world normal n, dotted with v, clamped to
 // [0, E_unshadowed(n)] (CPU twins: lighting_lookup, shadowed_irradiance).
 fn shadowed_irradiance(v: array<f32, 36>, n: vec3<f32>) -> vec3<f32> {
-    let size = fu.table_info.xy;
+    let size = fu.table_size;
     let theta = acos(clamp(n.z, -1.0, 1.0));
     var phi = atan2(n.y, n.x);
     if phi < 0.0 {
@@ -195,18 +166,18 @@ fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
 }
 
 fn to_map(w: vec3<f32>) -> vec3<f32> {
-    return mat3x3<f32>(fu.to_map0.xyz, fu.to_map1.xyz, fu.to_map2.xyz) * w;
+    return fu.to_map * w;
 }
 
 // The mip level of filtered importance sampling (CPU twin: EnvironmentMap::fis_level).
 fn fis_level(d: vec3<f32>, pdf: f32) -> f32 {
-    let w = fu.env_info.x;
-    let h = fu.env_info.y;
-    let max_level = fu.env_info.z;
+    let w = fu.env_size.x;
+    let h = fu.env_size.y;
+    let max_level = fu.max_level;
     let min_sin = sin(ENV_PI / (2.0 * h));
     let sin_theta = max(sqrt(max(1.0 - d.z * d.z, 0.0)), min_sin);
     let omega_p = 2.0 * ENV_PI * ENV_PI * sin_theta / (w * h);
-    let omega_s = 1.0 / (fu.env_info.w * pdf);
+    let omega_s = 1.0 / (f32(fu.glossy_samples) * pdf);
     let l = 0.5 * log2(omega_s / omega_p) + 1.0;
     if l >= 0.0 && l <= max_level {
         return l;
@@ -254,7 +225,7 @@ fn surface(in: VsOut, front: bool) -> Surface {
         n = -n;
     }
     s.n = n;
-    s.wo = normalize(fu.eye.xyz - in.world);
+    s.wo = normalize(fu.eye - in.world);
     s.albedo = draw.albedo.xyz * textureSample(albedo_tex, material_sampler, in.uv).xyz;
     s.gloss = textureSample(gloss_tex, material_sampler, in.uv).x;
     return s;
@@ -280,10 +251,10 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);
-    let exponent = draw.params.x * s.gloss;
+    let exponent = draw.lobe * s.gloss;
     let r = 2.0 * cos_o * n - wo;
     let frame = orthonormal(r);
-    let m = u32(fu.env_info.w);
+    let m = fu.glossy_samples;
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
         let xi = lobe_point(i, m);
@@ -310,12 +281,12 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
     let n = s.n;
     let wo = s.wo;
     let cos_o = max(dot(n, wo), 1e-6);
-    let roughness = clamp(draw.params.x * s.gloss, 0.01, 1.0);
+    let roughness = clamp(draw.lobe * s.gloss, 0.01, 1.0);
     let alpha = roughness * roughness;
     let a2 = alpha * alpha;
     let f0 = draw.specular.xyz;
     let frame = orthonormal(n);
-    let m = u32(fu.env_info.w);
+    let m = fu.glossy_samples;
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
         let xi = lobe_point(i, m);
@@ -351,11 +322,11 @@ fn brdf(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>, albedo: vec3<f32>, gloss: f3
     if !(cos_i > 0.0 && cos_o > 0.0) {
         return vec3<f32>(0.0);
     }
-    if draw.kind == 0u {
+    if draw.brdf_kind == BRDF_LAMBERT {
         return albedo / ENV_PI;
     }
-    if draw.kind == 1u {
-        let e = draw.params.x * gloss;
+    if draw.brdf_kind == BRDF_PHONG {
+        let e = draw.lobe * gloss;
         let c = dot(2.0 * cos_o * n - wo, wi);
         var lobe = 0.0;
         if c > 0.0 {
@@ -363,7 +334,7 @@ fn brdf(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>, albedo: vec3<f32>, gloss: f3
         }
         return albedo / ENV_PI + draw.specular.xyz * lobe;
     }
-    let roughness = clamp(draw.params.x * gloss, 0.01, 1.0);
+    let roughness = clamp(draw.lobe * gloss, 0.01, 1.0);
     let alpha = roughness * roughness;
     let a2 = alpha * alpha;
     let h = normalize(wi + wo);
@@ -382,23 +353,23 @@ fn brdf(n: vec3<f32>, wi: vec3<f32>, wo: vec3<f32>, albedo: vec3<f32>, gloss: f3
 fn fs_brute(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
     var sum = vec3<f32>(0.0);
-    let count = fu.table_info.z;
+    let count = fu.direction_count;
     for (var k = 0u; k < count; k++) {
         let d = dirs[k];
-        let w = d.dir.xyz;
+        let w = d.dir;
         let c = dot(s.n, w);
         if c <= 0.0 {
             continue;
         }
-        let t = shadow_coords(d.view_proj, biased_point(in.world, s.n, w, d.radiance.w));
+        let t = shadow_coords(d.view_proj, biased_point(in.world, s.n, w, d.texel));
         var lit = 1.0;
-        if fu.table_info.w == 1u && in_map(t) {
+        if fu.has_shadows == 1u && in_map(t) {
             lit = textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
         }
         if lit <= 0.0 {
             continue;
         }
-        sum += brdf(s.n, w, s.wo, s.albedo, s.gloss) * d.radiance.xyz * (c * lit);
+        sum += brdf(s.n, w, s.wo, s.albedo, s.gloss) * d.radiance * (c * lit);
     }
     return finish(sum);
 }

@@ -4,10 +4,6 @@
 
 //!include "env/common.wgsl"
 
-struct Layer {
-    view_proj: mat4x4<f32>,
-}
-
 @group(0) @binding(0) var<uniform> layer: Layer;
 @group(0) @binding(1) var<storage, read> models: array<Model>;
 

@@ -6,18 +6,6 @@
 
 //!include "env/common.wgsl"
 
-struct VisParams {
-    instance: u32,
-    vertex_count: u32,
-    // Where this instance's coefficients start in `coeffs` (in floats).
-    out_offset: u32,
-    direction_count: u32,
-    // The window factor of band l in window[l / 4][l % 4].
-    window: array<vec4<f32>, 2>,
-    // x: the atlas side (texel entry only).
-    atlas: vec4<u32>,
-}
-
 @group(0) @binding(0) var<uniform> params: VisParams;
 @group(0) @binding(1) var<storage, read> models: array<Model>;
 @group(0) @binding(2) var<storage, read> dirs: array<Direction>;
@@ -36,11 +24,11 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
     let count = BANDS * BANDS;
     for (var k = 0u; k < params.direction_count; k++) {
         let d = dirs[k];
-        let w = d.dir.xyz;
+        let w = d.dir;
         if dot(n, w) <= 0.0 {
             continue;
         }
-        let t = shadow_coords(d.view_proj, biased_point(p, n, w, d.radiance.w));
+        let t = shadow_coords(d.view_proj, biased_point(p, n, w, d.texel));
         if !in_map(t) {
             continue;
         }
@@ -49,7 +37,7 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
         if occlusion > 0.0 {
             let y = sh_basis(w);
             for (var i = 0u; i < count; i++) {
-                v[i] -= d.dir.w * occlusion * y[i];
+                v[i] -= d.weight * occlusion * y[i];
             }
         }
     }
@@ -80,7 +68,7 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
     let m = models[params.instance];
     let b = vi * 8u;
     let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
-    let n = normalize(normal_matrix(m) * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
+    let n = normalize(m.normal * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
     store(vi, visibility_at(p, n));
 }
 
@@ -89,7 +77,7 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
 // unoccluded.
 @compute @workgroup_size(64)
 fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = params.atlas.x;
+    let size = params.atlas_size;
     if id.x >= size * size {
         return;
     }

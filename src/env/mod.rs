@@ -34,19 +34,39 @@
 //! `docs/env_shadows.md` has the design, the choices made where the paper is silent, and the
 //! measured error.
 
+//!
+//! # Layout
+//! [`pass`](EnvShadowPass) (`new`, `prepare` = validate → decide → pack → stages, `record`);
+//! `plan.rs` (the plan types and the pure `decide`); `uniforms.rs` (the Pod structs that
+//! mirror `shaders/env/uniforms.wgsl`, with their packing); `stages/` (shadow maps, atlas,
+//! visibility, shade: one file per stage, each with its targets, pipelines and encode);
+//! `environment.rs` (the map upload); [`cpu`] (one CPU twin per shader, independent of the
+//! GPU code).
+
 pub mod cpu;
-mod gpu;
+mod environment;
 mod mesh;
+mod pass;
 mod plan;
 pub mod scenes;
+mod stages;
+mod uniforms;
 
 pub use crate::plan::Decision;
-pub use gpu::{EnvMeshId, EnvShadowPass, EnvTextureId};
 pub use mesh::{EnvMesh, EnvVertex};
+pub use pass::EnvShadowPass;
 pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
 use crate::scene::{Camera, Material};
 use glam::Mat4;
+
+/// A mesh uploaded with [`EnvShadowPass::insert_mesh`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct EnvMeshId(pub(crate) u32);
+
+/// A material texture uploaded with [`EnvShadowPass::insert_texture`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct EnvTextureId(pub(crate) u32);
 
 /// The ringing window applied to the visibility coefficients (see [`crate::sh`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

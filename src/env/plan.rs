@@ -1,6 +1,12 @@
-//! What an environment-light frame records, and why: the plan `EnvShadowPass::prepare` returns.
+//! What an environment-light frame records, and why: the plan types `EnvShadowPass::prepare`
+//! returns, and [`decide`], the pure function (no GPU) that makes every run / reuse / skip
+//! decision of a frame, per stage and per object, from the frame and what the pass remembers of
+//! the last prepared one ([`PlanCache`]).
 
-use super::Decision;
+use super::cpu::{self, SampledDirection};
+use super::{Decision, EnvFrame, EnvMethod, EnvShadowConfig};
+use crate::scene::Material;
+use glam::{Mat4, Vec3};
 use std::fmt;
 
 /// A stage of the environment-light pass, in recording order.
@@ -143,5 +149,736 @@ impl fmt::Display for EnvShadowPlan {
             )?;
         }
         Ok(())
+    }
+}
+
+/// What [`decide`] knows of one uploaded mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct MeshFacts {
+    /// Model-space bounding box (min, max).
+    pub bounds: (Vec3, Vec3),
+    /// Whether the mesh is convex (then it cannot shadow itself).
+    pub convex: bool,
+    /// Its vertex count.
+    pub vertex_count: u32,
+    /// 0: visibility per vertex; else the side of its UV atlas (visibility per texel).
+    pub atlas: u32,
+}
+
+impl MeshFacts {
+    /// The points its visibility is computed at: vertices, or atlas texels.
+    pub fn visibility_points(&self) -> u32 {
+        if self.atlas > 0 {
+            self.atlas * self.atlas
+        } else {
+            self.vertex_count
+        }
+    }
+}
+
+/// Everything [`decide`] reads of a frame: the caller's frame (validated) and what the pass
+/// holds (meshes, the environment's directions).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FrameInput<'a> {
+    /// The caller's frame; every mesh id indexes `meshes`.
+    pub frame: &'a EnvFrame<'a>,
+    /// The uploaded meshes, by id.
+    pub meshes: &'a [MeshFacts],
+    /// The environment's directions (empty for a black map).
+    pub directions: &'a [SampledDirection],
+    /// The environment's generation (bumped by every `set_environment`).
+    pub generation: u64,
+    /// How long `set_environment`'s CPU lighting table took (for the plan's reason).
+    pub lighting_ms: f64,
+    /// The pass's configuration.
+    pub config: &'a EnvShadowConfig,
+}
+
+/// What the pass remembers of the last prepared frame. A prepared frame is assumed recorded
+/// (and submitted), so these describe what its outputs hold once it has run.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct PlanCache {
+    /// The environment generation the last frame saw (0: none yet).
+    pub generation: u64,
+    /// What the shadow maps hold: the environment, the map size and the casters (mesh and
+    /// transform bits), or `None` before they first ran.
+    pub shadow_key: Option<Vec<u32>>,
+    /// What the visibility coefficients hold: the shadow key and the receivers that ran
+    /// (index, mesh and transform bits), or `None` before visibility first ran.
+    pub visibility_key: Option<Vec<u32>>,
+}
+
+/// The fragment shader (and pipeline) that draws one receiver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum ShadeShader {
+    /// SH diffuse only (`fs_lambert`).
+    Lambert,
+    /// SH diffuse and the filtered-importance-sampled Phong lobe (`fs_phong`).
+    Phong,
+    /// SH diffuse and the filtered-importance-sampled GGX lobe (`fs_ggx`).
+    Ggx,
+    /// N shadow-mapped directional lights per pixel (`fs_brute`).
+    BruteForce,
+}
+
+impl ShadeShader {
+    /// The shader for a receiver of `material` under `method`.
+    pub fn for_material(method: EnvMethod, material: &Material) -> ShadeShader {
+        match (method, material) {
+            (EnvMethod::BruteForce, _) => ShadeShader::BruteForce,
+            (_, Material::Lambert { .. }) => ShadeShader::Lambert,
+            (_, Material::Phong { .. }) => ShadeShader::Phong,
+            (_, Material::Ggx { .. }) => ShadeShader::Ggx,
+        }
+    }
+
+    /// Its entry point in `shaders/env/shade.wgsl`.
+    pub fn entry_point(self) -> &'static str {
+        match self {
+            ShadeShader::Lambert => "fs_lambert",
+            ShadeShader::Phong => "fs_phong",
+            ShadeShader::Ggx => "fs_ggx",
+            ShadeShader::BruteForce => "fs_brute",
+        }
+    }
+}
+
+/// One receiver whose SH visibility this frame uses (computed now or kept from before).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct VisibilityJob {
+    /// Index into the frame's instances.
+    pub instance: usize,
+    /// Its mesh id.
+    pub mesh: usize,
+    /// Where its coefficients start in the coefficient buffer (floats).
+    pub offset: u32,
+}
+
+/// One receiver's draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct DrawJob {
+    /// Index into the frame's instances.
+    pub instance: usize,
+    /// Its mesh id.
+    pub mesh: usize,
+    /// The shader that draws it.
+    pub shader: ShadeShader,
+    /// Where its visibility coefficients start (floats); `None`: V ≡ 1.
+    pub vis_offset: Option<u32>,
+}
+
+/// Everything [`decide`] decided for a frame: the public plan and what the stages act on.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct FramePlan {
+    /// The plan `prepare` returns.
+    pub plan: EnvShadowPlan,
+    /// The casting instances, in frame order.
+    pub casters: Vec<usize>,
+    /// The world bounding-box corners of the casters (what the shadow maps are fitted to).
+    pub caster_corners: Vec<Vec3>,
+    /// Whether the shadow maps are rendered this frame.
+    pub run_shadow_maps: bool,
+    /// Whether the shadow maps hold casters at all (else V ≡ 1 everywhere).
+    pub has_shadows: bool,
+    /// The receivers that need visibility, in frame order.
+    pub visibility: Vec<VisibilityJob>,
+    /// Whether their visibility is computed this frame (else it is reused).
+    pub run_visibility: bool,
+    /// The floats of coefficients the receivers in `visibility` need.
+    pub coefficient_floats: u64,
+    /// Every receiver's draw, in frame order.
+    pub draws: Vec<DrawJob>,
+    /// What the pass remembers once this frame has been recorded.
+    pub next: PlanCache,
+}
+
+/// The world bounding sphere (centre, radius) of a box under a transform, and the box's eight
+/// world corners.
+pub(crate) fn world_sphere(bounds: (Vec3, Vec3), t: &Mat4) -> (Vec3, f32, [Vec3; 8]) {
+    let (lo, hi) = bounds;
+    let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
+        t.transform_point3(Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        ))
+    });
+    let (mut a, mut b) = (corners[0], corners[0]);
+    for c in &corners {
+        a = a.min(*c);
+        b = b.max(*c);
+    }
+    (0.5 * (a + b), 0.5 * (b - a).length(), corners)
+}
+
+/// Decides a frame: per stage and per receiving object, run, reuse or skip, and why.
+///
+/// - **Directions** and the **lighting table** are computed by `set_environment`: they "run"
+///   on the first frame of a new environment and are reused after (the table is skipped by
+///   brute force, the directions by a black map).
+/// - The **shadow maps** run when the environment, the map size or any caster (its mesh or
+///   transform) changed since they last ran (`cache.shadow_key`); they are skipped when the
+///   map is black or nothing casts.
+/// - A receiver needs **visibility** when another caster's shadow can reach it in a sampled
+///   direction ([`cpu::caster_reaches`] on bounding spheres) or it casts and is not convex.
+///   Visibility runs when the shadow maps run or the receivers that need it changed since it
+///   last ran (`cache.visibility_key`), and is reused otherwise.
+/// - The **draws** pick their shader from the method and the material.
+///
+/// Pure: no GPU, and `cache` is only read; the cache after this frame is
+/// [`FramePlan::next`]. (Resources a stage reallocates cannot hold stale outputs the plan
+/// would reuse: the shadow-map array is reallocated only for a new direction count, which is a
+/// new key, and the coefficient buffer only grows for receivers that are not the cached ones.)
+pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
+    let frame = input.frame;
+    let directions = input.directions;
+    let generation = input.generation;
+    let n = directions.len() as u32;
+    let bands = input.config.bands;
+    let b2 = bands * bands;
+    let size = input.config.shadow_map_size;
+    let brute = frame.method == EnvMethod::BruteForce;
+    let mesh = |i: usize| &input.meshes[frame.instances[i].mesh.0 as usize];
+
+    let spheres: Vec<(Vec3, f32, [Vec3; 8])> = (0..frame.instances.len())
+        .map(|i| world_sphere(mesh(i).bounds, &frame.instances[i].transform))
+        .collect();
+    let casters: Vec<usize> = (0..frame.instances.len())
+        .filter(|&i| frame.instances[i].casts)
+        .collect();
+    let caster_corners: Vec<Vec3> = casters.iter().flat_map(|&i| spheres[i].2).collect();
+
+    let mut plan = EnvShadowPlan::new(n, bands);
+    let new_map = generation != cache.generation;
+    if n == 0 {
+        plan.set(
+            EnvStage::Directions,
+            Decision::Skip,
+            "the map is black: no directions, every receiver is black",
+        );
+    } else if new_map {
+        plan.set(
+            EnvStage::Directions,
+            Decision::Run,
+            format!("{n} directions drawn by set_environment for the new map"),
+        );
+    } else {
+        plan.set(
+            EnvStage::Directions,
+            Decision::Reuse,
+            "the map has not changed",
+        );
+    }
+    if brute {
+        plan.set(
+            EnvStage::LightingTable,
+            Decision::Skip,
+            "brute force lights every pixel from the N directions",
+        );
+    } else if !new_map {
+        plan.set(
+            EnvStage::LightingTable,
+            Decision::Reuse,
+            "the map has not changed",
+        );
+    } else {
+        plan.set(
+            EnvStage::LightingTable,
+            Decision::Run,
+            format!(
+                "new map (computed on the CPU by set_environment in {:.1} ms)",
+                input.lighting_ms
+            ),
+        );
+    }
+
+    // The shadow maps.
+    let mut shadow_key = vec![generation as u32, (generation >> 32) as u32, size, n];
+    for &i in &casters {
+        shadow_key.push(frame.instances[i].mesh.0);
+        shadow_key.extend(transform_bits(&frame.instances[i].transform));
+    }
+    let has_shadows = n > 0 && !casters.is_empty();
+    let run_shadow_maps = if n == 0 {
+        plan.set(EnvStage::ShadowMaps, Decision::Skip, "the map is black");
+        false
+    } else if casters.is_empty() {
+        plan.set(
+            EnvStage::ShadowMaps,
+            Decision::Skip,
+            "no instance casts: V ≡ 1",
+        );
+        false
+    } else if cache.shadow_key.as_ref() == Some(&shadow_key) {
+        plan.set(
+            EnvStage::ShadowMaps,
+            Decision::Reuse,
+            "casters and map unchanged",
+        );
+        false
+    } else {
+        plan.set(
+            EnvStage::ShadowMaps,
+            Decision::Run,
+            format!("{n} maps of {size}² from {} casters", casters.len()),
+        );
+        true
+    };
+
+    // Which receivers need visibility.
+    let mut needs = Vec::new();
+    for (i, inst) in frame.instances.iter().enumerate() {
+        if !inst.receives {
+            continue;
+        }
+        let (decision, reason) = if brute {
+            (
+                Decision::Skip,
+                "brute force tests the maps per pixel".to_string(),
+            )
+        } else if !has_shadows {
+            (Decision::Skip, "no shadow maps: V ≡ 1".to_string())
+        } else {
+            let m = mesh(i);
+            let own = inst.casts && !m.convex;
+            let other = casters.iter().any(|&c| {
+                c != i
+                    && directions.iter().any(|d| {
+                        cpu::caster_reaches(
+                            (spheres[i].0, spheres[i].1),
+                            (spheres[c].0, spheres[c].1),
+                            d.dir,
+                        )
+                    })
+            });
+            if own || other {
+                needs.push(i);
+                let per = match m.atlas {
+                    0 => "per vertex".to_string(),
+                    a => format!("per texel of a {a}² atlas"),
+                };
+                let why = if other {
+                    "other casters reach it"
+                } else {
+                    "it can shadow itself (not convex)"
+                };
+                (Decision::Run, format!("{why}, {per}"))
+            } else {
+                (
+                    Decision::Skip,
+                    if inst.casts && m.convex {
+                        "convex, and no other caster reaches it in any sampled direction: V ≡ 1"
+                    } else {
+                        "no caster reaches it in any sampled direction: V ≡ 1"
+                    }
+                    .to_string(),
+                )
+            }
+        };
+        plan.objects.push(ObjectPlan {
+            instance: i,
+            visibility: decision,
+            reason,
+        });
+    }
+
+    // Their coefficients, one block after the other.
+    let mut visibility_key = shadow_key.clone();
+    visibility_key.push(u32::MAX);
+    let mut visibility = Vec::new();
+    let mut total = 0u64;
+    for &i in &needs {
+        let inst = &frame.instances[i];
+        visibility_key.push(i as u32);
+        visibility_key.push(inst.mesh.0);
+        visibility_key.extend(transform_bits(&inst.transform));
+        visibility.push(VisibilityJob {
+            instance: i,
+            mesh: inst.mesh.0 as usize,
+            offset: total as u32,
+        });
+        total += u64::from(mesh(i).visibility_points()) * u64::from(b2);
+    }
+    let vis_valid = !run_shadow_maps && cache.visibility_key.as_ref() == Some(&visibility_key);
+    let run_visibility = !needs.is_empty() && !vis_valid;
+    if needs.is_empty() {
+        plan.set(
+            EnvStage::Visibility,
+            Decision::Skip,
+            if brute {
+                "brute force"
+            } else {
+                "no receiver needs visibility"
+            },
+        );
+    } else if vis_valid {
+        plan.set(
+            EnvStage::Visibility,
+            Decision::Reuse,
+            "shadow maps and receivers unchanged",
+        );
+        for o in &mut plan.objects {
+            if o.visibility == Decision::Run {
+                o.visibility = Decision::Reuse;
+                o.reason = "unchanged since the last frame".into();
+            }
+        }
+    } else {
+        plan.set(
+            EnvStage::Visibility,
+            Decision::Run,
+            format!(
+                "{} receivers, {} vertices",
+                needs.len(),
+                total / u64::from(b2)
+            ),
+        );
+    }
+
+    // The draws.
+    let mut draws = Vec::new();
+    let (mut lambert, mut glossy) = (0, 0);
+    for (i, inst) in frame.instances.iter().enumerate() {
+        if !inst.receives {
+            continue;
+        }
+        let shader = ShadeShader::for_material(frame.method, &inst.material.brdf);
+        match shader {
+            ShadeShader::Lambert => lambert += 1,
+            ShadeShader::Phong | ShadeShader::Ggx => glossy += 1,
+            ShadeShader::BruteForce => {}
+        }
+        let vis_offset = if brute {
+            None
+        } else {
+            visibility
+                .iter()
+                .find(|j| j.instance == i)
+                .map(|j| j.offset)
+        };
+        draws.push(DrawJob {
+            instance: i,
+            mesh: inst.mesh.0 as usize,
+            shader,
+            vis_offset,
+        });
+    }
+    if brute {
+        plan.set(
+            EnvStage::BruteForce,
+            if draws.is_empty() {
+                Decision::Skip
+            } else {
+                Decision::Run
+            },
+            format!("{} receivers × {n} maps per pixel", draws.len()),
+        );
+        plan.set(EnvStage::Diffuse, Decision::Skip, "brute force");
+        plan.set(EnvStage::Glossy, Decision::Skip, "brute force");
+    } else {
+        plan.set(EnvStage::BruteForce, Decision::Skip, "SH visibility");
+        if lambert > 0 {
+            plan.set(
+                EnvStage::Diffuse,
+                Decision::Run,
+                format!("{lambert} Lambert receivers"),
+            );
+        } else {
+            plan.set(EnvStage::Diffuse, Decision::Skip, "no Lambert receivers");
+        }
+        if glossy > 0 {
+            plan.set(
+                EnvStage::Glossy,
+                Decision::Run,
+                format!(
+                    "{glossy} Phong/GGX receivers, {} samples each",
+                    input.config.glossy_samples
+                ),
+            );
+        } else {
+            plan.set(
+                EnvStage::Glossy,
+                Decision::Skip,
+                "diffuse-only scene: no glossy pipeline",
+            );
+        }
+    }
+
+    let next = PlanCache {
+        generation,
+        shadow_key: if run_shadow_maps {
+            Some(shadow_key)
+        } else {
+            cache.shadow_key.clone()
+        },
+        visibility_key: if run_visibility {
+            Some(visibility_key)
+        } else {
+            cache.visibility_key.clone()
+        },
+    };
+    FramePlan {
+        plan,
+        casters,
+        caster_corners,
+        run_shadow_maps,
+        has_shadows,
+        visibility,
+        run_visibility,
+        coefficient_floats: total,
+        draws,
+        next,
+    }
+}
+
+/// A transform's sixteen floats, bit for bit (a key: any change, however small, is a change).
+fn transform_bits(t: &Mat4) -> [u32; 16] {
+    t.to_cols_array().map(f32::to_bits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{EnvInstance, EnvMeshId};
+    use crate::scene::Camera;
+
+    /// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
+    const MESHES: [MeshFacts; 3] = [
+        MeshFacts {
+            bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
+            convex: true,
+            vertex_count: 24,
+            atlas: 0,
+        },
+        MeshFacts {
+            bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
+            convex: false,
+            vertex_count: 100,
+            atlas: 0,
+        },
+        MeshFacts {
+            bounds: (Vec3::new(-5.0, -0.01, -5.0), Vec3::new(5.0, 0.0, 5.0)),
+            convex: true,
+            vertex_count: 4,
+            atlas: 16,
+        },
+    ];
+
+    fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
+        EnvInstance {
+            mesh: EnvMeshId(mesh),
+            transform: Mat4::from_translation(at),
+            material: material.into(),
+            casts: true,
+            receives: true,
+        }
+    }
+
+    fn lambert() -> Material {
+        Material::Lambert {
+            albedo: Vec3::splat(0.5),
+        }
+    }
+
+    fn frame(instances: &[EnvInstance], method: EnvMethod) -> EnvFrame<'_> {
+        EnvFrame {
+            camera: Camera {
+                eye: Vec3::new(0.0, 2.0, 6.0),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y_deg: 45.0,
+                near: 0.1,
+                far: 100.0,
+            },
+            instances,
+            method,
+            size: (16, 16),
+        }
+    }
+
+    /// Two directions from above (the map's sky).
+    fn directions() -> Vec<SampledDirection> {
+        [Vec3::new(0.2, 1.0, 0.1), Vec3::new(-0.3, 1.0, -0.2)]
+            .map(|d| SampledDirection {
+                dir: d.normalize(),
+                pdf: 0.5,
+                radiance: Vec3::ONE,
+                weight: 2.0 * std::f32::consts::PI,
+            })
+            .to_vec()
+    }
+
+    fn decide_with(
+        f: &EnvFrame<'_>,
+        dirs: &[SampledDirection],
+        generation: u64,
+        cache: &PlanCache,
+    ) -> FramePlan {
+        let config = EnvShadowConfig::default();
+        decide(
+            &FrameInput {
+                frame: f,
+                meshes: &MESHES,
+                directions: dirs,
+                generation,
+                lighting_ms: 1.0,
+                config: &config,
+            },
+            cache,
+        )
+    }
+
+    #[test]
+    fn a_static_frame_runs_once_then_reuses() {
+        // A box above a ground plane (atlas) that does not cast: the ground is in the box's
+        // shadow.
+        let mut instances = [
+            instance(2, Vec3::ZERO, lambert()),
+            instance(0, Vec3::new(0.0, 1.0, 0.0), lambert()),
+        ];
+        instances[0].casts = false;
+        let f = frame(&instances, EnvMethod::ShVisibility);
+        let dirs = directions();
+        let first = decide_with(&f, &dirs, 1, &PlanCache::default());
+        for stage in [
+            EnvStage::Directions,
+            EnvStage::LightingTable,
+            EnvStage::ShadowMaps,
+            EnvStage::Visibility,
+            EnvStage::Diffuse,
+        ] {
+            assert!(first.plan.runs(stage), "{stage:?}\n{}", first.plan);
+        }
+        assert!(first.run_shadow_maps && first.run_visibility);
+        // The ground per texel of its 16² atlas; the convex box alone above it is reached by
+        // no other caster.
+        assert_eq!(first.plan.object(0), Decision::Run);
+        assert!(
+            first.plan.objects[0]
+                .reason
+                .contains("per texel of a 16² atlas")
+        );
+        assert_eq!(first.plan.object(1), Decision::Skip, "{}", first.plan);
+        assert_eq!(
+            first.visibility,
+            vec![VisibilityJob {
+                instance: 0,
+                mesh: 2,
+                offset: 0
+            }]
+        );
+        assert_eq!(first.coefficient_floats, 16 * 16 * 16);
+        assert_eq!(first.draws[0].vis_offset, Some(0));
+        assert_eq!(first.draws[1].vis_offset, None);
+        assert_eq!(first.casters, [1]);
+        assert_eq!(first.caster_corners.len(), 8);
+
+        // The same frame again: everything reused, the cache unchanged.
+        let again = decide_with(&f, &dirs, 1, &first.next);
+        for stage in [
+            EnvStage::Directions,
+            EnvStage::LightingTable,
+            EnvStage::ShadowMaps,
+            EnvStage::Visibility,
+        ] {
+            assert_eq!(again.plan.decision(stage), Decision::Reuse, "{stage:?}");
+        }
+        assert_eq!(again.plan.object(0), Decision::Reuse);
+        assert!(!again.run_shadow_maps && !again.run_visibility);
+        assert_eq!(again.next, first.next);
+
+        // A nudge of the box far below a texel is still a change.
+        let mut moved = instances;
+        moved[1].transform = Mat4::from_translation(Vec3::new(1e-6, 1.0, 0.0));
+        let m = decide_with(
+            &frame(&moved, EnvMethod::ShVisibility),
+            &dirs,
+            1,
+            &again.next,
+        );
+        assert!(m.run_shadow_maps && m.run_visibility);
+        assert_eq!(m.plan.decision(EnvStage::LightingTable), Decision::Reuse);
+
+        // A new map runs the table and the maps again.
+        let fresh = decide_with(&f, &dirs, 2, &again.next);
+        assert!(fresh.plan.runs(EnvStage::LightingTable) && fresh.run_shadow_maps);
+    }
+
+    #[test]
+    fn shaders_follow_the_method_and_the_material() {
+        let phong = Material::Phong {
+            albedo: Vec3::splat(0.2),
+            specular: Vec3::splat(0.5),
+            exponent: 50.0,
+        };
+        let instances = [
+            instance(1, Vec3::ZERO, lambert()),
+            instance(0, Vec3::new(3.0, 0.0, 0.0), phong),
+        ];
+        let dirs = directions();
+        let sh = decide_with(
+            &frame(&instances, EnvMethod::ShVisibility),
+            &dirs,
+            1,
+            &PlanCache::default(),
+        );
+        let shaders: Vec<ShadeShader> = sh.draws.iter().map(|d| d.shader).collect();
+        assert_eq!(shaders, [ShadeShader::Lambert, ShadeShader::Phong]);
+        assert!(sh.plan.runs(EnvStage::Diffuse) && sh.plan.runs(EnvStage::Glossy));
+        // The non-convex caster shadows itself; the far box is reached by nothing.
+        assert_eq!(sh.plan.object(0), Decision::Run);
+        assert!(sh.plan.objects[0].reason.contains("not convex"));
+        assert_eq!(sh.plan.object(1), Decision::Skip);
+
+        let brute = decide_with(
+            &frame(&instances, EnvMethod::BruteForce),
+            &dirs,
+            1,
+            &sh.next,
+        );
+        assert!(
+            brute
+                .draws
+                .iter()
+                .all(|d| d.shader == ShadeShader::BruteForce)
+        );
+        assert!(brute.draws.iter().all(|d| d.vis_offset.is_none()));
+        assert!(brute.plan.runs(EnvStage::BruteForce));
+        for stage in [
+            EnvStage::LightingTable,
+            EnvStage::Visibility,
+            EnvStage::Diffuse,
+            EnvStage::Glossy,
+        ] {
+            assert_eq!(brute.plan.decision(stage), Decision::Skip, "{stage:?}");
+        }
+        // The maps were made for these casters under this map: brute force reuses them.
+        assert_eq!(brute.plan.decision(EnvStage::ShadowMaps), Decision::Reuse);
+    }
+
+    #[test]
+    fn a_black_map_or_no_caster_needs_no_shadows() {
+        let mut instances = [instance(1, Vec3::ZERO, lambert())];
+        let f = frame(&instances, EnvMethod::ShVisibility);
+        let black = decide_with(&f, &[], 1, &PlanCache::default());
+        assert_eq!(black.plan.directions, 0);
+        for stage in [
+            EnvStage::Directions,
+            EnvStage::ShadowMaps,
+            EnvStage::Visibility,
+        ] {
+            assert_eq!(black.plan.decision(stage), Decision::Skip, "{stage:?}");
+        }
+        assert!(!black.has_shadows && black.visibility.is_empty());
+
+        instances[0].casts = false;
+        let f = frame(&instances, EnvMethod::ShVisibility);
+        let lone = decide_with(&f, &directions(), 1, &PlanCache::default());
+        assert_eq!(lone.plan.decision(EnvStage::ShadowMaps), Decision::Skip);
+        assert_eq!(lone.plan.object(0), Decision::Skip);
+        assert!(!lone.has_shadows);
+        // Nothing ran: the cache still knows no maps.
+        assert_eq!(lone.next.shadow_key, None);
+        assert_eq!(lone.next.visibility_key, None);
     }
 }

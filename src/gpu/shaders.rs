@@ -42,6 +42,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("env/common.wgsl", include_str!("../../shaders/env/common.wgsl")),
     ("env/shade.wgsl", include_str!("../../shaders/env/shade.wgsl")),
     ("env/shadow.wgsl", include_str!("../../shaders/env/shadow.wgsl")),
+    ("env/uniforms.wgsl", include_str!("../../shaders/env/uniforms.wgsl")),
     ("env/visibility.wgsl", include_str!("../../shaders/env/visibility.wgsl")),
     ("volumetric/common.wgsl", include_str!("../../shaders/volumetric/common.wgsl")),
     ("volumetric/composite.wgsl", include_str!("../../shaders/volumetric/composite.wgsl")),

@@ -1,0 +1,718 @@
+//! [`EnvShadowPass`]: the environment-light pass's public surface. `new` builds layouts;
+//! `set_environment` uploads a map; `prepare` is validate → [`decide`](super::plan::decide) →
+//! pack ([`super::uniforms`]) → each stage's uploads; `record` only encodes the stages
+//! ([`super::stages`]) from the plain-data [`Recording`] that `prepare` left, and writes
+//! nothing back.
+
+use super::cpu::{self, SampledDirection, ShadowFit};
+use super::environment::EnvironmentStore;
+use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache};
+use super::stages::atlas::AtlasStage;
+use super::stages::shade::{FrameBindings, MaterialTextures, ShadeDraw, ShadeKey, ShadeStage};
+use super::stages::shadow_maps::{ShadowDraws, ShadowMapKey, ShadowMapsStage};
+use super::stages::visibility::{
+    VisibilityDispatch, VisibilityEntry, VisibilityKey, VisibilityStage,
+};
+use super::stages::{FrameBuffers, GpuMesh};
+use super::uniforms::{
+    DirectionUniform, DrawUniform, FrameUniform, ModelUniform, STRIDE, VisParams,
+};
+use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
+use crate::Error;
+use crate::envmap::EnvironmentMap;
+use crate::gpu::GpuTimer;
+use crate::gpu::targets::check_target;
+use crate::scene::LightTexture;
+use glam::Mat3;
+
+/// What `record` encodes for the prepared frame: plain data, decided by `prepare`.
+struct Recording {
+    plan: EnvShadowPlan,
+    /// The size of the caller's targets.
+    size: (u32, u32),
+    shadow_key: ShadowMapKey,
+    shadow: ShadowDraws,
+    /// Empty when visibility is reused or skipped.
+    visibility: Vec<VisibilityDispatch>,
+    draws: Vec<ShadeDraw>,
+}
+
+/// Dynamic shadows for image-based lighting (see the [module docs](super)).
+///
+/// `new` creates layouts and samplers; `set_environment` draws the directions and uploads the
+/// map; `prepare` validates a frame, decides the [`EnvShadowPlan`], fits the shadow maps and
+/// uploads what changed; `record` encodes into the caller's encoder and never submits.
+pub struct EnvShadowPass {
+    config: EnvShadowConfig,
+    meshes: Vec<GpuMesh>,
+    /// What the plan knows of each mesh, by id.
+    mesh_facts: Vec<MeshFacts>,
+    textures: Vec<wgpu::TextureView>,
+    environment: EnvironmentStore,
+    frame: FrameBuffers,
+    shadow_maps: ShadowMapsStage,
+    atlas: AtlasStage,
+    visibility: VisibilityStage,
+    shade: ShadeStage,
+    /// What the last prepared frame leaves for the next one to reuse.
+    cache: PlanCache,
+    last_fits: Vec<ShadowFit>,
+    prepared: Option<Recording>,
+}
+
+fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
+    Error::InvalidArgument {
+        name,
+        reason: reason.into(),
+    }
+}
+
+/// The configuration's formats and sizes, against the documented ranges and the device.
+fn check_config(device: &wgpu::Device, config: &EnvShadowConfig) -> Result<(), Error> {
+    let limits = device.limits();
+    if !matches!(
+        config.color_format,
+        wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
+    ) {
+        return Err(invalid(
+            "color_format",
+            format!(
+                "must be Rgba16Float or Rgba32Float, got {:?}",
+                config.color_format
+            ),
+        ));
+    }
+    if !matches!(
+        config.depth_format,
+        wgpu::TextureFormat::Depth32Float | wgpu::TextureFormat::Depth24Plus
+    ) {
+        return Err(invalid(
+            "depth_format",
+            format!(
+                "must be Depth32Float or Depth24Plus, got {:?}",
+                config.depth_format
+            ),
+        ));
+    }
+    if !(1..=256).contains(&config.directions)
+        || config.directions > limits.max_texture_array_layers
+    {
+        return Err(invalid(
+            "directions",
+            format!(
+                "must be in 1..=256 and ≤ the device's {} array layers, got {}",
+                limits.max_texture_array_layers, config.directions
+            ),
+        ));
+    }
+    if !(16..=4096).contains(&config.shadow_map_size)
+        || config.shadow_map_size > limits.max_texture_dimension_2d
+    {
+        return Err(invalid(
+            "shadow_map_size",
+            format!("must be in 16..=4096, got {}", config.shadow_map_size),
+        ));
+    }
+    if !(2..=6).contains(&config.bands) {
+        return Err(invalid(
+            "bands",
+            format!("must be in 2..=6, got {}", config.bands),
+        ));
+    }
+    if !(1..=1024).contains(&config.glossy_samples) {
+        return Err(invalid(
+            "glossy_samples",
+            format!("must be in 1..=1024, got {}", config.glossy_samples),
+        ));
+    }
+    let (tw, th) = config.lighting_table_size;
+    if !(1..=512).contains(&tw)
+        || !(1..=512).contains(&th)
+        || !(1..=1024).contains(&config.lighting_env_width)
+    {
+        return Err(invalid(
+            "lighting_table_size",
+            format!(
+                "table sides and lighting_env_width must be in 1..=512 / 1..=1024, got {tw}×{th}, {}",
+                config.lighting_env_width
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl EnvShadowPass {
+    /// Creates the pass: layouts, samplers and small buffers. No pipeline is built until a
+    /// frame needs it.
+    ///
+    /// Errors: unsupported formats, or sizes out of the documented ranges or the device's
+    /// limits.
+    pub fn new(device: &wgpu::Device, config: &EnvShadowConfig) -> Result<Self, Error> {
+        check_config(device, config)?;
+        Ok(EnvShadowPass {
+            config: config.clone(),
+            meshes: Vec::new(),
+            mesh_facts: Vec::new(),
+            textures: Vec::new(),
+            environment: EnvironmentStore::new(device, config),
+            frame: FrameBuffers::new(device),
+            shadow_maps: ShadowMapsStage::new(device),
+            atlas: AtlasStage::new(device),
+            visibility: VisibilityStage::new(device),
+            shade: ShadeStage::new(device),
+            cache: PlanCache::default(),
+            last_fits: Vec::new(),
+            prepared: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvShadowConfig {
+        &self.config
+    }
+
+    /// Uploads a mesh (vertex buffer, index buffer, and the storage view the visibility pass
+    /// reads).
+    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &EnvMesh) -> EnvMeshId {
+        self.insert(device, mesh, 0)
+    }
+
+    fn insert(&mut self, device: &wgpu::Device, mesh: &EnvMesh, atlas: u32) -> EnvMeshId {
+        use wgpu::util::DeviceExt;
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("env mesh vertices"),
+            contents: bytemuck::cast_slice(mesh.vertices()),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("env mesh indices"),
+            contents: bytemuck::cast_slice(mesh.indices()),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let group = self.visibility.mesh_group(device, &vertices);
+        self.meshes.push(GpuMesh {
+            vertices,
+            indices,
+            index_count: mesh.indices().len() as u32,
+            group,
+        });
+        self.mesh_facts.push(MeshFacts {
+            bounds: mesh.bounds(),
+            convex: mesh.is_convex(),
+            vertex_count: mesh.vertices().len() as u32,
+            atlas,
+        });
+        EnvMeshId(self.meshes.len() as u32 - 1)
+    }
+
+    /// Uploads a receiver whose visibility is computed **per texel** of a `size`² UV atlas (the
+    /// paper's alternative to per-vertex visibility) instead of per vertex: its UVs must lie in
+    /// \[0, 1\]² and must not overlap (each surface point its own texel). Shading looks the
+    /// coefficients up bilinearly at the pixel's UV, so shadows no longer need dense vertices.
+    ///
+    /// Errors: `size` outside 4..=4096 or the device's texture limit, or a UV outside \[0, 1\].
+    pub fn insert_mesh_with_atlas(
+        &mut self,
+        device: &wgpu::Device,
+        mesh: &EnvMesh,
+        size: u32,
+    ) -> Result<EnvMeshId, Error> {
+        if !(4..=4096).contains(&size) || size > device.limits().max_texture_dimension_2d {
+            return Err(invalid(
+                "size",
+                format!("the atlas side must be in 4..=4096, got {size}"),
+            ));
+        }
+        if let Some(v) = mesh
+            .vertices()
+            .iter()
+            .find(|v| !v.uv.iter().all(|c| (0.0..=1.0).contains(c)))
+        {
+            return Err(invalid(
+                "mesh",
+                format!("atlas UVs must lie in [0, 1]², got {:?}", v.uv),
+            ));
+        }
+        Ok(self.insert(device, mesh, size))
+    }
+
+    /// Uploads a material texture (linear RGB, as `Rgba16Float`; see [`super::EnvMaterial`]).
+    pub fn insert_texture(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        image: &LightTexture,
+    ) -> EnvTextureId {
+        let texture = crate::gpu::create_light_texture(device, queue, image);
+        self.textures.push(texture.create_view(&Default::default()));
+        EnvTextureId(self.textures.len() as u32 - 1)
+    }
+
+    /// Sets the environment: draws the N directions (folded Hammersley, ∝ luminance), uploads
+    /// the mip-mapped map (f16, saturating at 65504) and the level the lighting table integrates.
+    /// The next frame rebuilds the lighting table, the shadow maps and the visibility.
+    ///
+    /// `to_world` takes the map's z-up directions to the world (for a y-up world with the map's
+    /// +z at +y: `Mat3::from_rotation_x(-FRAC_PI_2)`); it must be a rotation within 10⁻³.
+    ///
+    /// Errors: a map wider or taller than the device allows, or a `to_world` that is not a
+    /// rotation. An all-black map is valid: everything it lights is black.
+    pub fn set_environment(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        env: &EnvironmentMap,
+        to_world: Mat3,
+    ) -> Result<(), Error> {
+        let max = device.limits().max_texture_dimension_2d;
+        if env.width() > max || env.height() > max {
+            return Err(invalid(
+                "environment",
+                format!(
+                    "{}×{} exceeds the device's {max} texels",
+                    env.width(),
+                    env.height()
+                ),
+            ));
+        }
+        let off = (to_world.transpose() * to_world - Mat3::IDENTITY).to_cols_array();
+        if !(to_world.is_finite()
+            && off.iter().all(|e| e.abs() <= 1e-3)
+            && to_world.determinant() > 0.0)
+        {
+            return Err(invalid(
+                "to_world",
+                format!("must be a rotation, got {to_world}"),
+            ));
+        }
+        self.environment
+            .set(device, queue, env, to_world, &self.config)?;
+        // The frame bind group holds the old map.
+        self.shade.drop_frame_group();
+        Ok(())
+    }
+
+    /// The directions of the current environment (empty before `set_environment` or for a
+    /// black map).
+    pub fn directions(&self) -> &[SampledDirection] {
+        self.environment
+            .current
+            .as_ref()
+            .map_or(&[], |e| &e.directions)
+    }
+
+    /// The pipelines built so far, by entry point.
+    pub fn built_pipelines(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .shadow_maps
+            .pipeline_names()
+            .chain(self.atlas.pipeline_names())
+            .chain(self.visibility.pipeline_names())
+            .chain(self.shade.pipeline_names())
+            .map(str::to_string)
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// The shadow-map array (`Depth32Float`, one layer per direction), once built.
+    pub fn shadow_map_texture(&self) -> Option<&wgpu::Texture> {
+        self.shadow_maps.texture()
+    }
+
+    /// The world → clip matrices of the last prepared frame's shadow maps.
+    pub fn shadow_fits(&self) -> &[cpu::ShadowFit] {
+        &self.last_fits
+    }
+
+    fn validate(&self, device: &wgpu::Device, frame: &EnvFrame<'_>) -> Result<(), Error> {
+        frame.camera.validate()?;
+        let max = device.limits().max_texture_dimension_2d;
+        let (w, h) = frame.size;
+        if w == 0 || h == 0 || w > max || h > max {
+            return Err(Error::InvalidSize(format!(
+                "target {w}×{h}: each side must be in 1..={max}"
+            )));
+        }
+        for (i, inst) in frame.instances.iter().enumerate() {
+            if inst.mesh.0 as usize >= self.meshes.len() {
+                return Err(invalid(
+                    "instances",
+                    format!("instance {i}: unknown mesh {:?}", inst.mesh),
+                ));
+            }
+            let det = Mat3::from_mat4(inst.transform).determinant();
+            if !(inst.transform.is_finite() && det.is_finite() && det.abs() > 1e-12) {
+                return Err(invalid(
+                    "instances",
+                    format!(
+                        "instance {i}: the transform must be finite and invertible, got {}",
+                        inst.transform
+                    ),
+                ));
+            }
+            inst.material.brdf.validate()?;
+            for t in [inst.material.albedo_texture, inst.material.gloss_texture]
+                .into_iter()
+                .flatten()
+            {
+                if t.0 as usize >= self.textures.len() {
+                    return Err(invalid(
+                        "instances",
+                        format!("instance {i}: unknown texture {t:?}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates the frame, decides the [`EnvShadowPlan`], fits the shadow maps and uploads
+    /// what changed. Nothing is recorded here.
+    ///
+    /// **A prepared frame is assumed recorded** (and submitted) before the next `prepare`:
+    /// what the next frame may reuse (the shadow maps, the visibility) is decided here, on the
+    /// assumption that this frame's work runs, and `record` writes nothing back. A frame that
+    /// is prepared but never recorded leaves the outputs the plan of the next frame reuses
+    /// unwritten.
+    ///
+    /// Errors: no environment yet, an invalid camera, size, transform, material or id, or
+    /// receivers whose coefficients exceed the device's storage binding.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &EnvFrame<'_>,
+    ) -> Result<EnvShadowPlan, Error> {
+        let Some(env) = self.environment.current.as_ref() else {
+            return Err(invalid(
+                "environment",
+                "call set_environment before prepare",
+            ));
+        };
+        self.validate(device, frame)?;
+
+        // Decide.
+        let decided = plan::decide(
+            &FrameInput {
+                frame,
+                meshes: &self.mesh_facts,
+                directions: &env.directions,
+                generation: env.generation,
+                lighting_ms: env.lighting_ms,
+                config: &self.config,
+            },
+            &self.cache,
+        );
+        let limits = device.limits();
+        let max_binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        if decided.coefficient_floats * 4 > max_binding {
+            return Err(invalid(
+                "instances",
+                format!(
+                    "the receivers' visibility needs {} MiB of coefficients, more than the device's {} MiB storage binding (fewer vertices, smaller atlases or fewer bands)",
+                    (decided.coefficient_floats * 4) >> 20,
+                    max_binding >> 20
+                ),
+            ));
+        }
+
+        // Pack.
+        let n = env.directions.len() as u32;
+        let map_size = self.config.shadow_map_size;
+        let fits: Vec<ShadowFit> = env
+            .directions
+            .iter()
+            .map(|d| cpu::fit_shadow_map(d.dir, &decided.caster_corners, map_size))
+            .collect();
+        let models: Vec<ModelUniform> = frame
+            .instances
+            .iter()
+            .map(|i| ModelUniform::new(i.transform))
+            .collect();
+        let directions: Vec<DirectionUniform> = env
+            .directions
+            .iter()
+            .zip(&fits)
+            .map(|(d, f)| DirectionUniform::new(d, f, n))
+            .collect();
+        let window = self.config.window.factors(self.config.bands as usize);
+        let vis_params: Vec<VisParams> = decided
+            .visibility
+            .iter()
+            .map(|job| {
+                let facts = &self.mesh_facts[job.mesh];
+                VisParams::new(
+                    job.instance as u32,
+                    facts.vertex_count,
+                    job.offset,
+                    n,
+                    &window,
+                    facts.atlas,
+                )
+            })
+            .collect();
+        let draw_uniforms: Vec<(DrawUniform, MaterialTextures)> = decided
+            .draws
+            .iter()
+            .map(|d| {
+                let m = &frame.instances[d.instance].material;
+                (
+                    DrawUniform::new(
+                        d.instance as u32,
+                        d.vis_offset,
+                        &m.brdf,
+                        self.mesh_facts[d.mesh].atlas,
+                    ),
+                    (m.albedo_texture, m.gloss_texture),
+                )
+            })
+            .collect();
+        let frame_uniform = FrameUniform::new(
+            &frame.camera,
+            frame.size,
+            &env.map_info(),
+            &self.config,
+            n,
+            decided.has_shadows,
+        );
+
+        // The stages' uploads, targets and pipelines.
+        let mut rebind = self.shade.needs_frame_group();
+        rebind |= self.frame.write(device, queue, &models, &directions);
+        rebind |= self
+            .shadow_maps
+            .prepare(device, queue, n.max(1), map_size, &fits);
+        rebind |= self
+            .visibility
+            .prepare(device, queue, decided.coefficient_floats, &vis_params);
+        for job in &decided.visibility {
+            let atlas = self.mesh_facts[job.mesh].atlas;
+            if atlas > 0 {
+                self.atlas.ensure_targets(device, job.instance, atlas);
+            }
+        }
+        self.shade.prepare(
+            device,
+            queue,
+            &frame_uniform,
+            &draw_uniforms,
+            &self.textures,
+        );
+        let bands = self.config.bands;
+        if decided.run_visibility {
+            let atlas_layout = self.atlas.texel_layout();
+            self.visibility.ensure_pipeline(
+                device,
+                VisibilityKey {
+                    entry: VisibilityEntry::PerVertex,
+                    bands,
+                },
+                atlas_layout,
+            )?;
+            if decided
+                .visibility
+                .iter()
+                .any(|job| self.mesh_facts[job.mesh].atlas > 0)
+            {
+                self.visibility.ensure_pipeline(
+                    device,
+                    VisibilityKey {
+                        entry: VisibilityEntry::PerTexel,
+                        bands,
+                    },
+                    atlas_layout,
+                )?;
+                self.atlas.ensure_pipeline(device)?;
+            }
+        }
+        let shadow_key = ShadowMapKey { bands };
+        if decided.run_shadow_maps {
+            self.shadow_maps.ensure_pipeline(device, shadow_key)?;
+        }
+        for d in &decided.draws {
+            self.shade
+                .ensure_pipeline(device, ShadeKey::new(d.shader, &self.config))?;
+        }
+        if rebind {
+            self.rebind(device);
+        }
+
+        // What `record` encodes.
+        let visibility = if decided.run_visibility {
+            decided
+                .visibility
+                .iter()
+                .enumerate()
+                .map(|(k, job)| {
+                    let facts = &self.mesh_facts[job.mesh];
+                    VisibilityDispatch {
+                        mesh: job.mesh,
+                        params_offset: (k as u64 * STRIDE) as u32,
+                        invocations: facts.visibility_points(),
+                        atlas_instance: (facts.atlas > 0).then_some(job.instance),
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let draws = decided
+            .draws
+            .iter()
+            .zip(&draw_uniforms)
+            .enumerate()
+            .map(|(k, (d, (_, textures)))| ShadeDraw {
+                mesh: d.mesh,
+                instance: d.instance as u32,
+                offset: (k as u64 * STRIDE) as u32,
+                key: ShadeKey::new(d.shader, &self.config),
+                textures: *textures,
+            })
+            .collect();
+        let shadow = if decided.run_shadow_maps {
+            ShadowDraws {
+                layers: decided.plan.directions,
+                casters: decided
+                    .casters
+                    .iter()
+                    .map(|&i| (frame.instances[i].mesh.0 as usize, i as u32))
+                    .collect(),
+            }
+        } else {
+            ShadowDraws::default()
+        };
+        self.cache = decided.next;
+        self.last_fits = fits;
+        self.prepared = Some(Recording {
+            plan: decided.plan.clone(),
+            size: frame.size,
+            shadow_key,
+            shadow,
+            visibility,
+            draws,
+        });
+        Ok(decided.plan)
+    }
+
+    /// Rebuilds every stage's bind groups over the current buffers and targets.
+    fn rebind(&mut self, device: &wgpu::Device) {
+        let Some(env) = self.environment.current.as_ref() else {
+            return;
+        };
+        self.atlas.bind(device, &self.frame);
+        self.shadow_maps.bind(device, &self.frame);
+        let Some(shadow_maps) = self.shadow_maps.array_view() else {
+            return;
+        };
+        self.visibility.bind(device, &self.frame, shadow_maps);
+        self.shade.bind(
+            device,
+            &FrameBindings {
+                models: &self.frame.models.buffer,
+                coefficients: self.visibility.coefficients(),
+                table: &self.environment.table,
+                environment: &env.view,
+                environment_sampler: &self.environment.sampler,
+                directions: &self.frame.directions.buffer,
+                shadow_maps,
+                shadow_sampler: &self.frame.shadow_sampler,
+            },
+        );
+    }
+
+    fn check_targets(&self, targets: &EnvTargets<'_>, size: (u32, u32)) -> Result<(), Error> {
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        check_target(
+            "color",
+            targets.color.texture(),
+            self.config.color_format,
+            usage,
+            size,
+        )?;
+        check_target(
+            "depth",
+            targets.depth.texture(),
+            self.config.depth_format,
+            usage,
+            size,
+        )
+    }
+
+    /// Records the prepared frame into `encoder` (never submits). Writes nothing back: what
+    /// the next frame reuses was decided by [`prepare`](Self::prepare).
+    ///
+    /// Errors: no `prepare` before, or targets whose format, size or usage do not match.
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &EnvTargets<'_>,
+    ) -> Result<(), Error> {
+        self.record_inner(encoder, targets, None)
+    }
+
+    /// [`record`](Self::record) with timestamp queries around each pass: scopes
+    /// "shadow k" (one per map), "visibility" and "shade".
+    pub fn record_timed(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &EnvTargets<'_>,
+        timer: &mut GpuTimer,
+    ) -> Result<(), Error> {
+        self.record_inner(encoder, targets, Some(timer))
+    }
+
+    fn record_inner(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &EnvTargets<'_>,
+        mut timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let r = self
+            .prepared
+            .as_ref()
+            .ok_or_else(|| invalid("record", "call prepare first"))?;
+        self.check_targets(targets, r.size)?;
+        self.shadow_maps
+            .encode(encoder, &mut timer, r.shadow_key, &r.shadow, &self.meshes)?;
+        for d in &r.visibility {
+            if let Some(instance) = d.atlas_instance {
+                self.atlas.encode(encoder, &self.meshes[d.mesh], instance)?;
+            }
+        }
+        self.visibility.encode(
+            encoder,
+            &mut timer,
+            self.config.bands,
+            &r.visibility,
+            &self.meshes,
+            |i| self.atlas.texel_group(i),
+        )?;
+        self.shade
+            .encode(encoder, &mut timer, targets, &r.draws, &self.meshes)
+    }
+
+    /// The UV-atlas targets (world position with w = 1 where covered, world normal;
+    /// `Rgba32Float`) of receiving instance `instance`, once its texel visibility has run.
+    pub fn atlas_textures(&self, instance: usize) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
+        self.atlas.textures(instance)
+    }
+
+    /// The plan of the last `prepare`.
+    pub fn plan(&self) -> Option<&EnvShadowPlan> {
+        self.prepared.as_ref().map(|r| &r.plan)
+    }
+
+    /// The visibility coefficients buffer (f32, `bands²` per vertex of each receiver that ran
+    /// visibility, in instance order), for tests and tools.
+    pub fn coefficients_buffer(&self) -> &wgpu::Buffer {
+        self.visibility.coefficients()
+    }
+
+    /// The lighting table buffer (`vec4<f32>` per coefficient; see [`cpu::lighting_table`]).
+    pub fn lighting_table_buffer(&self) -> &wgpu::Buffer {
+        &self.environment.table
+    }
+}

@@ -1,0 +1,365 @@
+//! The environment-light pass's GPU data layouts: one `#[repr(C)]` Pod struct per struct of
+//! `shaders/env/uniforms.wgsl`, field for field (same names, order and offsets; the sizes are
+//! checked below at compile time), each with the packing that fills it.
+
+use super::EnvShadowConfig;
+use super::cpu::{SampledDirection, ShadowFit};
+use crate::scene::{Camera, Material};
+use glam::{Mat3, Mat4};
+
+/// Dynamic-offset stride of the per-layer, per-dispatch and per-draw uniforms (the WebGPU
+/// `minUniformBufferOffsetAlignment` default).
+pub(crate) const STRIDE: u64 = 256;
+/// [`DrawUniform::vis_offset`] meaning V ≡ 1 (WGSL `NO_VISIBILITY`).
+pub(crate) const NO_VISIBILITY: u32 = u32::MAX;
+/// [`DrawUniform::brdf_kind`] of a Lambert material (WGSL `BRDF_LAMBERT`).
+pub(crate) const BRDF_LAMBERT: u32 = 0;
+/// [`DrawUniform::brdf_kind`] of a Phong material (WGSL `BRDF_PHONG`).
+pub(crate) const BRDF_PHONG: u32 = 1;
+/// [`DrawUniform::brdf_kind`] of a GGX material (WGSL `BRDF_GGX`).
+pub(crate) const BRDF_GGX: u32 = 2;
+
+/// WGSL `Model`: one instance's transforms (storage, indexed by instance).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct ModelUniform {
+    /// Model → world.
+    pub model: [f32; 16],
+    /// The inverse transpose of the model's 3×3 (`mat3x3<f32>`: three columns padded to 16
+    /// bytes).
+    pub normal: [[f32; 4]; 3],
+}
+
+impl ModelUniform {
+    /// The transforms of an instance placed by `transform` (invertible).
+    pub fn new(transform: Mat4) -> ModelUniform {
+        ModelUniform {
+            model: transform.to_cols_array(),
+            normal: mat3_columns(Mat3::from_mat4(transform).inverse().transpose()),
+        }
+    }
+}
+
+/// WGSL `Direction`: one sampled direction and its shadow map (storage, indexed by direction).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct DirectionUniform {
+    /// World → clip of the direction's shadow map.
+    pub view_proj: [f32; 16],
+    /// ω_k, the world unit direction towards the environment.
+    pub dir: [f32; 3],
+    /// The SH projection weight w_k.
+    pub weight: f32,
+    /// L(ω_k)/(N·p_k): the direction as one of N directional lights (brute force).
+    pub radiance: [f32; 3],
+    /// The map's texel size in world units.
+    pub texel: f32,
+}
+
+impl DirectionUniform {
+    /// Direction `d`, one of `count`, with its map's fit.
+    pub fn new(d: &SampledDirection, fit: &ShadowFit, count: u32) -> DirectionUniform {
+        DirectionUniform {
+            view_proj: fit.view_proj.to_cols_array(),
+            dir: d.dir.into(),
+            weight: d.weight,
+            radiance: (d.radiance / (count as f32 * d.pdf)).into(),
+            texel: fit.texel,
+        }
+    }
+}
+
+/// WGSL `Layer`: the shadow-map pass of one direction (uniform, at dynamic offsets).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct LayerUniform {
+    /// World → clip of the map.
+    pub view_proj: [f32; 16],
+}
+
+impl LayerUniform {
+    /// The layer of a map fitted by `fit`.
+    pub fn new(fit: &ShadowFit) -> LayerUniform {
+        LayerUniform {
+            view_proj: fit.view_proj.to_cols_array(),
+        }
+    }
+}
+
+/// WGSL `VisParams`: one visibility dispatch (uniform, at dynamic offsets).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct VisParams {
+    /// The receiving instance.
+    pub instance: u32,
+    /// Its mesh's vertex count.
+    pub vertex_count: u32,
+    /// Where its coefficients start in the coefficient buffer (floats).
+    pub out_offset: u32,
+    /// N.
+    pub direction_count: u32,
+    /// The ringing window's factor of band l at `[l / 4][l % 4]`.
+    pub window: [[f32; 4]; 2],
+    /// The side of its UV atlas (0: per vertex).
+    pub atlas_size: u32,
+    /// WGSL's implicit padding of the struct to 16 bytes.
+    pub _padding: [u32; 3],
+}
+
+impl VisParams {
+    /// The dispatch of `instance`, whose mesh has `vertex_count` vertices and an atlas of
+    /// side `atlas_size` (0: none), writing at float `out_offset`, windowed by `window` (one
+    /// factor per band, at most 8).
+    pub fn new(
+        instance: u32,
+        vertex_count: u32,
+        out_offset: u32,
+        direction_count: u32,
+        window: &[f64],
+        atlas_size: u32,
+    ) -> VisParams {
+        let mut packed = [[0.0f32; 4]; 2];
+        for (l, f) in window.iter().enumerate() {
+            packed[l / 4][l % 4] = *f as f32;
+        }
+        VisParams {
+            instance,
+            vertex_count,
+            out_offset,
+            direction_count,
+            window: packed,
+            atlas_size,
+            _padding: [0; 3],
+        }
+    }
+}
+
+/// WGSL `FrameUniform`: what every draw of a frame shares.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct FrameUniform {
+    /// World → clip of the caller's camera.
+    pub view_proj: [f32; 16],
+    /// The camera's world position.
+    pub eye: [f32; 3],
+    /// Glossy samples M per pixel.
+    pub glossy_samples: u32,
+    /// Level-0 size of the environment map.
+    pub env_size: [f32; 2],
+    /// The largest mip level of the environment map.
+    pub max_level: f32,
+    /// N.
+    pub direction_count: u32,
+    /// World → map rotation (`mat3x3<f32>`).
+    pub to_map: [[f32; 4]; 3],
+    /// The lighting table's size.
+    pub table_size: [u32; 2],
+    /// 1 if the shadow maps hold casters.
+    pub has_shadows: u32,
+    /// WGSL's implicit padding of the struct to 16 bytes.
+    pub _padding: u32,
+}
+
+/// The environment as [`FrameUniform`] needs it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MapInfo {
+    /// Level-0 size.
+    pub size: (u32, u32),
+    /// Mip levels.
+    pub levels: u32,
+    /// Map → world rotation.
+    pub to_world: Mat3,
+}
+
+impl FrameUniform {
+    /// The frame seen by `camera` into targets of `size`, lit by `map` through `direction_count`
+    /// directions.
+    pub fn new(
+        camera: &Camera,
+        size: (u32, u32),
+        map: &MapInfo,
+        config: &EnvShadowConfig,
+        direction_count: u32,
+        has_shadows: bool,
+    ) -> FrameUniform {
+        let aspect = size.0 as f32 / size.1 as f32;
+        FrameUniform {
+            view_proj: (camera.projection(aspect) * camera.view()).to_cols_array(),
+            eye: camera.eye.into(),
+            glossy_samples: config.glossy_samples,
+            env_size: [map.size.0 as f32, map.size.1 as f32],
+            max_level: (map.levels - 1) as f32,
+            direction_count,
+            to_map: mat3_columns(map.to_world.transpose()),
+            table_size: [config.lighting_table_size.0, config.lighting_table_size.1],
+            has_shadows: u32::from(has_shadows),
+            _padding: 0,
+        }
+    }
+}
+
+/// WGSL `Draw`: one receiver's draw (uniform, at dynamic offsets).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct DrawUniform {
+    /// The instance.
+    pub instance: u32,
+    /// Where its coefficients start (floats), or [`NO_VISIBILITY`].
+    pub vis_offset: u32,
+    /// [`BRDF_LAMBERT`], [`BRDF_PHONG`] or [`BRDF_GGX`].
+    pub brdf_kind: u32,
+    /// The side of its UV atlas (0: visibility per vertex).
+    pub atlas_size: u32,
+    /// The BRDF's albedo.
+    pub albedo: [f32; 3],
+    /// The Phong exponent or the GGX roughness.
+    pub lobe: f32,
+    /// Phong: the specular colour; GGX: f0.
+    pub specular: [f32; 3],
+    /// WGSL's implicit padding of the struct to 16 bytes.
+    pub _padding: u32,
+}
+
+impl DrawUniform {
+    /// The draw of `instance` in `material`, its visibility at float `vis_offset` (`None`:
+    /// V ≡ 1) of an atlas of side `atlas_size` (0: per vertex).
+    pub fn new(
+        instance: u32,
+        vis_offset: Option<u32>,
+        material: &Material,
+        atlas_size: u32,
+    ) -> DrawUniform {
+        let (brdf_kind, albedo, specular, lobe) = match *material {
+            Material::Lambert { albedo } => (BRDF_LAMBERT, albedo, glam::Vec3::ZERO, 0.0),
+            Material::Phong {
+                albedo,
+                specular,
+                exponent,
+            } => (BRDF_PHONG, albedo, specular, exponent),
+            Material::Ggx {
+                albedo,
+                f0,
+                roughness,
+            } => (BRDF_GGX, albedo, f0, roughness),
+        };
+        DrawUniform {
+            instance,
+            vis_offset: vis_offset.unwrap_or(NO_VISIBILITY),
+            brdf_kind,
+            atlas_size,
+            albedo: albedo.into(),
+            lobe,
+            specular: specular.into(),
+            _padding: 0,
+        }
+    }
+}
+
+/// A 3×3 matrix as WGSL's `mat3x3<f32>` stores it: three columns, each padded to 16 bytes.
+fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
+    [
+        m.x_axis.extend(0.0).into(),
+        m.y_axis.extend(0.0).into(),
+        m.z_axis.extend(0.0).into(),
+    ]
+}
+
+// The WGSL sizes of the structs above (naga's layout of shaders/env/uniforms.wgsl; the test
+// `uniform_sizes_match_the_wgsl` checks them against naga).
+const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
+const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
+const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
+const _: () = assert!(std::mem::size_of::<VisParams>() == 64);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 160);
+const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every struct's size and member offsets as naga lays out `shaders/env/uniforms.wgsl`.
+    fn wgsl_layout(name: &str) -> (u32, Vec<(String, u32)>) {
+        let source = crate::gpu::shader_source("env/uniforms.wgsl").expect("embedded");
+        let module = naga::front::wgsl::parse_str(&source).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        let _ = handle;
+        (
+            *span,
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
+        )
+    }
+
+    macro_rules! check {
+        ($wgsl:literal, $rust:ty, [$($field:ident),*]) => {{
+            let (span, members) = wgsl_layout($wgsl);
+            assert_eq!(span as usize, std::mem::size_of::<$rust>(), "{} size", $wgsl);
+            let rust: Vec<(String, u32)> = vec![
+                $((stringify!($field).to_string(), std::mem::offset_of!($rust, $field) as u32)),*
+            ];
+            assert_eq!(members, rust, "{} members", $wgsl);
+        }};
+    }
+
+    #[test]
+    fn uniform_sizes_match_the_wgsl() {
+        check!("Model", ModelUniform, [model, normal]);
+        check!(
+            "Direction",
+            DirectionUniform,
+            [view_proj, dir, weight, radiance, texel]
+        );
+        check!("Layer", LayerUniform, [view_proj]);
+        check!(
+            "VisParams",
+            VisParams,
+            [
+                instance,
+                vertex_count,
+                out_offset,
+                direction_count,
+                window,
+                atlas_size
+            ]
+        );
+        check!(
+            "FrameUniform",
+            FrameUniform,
+            [
+                view_proj,
+                eye,
+                glossy_samples,
+                env_size,
+                max_level,
+                direction_count,
+                to_map,
+                table_size,
+                has_shadows
+            ]
+        );
+        check!(
+            "Draw",
+            DrawUniform,
+            [
+                instance, vis_offset, brdf_kind, atlas_size, albedo, lobe, specular
+            ]
+        );
+    }
+
+    #[test]
+    fn the_window_is_packed_by_band() {
+        let p = VisParams::new(3, 10, 32, 8, &[1.0, 0.75, 0.5, 0.25, 0.125], 0);
+        assert_eq!(p.window, [[1.0, 0.75, 0.5, 0.25], [0.125, 0.0, 0.0, 0.0]]);
+    }
+}
