@@ -57,6 +57,7 @@ pub use mesh::{EnvMesh, EnvVertex};
 pub use pass::EnvShadowPass;
 pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
+use crate::Error;
 use crate::scene::{Camera, Material};
 use glam::Mat4;
 
@@ -143,6 +144,83 @@ impl Default for EnvShadowConfig {
             color_format: wgpu::TextureFormat::Rgba16Float,
             depth_format: wgpu::TextureFormat::Depth32Float,
         }
+    }
+}
+
+impl EnvShadowConfig {
+    /// Checks the formats and sizes against the documented ranges and the device's `limits`.
+    pub(crate) fn check(&self, limits: &wgpu::Limits) -> Result<(), Error> {
+        let config = self;
+        let invalid = |name: &'static str, reason: String| Error::InvalidArgument { name, reason };
+        if !matches!(
+            config.color_format,
+            wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
+        ) {
+            return Err(invalid(
+                "color_format",
+                format!(
+                    "must be Rgba16Float or Rgba32Float, got {:?}",
+                    config.color_format
+                ),
+            ));
+        }
+        if !matches!(
+            config.depth_format,
+            wgpu::TextureFormat::Depth32Float | wgpu::TextureFormat::Depth24Plus
+        ) {
+            return Err(invalid(
+                "depth_format",
+                format!(
+                    "must be Depth32Float or Depth24Plus, got {:?}",
+                    config.depth_format
+                ),
+            ));
+        }
+        if !(1..=256).contains(&config.directions)
+            || config.directions > limits.max_texture_array_layers
+        {
+            return Err(invalid(
+                "directions",
+                format!(
+                    "must be in 1..=256 and ≤ the device's {} array layers, got {}",
+                    limits.max_texture_array_layers, config.directions
+                ),
+            ));
+        }
+        if !(16..=4096).contains(&config.shadow_map_size)
+            || config.shadow_map_size > limits.max_texture_dimension_2d
+        {
+            return Err(invalid(
+                "shadow_map_size",
+                format!("must be in 16..=4096, got {}", config.shadow_map_size),
+            ));
+        }
+        if !(2..=6).contains(&config.bands) {
+            return Err(invalid(
+                "bands",
+                format!("must be in 2..=6, got {}", config.bands),
+            ));
+        }
+        if !(1..=1024).contains(&config.glossy_samples) {
+            return Err(invalid(
+                "glossy_samples",
+                format!("must be in 1..=1024, got {}", config.glossy_samples),
+            ));
+        }
+        let (tw, th) = config.lighting_table_size;
+        if !(1..=512).contains(&tw)
+            || !(1..=512).contains(&th)
+            || !(1..=1024).contains(&config.lighting_env_width)
+        {
+            return Err(invalid(
+                "lighting_table_size",
+                format!(
+                    "table sides and lighting_env_width must be in 1..=512 / 1..=1024, got {tw}×{th}, {}",
+                    config.lighting_env_width
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -14,9 +14,7 @@ use super::stages::visibility::{
     VisibilityDispatch, VisibilityEntry, VisibilityKey, VisibilityStage,
 };
 use super::stages::{FrameBuffers, GpuMesh};
-use super::uniforms::{
-    DirectionUniform, DrawUniform, FrameUniform, ModelUniform, STRIDE, VisParams,
-};
+use super::uniforms::{self, STRIDE};
 use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::envmap::EnvironmentMap;
@@ -67,80 +65,6 @@ fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
     }
 }
 
-/// The configuration's formats and sizes, against the documented ranges and the device.
-fn check_config(device: &wgpu::Device, config: &EnvShadowConfig) -> Result<(), Error> {
-    let limits = device.limits();
-    if !matches!(
-        config.color_format,
-        wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
-    ) {
-        return Err(invalid(
-            "color_format",
-            format!(
-                "must be Rgba16Float or Rgba32Float, got {:?}",
-                config.color_format
-            ),
-        ));
-    }
-    if !matches!(
-        config.depth_format,
-        wgpu::TextureFormat::Depth32Float | wgpu::TextureFormat::Depth24Plus
-    ) {
-        return Err(invalid(
-            "depth_format",
-            format!(
-                "must be Depth32Float or Depth24Plus, got {:?}",
-                config.depth_format
-            ),
-        ));
-    }
-    if !(1..=256).contains(&config.directions)
-        || config.directions > limits.max_texture_array_layers
-    {
-        return Err(invalid(
-            "directions",
-            format!(
-                "must be in 1..=256 and ≤ the device's {} array layers, got {}",
-                limits.max_texture_array_layers, config.directions
-            ),
-        ));
-    }
-    if !(16..=4096).contains(&config.shadow_map_size)
-        || config.shadow_map_size > limits.max_texture_dimension_2d
-    {
-        return Err(invalid(
-            "shadow_map_size",
-            format!("must be in 16..=4096, got {}", config.shadow_map_size),
-        ));
-    }
-    if !(2..=6).contains(&config.bands) {
-        return Err(invalid(
-            "bands",
-            format!("must be in 2..=6, got {}", config.bands),
-        ));
-    }
-    if !(1..=1024).contains(&config.glossy_samples) {
-        return Err(invalid(
-            "glossy_samples",
-            format!("must be in 1..=1024, got {}", config.glossy_samples),
-        ));
-    }
-    let (tw, th) = config.lighting_table_size;
-    if !(1..=512).contains(&tw)
-        || !(1..=512).contains(&th)
-        || !(1..=1024).contains(&config.lighting_env_width)
-    {
-        return Err(invalid(
-            "lighting_table_size",
-            format!(
-                "table sides and lighting_env_width must be in 1..=512 / 1..=1024, got {tw}×{th}, {}",
-                config.lighting_env_width
-            ),
-        ));
-    }
-    Ok(())
-}
-
 impl EnvShadowPass {
     /// Creates the pass: layouts, samplers and small buffers. No pipeline is built until a
     /// frame needs it.
@@ -148,7 +72,7 @@ impl EnvShadowPass {
     /// Errors: unsupported formats, or sizes out of the documented ranges or the device's
     /// limits.
     pub fn new(device: &wgpu::Device, config: &EnvShadowConfig) -> Result<Self, Error> {
-        check_config(device, config)?;
+        config.check(&device.limits())?;
         Ok(EnvShadowPass {
             config: config.clone(),
             meshes: Vec::new(),
@@ -422,72 +346,37 @@ impl EnvShadowPass {
         // Pack.
         let n = env.directions.len() as u32;
         let map_size = self.config.shadow_map_size;
-        let fits: Vec<ShadowFit> = env
-            .directions
-            .iter()
-            .map(|d| cpu::fit_shadow_map(d.dir, &decided.caster_corners, map_size))
-            .collect();
-        let models: Vec<ModelUniform> = frame
-            .instances
-            .iter()
-            .map(|i| ModelUniform::new(i.transform))
-            .collect();
-        let directions: Vec<DirectionUniform> = env
-            .directions
-            .iter()
-            .zip(&fits)
-            .map(|(d, f)| DirectionUniform::new(d, f, n))
-            .collect();
-        let window = self.config.window.factors(self.config.bands as usize);
-        let vis_params: Vec<VisParams> = decided
-            .visibility
-            .iter()
-            .map(|job| {
-                let facts = &self.mesh_facts[job.mesh];
-                VisParams::new(
-                    job.instance as u32,
-                    facts.vertex_count,
-                    job.offset,
-                    n,
-                    &window,
-                    facts.atlas,
-                )
-            })
-            .collect();
-        let draw_uniforms: Vec<(DrawUniform, MaterialTextures)> = decided
+        let packed = uniforms::pack(
+            frame,
+            &decided,
+            &env.directions,
+            &env.map_info(),
+            &self.mesh_facts,
+            &self.config,
+        );
+        let materials: Vec<MaterialTextures> = decided
             .draws
             .iter()
             .map(|d| {
                 let m = &frame.instances[d.instance].material;
-                (
-                    DrawUniform::new(
-                        d.instance as u32,
-                        d.vis_offset,
-                        &m.brdf,
-                        self.mesh_facts[d.mesh].atlas,
-                    ),
-                    (m.albedo_texture, m.gloss_texture),
-                )
+                (m.albedo_texture, m.gloss_texture)
             })
             .collect();
-        let frame_uniform = FrameUniform::new(
-            &frame.camera,
-            frame.size,
-            &env.map_info(),
-            &self.config,
-            n,
-            decided.has_shadows,
-        );
 
         // The stages' uploads, targets and pipelines.
         let mut rebind = self.shade.needs_frame_group();
-        rebind |= self.frame.write(device, queue, &models, &directions);
+        rebind |= self
+            .frame
+            .write(device, queue, &packed.models, &packed.directions);
         rebind |= self
             .shadow_maps
-            .prepare(device, queue, n.max(1), map_size, &fits);
-        rebind |= self
-            .visibility
-            .prepare(device, queue, decided.coefficient_floats, &vis_params);
+            .prepare(device, queue, n.max(1), map_size, &packed.fits);
+        rebind |= self.visibility.prepare(
+            device,
+            queue,
+            decided.coefficient_floats,
+            &packed.visibility,
+        );
         for job in &decided.visibility {
             let atlas = self.mesh_facts[job.mesh].atlas;
             if atlas > 0 {
@@ -497,8 +386,9 @@ impl EnvShadowPass {
         self.shade.prepare(
             device,
             queue,
-            &frame_uniform,
-            &draw_uniforms,
+            &packed.frame,
+            &packed.draws,
+            &materials,
             &self.textures,
         );
         let bands = self.config.bands;
@@ -562,9 +452,9 @@ impl EnvShadowPass {
         let draws = decided
             .draws
             .iter()
-            .zip(&draw_uniforms)
+            .zip(&materials)
             .enumerate()
-            .map(|(k, (d, (_, textures)))| ShadeDraw {
+            .map(|(k, (d, textures))| ShadeDraw {
                 mesh: d.mesh,
                 instance: d.instance as u32,
                 offset: (k as u64 * STRIDE) as u32,
@@ -585,7 +475,7 @@ impl EnvShadowPass {
             ShadowDraws::default()
         };
         self.cache = decided.next;
-        self.last_fits = fits;
+        self.last_fits = packed.fits;
         self.prepared = Some(Recording {
             plan: decided.plan.clone(),
             size: frame.size,

@@ -292,25 +292,6 @@ pub(crate) struct FramePlan {
     pub next: PlanCache,
 }
 
-/// The world bounding sphere (centre, radius) of a box under a transform, and the box's eight
-/// world corners.
-pub(crate) fn world_sphere(bounds: (Vec3, Vec3), t: &Mat4) -> (Vec3, f32, [Vec3; 8]) {
-    let (lo, hi) = bounds;
-    let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
-        t.transform_point3(Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        ))
-    });
-    let (mut a, mut b) = (corners[0], corners[0]);
-    for c in &corners {
-        a = a.min(*c);
-        b = b.max(*c);
-    }
-    (0.5 * (a + b), 0.5 * (b - a).length(), corners)
-}
-
 /// Decides a frame: per stage and per receiving object, run, reuse or skip, and why.
 ///
 /// - **Directions** and the **lighting table** are computed by `set_environment`: they "run"
@@ -330,6 +311,8 @@ pub(crate) fn world_sphere(bounds: (Vec3, Vec3), t: &Mat4) -> (Vec3, f32, [Vec3;
 /// would reuse: the shadow-map array is reallocated only for a new direction count, which is a
 /// new key, and the coefficient buffer only grows for receivers that are not the cached ones.)
 pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
+    use Decision::{Reuse, Run, Skip};
+    use EnvStage as Stage;
     let frame = input.frame;
     let directions = input.directions;
     let generation = input.generation;
@@ -341,7 +324,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     let mesh = |i: usize| &input.meshes[frame.instances[i].mesh.0 as usize];
 
     let spheres: Vec<(Vec3, f32, [Vec3; 8])> = (0..frame.instances.len())
-        .map(|i| world_sphere(mesh(i).bounds, &frame.instances[i].transform))
+        .map(|i| cpu::bounding_sphere(mesh(i).bounds, &frame.instances[i].transform))
         .collect();
     let casters: Vec<usize> = (0..frame.instances.len())
         .filter(|&i| frame.instances[i].casts)
@@ -352,39 +335,31 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     let new_map = generation != cache.generation;
     if n == 0 {
         plan.set(
-            EnvStage::Directions,
-            Decision::Skip,
+            Stage::Directions,
+            Skip,
             "the map is black: no directions, every receiver is black",
         );
     } else if new_map {
         plan.set(
-            EnvStage::Directions,
-            Decision::Run,
+            Stage::Directions,
+            Run,
             format!("{n} directions drawn by set_environment for the new map"),
         );
     } else {
-        plan.set(
-            EnvStage::Directions,
-            Decision::Reuse,
-            "the map has not changed",
-        );
+        plan.set(Stage::Directions, Reuse, "the map has not changed");
     }
     if brute {
         plan.set(
-            EnvStage::LightingTable,
-            Decision::Skip,
+            Stage::LightingTable,
+            Skip,
             "brute force lights every pixel from the N directions",
         );
     } else if !new_map {
-        plan.set(
-            EnvStage::LightingTable,
-            Decision::Reuse,
-            "the map has not changed",
-        );
+        plan.set(Stage::LightingTable, Reuse, "the map has not changed");
     } else {
         plan.set(
-            EnvStage::LightingTable,
-            Decision::Run,
+            Stage::LightingTable,
+            Run,
             format!(
                 "new map (computed on the CPU by set_environment in {:.1} ms)",
                 input.lighting_ms
@@ -400,26 +375,18 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     }
     let has_shadows = n > 0 && !casters.is_empty();
     let run_shadow_maps = if n == 0 {
-        plan.set(EnvStage::ShadowMaps, Decision::Skip, "the map is black");
+        plan.set(Stage::ShadowMaps, Skip, "the map is black");
         false
     } else if casters.is_empty() {
-        plan.set(
-            EnvStage::ShadowMaps,
-            Decision::Skip,
-            "no instance casts: V ≡ 1",
-        );
+        plan.set(Stage::ShadowMaps, Skip, "no instance casts: V ≡ 1");
         false
     } else if cache.shadow_key.as_ref() == Some(&shadow_key) {
-        plan.set(
-            EnvStage::ShadowMaps,
-            Decision::Reuse,
-            "casters and map unchanged",
-        );
+        plan.set(Stage::ShadowMaps, Reuse, "casters and map unchanged");
         false
     } else {
         plan.set(
-            EnvStage::ShadowMaps,
-            Decision::Run,
+            Stage::ShadowMaps,
+            Run,
             format!("{n} maps of {size}² from {} casters", casters.len()),
         );
         true
@@ -432,12 +399,9 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             continue;
         }
         let (decision, reason) = if brute {
-            (
-                Decision::Skip,
-                "brute force tests the maps per pixel".to_string(),
-            )
+            (Skip, "brute force tests the maps per pixel".to_string())
         } else if !has_shadows {
-            (Decision::Skip, "no shadow maps: V ≡ 1".to_string())
+            (Skip, "no shadow maps: V ≡ 1".to_string())
         } else {
             let m = mesh(i);
             let own = inst.casts && !m.convex;
@@ -462,10 +426,10 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
                 } else {
                     "it can shadow itself (not convex)"
                 };
-                (Decision::Run, format!("{why}, {per}"))
+                (Run, format!("{why}, {per}"))
             } else {
                 (
-                    Decision::Skip,
+                    Skip,
                     if inst.casts && m.convex {
                         "convex, and no other caster reaches it in any sampled direction: V ≡ 1"
                     } else {
@@ -503,8 +467,8 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     let run_visibility = !needs.is_empty() && !vis_valid;
     if needs.is_empty() {
         plan.set(
-            EnvStage::Visibility,
-            Decision::Skip,
+            Stage::Visibility,
+            Skip,
             if brute {
                 "brute force"
             } else {
@@ -513,20 +477,20 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         );
     } else if vis_valid {
         plan.set(
-            EnvStage::Visibility,
-            Decision::Reuse,
+            Stage::Visibility,
+            Reuse,
             "shadow maps and receivers unchanged",
         );
         for o in &mut plan.objects {
-            if o.visibility == Decision::Run {
-                o.visibility = Decision::Reuse;
+            if o.visibility == Run {
+                o.visibility = Reuse;
                 o.reason = "unchanged since the last frame".into();
             }
         }
     } else {
         plan.set(
-            EnvStage::Visibility,
-            Decision::Run,
+            Stage::Visibility,
+            Run,
             format!(
                 "{} receivers, {} vertices",
                 needs.len(),
@@ -565,31 +529,23 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     }
     if brute {
         plan.set(
-            EnvStage::BruteForce,
-            if draws.is_empty() {
-                Decision::Skip
-            } else {
-                Decision::Run
-            },
+            Stage::BruteForce,
+            if draws.is_empty() { Skip } else { Run },
             format!("{} receivers × {n} maps per pixel", draws.len()),
         );
-        plan.set(EnvStage::Diffuse, Decision::Skip, "brute force");
-        plan.set(EnvStage::Glossy, Decision::Skip, "brute force");
+        plan.set(Stage::Diffuse, Skip, "brute force");
+        plan.set(Stage::Glossy, Skip, "brute force");
     } else {
-        plan.set(EnvStage::BruteForce, Decision::Skip, "SH visibility");
+        plan.set(Stage::BruteForce, Skip, "SH visibility");
         if lambert > 0 {
-            plan.set(
-                EnvStage::Diffuse,
-                Decision::Run,
-                format!("{lambert} Lambert receivers"),
-            );
+            plan.set(Stage::Diffuse, Run, format!("{lambert} Lambert receivers"));
         } else {
-            plan.set(EnvStage::Diffuse, Decision::Skip, "no Lambert receivers");
+            plan.set(Stage::Diffuse, Skip, "no Lambert receivers");
         }
         if glossy > 0 {
             plan.set(
-                EnvStage::Glossy,
-                Decision::Run,
+                Stage::Glossy,
+                Run,
                 format!(
                     "{glossy} Phong/GGX receivers, {} samples each",
                     input.config.glossy_samples
@@ -597,8 +553,8 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             );
         } else {
             plan.set(
-                EnvStage::Glossy,
-                Decision::Skip,
+                Stage::Glossy,
+                Skip,
                 "diffuse-only scene: no glossy pipeline",
             );
         }
@@ -637,248 +593,4 @@ fn transform_bits(t: &Mat4) -> [u32; 16] {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::env::{EnvInstance, EnvMeshId};
-    use crate::scene::Camera;
-
-    /// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
-    const MESHES: [MeshFacts; 3] = [
-        MeshFacts {
-            bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
-            convex: true,
-            vertex_count: 24,
-            atlas: 0,
-        },
-        MeshFacts {
-            bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
-            convex: false,
-            vertex_count: 100,
-            atlas: 0,
-        },
-        MeshFacts {
-            bounds: (Vec3::new(-5.0, -0.01, -5.0), Vec3::new(5.0, 0.0, 5.0)),
-            convex: true,
-            vertex_count: 4,
-            atlas: 16,
-        },
-    ];
-
-    fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
-        EnvInstance {
-            mesh: EnvMeshId(mesh),
-            transform: Mat4::from_translation(at),
-            material: material.into(),
-            casts: true,
-            receives: true,
-        }
-    }
-
-    fn lambert() -> Material {
-        Material::Lambert {
-            albedo: Vec3::splat(0.5),
-        }
-    }
-
-    fn frame(instances: &[EnvInstance], method: EnvMethod) -> EnvFrame<'_> {
-        EnvFrame {
-            camera: Camera {
-                eye: Vec3::new(0.0, 2.0, 6.0),
-                target: Vec3::ZERO,
-                up: Vec3::Y,
-                fov_y_deg: 45.0,
-                near: 0.1,
-                far: 100.0,
-            },
-            instances,
-            method,
-            size: (16, 16),
-        }
-    }
-
-    /// Two directions from above (the map's sky).
-    fn directions() -> Vec<SampledDirection> {
-        [Vec3::new(0.2, 1.0, 0.1), Vec3::new(-0.3, 1.0, -0.2)]
-            .map(|d| SampledDirection {
-                dir: d.normalize(),
-                pdf: 0.5,
-                radiance: Vec3::ONE,
-                weight: 2.0 * std::f32::consts::PI,
-            })
-            .to_vec()
-    }
-
-    fn decide_with(
-        f: &EnvFrame<'_>,
-        dirs: &[SampledDirection],
-        generation: u64,
-        cache: &PlanCache,
-    ) -> FramePlan {
-        let config = EnvShadowConfig::default();
-        decide(
-            &FrameInput {
-                frame: f,
-                meshes: &MESHES,
-                directions: dirs,
-                generation,
-                lighting_ms: 1.0,
-                config: &config,
-            },
-            cache,
-        )
-    }
-
-    #[test]
-    fn a_static_frame_runs_once_then_reuses() {
-        // A box above a ground plane (atlas) that does not cast: the ground is in the box's
-        // shadow.
-        let mut instances = [
-            instance(2, Vec3::ZERO, lambert()),
-            instance(0, Vec3::new(0.0, 1.0, 0.0), lambert()),
-        ];
-        instances[0].casts = false;
-        let f = frame(&instances, EnvMethod::ShVisibility);
-        let dirs = directions();
-        let first = decide_with(&f, &dirs, 1, &PlanCache::default());
-        for stage in [
-            EnvStage::Directions,
-            EnvStage::LightingTable,
-            EnvStage::ShadowMaps,
-            EnvStage::Visibility,
-            EnvStage::Diffuse,
-        ] {
-            assert!(first.plan.runs(stage), "{stage:?}\n{}", first.plan);
-        }
-        assert!(first.run_shadow_maps && first.run_visibility);
-        // The ground per texel of its 16² atlas; the convex box alone above it is reached by
-        // no other caster.
-        assert_eq!(first.plan.object(0), Decision::Run);
-        assert!(
-            first.plan.objects[0]
-                .reason
-                .contains("per texel of a 16² atlas")
-        );
-        assert_eq!(first.plan.object(1), Decision::Skip, "{}", first.plan);
-        assert_eq!(
-            first.visibility,
-            vec![VisibilityJob {
-                instance: 0,
-                mesh: 2,
-                offset: 0
-            }]
-        );
-        assert_eq!(first.coefficient_floats, 16 * 16 * 16);
-        assert_eq!(first.draws[0].vis_offset, Some(0));
-        assert_eq!(first.draws[1].vis_offset, None);
-        assert_eq!(first.casters, [1]);
-        assert_eq!(first.caster_corners.len(), 8);
-
-        // The same frame again: everything reused, the cache unchanged.
-        let again = decide_with(&f, &dirs, 1, &first.next);
-        for stage in [
-            EnvStage::Directions,
-            EnvStage::LightingTable,
-            EnvStage::ShadowMaps,
-            EnvStage::Visibility,
-        ] {
-            assert_eq!(again.plan.decision(stage), Decision::Reuse, "{stage:?}");
-        }
-        assert_eq!(again.plan.object(0), Decision::Reuse);
-        assert!(!again.run_shadow_maps && !again.run_visibility);
-        assert_eq!(again.next, first.next);
-
-        // A nudge of the box far below a texel is still a change.
-        let mut moved = instances;
-        moved[1].transform = Mat4::from_translation(Vec3::new(1e-6, 1.0, 0.0));
-        let m = decide_with(
-            &frame(&moved, EnvMethod::ShVisibility),
-            &dirs,
-            1,
-            &again.next,
-        );
-        assert!(m.run_shadow_maps && m.run_visibility);
-        assert_eq!(m.plan.decision(EnvStage::LightingTable), Decision::Reuse);
-
-        // A new map runs the table and the maps again.
-        let fresh = decide_with(&f, &dirs, 2, &again.next);
-        assert!(fresh.plan.runs(EnvStage::LightingTable) && fresh.run_shadow_maps);
-    }
-
-    #[test]
-    fn shaders_follow_the_method_and_the_material() {
-        let phong = Material::Phong {
-            albedo: Vec3::splat(0.2),
-            specular: Vec3::splat(0.5),
-            exponent: 50.0,
-        };
-        let instances = [
-            instance(1, Vec3::ZERO, lambert()),
-            instance(0, Vec3::new(3.0, 0.0, 0.0), phong),
-        ];
-        let dirs = directions();
-        let sh = decide_with(
-            &frame(&instances, EnvMethod::ShVisibility),
-            &dirs,
-            1,
-            &PlanCache::default(),
-        );
-        let shaders: Vec<ShadeShader> = sh.draws.iter().map(|d| d.shader).collect();
-        assert_eq!(shaders, [ShadeShader::Lambert, ShadeShader::Phong]);
-        assert!(sh.plan.runs(EnvStage::Diffuse) && sh.plan.runs(EnvStage::Glossy));
-        // The non-convex caster shadows itself; the far box is reached by nothing.
-        assert_eq!(sh.plan.object(0), Decision::Run);
-        assert!(sh.plan.objects[0].reason.contains("not convex"));
-        assert_eq!(sh.plan.object(1), Decision::Skip);
-
-        let brute = decide_with(
-            &frame(&instances, EnvMethod::BruteForce),
-            &dirs,
-            1,
-            &sh.next,
-        );
-        assert!(
-            brute
-                .draws
-                .iter()
-                .all(|d| d.shader == ShadeShader::BruteForce)
-        );
-        assert!(brute.draws.iter().all(|d| d.vis_offset.is_none()));
-        assert!(brute.plan.runs(EnvStage::BruteForce));
-        for stage in [
-            EnvStage::LightingTable,
-            EnvStage::Visibility,
-            EnvStage::Diffuse,
-            EnvStage::Glossy,
-        ] {
-            assert_eq!(brute.plan.decision(stage), Decision::Skip, "{stage:?}");
-        }
-        // The maps were made for these casters under this map: brute force reuses them.
-        assert_eq!(brute.plan.decision(EnvStage::ShadowMaps), Decision::Reuse);
-    }
-
-    #[test]
-    fn a_black_map_or_no_caster_needs_no_shadows() {
-        let mut instances = [instance(1, Vec3::ZERO, lambert())];
-        let f = frame(&instances, EnvMethod::ShVisibility);
-        let black = decide_with(&f, &[], 1, &PlanCache::default());
-        assert_eq!(black.plan.directions, 0);
-        for stage in [
-            EnvStage::Directions,
-            EnvStage::ShadowMaps,
-            EnvStage::Visibility,
-        ] {
-            assert_eq!(black.plan.decision(stage), Decision::Skip, "{stage:?}");
-        }
-        assert!(!black.has_shadows && black.visibility.is_empty());
-
-        instances[0].casts = false;
-        let f = frame(&instances, EnvMethod::ShVisibility);
-        let lone = decide_with(&f, &directions(), 1, &PlanCache::default());
-        assert_eq!(lone.plan.decision(EnvStage::ShadowMaps), Decision::Skip);
-        assert_eq!(lone.plan.object(0), Decision::Skip);
-        assert!(!lone.has_shadows);
-        // Nothing ran: the cache still knows no maps.
-        assert_eq!(lone.next.shadow_key, None);
-        assert_eq!(lone.next.visibility_key, None);
-    }
-}
+mod tests;

@@ -2,8 +2,9 @@
 //! `shaders/env/uniforms.wgsl`, field for field (same names, order and offsets; the sizes are
 //! checked below at compile time), each with the packing that fills it.
 
-use super::EnvShadowConfig;
-use super::cpu::{SampledDirection, ShadowFit};
+use super::cpu::{self, SampledDirection, ShadowFit};
+use super::plan::{FramePlan, MeshFacts};
+use super::{EnvFrame, EnvShadowConfig};
 use crate::scene::{Camera, Material};
 use glam::{Mat3, Mat4};
 
@@ -252,6 +253,80 @@ impl DrawUniform {
             specular: specular.into(),
             _padding: 0,
         }
+    }
+}
+
+/// Everything one frame uploads, packed from its plan.
+pub(crate) struct Packed {
+    /// One shadow-map fit per direction ([`cpu::fit_shadow_map`] to the casters' corners).
+    pub fits: Vec<ShadowFit>,
+    /// One per instance.
+    pub models: Vec<ModelUniform>,
+    /// One per direction.
+    pub directions: Vec<DirectionUniform>,
+    /// One per receiver in [`FramePlan::visibility`].
+    pub visibility: Vec<VisParams>,
+    /// One per draw in [`FramePlan::draws`].
+    pub draws: Vec<DrawUniform>,
+    /// The frame's.
+    pub frame: FrameUniform,
+}
+
+/// Packs `frame` as `plan` decided it, under the environment's `directions` and `map`.
+pub(crate) fn pack(
+    frame: &EnvFrame<'_>,
+    plan: &FramePlan,
+    directions: &[SampledDirection],
+    map: &MapInfo,
+    meshes: &[MeshFacts],
+    config: &EnvShadowConfig,
+) -> Packed {
+    let n = directions.len() as u32;
+    let fits: Vec<ShadowFit> = directions
+        .iter()
+        .map(|d| cpu::fit_shadow_map(d.dir, &plan.caster_corners, config.shadow_map_size))
+        .collect();
+    let window = config.window.factors(config.bands as usize);
+    Packed {
+        models: frame
+            .instances
+            .iter()
+            .map(|i| ModelUniform::new(i.transform))
+            .collect(),
+        directions: directions
+            .iter()
+            .zip(&fits)
+            .map(|(d, f)| DirectionUniform::new(d, f, n))
+            .collect(),
+        visibility: plan
+            .visibility
+            .iter()
+            .map(|job| {
+                let mesh = &meshes[job.mesh];
+                VisParams::new(
+                    job.instance as u32,
+                    mesh.vertex_count,
+                    job.offset,
+                    n,
+                    &window,
+                    mesh.atlas,
+                )
+            })
+            .collect(),
+        draws: plan
+            .draws
+            .iter()
+            .map(|d| {
+                DrawUniform::new(
+                    d.instance as u32,
+                    d.vis_offset,
+                    &frame.instances[d.instance].material.brdf,
+                    meshes[d.mesh].atlas,
+                )
+            })
+            .collect(),
+        frame: FrameUniform::new(&frame.camera, frame.size, map, config, n, plan.has_shadows),
+        fits,
     }
 }
 

@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | directions | (CPU only, at `set_environment`) | [`directions`]: [`draw_directions`] |
 //! | shared functions | `env/common.wgsl` | [`common`]: [`sh_basis_f32`], [`shadow_lit`], [`biased_point`] |
-//! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`caster_reaches`] |
+//! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`bounding_sphere`], [`caster_reaches`] |
 //! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
 //! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`] |
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
@@ -35,5 +35,5 @@ pub use lighting::{
 pub use shade::{
     ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
 };
-pub use shadow::{ShadowFit, caster_reaches, fit_shadow_map};
+pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
 pub use visibility::{atlas_source, texel_visibility, vertex_visibility};

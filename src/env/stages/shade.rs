@@ -198,13 +198,14 @@ impl ShadeStage {
     }
 
     /// Uploads the frame uniform and one [`DrawUniform`] per draw (at [`STRIDE`]), and makes
-    /// the material bind groups of `textures` (views of the pass's textures by id).
+    /// the bind groups of the draws' `materials` (`textures`: the pass's textures by id).
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         frame: &FrameUniform,
-        draws: &[(DrawUniform, MaterialTextures)],
+        draws: &[DrawUniform],
+        materials: &[MaterialTextures],
         textures: &[wgpu::TextureView],
     ) {
         if !self.white_ready {
@@ -231,7 +232,7 @@ impl ShadeStage {
         {
             self.draw_groups.clear();
         }
-        for (k, (u, _)) in draws.iter().enumerate() {
+        for (k, u) in draws.iter().enumerate() {
             queue.write_buffer(
                 &self.draw_uniforms.buffer,
                 k as u64 * STRIDE,
@@ -239,7 +240,7 @@ impl ShadeStage {
             );
         }
         queue.write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(frame));
-        for (_, pair) in draws {
+        for pair in materials {
             if self.draw_groups.contains_key(pair) {
                 continue;
             }

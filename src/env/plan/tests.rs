@@ -1,0 +1,245 @@
+//! Unit tests of `decide`: plans made without a GPU, from mesh facts and hand-made directions.
+
+use super::*;
+use crate::env::{EnvInstance, EnvMeshId};
+use crate::scene::Camera;
+
+/// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
+const MESHES: [MeshFacts; 3] = [
+    MeshFacts {
+        bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
+        convex: true,
+        vertex_count: 24,
+        atlas: 0,
+    },
+    MeshFacts {
+        bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
+        convex: false,
+        vertex_count: 100,
+        atlas: 0,
+    },
+    MeshFacts {
+        bounds: (Vec3::new(-5.0, -0.01, -5.0), Vec3::new(5.0, 0.0, 5.0)),
+        convex: true,
+        vertex_count: 4,
+        atlas: 16,
+    },
+];
+
+fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
+    EnvInstance {
+        mesh: EnvMeshId(mesh),
+        transform: Mat4::from_translation(at),
+        material: material.into(),
+        casts: true,
+        receives: true,
+    }
+}
+
+fn lambert() -> Material {
+    Material::Lambert {
+        albedo: Vec3::splat(0.5),
+    }
+}
+
+fn frame(instances: &[EnvInstance], method: EnvMethod) -> EnvFrame<'_> {
+    EnvFrame {
+        camera: Camera {
+            eye: Vec3::new(0.0, 2.0, 6.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.1,
+            far: 100.0,
+        },
+        instances,
+        method,
+        size: (16, 16),
+    }
+}
+
+/// Two directions from above (the map's sky).
+fn directions() -> Vec<SampledDirection> {
+    [Vec3::new(0.2, 1.0, 0.1), Vec3::new(-0.3, 1.0, -0.2)]
+        .map(|d| SampledDirection {
+            dir: d.normalize(),
+            pdf: 0.5,
+            radiance: Vec3::ONE,
+            weight: 2.0 * std::f32::consts::PI,
+        })
+        .to_vec()
+}
+
+fn decide_with(
+    f: &EnvFrame<'_>,
+    dirs: &[SampledDirection],
+    generation: u64,
+    cache: &PlanCache,
+) -> FramePlan {
+    let config = EnvShadowConfig::default();
+    decide(
+        &FrameInput {
+            frame: f,
+            meshes: &MESHES,
+            directions: dirs,
+            generation,
+            lighting_ms: 1.0,
+            config: &config,
+        },
+        cache,
+    )
+}
+
+#[test]
+fn a_static_frame_runs_once_then_reuses() {
+    // A box above a ground plane (atlas) that does not cast: the ground is in the box's
+    // shadow.
+    let mut instances = [
+        instance(2, Vec3::ZERO, lambert()),
+        instance(0, Vec3::new(0.0, 1.0, 0.0), lambert()),
+    ];
+    instances[0].casts = false;
+    let f = frame(&instances, EnvMethod::ShVisibility);
+    let dirs = directions();
+    let first = decide_with(&f, &dirs, 1, &PlanCache::default());
+    for stage in [
+        EnvStage::Directions,
+        EnvStage::LightingTable,
+        EnvStage::ShadowMaps,
+        EnvStage::Visibility,
+        EnvStage::Diffuse,
+    ] {
+        assert!(first.plan.runs(stage), "{stage:?}\n{}", first.plan);
+    }
+    assert!(first.run_shadow_maps && first.run_visibility);
+    // The ground per texel of its 16² atlas; the convex box alone above it is reached by
+    // no other caster.
+    assert_eq!(first.plan.object(0), Decision::Run);
+    assert!(
+        first.plan.objects[0]
+            .reason
+            .contains("per texel of a 16² atlas")
+    );
+    assert_eq!(first.plan.object(1), Decision::Skip, "{}", first.plan);
+    assert_eq!(
+        first.visibility,
+        vec![VisibilityJob {
+            instance: 0,
+            mesh: 2,
+            offset: 0
+        }]
+    );
+    assert_eq!(first.coefficient_floats, 16 * 16 * 16);
+    assert_eq!(first.draws[0].vis_offset, Some(0));
+    assert_eq!(first.draws[1].vis_offset, None);
+    assert_eq!(first.casters, [1]);
+    assert_eq!(first.caster_corners.len(), 8);
+
+    // The same frame again: everything reused, the cache unchanged.
+    let again = decide_with(&f, &dirs, 1, &first.next);
+    for stage in [
+        EnvStage::Directions,
+        EnvStage::LightingTable,
+        EnvStage::ShadowMaps,
+        EnvStage::Visibility,
+    ] {
+        assert_eq!(again.plan.decision(stage), Decision::Reuse, "{stage:?}");
+    }
+    assert_eq!(again.plan.object(0), Decision::Reuse);
+    assert!(!again.run_shadow_maps && !again.run_visibility);
+    assert_eq!(again.next, first.next);
+
+    // A nudge of the box far below a texel is still a change.
+    let mut moved = instances;
+    moved[1].transform = Mat4::from_translation(Vec3::new(1e-6, 1.0, 0.0));
+    let m = decide_with(
+        &frame(&moved, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &again.next,
+    );
+    assert!(m.run_shadow_maps && m.run_visibility);
+    assert_eq!(m.plan.decision(EnvStage::LightingTable), Decision::Reuse);
+
+    // A new map runs the table and the maps again.
+    let fresh = decide_with(&f, &dirs, 2, &again.next);
+    assert!(fresh.plan.runs(EnvStage::LightingTable) && fresh.run_shadow_maps);
+}
+
+#[test]
+fn shaders_follow_the_method_and_the_material() {
+    let phong = Material::Phong {
+        albedo: Vec3::splat(0.2),
+        specular: Vec3::splat(0.5),
+        exponent: 50.0,
+    };
+    let instances = [
+        instance(1, Vec3::ZERO, lambert()),
+        instance(0, Vec3::new(3.0, 0.0, 0.0), phong),
+    ];
+    let dirs = directions();
+    let sh = decide_with(
+        &frame(&instances, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &PlanCache::default(),
+    );
+    let shaders: Vec<ShadeShader> = sh.draws.iter().map(|d| d.shader).collect();
+    assert_eq!(shaders, [ShadeShader::Lambert, ShadeShader::Phong]);
+    assert!(sh.plan.runs(EnvStage::Diffuse) && sh.plan.runs(EnvStage::Glossy));
+    // The non-convex caster shadows itself; the far box is reached by nothing.
+    assert_eq!(sh.plan.object(0), Decision::Run);
+    assert!(sh.plan.objects[0].reason.contains("not convex"));
+    assert_eq!(sh.plan.object(1), Decision::Skip);
+
+    let brute = decide_with(
+        &frame(&instances, EnvMethod::BruteForce),
+        &dirs,
+        1,
+        &sh.next,
+    );
+    assert!(
+        brute
+            .draws
+            .iter()
+            .all(|d| d.shader == ShadeShader::BruteForce)
+    );
+    assert!(brute.draws.iter().all(|d| d.vis_offset.is_none()));
+    assert!(brute.plan.runs(EnvStage::BruteForce));
+    for stage in [
+        EnvStage::LightingTable,
+        EnvStage::Visibility,
+        EnvStage::Diffuse,
+        EnvStage::Glossy,
+    ] {
+        assert_eq!(brute.plan.decision(stage), Decision::Skip, "{stage:?}");
+    }
+    // The maps were made for these casters under this map: brute force reuses them.
+    assert_eq!(brute.plan.decision(EnvStage::ShadowMaps), Decision::Reuse);
+}
+
+#[test]
+fn a_black_map_or_no_caster_needs_no_shadows() {
+    let mut instances = [instance(1, Vec3::ZERO, lambert())];
+    let f = frame(&instances, EnvMethod::ShVisibility);
+    let black = decide_with(&f, &[], 1, &PlanCache::default());
+    assert_eq!(black.plan.directions, 0);
+    for stage in [
+        EnvStage::Directions,
+        EnvStage::ShadowMaps,
+        EnvStage::Visibility,
+    ] {
+        assert_eq!(black.plan.decision(stage), Decision::Skip, "{stage:?}");
+    }
+    assert!(!black.has_shadows && black.visibility.is_empty());
+
+    instances[0].casts = false;
+    let f = frame(&instances, EnvMethod::ShVisibility);
+    let lone = decide_with(&f, &directions(), 1, &PlanCache::default());
+    assert_eq!(lone.plan.decision(EnvStage::ShadowMaps), Decision::Skip);
+    assert_eq!(lone.plan.object(0), Decision::Skip);
+    assert!(!lone.has_shadows);
+    // Nothing ran: the cache still knows no maps.
+    assert_eq!(lone.next.shadow_key, None);
+    assert_eq!(lone.next.visibility_key, None);
+}
