@@ -985,3 +985,53 @@ fn visibility_beyond_the_storage_limit_is_an_error() {
         .unwrap_err();
     assert!(err.to_string().contains("storage binding"), "{err}");
 }
+
+#[test]
+fn the_uv_atlas_equals_its_cpu_twin() {
+    // A UV sphere under the boxes, its visibility per texel of a 64² atlas: the GPU's atlas
+    // (env/atlas.wgsl) against cpu::rasterize_atlas, texel by texel.
+    let Some(ctx) = common::gpu() else { return };
+    let env = EnvironmentMap::sky(64, 32, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
+    let scene = scenes::boxes(8);
+    let mut loaded = load(&ctx, &config(), &scene);
+    let sphere = EnvMesh::sphere(Vec3::new(0.0, 0.2, 0.0), 0.6, 24, 12);
+    let size = 64u32;
+    loaded.instances[0].mesh = loaded
+        .pass
+        .insert_mesh_with_atlas(&ctx.device, &sphere, size)
+        .unwrap();
+    loaded
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .unwrap();
+    let (plan, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, (16, 16));
+    assert_eq!(plan.object(0), Decision::Run, "{plan}");
+    let (pos_tex, nrm_tex) = loaded.pass.atlas_textures(0).expect("atlas ran");
+    let pos = ctx.read_texture_f32(pos_tex).unwrap();
+    let nrm = ctx.read_texture_f32(nrm_tex).unwrap();
+    let twin = cpu::rasterize_atlas(&sphere, loaded.instances[0].transform, size);
+    let (mut both, mut mismatched, mut empty) = (0, 0, 0);
+    let (mut worst_p, mut worst_n) = (0.0f32, 0.0f32);
+    for (t, want) in twin.iter().enumerate() {
+        let k = 4 * t;
+        let covered = pos[k + 3] > 0.5;
+        match (covered, want) {
+            (true, Some(w)) => {
+                both += 1;
+                let p = Vec3::new(pos[k], pos[k + 1], pos[k + 2]);
+                let n = Vec3::new(nrm[k], nrm[k + 1], nrm[k + 2]);
+                worst_p = worst_p.max((p - w.position).length());
+                worst_n = worst_n.max((n - w.normal).length());
+            }
+            (false, None) => empty += 1,
+            _ => mismatched += 1,
+        }
+    }
+    println!(
+        "atlas: {both} texels covered on both, {empty} on neither, {mismatched} differ; worst position {worst_p:.2e}, normal {worst_n:.2e}"
+    );
+    // The pole rows are half covered; texel centres on an edge may fall to either side.
+    assert!(empty > 0 && both > 3500, "{both} {empty}");
+    assert!(mismatched <= 16, "{mismatched}");
+    assert!(worst_p < 1e-5 && worst_n < 1e-4, "{worst_p} {worst_n}");
+}
