@@ -1,8 +1,8 @@
 // Stage 3a (texel visibility only): rasterise a receiver into its UV atlas. Each triangle is
 // drawn at its texture coordinates (u → x, v → y, v = 0 at the top row), writing the world
 // position (w = 1: covered) and the world normal of every texel centre it covers, for
-// env/visibility.wgsl's `visibility_texel`. CPU check: the positions of an affine chart
-// (tests/env_gpu.rs).
+// env/visibility.wgsl's `visibility_texel`. CPU twin: env::cpu::rasterize_atlas (compared
+// texel by texel in tests/env_gpu.rs).
 
 //!include "env/common.wgsl"
 

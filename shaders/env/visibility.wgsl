@@ -1,4 +1,5 @@
-// Stage 3: SH visibility (CPU twin: env::cpu::vertex_visibility). For each vertex of one
+// Stage 3: SH visibility (CPU twins: env::cpu::vertex_visibility, and atlas_source /
+// texel_visibility for the texel entry). For each vertex of one
 // receiving instance (`visibility`), or each texel of its UV atlas (`visibility_texel`, from
 // the world positions and normals env/atlas.wgsl rasterised into the atlas):
 // v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above the point's horizon, V_k the

@@ -26,7 +26,7 @@
 //!    With V ≡ 1 this is the exact unshadowed irradiance at every band count.
 //! 5. **Glossy**: filtered importance sampling (GPU Gems 3 ch. 20): M samples of the Phong or
 //!    GGX lobe, each looked up in the mip-mapped map at l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and
-//!    weighted by clamp(V_SH(ω), 0, 1). [`cpu::shade`].
+//!    weighted by clamp(V_SH(ω), 0, 1). [`cpu::shade()`].
 //!
 //! [`EnvMethod::BruteForce`] replaces 3–5 by the N directions as N shadow-mapped directional
 //! lights evaluated at every pixel: the baseline the bench measures against.
@@ -36,7 +36,7 @@
 
 //!
 //! # Layout
-//! [`pass`](EnvShadowPass) (`new`, `prepare` = validate → decide → pack → stages, `record`);
+//! `pass.rs` ([`EnvShadowPass`]: `new`, `prepare` = validate → decide → pack → stages, `record`);
 //! `plan.rs` (the plan types and the pure `decide`); `uniforms.rs` (the Pod structs that
 //! mirror `shaders/env/uniforms.wgsl`, with their packing); `stages/` (shadow maps, atlas,
 //! visibility, shade: one file per stage, each with its targets, pipelines and encode);

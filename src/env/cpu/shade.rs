@@ -28,7 +28,7 @@ pub struct ShadeInputs<'a> {
     pub wo: Vec3,
     /// The interpolated visibility coefficients.
     pub visibility: &'a [f32],
-    /// The looked-up lighting coefficients T_i(n) ([`lighting_lookup`]).
+    /// The looked-up lighting coefficients T_i(n) ([`lighting_lookup`](super::lighting_lookup)).
     pub lighting: &'a [Vec3],
     /// The mip-mapped environment.
     pub env: &'a EnvMips,

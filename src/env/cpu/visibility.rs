@@ -8,7 +8,7 @@ use std::f32::consts::PI;
 
 /// The visibility coefficients of one vertex at world position `p`, unit normal `n`:
 /// v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over directions above the horizon, windowed. `lit(k, q)`
-/// is the PCF test of map k at point q ([`shadow_lit`] on read-back maps), `texels[k]` map k's
+/// is the PCF test of map k at point q ([`shadow_lit`](super::shadow_lit) on read-back maps), `texels[k]` map k's
 /// texel size.
 pub fn vertex_visibility(
     bands: usize,
