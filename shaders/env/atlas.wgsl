@@ -1,8 +1,8 @@
 // Stage 3a (texel visibility only): rasterise a receiver into its UV atlas. Each triangle is
 // drawn at its texture coordinates (u → x, v → y, v = 0 at the top row), writing the world
 // position (w = 1: covered) and the world normal of every texel centre it covers, for
-// env/visibility.wgsl's `visibility_texel`. CPU check: the positions of an affine chart
-// (tests/env_gpu.rs).
+// env/visibility.wgsl's `visibility_texel`. CPU twin: env::cpu::rasterize_atlas (compared
+// texel by texel in tests/env_gpu.rs).
 
 //!include "env/common.wgsl"
 
@@ -30,7 +30,7 @@ fn vs_atlas(
     var out: VsOut;
     out.clip = vec4<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y, 0.5, 1.0);
     out.world = (m.model * vec4<f32>(position, 1.0)).xyz;
-    out.normal = normal_matrix(m) * normal;
+    out.normal = m.normal * normal;
     return out;
 }
 
