@@ -73,6 +73,7 @@
 //! on a plane (38 triangles) under a 512×256 [`EnvironmentMap::sky`], 2.4–4.2 s (depending on
 //! the other load); 512×512 is 16 times that, 40–70 s, and 1024 samples four times more again.
 
+use super::SplitMix64;
 use super::bvh::{Bvh, moller_trumbore, unit_ray};
 use crate::Error;
 use crate::envmap::EnvironmentMap;
@@ -316,7 +317,7 @@ pub fn render_env_radiance_with_progress(
         let (object, normal) = locator.find(o, d, t);
         let n = if normal.dot(d) > 0.0 { -normal } else { normal };
         let index = u64::from(j) * u64::from(width) + u64::from(i);
-        let rng_state = splitmix64(options.seed ^ splitmix64(index));
+        let rng_state = SplitMix64::hash(options.seed ^ SplitMix64::hash(index));
         let material = &scene.objects[object].material;
         let l = integrator.estimate(o + t * d, n, -d, material, options.samples, rng_state);
         (to_f32(l), true)
@@ -470,8 +471,12 @@ impl<'a> EnvIntegrator<'a> {
         };
         let mis = use_env && use_brdf;
         // One Cranley–Patterson shift per strategy.
-        let mut rng = rng_state;
-        let mut shift = || DVec2::new(unit_f64(&mut rng), unit_f64(&mut rng));
+        // The stream seeded with `rng_state`, past its first value (`SplitMix64::hash` of
+        // `rng_state`, skipped: the shifts have always been drawn from the second value on,
+        // and the cached references depend on them).
+        let mut rng = SplitMix64::new(rng_state);
+        rng.next_u64();
+        let mut shift = || DVec2::new(rng.next_f64(), rng.next_f64());
         let (shift_env, shift_brdf) = (shift(), shift());
         let mut sum = DVec3::ZERO;
         for i in 0..samples {
@@ -763,20 +768,6 @@ fn to_f32(l: DVec3) -> Vec3 {
     l.min(DVec3::splat(f64::from(f32::MAX))).as_vec3()
 }
 
-/// SplitMix64's output function.
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// The next uniform f64 in \[0, 1) of the SplitMix64 stream at `state`.
-fn unit_f64(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    (splitmix64(*state) >> 11) as f64 / (1u64 << 53) as f64
-}
-
 /// Which triangle (and object) a [`Bvh`] hit belongs to: the [`Bvh`] reports only distances,
 /// so the hit is looked up again among the triangles near it. Triangles are grouped into
 /// spatial clusters of at most [`CLUSTER_SIZE`] (median splits along the widest axis); the
@@ -979,18 +970,15 @@ mod tests {
     #[test]
     fn the_locator_finds_the_triangle_the_bvh_hits() {
         // Many small triangles in two objects; every hit must come back with its own normal.
-        let mut state = 17u64;
+        let mut state = SplitMix64::new(17);
+        state.next_u64();
         let mut objects = Vec::new();
         for k in 0..2 {
             let mut triangles = Vec::new();
             for _ in 0..300 {
-                let c = DVec3::new(
-                    unit_f64(&mut state),
-                    unit_f64(&mut state),
-                    unit_f64(&mut state),
-                ) * 4.0;
-                let v = |s: &mut u64| {
-                    (c + DVec3::new(unit_f64(s), unit_f64(s), unit_f64(s)) * 0.5).as_vec3()
+                let c = DVec3::new(state.next_f64(), state.next_f64(), state.next_f64()) * 4.0;
+                let v = |s: &mut SplitMix64| {
+                    (c + DVec3::new(s.next_f64(), s.next_f64(), s.next_f64()) * 0.5).as_vec3()
                 };
                 triangles.push([v(&mut state), v(&mut state), v(&mut state)]);
             }

@@ -16,10 +16,12 @@
 //!   only by an HDR environment map, L_o = ∫ L(ω)·f(ω, ωo)·(n·ω)·V(p, ω) dω with exact
 //!   ray-traced visibility V, by Monte Carlo with multiple importance sampling of the map and
 //!   the BRDF ([`env_radiance_at`], [`EnvIntegrator`] for single points and strategies).
+//! - [`SplitMix64`]: the deterministic generator the ground truths (and the tests) draw from.
 
 mod airlight;
 mod bvh;
 mod env;
+mod rng;
 mod rows;
 mod spot;
 mod volumetric;
@@ -30,6 +32,7 @@ pub use env::{
     EnvImage, EnvIntegrator, EnvObject, EnvReferenceOptions, EnvScene, EnvStrategy,
     env_radiance_at, render_env_radiance, render_env_radiance_with_progress,
 };
+pub use rng::SplitMix64;
 pub use rows::parallel_rows;
 pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
 pub use volumetric::{
