@@ -15,8 +15,8 @@
 //!
 //! # Step by step
 //!
-//! The code is in `examples/common/env.rs` (`load_env`, `render_env_frame`), shared with
-//! `env_robot`, `env_bench` and `paper_scenes`; this is what it does.
+//! The code is in `crepuscular_dev::env` (`dev/src/env/`: `load_env`, `render_env_frame`),
+//! shared with `env_robot`, `env_bench` and `paper_scenes`; this is what it does.
 //!
 //! 1. **A GPU context.** `GpuContext::new()` picks a headless adapter; in an application, use
 //!    your own `device` and `queue`.
@@ -63,13 +63,10 @@
 //! 7. **Read back** the `Rgba32Float` colour (`GpuContext::read_texture_f32`).
 //! 8. **Write** the PNG, the EXR and the scene file (`write_env_outputs`).
 
-#[path = "common/mod.rs"]
-mod common;
-
 fn main() {
-    common::env::env_example_main(
+    crepuscular_dev::env::env_example_main(
         "env_boxes",
         "Boxes on a ground plane under an HDR environment (diffuse), with dynamic shadows.",
-        common::env::boxes_setup,
+        crepuscular_dev::env::boxes_setup,
     );
 }

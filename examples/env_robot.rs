@@ -11,7 +11,7 @@
 //! dome with three soft boxes (key, fill, rim), whose reflections show in the glossy parts.
 //! Writes `env_robot.png`, `env_robot_radiance.exr` (linear, background black) and
 //! `env_robot_scene.json` with its assets (`robot_env.exr`, one OBJ per object with UVs, and
-//! the body's albedo and gloss textures as EXR; see `examples/common/env.rs` for the
+//! the body's albedo and gloss textures as EXR; see `crepuscular_dev::env` (`dev/src/env/`) for the
 //! `"material"` block).
 //!
 //! # Step by step
@@ -38,13 +38,10 @@
 //! (`EnvShadowConfig::glossy_samples` lookups in the mip-mapped map, each weighted by the
 //! interpolated SH visibility); the plan's `Glossy` line says how many instances use it.
 
-#[path = "common/mod.rs"]
-mod common;
-
 fn main() {
-    common::env::env_example_main(
+    crepuscular_dev::env::env_example_main(
         "env_robot",
         "A robot with glossy, textured materials under a studio environment, with dynamic shadows.",
-        common::env::robot_setup,
+        crepuscular_dev::env::robot_setup,
     );
 }

@@ -12,7 +12,7 @@
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
-//! in `examples/common/fog.rs`): a `GpuContext`, the application's own depth and colour,
+//! in `crepuscular_dev::fog` (`dev/src/fog.rs`)): a `GpuContext`, the application's own depth and colour,
 //! `VolumetricShadowPass::new` and one `insert_mesh` per mesh, `prepare` (read the plan),
 //! `record` into your encoder after the scene, submit, read back. What changes with a complex
 //! mesh:
@@ -27,13 +27,10 @@
 //!   `prepare` takes longer than for the sphere, and the march, between the nearest and
 //!   farthest crossing only, covers more of each ray. An unchanged light reuses the shadow map.
 
-#[path = "common/mod.rs"]
-mod common;
-
-use common::args::{Args, Opt};
-use common::fog::{FogSettings, render_fog, write_fog_outputs};
-use common::scenes::{mesh_sculpture_scene, read_obj, sculpture_scene};
 use crepuscular::gpu::GpuContext;
+use crepuscular_dev::args::{self, Args, Opt};
+use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
+use crepuscular_dev::scenes::{mesh_sculpture_scene, read_obj, sculpture_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -43,26 +40,14 @@ const OPTS: &[Opt] = &[
         takes_value: true,
         help: "a Wavefront OBJ to use instead of the procedural sculpture",
     },
-    Opt {
-        name: "--width",
-        takes_value: true,
-        help: "image width (default 512)",
-    },
-    Opt {
-        name: "--height",
-        takes_value: true,
-        help: "image height (default 512)",
-    },
-    Opt {
-        name: "--out",
-        takes_value: true,
-        help: "output folder (default out)",
-    },
+    args::WIDTH,
+    args::HEIGHT,
+    args::OUT,
 ];
 
 fn main() {
     let args = Args::parse("A self-shadowing sculpture (or an OBJ) in fog.", OPTS);
-    let size = (args.value("--width", 512), args.value("--height", 512));
+    let size = args.size(512);
     let out = PathBuf::from(args.value("--out", "out".to_string()));
     let mesh = args
         .has("--mesh")

@@ -11,7 +11,7 @@
 //!
 //! # Step by step
 //!
-//! The code of every step is in `examples/common/fog.rs` (`render_fog`), shared with the other
+//! The code of every step is in `crepuscular_dev::fog` (`dev/src/fog.rs`) (`render_fog`), shared with the other
 //! fog examples and with the image regression test; this is what it does.
 //!
 //! 1. **A GPU context.** `GpuContext::new()` picks a headless adapter (`WGPU_BACKEND`,
@@ -46,38 +46,19 @@
 //!    ```
 //!    The pass blends colour·e^(−β·t) + in-scattering into `hdr_view`. Recording it over a
 //!    target cleared to black gives the in-scattering alone (the EXR).
-//! 6. **Read back** (`read_rgba`), tone-map and write the files (`write_fog_outputs`).
+//! 6. **Read back** (`read_texels`), tone-map and write the files (`write_fog_outputs`).
 
-#[path = "common/mod.rs"]
-mod common;
-
-use common::args::{Args, Opt};
-use common::fog::{FogSettings, render_fog, write_fog_outputs};
-use common::scenes::sphere_scene;
 use crepuscular::gpu::GpuContext;
+use crepuscular_dev::args::{self, Args, Opt};
+use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
+use crepuscular_dev::scenes::sphere_scene;
 use std::path::PathBuf;
 
-const OPTS: &[Opt] = &[
-    Opt {
-        name: "--width",
-        takes_value: true,
-        help: "image width (default 512)",
-    },
-    Opt {
-        name: "--height",
-        takes_value: true,
-        help: "image height (default 512)",
-    },
-    Opt {
-        name: "--out",
-        takes_value: true,
-        help: "output folder (default out)",
-    },
-];
+const OPTS: &[Opt] = &[args::WIDTH, args::HEIGHT, args::OUT];
 
 fn main() {
     let args = Args::parse("A sphere over a plane under a point light in fog.", OPTS);
-    let size = (args.value("--width", 512), args.value("--height", 512));
+    let size = args.size(512);
     let out = PathBuf::from(args.value("--out", "out".to_string()));
     if let Err(e) = run(size, &out) {
         eprintln!("fog_sphere: {e}");

@@ -13,7 +13,7 @@
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
-//! in `examples/common/fog.rs`), once per light:
+//! in `crepuscular_dev::fog` (`dev/src/fog.rs`)), once per light:
 //!
 //! 1. a `GpuContext`; upload each light's texture with `gpu::create_light_texture` (a
 //!    `LightTexture`, e.g. `LightTexture::load("slide.png")`) and take a view of it;
@@ -37,39 +37,20 @@
 //! image: the surfaces attenuated once, the in-scattering of every light added. (An engine
 //! that shades all lights in one scene pass would instead composite the first light over the
 //! scene and add the others' passes recorded over black-cleared targets, which hold S_k alone,
-//! with an additive blend.) The module docs of `examples/common/fog.rs` say the same with
+//! with an additive blend.) The module docs of `crepuscular_dev::fog` (`dev/src/fog.rs`) say the same with
 //! the details.
 
-#[path = "common/mod.rs"]
-mod common;
-
-use common::args::{Args, Opt};
-use common::fog::{FogSettings, render_fog, write_fog_outputs};
-use common::scenes::spotlights_scene;
 use crepuscular::gpu::GpuContext;
+use crepuscular_dev::args::{self, Args, Opt};
+use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
+use crepuscular_dev::scenes::spotlights_scene;
 use std::path::{Path, PathBuf};
 
-const OPTS: &[Opt] = &[
-    Opt {
-        name: "--width",
-        takes_value: true,
-        help: "image width (default 512)",
-    },
-    Opt {
-        name: "--height",
-        takes_value: true,
-        help: "image height (default 512)",
-    },
-    Opt {
-        name: "--out",
-        takes_value: true,
-        help: "output folder (default out)",
-    },
-];
+const OPTS: &[Opt] = &[args::WIDTH, args::HEIGHT, args::OUT];
 
 fn main() {
     let args = Args::parse("Three textured spotlights in fog.", OPTS);
-    let size = (args.value("--width", 512), args.value("--height", 512));
+    let size = args.size(512);
     let out = PathBuf::from(args.value("--out", "out".to_string()));
     if let Err(e) = run(size, &out) {
         eprintln!("fog_spotlights: {e}");

@@ -1,7 +1,7 @@
 //! Renders every scene of the crate's two papers into one folder, and a contact sheet: the
 //! fog scenes of Wyman & Ramsey 2008 (`fog_sphere`, `fog_sculpture`, `fog_spotlights`, through
-//! `examples/common/fog.rs`) and the environment-light scenes of ShaderX7 4.3 (`env_boxes`,
-//! `env_robot`, through `examples/common/env.rs`), each with the files its own example
+//! `crepuscular_dev::fog` (`dev/src/fog.rs`)) and the environment-light scenes of ShaderX7 4.3 (`env_boxes`,
+//! `env_robot`, through `crepuscular_dev::env` (`dev/src/env/`)), each with the files its own example
 //! writes. No references are computed, so it takes seconds.
 //!
 //! ```text
@@ -11,16 +11,15 @@
 //! `contact_sheet.png` tiles the tone-mapped images three to a row, in the order above (left
 //! to right, top to bottom; the order is also written to `contact_sheet.txt`).
 
-#[path = "common/mod.rs"]
-mod common;
-
-use common::args::{Args, Opt};
-use common::env::{boxes_setup, env_config, render_env_image, robot_setup, write_env_outputs};
-use common::fog::{FogSettings, render_fog, write_fog_outputs};
-use common::image_io::tone_map_srgb8;
-use common::scenes::{sculpture_scene, sphere_scene, spotlights_scene};
 use crepuscular::env::EnvMethod;
 use crepuscular::gpu::GpuContext;
+use crepuscular_dev::args::{self, Args, Opt};
+use crepuscular_dev::env::{
+    boxes_setup, env_config, render_env_image, robot_setup, write_env_outputs,
+};
+use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
+use crepuscular_dev::image_io::tone_map_srgb8;
+use crepuscular_dev::scenes::{sculpture_scene, sphere_scene, spotlights_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -30,16 +29,8 @@ const OPTS: &[Opt] = &[
         takes_value: true,
         help: "output folder (default out/paper_scenes)",
     },
-    Opt {
-        name: "--width",
-        takes_value: true,
-        help: "image width (default 512)",
-    },
-    Opt {
-        name: "--height",
-        takes_value: true,
-        help: "image height (default 512)",
-    },
+    args::WIDTH,
+    args::HEIGHT,
 ];
 
 /// Tiles per row of the contact sheet.
@@ -50,7 +41,7 @@ fn main() {
         "Renders every scene (fog and environment light) and a contact sheet.",
         OPTS,
     );
-    let size = (args.value("--width", 512), args.value("--height", 512));
+    let size = args.size(512);
     let out = PathBuf::from(args.value("--out", "out/paper_scenes".to_string()));
     if let Err(e) = run(size, &out) {
         eprintln!("paper_scenes: {e}");

@@ -27,11 +27,12 @@
 //! The plots need a TrueType font for their labels: `DejaVuSans.ttf` from `fonts-dejavu-core`
 //! (`apt-get install fonts-dejavu-core`), or any file named by `CREPUSCULAR_FONT`.
 
-mod common;
-
-use common::args::{Args, Opt};
 use crepuscular::gpu::GpuContext;
-use std::collections::BTreeMap;
+use crepuscular_dev::args::{Args, Opt};
+use crepuscular_dev::csv::{Row, Table};
+use crepuscular_dev::fill;
+use crepuscular_dev::plot::{PlotPoint, load_font, plot};
+use crepuscular_dev::template::REPORT as T;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -236,39 +237,49 @@ fn run(
     points.retain(|p| scenes.contains(&p.scene));
     let font = load_font();
     let mut md = String::new();
-    let date = common::provenance::today();
-    let _ = writeln!(
-        md,
-        "# Error against run time: {}\n\nAdapter: {} ({:?}, {:?}), driver {} {}. Date: {date}. Made by `cargo run --release --example report{}` at {side}×{side}, {frames} timed frames per method (medians), environment ground truth at {samples} samples per pixel.\n",
-        adapter.name,
-        adapter.name,
-        adapter.device_type,
-        adapter.backend,
-        adapter.driver,
-        adapter.driver_info,
-        {
-            let args: Vec<String> = std::env::args()
-                .skip(1)
-                .filter(|a| a != "--skip-benches")
-                .collect();
-            if args.is_empty() {
-                String::new()
-            } else {
-                format!(" -- {}", args.join(" "))
-            }
-        }
+    let date = crepuscular_dev::provenance::today();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--skip-benches")
+        .collect();
+    md += &fill!(
+        T,
+        "title",
+        adapter = adapter.name,
+        device_type = format!("{:?}", adapter.device_type),
+        backend = format!("{:?}", adapter.backend),
+        driver = adapter.driver,
+        driver_info = adapter.driver_info,
+        date = date,
+        args = if args.is_empty() {
+            String::new()
+        } else {
+            format!(" -- {}", args.join(" "))
+        },
+        side = side,
+        frames = frames,
+        samples = samples
     );
-    md += "Errors are relative RMSE against the converged references (exact visibility; cached under `work/`). Times are per frame of the pass, as the benches define them (on a CPU adapter, wall-clock time from submit to idle, since its timestamps miss work; on a GPU, the sum of the stages' timestamps). The benches' full reports are beside this file: [volumetric_bench.md](volumetric_bench.md), [env_bench.md](env_bench.md); the stiff and extreme cases are in [stability.md](stability.md).\n\n";
+    md += "\n\n";
     md += &table_4_2_1(&points);
-    md += "\n## Error against time\n\nLog–log, one curve per method; lower left is better. Each point is one setting (steps, N or bands, labelled).\n\n";
+    let _ = writeln!(md, "\n{}\n", T.text("plots"));
     for scene in &scenes {
         let path = folder.join("plots").join(format!("{scene}.png"));
         let of: Vec<&Point> = points.iter().filter(|p| &p.scene == scene).collect();
-        plot(&path, scene, &of, font.as_deref())?;
-        let _ = writeln!(md, "### {scene}\n\n![{scene}](plots/{scene}.png)\n");
+        let plotted: Vec<PlotPoint> = of
+            .iter()
+            .map(|p| PlotPoint {
+                curve: &p.curve,
+                param: p.param,
+                time_ms: p.time_ms,
+                rel_rmse: p.rel_rmse,
+            })
+            .collect();
+        plot(&path, scene, &plotted, font.as_deref())?;
+        let _ = writeln!(md, "{}\n", fill!(T, "plot", scene = scene));
         md += &speedup_table(&of);
     }
-    md += "\n## Gallery\n\nEach row: the reference, then each method's image and its difference from the reference (|image − reference|, ×10 relative to the reference's mean, black = 0, white ≥ 10% of the mean).\n\n";
+    let _ = writeln!(md, "\n{}\n", T.text("gallery"));
     md += &gallery(&folder, &points)?;
     std::fs::write(folder.join("README.md"), &md).map_err(|e| e.to_string())?;
     write_indexes(root)?;
@@ -276,48 +287,36 @@ fn run(
     Ok(())
 }
 
-fn parse_csv(path: &Path) -> Result<Vec<BTreeMap<String, String>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    Ok(lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            header
-                .iter()
-                .map(|h| h.to_string())
-                .zip(l.split(',').map(str::to_string))
-                .collect()
-        })
-        .collect())
+/// Column `key` of `row` as a number (NaN where it is missing or not a number).
+fn num(row: &Row, key: &str) -> f64 {
+    row.parse(key).unwrap_or(f64::NAN)
 }
 
-fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
-    row.get(key)
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
+/// Column `key` of `row` ("" where it is missing).
+fn text(row: &Row, key: &str) -> String {
+    row.get(key).unwrap_or_default().to_string()
 }
 
 fn read_volumetric(csv: &Path, dir: &Path) -> Result<Vec<Point>, String> {
-    Ok(parse_csv(csv)?
-        .into_iter()
+    Ok(Table::read(csv)?
+        .rows()
         .map(|r| {
-            let scale = r["scale"].clone();
-            let method = r["method"].clone();
+            let scale = text(&r, "scale");
+            let method = text(&r, "method");
             let curve = if method == "no volumetrics" || scale == "1" {
                 method.clone()
             } else {
                 format!("{method}, {scale}")
             };
             Point {
-                scene: r["scene"].clone(),
+                scene: text(&r, "scene"),
                 curve,
                 param: num(&r, "steps") as u32,
                 time_ms: num(&r, "rebuild_ms"),
                 rel_rmse: num(&r, "rel_rmse"),
                 p99: num(&r, "p99_rel"),
-                image: Some(dir.join(format!("{}_inscatter.exr", r["stem"]))),
-                reference: Some(dir.join(format!("{}_reference_inscatter.exr", r["scene"]))),
+                image: Some(dir.join(format!("{}_inscatter.exr", text(&r, "stem")))),
+                reference: Some(dir.join(format!("{}_reference_inscatter.exr", text(&r, "scene")))),
                 scene_ms: num(&r, "scene_ms"),
             }
         })
@@ -332,17 +331,17 @@ fn read_env(csv: &Path) -> Result<Vec<Point>, String> {
         );
         return Ok(Vec::new());
     }
-    Ok(parse_csv(csv)?
-        .into_iter()
+    Ok(Table::read(csv)?
+        .rows()
         .map(|r| Point {
-            scene: format!("env_{}", r["scene"]),
-            curve: r["curve"].clone(),
+            scene: format!("env_{}", text(&r, "scene")),
+            curve: text(&r, "curve"),
             param: num(&r, "param") as u32,
             time_ms: num(&r, "time_ms"),
             rel_rmse: num(&r, "rel_rmse"),
             p99: num(&r, "p99"),
-            image: r.get("image").map(PathBuf::from),
-            reference: r.get("reference").map(PathBuf::from),
+            image: r.get("image").ok().map(PathBuf::from),
+            reference: r.get("reference").ok().map(PathBuf::from),
             scene_ms: 0.0,
         })
         .collect())
@@ -351,8 +350,10 @@ fn read_env(csv: &Path) -> Result<Vec<Point>, String> {
 /// The seed's Table 4.2.1: frame time (and rate) of each fog scene with no volumetrics, brute
 /// force, the point-light hybrid and the textured hybrid, at 150 steps (or the nearest run).
 fn table_4_2_1(points: &[Point]) -> String {
-    let mut out = String::from(
-        "## The seed's Table 4.2.1, measured\n\nFrame time = the scene's own render + the pass (ms), and frames per second from it. 150 steps (the seed's figure), or the nearest step count the run measured.\n\n| scene | no volumetrics | brute force | point hybrid | textured hybrid |\n|---|---|---|---|---|\n",
+    let mut out = format!(
+        "{}\n\n{}\n",
+        T.text("table_4_2_1.heading"),
+        T.text("table_4_2_1")
     );
     let mut scenes: Vec<&str> = points
         .iter()
@@ -368,32 +369,35 @@ fn table_4_2_1(points: &[Point]) -> String {
                 .min_by_key(|p| (i64::from(p.param) - 150).abs())
         };
         let base = of("no volumetrics").map_or(0.0, |p| p.scene_ms);
-        let cell = |p: Option<&Point>| match p {
-            Some(p) => format!(
-                "{:.1} ms ({:.0} FPS{})",
-                base + p.time_ms,
-                1e3 / (base + p.time_ms),
-                if p.param > 0 {
-                    format!(", {} steps", p.param)
+        let time = |ms: f64, fps: f64, steps: u32| {
+            fill!(
+                T,
+                "table_4_2_1.cell",
+                ms = format!("{ms:.1}"),
+                fps = format!("{fps:.0}"),
+                steps = if steps > 0 {
+                    fill!(T, "table_4_2_1.steps", steps = steps)
                 } else {
                     String::new()
                 }
-            ),
+            )
+        };
+        let cell = |p: Option<&Point>| match p {
+            Some(p) => time(base + p.time_ms, 1e3 / (base + p.time_ms), p.param),
             None => "—".into(),
         };
         let spot = scene.contains("spot");
         let hybrid = of("hybrid");
         let _ = writeln!(
             out,
-            "| {scene} | {:.1} ms ({:.0} FPS) | {} | {} | {} |",
-            base,
-            1e3 / base.max(1e-9),
+            "| {scene} | {} | {} | {} | {} |",
+            time(base, 1e3 / base.max(1e-9), 0),
             cell(of("brute force")),
             if spot { "—".into() } else { cell(hybrid) },
             if spot { cell(hybrid) } else { "—".into() },
         );
     }
-    out += "\nThe seed's figures (a 2008 GPU) are not comparable in absolute terms; the ratios between columns are what carries over.\n";
+    let _ = writeln!(out, "\n{}", T.text("table_4_2_1.end"));
     out
 }
 
@@ -428,9 +432,7 @@ fn speedup_table(of: &[&Point]) -> String {
     if baseline.len() < 2 {
         return String::new();
     }
-    let mut out = format!(
-        "Speed-up at equal error over {baseline_name} (its time interpolated log–log at each point's error; — where that error is outside its range):\n\n| method | setting | time (ms) | rel. RMSE | p99 rel. error | {baseline_name} at that error (ms) | speed-up |\n|---|---|---|---|---|---|---|\n"
-    );
+    let mut out = fill!(T, "speedup", baseline = baseline_name) + "\n";
     for p in of
         .iter()
         .filter(|p| p.curve != baseline_name && p.curve != "no volumetrics")
@@ -447,143 +449,6 @@ fn speedup_table(of: &[&Point]) -> String {
     }
     out.push('\n');
     out
-}
-
-fn load_font() -> Option<Vec<u8>> {
-    let path = std::env::var("CREPUSCULAR_FONT")
-        .unwrap_or_else(|_| "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf".into());
-    match std::fs::read(&path) {
-        Ok(bytes) => Some(bytes),
-        Err(e) => {
-            eprintln!(
-                "report: no font at {path} ({e}); plots will have no labels (apt-get install fonts-dejavu-core, or set CREPUSCULAR_FONT)"
-            );
-            None
-        }
-    }
-}
-
-fn plot(path: &Path, scene: &str, points: &[&Point], font: Option<&[u8]>) -> Result<(), String> {
-    use plotters::prelude::*;
-    let (w, h) = (900u32, 600u32);
-    let mut buffer = vec![0u8; (w * h * 3) as usize];
-    let data: Vec<&&Point> = points
-        .iter()
-        .filter(|p| {
-            p.curve != "no volumetrics"
-                && p.time_ms > 0.0
-                && p.rel_rmse > 0.0
-                && p.rel_rmse.is_finite()
-        })
-        .collect();
-    if data.is_empty() {
-        return Ok(());
-    }
-    let (tmin, tmax) = data.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
-        (a.min(p.time_ms), b.max(p.time_ms))
-    });
-    let (emin, emax) = data.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
-        (a.min(p.rel_rmse), b.max(p.rel_rmse))
-    });
-    let has_font = font.is_some_and(|f| {
-        plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            Box::leak(f.to_vec().into_boxed_slice()),
-        )
-        .is_ok()
-    });
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let mut builder = ChartBuilder::on(&root);
-        builder.margin(20);
-        if has_font {
-            builder
-                .caption(
-                    format!("{scene}: relative RMSE against time per frame"),
-                    ("sans-serif", 22),
-                )
-                .x_label_area_size(45)
-                .y_label_area_size(70);
-        }
-        let mut chart = builder
-            .build_cartesian_2d(
-                (tmin * 0.7..tmax * 1.4).log_scale(),
-                (emin * 0.7..emax * 1.4).log_scale(),
-            )
-            .map_err(|e| e.to_string())?;
-        if has_font {
-            chart
-                .configure_mesh()
-                .x_desc("time per frame (ms)")
-                .y_desc("relative RMSE")
-                .draw()
-                .map_err(|e| e.to_string())?;
-        } else {
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .disable_y_mesh()
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-        let mut curves: Vec<&str> = data.iter().map(|p| p.curve.as_str()).collect();
-        curves.sort();
-        curves.dedup();
-        for (k, curve) in curves.iter().enumerate() {
-            let colour = Palette99::pick(k).to_rgba();
-            let mut pts: Vec<(f64, f64, u32)> = data
-                .iter()
-                .filter(|p| p.curve == *curve)
-                .map(|p| (p.time_ms, p.rel_rmse, p.param))
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let series = chart
-                .draw_series(LineSeries::new(
-                    pts.iter().map(|p| (p.0, p.1)),
-                    colour.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?;
-            if has_font {
-                series.label(curve.to_string()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-            }
-            chart
-                .draw_series(
-                    pts.iter()
-                        .map(|p| Circle::new((p.0, p.1), 4, colour.filled())),
-                )
-                .map_err(|e| e.to_string())?;
-            if has_font {
-                chart
-                    .draw_series(pts.iter().map(|p| {
-                        Text::new(
-                            p.2.to_string(),
-                            (p.0, p.1),
-                            ("sans-serif", 13).into_font().color(&BLACK),
-                        )
-                    }))
-                    .map_err(|e| e.to_string())?;
-            }
-        }
-        if has_font {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-        root.present().map_err(|e| e.to_string())?;
-    }
-    image::RgbImage::from_raw(w, h, buffer)
-        .ok_or("plot buffer")?
-        .save(path)
-        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn read_exr(path: &Path) -> Option<(u32, u32, Vec<f32>)> {
@@ -638,7 +503,7 @@ fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
         };
         let reffile = save(
             "reference",
-            common::image_io::tone_map_srgb8(&refv, exposure),
+            crepuscular_dev::image_io::tone_map_srgb8(&refv, exposure),
         )?;
         // Each pick's image is read once, for its tone-mapped tile and its difference tile.
         let (mut images, mut diffs) = (Vec::new(), Vec::new());
@@ -647,9 +512,12 @@ fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
             match p.image.as_ref().and_then(|i| read_exr(i)) {
                 Some((iw, ih, img)) if (iw, ih) == (w, h) => {
                     images.push(
-                        save(&name, common::image_io::tone_map_srgb8(&img, exposure))
-                            .map(|f| format!("![{name}]({f})"))
-                            .unwrap_or_default(),
+                        save(
+                            &name,
+                            crepuscular_dev::image_io::tone_map_srgb8(&img, exposure),
+                        )
+                        .map(|f| format!("![{name}]({f})"))
+                        .unwrap_or_default(),
                     );
                     let bytes: Vec<u8> = img
                         .iter()
@@ -658,7 +526,15 @@ fn gallery(folder: &Path, points: &[Point]) -> Result<String, String> {
                         .collect();
                     diffs.push(
                         save(&format!("{name}_diff"), bytes)
-                            .map(|f| format!("![{name}_diff]({f}) rel. RMSE {:.4}", p.rel_rmse))
+                            .map(|f| {
+                                fill!(
+                                    T,
+                                    "gallery.difference",
+                                    name = name,
+                                    file = f,
+                                    rmse = format!("{:.4}", p.rel_rmse)
+                                )
+                            })
                             .unwrap_or_else(|_| "—".into()),
                     );
                 }
@@ -693,12 +569,8 @@ fn write_indexes(root: &Path) -> Result<(), String> {
         .filter(|p| p.join("README.md").exists())
         .collect();
     folders.sort();
-    let mut index = String::from(
-        "# Reports\n\nOne folder per adapter, each made by `cargo run --release --example report` on that adapter (nothing edited by hand). Run it on another adapter and its report appears here beside the others.\n\n",
-    );
-    let mut stability = String::from(
-        "# Stability: stiff and extreme cases\n\nFor each adapter, the stability sweep of both passes (maximum error against the reference, NaN and Inf pixel counts, which must be 0). A reduced version of the same sweep runs in CI (`tests/stability.rs`).\n\n",
-    );
+    let mut index = T.text("index") + "\n\n";
+    let mut stability = T.text("stability") + "\n\n";
     for f in &folders {
         let name = f
             .file_name()
@@ -717,13 +589,21 @@ fn write_indexes(root: &Path) -> Result<(), String> {
             .unwrap_or("")
             .to_string();
         let table: String = text
-            .split("## The seed's Table 4.2.1, measured")
+            .split(T.text("table_4_2_1.heading").as_str())
             .nth(1)
             .map(|t| t.split("\n## ").next().unwrap_or("").to_string())
             .unwrap_or_default();
         let _ = writeln!(
             index,
-            "## [{name}]({name}/README.md)\n\n{title}. {adapter_line}\n\nThe seed's Table 4.2.1 on this adapter:\n{table}\n"
+            "{}\n",
+            fill!(
+                T,
+                "index.adapter",
+                name = name,
+                title = title,
+                adapter_line = adapter_line,
+                table = table
+            )
         );
         if let Ok(s) = std::fs::read_to_string(f.join("stability.md")) {
             let body: String = s.lines().skip(1).collect::<Vec<_>>().join("\n");

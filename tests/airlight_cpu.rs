@@ -3,15 +3,10 @@
 //! quadrature of the physical single-scattering integral; `FTable` against `sun_f`; and the f32
 //! twin of the shader against `airlight`.
 
-#[path = "support/airlight_cases.rs"]
-mod airlight_cases;
-#[path = "support/reference_quad.rs"]
-mod reference_quad;
-
-use airlight_cases::{cases, f32_grid};
+use crepuscular_dev::airlight_cases::{self, cases, f32_grid};
 
 use crepuscular::airlight::{FTable, airlight, airlight_f32, naive, sun_f};
-use reference_quad::{adaptive_gl, tanh_sinh};
+use crepuscular_dev::reference_quad::{adaptive_gl, tanh_sinh};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// F(u, v) by tanh-sinh: in ξ for u < 1, in t = u·tan ξ otherwise (a different variable and a

@@ -1,10 +1,6 @@
 //! `shaders/airlight.wgsl` on the GPU (lavapipe in CI) against the f64 `airlight`, the f32 CPU
 //! twin, and `FTable::lookup`.
 
-#[path = "support/airlight_cases.rs"]
-mod airlight_cases;
-mod common;
-
 use crepuscular::airlight::{FTable, airlight_f32};
 use crepuscular::gpu::{GpuContext, create_f_table_texture, create_shader_module};
 
@@ -145,10 +141,12 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn gpu_airlight_matches_f64_and_the_cpu_twin() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let table = FTable::new(128, 96, 24.0).unwrap();
-    let grid = airlight_cases::f32_grid();
-    let hostile = airlight_cases::hostile_f32_inputs();
+    let grid = crepuscular_dev::airlight_cases::f32_grid();
+    let hostile = crepuscular_dev::airlight_cases::hostile_f32_inputs();
     let mut inputs: Vec<[f32; 5]> = grid
         .iter()
         .map(|&(b, d, dv, c, s, _)| [b, d, dv, c, s])
@@ -177,7 +175,7 @@ fn gpu_airlight_matches_f64_and_the_cpu_twin() {
             inputs[i]
         );
         if let Some(&(_, _, _, _, _, want)) = grid.get(i)
-            && airlight_cases::f32_comparable(b, d, dv, c, s, want)
+            && crepuscular_dev::airlight_cases::f32_comparable(b, d, dv, c, s, want)
         {
             let e = rel(f64::from(g), want);
             worst_f64 = worst_f64.max(e);
@@ -199,7 +197,9 @@ fn gpu_airlight_matches_f64_and_the_cpu_twin() {
 
 #[test]
 fn gpu_f_table_lookup_is_the_cpu_lookup() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let table = FTable::new(64, 48, 20.0).unwrap();
     let mut lookups = Vec::new();
     for i in 0..=90 {

@@ -1,31 +1,33 @@
 //! EnvShadowPass on lavapipe: against the exact ground truth, against its CPU twins, its plan
 //! and its errors.
 
-mod common;
-#[path = "support/env_render.rs"]
-#[allow(dead_code)] // Each test binary uses a different subset.
-mod env_render;
-
-use crepuscular::env::scenes;
 use crepuscular::env::*;
 use crepuscular::envmap::EnvironmentMap;
-use env_render::*;
+use crepuscular::gpu::GpuContext;
+use crepuscular_dev::env::{
+    COLOR_FORMAT, default_config, env_targets, load_scene, render_frame, to_world,
+};
+use crepuscular_dev::metrics::relative_rmse;
+use crepuscular_dev::reference::env_reference;
+use crepuscular_dev::scenes::env as scenes;
 use glam::Vec3;
 
 #[test]
 fn boxes_under_a_sky_match_the_ground_truth() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let scene = scenes::boxes(32);
     let env = EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
-    let mut loaded = load(&ctx, &config(), &scene);
+    let mut loaded = load_scene(&ctx, &default_config(), &scene).expect("load");
     loaded
         .pass
-        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .set_environment(&ctx.device, &ctx.queue, &env, to_world())
         .unwrap();
     let size = (48, 48);
-    let (plan, gpu) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    let (plan, gpu) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
     println!("{plan}");
-    let (truth, hit) = reference(&scene, &env, size, 256);
+    let (truth, hit) = env_reference(&scene, &env, size, 256);
     let err = relative_rmse(&gpu, &truth, &hit);
     println!("relative RMSE {err:.4}");
     assert!(gpu.iter().all(|c| c.is_finite()));
@@ -34,7 +36,9 @@ fn boxes_under_a_sky_match_the_ground_truth() {
 
 #[test]
 fn lighting_table_and_visibility_equal_their_cpu_twins() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let scene = scenes::boxes(12);
     let env = EnvironmentMap::sky(64, 32, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
     // 256 directions at 6 bands too: long loops are where llvmpipe lost work before (see
@@ -44,14 +48,14 @@ fn lighting_table_and_visibility_equal_their_cpu_twins() {
             bands,
             directions,
             shadow_map_size: 64,
-            ..config()
+            ..default_config()
         };
-        let mut loaded = load(&ctx, &cfg, &scene);
+        let mut loaded = load_scene(&ctx, &cfg, &scene).expect("load");
         loaded
             .pass
-            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .set_environment(&ctx.device, &ctx.queue, &env, to_world())
             .unwrap();
-        render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, (8, 8));
+        render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, (8, 8));
         let b = bands as usize;
         let b2 = b * b;
         // The lighting table (computed on the CPU; this checks the upload and its layout,
@@ -60,7 +64,7 @@ fn lighting_table_and_visibility_equal_their_cpu_twins() {
             .read_buffer(loaded.pass.lighting_table_buffer())
             .unwrap();
         let level = cpu::lighting_level(&env, cfg.lighting_env_width);
-        let cpu_table = cpu::lighting_table(&level, y_up(), b, cfg.lighting_table_size);
+        let cpu_table = cpu::lighting_table(&level, to_world(), b, cfg.lighting_table_size);
         let scale = cpu_table
             .iter()
             .map(|c| c.abs().max_element())
@@ -136,14 +140,14 @@ fn errors(
     size: (u32, u32),
     samples: u32,
 ) -> (f64, f64, Vec<Vec3>, Vec<Vec3>, Vec<Vec3>, Vec<bool>) {
-    let mut loaded = load(ctx, cfg, scene);
+    let mut loaded = load_scene(ctx, cfg, scene).expect("load");
     loaded
         .pass
-        .set_environment(&ctx.device, &ctx.queue, env, y_up())
+        .set_environment(&ctx.device, &ctx.queue, env, to_world())
         .unwrap();
-    let (_, sh) = render(ctx, &mut loaded, scene, EnvMethod::ShVisibility, size);
-    let (_, brute) = render(ctx, &mut loaded, scene, EnvMethod::BruteForce, size);
-    let (truth, hit) = reference(scene, env, size, samples);
+    let (_, sh) = render_frame(ctx, &mut loaded, scene, EnvMethod::ShVisibility, size);
+    let (_, brute) = render_frame(ctx, &mut loaded, scene, EnvMethod::BruteForce, size);
+    let (truth, hit) = env_reference(scene, env, size, samples);
     for img in [&sh, &brute] {
         assert!(img.iter().all(|c| c.is_finite() && c.min_element() >= 0.0));
     }
@@ -159,7 +163,9 @@ fn errors(
 
 #[test]
 fn ambient_occlusion_sky_and_studio_match_the_ground_truth() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let scene = scenes::boxes(32);
     // (map, SH tolerance, brute-force tolerance): measured at 48², 64 directions, 4 bands,
     // 256 reference samples (constant 0.065 / 0.041, sky 0.105 / 0.019, studio 0.165 / 0.022),
@@ -181,7 +187,7 @@ fn ambient_occlusion_sky_and_studio_match_the_ground_truth() {
         ("studio", EnvironmentMap::studio(128, 64, 20.0), 0.25, 0.035),
     ];
     for (name, env, tol_sh, tol_brute) in cases {
-        let (sh, brute, ..) = errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+        let (sh, brute, ..) = errors(&ctx, &scene, &env, &default_config(), (48, 48), 256);
         println!("{name}: relative RMSE SH {sh:.4}, brute force {brute:.4}");
         assert!(sh < tol_sh, "{name}: SH {sh}");
         assert!(brute < tol_brute, "{name}: brute force {brute}");
@@ -190,7 +196,9 @@ fn ambient_occlusion_sky_and_studio_match_the_ground_truth() {
 
 #[test]
 fn a_single_bright_texel_casts_a_hard_shadow() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     // One texel of 5000 in a black 64×32 map: a sun at the texel's direction.
     let (w, h) = (64u32, 32u32);
     let mut texels = vec![Vec3::ZERO; (w * h) as usize];
@@ -198,7 +206,7 @@ fn a_single_bright_texel_casts_a_hard_shadow() {
     let env = EnvironmentMap::new(w, h, texels).unwrap();
     let scene = scenes::boxes(32);
     let (sh, brute, sh_img, brute_img, truth, hit) =
-        errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+        errors(&ctx, &scene, &env, &default_config(), (48, 48), 256);
     println!("single texel: relative RMSE SH {sh:.4}, brute force {brute:.4}");
     // All N directions fall in the one texel: brute force is N copies of one hard shadow
     // (exact up to the map's resolution and PCF); SH smooths the step over the band limit.
@@ -223,28 +231,12 @@ fn a_single_bright_texel_casts_a_hard_shadow() {
     assert!(mean(&sh_img) < 0.35 * lit_max);
 }
 
-fn sphere_on_plane(material: crepuscular::scene::Material) -> scenes::EnvSceneDesc {
-    let mut s = scenes::boxes(24);
-    s.objects.truncate(1);
-    let c = Vec3::new(0.0, 0.7, 0.0);
-    s.objects.push(scenes::SceneObject {
-        shape: scenes::Shape::Sphere {
-            center: c,
-            radius: 0.7,
-        },
-        mesh: EnvMesh::sphere(c, 0.7, 48, 24),
-        transform: glam::Mat4::IDENTITY,
-        material,
-        albedo_texture: None,
-        gloss_texture: None,
-    });
-    s
-}
-
 #[test]
 fn glossy_lobe_limits_match_the_ground_truth() {
     use crepuscular::scene::Material;
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let env = EnvironmentMap::studio(128, 64, 20.0);
     // (name, material, SH tolerance): measured at 48², 32 lobe samples (0.141, 0.163, 0.219,
     // 0.137), with 1.5× headroom; brute force, N directional lights, cannot follow a sharp lobe
@@ -299,9 +291,9 @@ fn glossy_lobe_limits_match_the_ground_truth() {
             s.objects[0].material = material;
             s
         } else {
-            sphere_on_plane(material)
+            scenes::sphere_on_plane(material)
         };
-        let (sh, brute, ..) = errors(&ctx, &scene, &env, &config(), (48, 48), 256);
+        let (sh, brute, ..) = errors(&ctx, &scene, &env, &default_config(), (48, 48), 256);
         println!("{name}: relative RMSE SH {sh:.4}, brute force {brute:.4}");
         assert!(sh < tol, "{name}: {sh}");
     }
@@ -310,18 +302,20 @@ fn glossy_lobe_limits_match_the_ground_truth() {
 #[test]
 fn the_plan_leaves_out_what_the_scene_does_not_need() {
     use crepuscular::scene::{Material, Mesh};
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let env = EnvironmentMap::sky(64, 32, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
     let size = (16, 16);
 
     // Diffuse only: no glossy pipeline is built.
     let scene = scenes::boxes(8);
-    let mut loaded = load(&ctx, &config(), &scene);
+    let mut loaded = load_scene(&ctx, &default_config(), &scene).expect("load");
     loaded
         .pass
-        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .set_environment(&ctx.device, &ctx.queue, &env, to_world())
         .unwrap();
-    let (plan, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    let (plan, _) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
     assert!(plan.runs(EnvStage::Diffuse) && plan.decision(EnvStage::Glossy) == Decision::Skip);
     let built = loaded.pass.built_pipelines();
     assert!(
@@ -340,7 +334,7 @@ fn the_plan_leaves_out_what_the_scene_does_not_need() {
     }
 
     // Static geometry under an unchanged map: nothing is recomputed.
-    let (again, img_a) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    let (again, img_a) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
     for stage in [
         EnvStage::Directions,
         EnvStage::LightingTable,
@@ -357,18 +351,18 @@ fn the_plan_leaves_out_what_the_scene_does_not_need() {
     );
     // ... and reusing gives the same image as recomputing.
     let (_, img_b) = {
-        let mut fresh = load(&ctx, &config(), &scene);
+        let mut fresh = load_scene(&ctx, &default_config(), &scene).expect("load");
         fresh
             .pass
-            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .set_environment(&ctx.device, &ctx.queue, &env, to_world())
             .unwrap();
-        render(&ctx, &mut fresh, &scene, EnvMethod::ShVisibility, size)
+        render_frame(&ctx, &mut fresh, &scene, EnvMethod::ShVisibility, size)
     };
     assert_eq!(img_a, img_b);
 
     // Moving one box recomputes the maps and the visibility; a new map the table too.
     loaded.instances[1].transform = glam::Mat4::from_translation(Vec3::new(0.05, 0.0, 0.0));
-    let (moved, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    let (moved, _) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
     assert!(moved.runs(EnvStage::ShadowMaps) && moved.runs(EnvStage::Visibility));
     assert_eq!(moved.decision(EnvStage::LightingTable), Decision::Reuse);
     loaded
@@ -377,16 +371,16 @@ fn the_plan_leaves_out_what_the_scene_does_not_need() {
             &ctx.device,
             &ctx.queue,
             &EnvironmentMap::studio(64, 32, 10.0),
-            y_up(),
+            to_world(),
         )
         .unwrap();
-    let (new_map, _) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    let (new_map, _) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
     assert!(new_map.runs(EnvStage::LightingTable) && new_map.runs(EnvStage::ShadowMaps));
 
     // A receiver out of every caster's reach skips visibility (V ≡ 1); a convex object alone
     // cannot shadow itself.
-    let mut pass = EnvShadowPass::new(&ctx.device, &config()).unwrap();
-    pass.set_environment(&ctx.device, &ctx.queue, &env, y_up())
+    let mut pass = EnvShadowPass::new(&ctx.device, &default_config()).unwrap();
+    pass.set_environment(&ctx.device, &ctx.queue, &env, to_world())
         .unwrap();
     let ball = pass.insert_mesh(&ctx.device, &EnvMesh::sphere(Vec3::ZERO, 0.5, 16, 8));
     let crown = pass.insert_mesh(
@@ -470,7 +464,9 @@ fn the_plan_leaves_out_what_the_scene_does_not_need() {
 #[test]
 fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
     use crepuscular::scene::Material;
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let mut scene = scenes::boxes(8);
     scene.objects[1].material = Material::Phong {
         albedo: Vec3::splat(0.3),
@@ -495,12 +491,12 @@ fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
     ];
     for (name, env) in &maps {
         for method in [EnvMethod::ShVisibility, EnvMethod::BruteForce] {
-            let mut loaded = load(&ctx, &config(), &scene);
+            let mut loaded = load_scene(&ctx, &default_config(), &scene).expect("load");
             loaded
                 .pass
-                .set_environment(&ctx.device, &ctx.queue, env, y_up())
+                .set_environment(&ctx.device, &ctx.queue, env, to_world())
                 .unwrap();
-            let (plan, img) = render(&ctx, &mut loaded, &scene, method, (24, 24));
+            let (plan, img) = render_frame(&ctx, &mut loaded, &scene, method, (24, 24));
             assert!(
                 img.iter().all(|c| c.is_finite() && c.min_element() >= 0.0),
                 "{name} {method:?}\n{plan}"
@@ -516,37 +512,37 @@ fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
     let bad = |c: EnvShadowConfig| EnvShadowPass::new(&ctx.device, &c).is_err();
     assert!(bad(EnvShadowConfig {
         bands: 7,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         bands: 1,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         directions: 0,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         directions: 257,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         shadow_map_size: 8,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         glossy_samples: 0,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         color_format: wgpu::TextureFormat::Rgba8Unorm,
-        ..config()
+        ..default_config()
     }));
     assert!(bad(EnvShadowConfig {
         depth_format: wgpu::TextureFormat::Depth16Unorm,
-        ..config()
+        ..default_config()
     }));
-    let mut loaded = load(&ctx, &config(), &scene);
+    let mut loaded = load_scene(&ctx, &default_config(), &scene).expect("load");
     let cam = scene.camera;
     let frame = |instances, size| frame_of(cam, instances, size);
     assert!(
@@ -581,7 +577,7 @@ fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
     );
     loaded
         .pass
-        .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+        .set_environment(&ctx.device, &ctx.queue, &env, to_world())
         .unwrap();
     assert!(
         loaded
@@ -624,11 +620,11 @@ fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
             .is_err()
     );
     // Record before prepare, and targets of the wrong size or format.
-    let fresh = EnvShadowPass::new(&ctx.device, &config()).unwrap();
-    let (c, d) = targets(&ctx, (8, 8));
+    let fresh = EnvShadowPass::new(&ctx.device, &default_config()).unwrap();
+    let targets = env_targets(&ctx, (8, 8), COLOR_FORMAT);
     let (cv, dv) = (
-        c.create_view(&Default::default()),
-        d.create_view(&Default::default()),
+        targets.color.create_view(&Default::default()),
+        targets.depth.create_view(&Default::default()),
     );
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     let t = |color, depth| EnvTargets {
@@ -665,11 +661,13 @@ fn frame_of(
 #[test]
 fn shading_equals_its_cpu_twin() {
     use crepuscular::scene::Material;
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let env = EnvironmentMap::studio(64, 32, 20.0);
     let cfg = EnvShadowConfig {
         glossy_samples: 16,
-        ..config()
+        ..default_config()
     };
     let materials = [
         Material::Lambert {
@@ -696,19 +694,19 @@ fn shading_equals_its_cpu_twin() {
     let size = (16, 16);
     let mips = cpu::EnvMips::new(&env);
     let level = cpu::lighting_level(&env, cfg.lighting_env_width);
-    let table = cpu::lighting_table(&level, y_up(), 4, cfg.lighting_table_size);
+    let table = cpu::lighting_table(&level, to_world(), 4, cfg.lighting_table_size);
     let mut free = vec![0.0f32; 16];
     free[0] = 2.0 * std::f32::consts::PI.sqrt();
     for material in materials {
         scene.objects[0].material = material;
-        let mut loaded = load(&ctx, &cfg, &scene);
+        let mut loaded = load_scene(&ctx, &cfg, &scene).expect("load");
         loaded.instances[0].casts = false;
         loaded
             .pass
-            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .set_environment(&ctx.device, &ctx.queue, &env, to_world())
             .unwrap();
-        let (_, sh) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
-        let (_, brute) = render(&ctx, &mut loaded, &scene, EnvMethod::BruteForce, size);
+        let (_, sh) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+        let (_, brute) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::BruteForce, size);
         let dirs = loaded.pass.directions().to_vec();
         let mut worst = (0.0f32, 0.0f32);
         for j in 0..size.1 {
@@ -725,7 +723,7 @@ fn shading_equals_its_cpu_twin() {
                     visibility: &free,
                     lighting: &lighting,
                     env: &mips,
-                    to_map: y_up().transpose(),
+                    to_map: to_world().transpose(),
                     samples: cfg.glossy_samples,
                 });
                 let want_brute = cpu::shade_brute_force(&material, n, wo, &dirs, |_| 1.0);
@@ -747,14 +745,16 @@ fn shading_equals_its_cpu_twin() {
 
 #[test]
 fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let env = EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
     let size = (48, 48);
     // The boxes on a ground plane of only 2×2 quads: per vertex it cannot hold a shadow.
     let mut scene = scenes::boxes(32);
     scene.objects[0].mesh = EnvMesh::plane(glam::Vec3::ZERO, Vec3::Y, 3.0, 2);
     let render_with = |atlas: Option<u32>| {
-        let mut loaded = load(&ctx, &config(), &scene);
+        let mut loaded = load_scene(&ctx, &default_config(), &scene).expect("load");
         if let Some(a) = atlas {
             loaded.instances[0].mesh = loaded
                 .pass
@@ -763,16 +763,16 @@ fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
         }
         loaded
             .pass
-            .set_environment(&ctx.device, &ctx.queue, &env, y_up())
+            .set_environment(&ctx.device, &ctx.queue, &env, to_world())
             .unwrap();
-        let (plan, img) = render(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+        let (plan, img) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
         (loaded, plan, img)
     };
     let (_, _, per_vertex) = render_with(None);
     let (loaded, plan, per_texel) = render_with(Some(128));
     println!("{plan}");
     assert!(plan.objects[0].reason.contains("per texel"), "{plan}");
-    let (truth, hit) = reference(&scene, &env, size, 256);
+    let (truth, hit) = env_reference(&scene, &env, size, 256);
     let (ev, et) = (
         relative_rmse(&per_vertex, &truth, &hit),
         relative_rmse(&per_texel, &truth, &hit),
@@ -796,7 +796,7 @@ fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
     let maps = ctx
         .read_texture_f32(loaded.pass.shadow_map_texture().unwrap())
         .unwrap();
-    let cfg = config();
+    let cfg = default_config();
     let layer = (cfg.shadow_map_size * cfg.shadow_map_size) as usize;
     let dirs = loaded.pass.directions().to_vec();
     let fits = loaded.pass.shadow_fits().to_vec();
@@ -836,7 +836,7 @@ fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
     println!("texel coefficients: worst difference from the CPU twin {worst:.2e}");
     assert!(worst < 1e-3, "{worst}");
     // Bad atlases are errors.
-    let mut pass = EnvShadowPass::new(&ctx.device, &config()).unwrap();
+    let mut pass = EnvShadowPass::new(&ctx.device, &default_config()).unwrap();
     assert!(
         pass.insert_mesh_with_atlas(&ctx.device, &scene.objects[0].mesh, 2)
             .is_err()
@@ -870,21 +870,23 @@ fn texel_visibility_follows_the_atlas_and_beats_coarse_vertices() {
 
 #[test]
 fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let cfg = EnvShadowConfig {
         color_format: wgpu::TextureFormat::Rgba16Float,
         depth_format: wgpu::TextureFormat::Depth24Plus,
         ..Default::default()
     };
     let scene = scenes::robot(4);
-    let mut loaded = load(&ctx, &cfg, &scene);
+    let mut loaded = load_scene(&ctx, &cfg, &scene).expect("load");
     loaded
         .pass
         .set_environment(
             &ctx.device,
             &ctx.queue,
             &EnvironmentMap::studio(32, 16, 20.0),
-            y_up(),
+            to_world(),
         )
         .unwrap();
     let size = (24, 16);
@@ -949,16 +951,19 @@ fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
 
 #[test]
 fn visibility_beyond_the_storage_limit_is_an_error() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let scene = scenes::boxes(4);
-    let mut loaded = load(
+    let mut loaded = load_scene(
         &ctx,
         &EnvShadowConfig {
             bands: 6,
-            ..config()
+            ..default_config()
         },
         &scene,
-    );
+    )
+    .expect("load");
     // A 4096² atlas at 6 bands needs 2.3 GiB of coefficients.
     loaded.instances[0].mesh = loaded
         .pass
@@ -970,7 +975,7 @@ fn visibility_beyond_the_storage_limit_is_an_error() {
             &ctx.device,
             &ctx.queue,
             &EnvironmentMap::studio(32, 16, 20.0),
-            y_up(),
+            to_world(),
         )
         .unwrap();
     let frame = EnvFrame {

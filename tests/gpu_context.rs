@@ -1,8 +1,6 @@
 //! GPU smoke tests: the headless context, the read-back helpers and the timer, on whatever
 //! adapter the environment picks (lavapipe in CI: `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe`).
 
-mod common;
-
 use crepuscular::gpu::{GpuContext, GpuTimer, expand_includes, validate_wgsl};
 
 /// `out[i] = f(i)` with a function that exercises float math, integer math and an include.
@@ -65,7 +63,9 @@ fn pipeline(ctx: &GpuContext, buffer: &wgpu::Buffer) -> (wgpu::ComputePipeline, 
 
 #[test]
 fn compute_shader_matches_cpu() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     // Start from NaNs so an unwritten element cannot pass by accident.
     let buffer = ctx.storage_buffer("out", &vec![f32::NAN; N as usize]);
     let (pipeline, bind_group) = pipeline(&ctx, &buffer);
@@ -94,7 +94,9 @@ fn compute_shader_matches_cpu() {
 
 #[test]
 fn timed_compute_pass_reports_a_duration() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let buffer = ctx.storage_buffer("out", &vec![0.0f32; N as usize]);
     let (pipeline, bind_group) = pipeline(&ctx, &buffer);
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 4);
@@ -131,7 +133,9 @@ fn timed_compute_pass_reports_a_duration() {
 
 #[test]
 fn texture_read_back_strips_row_padding() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     // 5 x 3 Rgba32Float: 80 bytes per row, padded to 256 in the copy.
     let (width, height) = (5u32, 3u32);
     let texels: Vec<f32> = (0..width * height * 4).map(|v| v as f32 * 0.25).collect();
@@ -187,7 +191,9 @@ fn main() {
 /// bands, FIS at 1024 samples) run in full.
 #[test]
 fn loops_within_the_shaders_budget_run_in_full() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let module = ctx
         .device
         .create_shader_module(wgpu::ShaderModuleDescriptor {

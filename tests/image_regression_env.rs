@@ -4,27 +4,21 @@
 //! Each test renders its scene at 128×128 with `EnvShadowPass` (the default configuration but
 //! an `Rgba32Float` target: 64 directions, 4 bands, 256² maps, 32 lobe samples), tone-maps it
 //! to 8-bit sRGB (exposure 1) and compares it with `tests/reference_images/NAME.png` by FLIP
-//! (`tests/support/flip.rs`). Regenerate the references with
+//! (`crepuscular_dev::flip`). Regenerate the references with
 //!
 //! ```text
 //! CREPUSCULAR_BLESS=1 cargo test --release --test image_regression_env
 //! ```
 
-mod common;
-#[path = "support/env_render.rs"]
-#[allow(dead_code)] // Each test binary uses a different subset.
-mod env_render;
-#[path = "../examples/common/mod.rs"]
-mod example_common;
-#[path = "support/flip.rs"]
-mod flip;
-
 use crepuscular::env::EnvMethod;
-use crepuscular::env::scenes::{self, EnvSceneDesc};
 use crepuscular::envmap::EnvironmentMap;
-use env_render::*;
-use flip::{Thresholds, compare};
+use crepuscular::gpu::GpuContext;
+use crepuscular_dev::env::{default_config, load_scene, render_frame, to_world};
+use crepuscular_dev::flip::{Thresholds, compare};
+use crepuscular_dev::image_io::tone_map_srgb8;
+use crepuscular_dev::scenes::env::{self as scenes, EnvSceneDesc};
 use glam::Vec3;
+use std::path::Path;
 
 const SIZE: (u32, u32) = (128, 128);
 
@@ -51,13 +45,13 @@ const ROBOT: Thresholds = Thresholds {
 };
 
 fn render_scene(scene: &EnvSceneDesc, env: &EnvironmentMap) -> Vec<u8> {
-    let ctx = common::gpu().expect("checked by the caller");
-    let mut loaded = load(&ctx, &config(), scene);
+    let ctx = GpuContext::for_tests().expect("checked by the caller");
+    let mut loaded = load_scene(&ctx, &default_config(), scene).expect("load");
     let turn = std::env::var("PERTURB_TURN")
         .ok()
         .and_then(|v| v.parse::<f32>().ok())
         .unwrap_or(0.0);
-    let r = glam::Mat3::from_rotation_y(turn.to_radians()) * y_up();
+    let r = glam::Mat3::from_rotation_y(turn.to_radians()) * to_world();
     loaded
         .pass
         .set_environment(&ctx.device, &ctx.queue, env, r)
@@ -68,27 +62,43 @@ fn render_scene(scene: &EnvSceneDesc, env: &EnvironmentMap) -> Vec<u8> {
     {
         loaded.instances[1].transform = glam::Mat4::from_translation(Vec3::new(d, 0.0, 0.0));
     }
-    let (_, pixels) = render(&ctx, &mut loaded, scene, EnvMethod::ShVisibility, SIZE);
+    let (_, pixels) = render_frame(&ctx, &mut loaded, scene, EnvMethod::ShVisibility, SIZE);
     let rgb: Vec<f32> = pixels.iter().flat_map(|p| p.to_array()).collect();
-    example_common::image_io::tone_map_srgb8(&rgb, 1.0)
+    tone_map_srgb8(&rgb, 1.0)
 }
 
 #[test]
 fn env_boxes_matches_its_reference_image() {
-    if common::gpu().is_none() {
+    if GpuContext::for_tests().is_none() {
         return;
     }
     let env = EnvironmentMap::sky(256, 128, Vec3::new(0.4, 0.3, 0.85), 3.0, 300.0);
     let actual = render_scene(&scenes::boxes(32), &env);
-    compare("image_regression_env", "env_boxes", SIZE, actual, BOXES, "");
+    compare(
+        "image_regression_env",
+        Path::new(env!("CARGO_TARGET_TMPDIR")),
+        "env_boxes",
+        SIZE,
+        actual,
+        BOXES,
+        "",
+    );
 }
 
 #[test]
 fn env_robot_matches_its_reference_image() {
-    if common::gpu().is_none() {
+    if GpuContext::for_tests().is_none() {
         return;
     }
     let env = EnvironmentMap::studio(256, 128, 20.0);
     let actual = render_scene(&scenes::robot(8), &env);
-    compare("image_regression_env", "env_robot", SIZE, actual, ROBOT, "");
+    compare(
+        "image_regression_env",
+        Path::new(env!("CARGO_TARGET_TMPDIR")),
+        "env_robot",
+        SIZE,
+        actual,
+        ROBOT,
+        "",
+    );
 }

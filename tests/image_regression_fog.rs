@@ -2,7 +2,7 @@
 //! `fog_spotlights`) on the GPU: lavapipe in CI, where a missing adapter fails the test
 //! (`GpuContext::for_tests`).
 //!
-//! Each test renders its scene at 128×128 with `render_fog` from `examples/common/fog.rs`, the
+//! Each test renders its scene at 128×128 with `render_fog` from `crepuscular_dev::fog`, the
 //! code the examples run, with the examples' settings (hybrid, 50 steps, half-resolution
 //! scattering), tone-maps it to 8-bit sRGB exactly as the examples' PNGs are, and compares it
 //! with `tests/reference_images/NAME.png` by NVIDIA's FLIP (the `nv-flip` crate: the reference
@@ -21,17 +21,12 @@
 //!
 //! writes `tests/reference_images/NAME.png` instead of comparing.
 
-mod common;
-#[path = "../examples/common/mod.rs"]
-mod example_common;
-#[path = "support/flip.rs"]
-mod flip;
-
-use example_common::fog::{FogSettings, render_fog};
-use example_common::image_io::tone_map_srgb8;
-use example_common::scenes::{SceneDesc, sculpture_scene, sphere_scene, spotlights_scene};
-use flip::{Thresholds, compare};
-use std::path::PathBuf;
+use crepuscular::gpu::GpuContext;
+use crepuscular_dev::flip::{Thresholds, compare};
+use crepuscular_dev::fog::{FogSettings, render_fog};
+use crepuscular_dev::image_io::tone_map_srgb8;
+use crepuscular_dev::scenes::{SceneDesc, sculpture_scene, sphere_scene, spotlights_scene};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Render size of every scene.
@@ -80,13 +75,16 @@ const SPOTLIGHTS: Thresholds = Thresholds {
 
 /// Renders `lights` (one scene per light), and compares the result with the reference `name`.
 fn check(name: &str, lights: &[SceneDesc], limit: Thresholds) {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let start = Instant::now();
     let image = render_fog(&ctx, lights, SIZE, &FogSettings::default()).expect("render_fog");
     let render_ms = start.elapsed().as_secs_f64() * 1e3;
     let actual = tone_map_srgb8(&image.color, lights[0].exposure);
     compare(
         "image_regression_fog",
+        Path::new(env!("CARGO_TARGET_TMPDIR")),
         name,
         SIZE,
         actual,
@@ -118,7 +116,7 @@ fn fog_spotlights_matches_its_reference_image() {
 /// exactly, and polygons, `v/t/n` indices and negative indices are understood.
 #[test]
 fn read_obj_reads_what_write_obj_writes_and_polygons() {
-    use example_common::scenes::{read_obj, write_obj};
+    use crepuscular_dev::scenes::{read_obj, write_obj};
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("image_regression_fog_obj");
     std::fs::create_dir_all(&dir).expect("folder");
     let mesh = sculpture_scene().occluders[0].mesh.clone();

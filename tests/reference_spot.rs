@@ -12,44 +12,9 @@ use crepuscular::reference::{
     spot_inscatter_along_ray,
 };
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
+use crepuscular_dev::rng::Rng;
 use glam::{DVec3, Mat4, Vec3};
 use std::time::Instant;
-
-/// SplitMix64: a small deterministic generator, so every run tests the same rays.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn f(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.f()
-    }
-    fn in_box(&mut self, half: f32) -> Vec3 {
-        Vec3::new(
-            self.range(-half, half),
-            self.range(-half, half),
-            self.range(-half, half),
-        )
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.in_box(1.0);
-            let l = v.length();
-            if l > 0.1 && l <= 1.0 {
-                return v / l;
-            }
-        }
-    }
-}
 
 fn camera(eye: Vec3, target: Vec3) -> Camera {
     Camera {
@@ -236,7 +201,7 @@ fn rays_inside_the_frustum_see_the_point_light_and_rays_outside_see_nothing() {
 
 #[test]
 fn frustum_interval_agrees_with_point_tests_of_texture_uv() {
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     let fovs = [0.5f32, 10.0, 45.0, 90.0, 150.0, 170.0];
     let samples = 1000;
     let (mut rays, mut met, mut partial, mut checked) = (0usize, 0usize, 0usize, 0usize);
@@ -589,7 +554,7 @@ fn a_two_colour_texture_splits_the_ray_where_computed_by_hand() {
 fn a_random_texture_matches_brute_force_sums_with_the_scene_conventions() {
     // Independent of the reference's f64 texture walk: midpoint sums of the integrand with the
     // scene's own f32 `SpotLight::texture_uv` and `LightTexture::sample`.
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let (tw, th) = (6u32, 4u32);
     let texels = (0..tw * th)
         .map(|_| Vec3::new(rng.f(), rng.f(), rng.f()))

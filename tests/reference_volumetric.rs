@@ -9,44 +9,9 @@ use crepuscular::reference::{
     shadowed_intervals,
 };
 use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
+use crepuscular_dev::rng::Rng;
 use glam::{DVec3, Mat4, Vec3};
 use std::time::Instant;
-
-/// SplitMix64: a small deterministic generator, so every run tests the same rays.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn f(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.f()
-    }
-    fn in_box(&mut self, half: f32) -> Vec3 {
-        Vec3::new(
-            self.range(-half, half),
-            self.range(-half, half),
-            self.range(-half, half),
-        )
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.in_box(1.0);
-            let l = v.length();
-            if l > 0.1 && l <= 1.0 {
-                return v / l;
-            }
-        }
-    }
-}
 
 fn camera(eye: Vec3, target: Vec3) -> Camera {
     Camera {
@@ -194,7 +159,7 @@ fn shadowed_intervals_agree_with_point_tests() {
             ]],
         ),
     ];
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let t_end = 12.0f64;
     let samples = 1200;
     let delta = 2e-4;
@@ -364,7 +329,7 @@ fn bvh_first_hit_equals_brute_force() {
     tris.extend(ground(8.0));
     let bvh = Bvh::new(&tris);
     assert_eq!(bvh.len(), tris.len());
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let (mut hits, n) = (0, 3000);
     for r in 0..n {
         let o = rng.in_box(5.0) + Vec3::Y * 2.0;

@@ -1,16 +1,15 @@
-//! The reduced stability sweep in CI: every stiff and extreme case of `tests/support/stability.rs`
+//! The reduced stability sweep in CI: every stiff and extreme case of `crepuscular_dev::stability`
 //! (the same definition `examples/stability.rs` runs at full size for
 //! `docs/report/stability.md`), at 16–20 pixels a side: NaN = Inf = 0 in every image the pass
 //! writes, and the error against the CPU ground truth within the case's bound.
 
-mod common;
-#[path = "support/stability.rs"]
-mod stability;
-
-use stability::{CaseResult, env_cases, run_case, volumetric_cases};
+use crepuscular::gpu::GpuContext;
+use crepuscular_dev::stability::{self, CaseResult, env_cases, run_case, volumetric_cases};
 
 fn run_all(cases: Vec<stability::Case>) {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let start = std::time::Instant::now();
     let results: Vec<CaseResult> = cases
         .iter()

@@ -2,19 +2,18 @@
 //! exact ray–triangle visibility, adaptive quadrature), and the hybrid against brute force, on
 //! the scenes at 96×64, plus the extreme-parameter sweep (never NaN or Inf).
 
-mod common;
-#[path = "support/fog_scene.rs"]
-mod fog_scene;
-
 use crepuscular::airlight::airlight;
 use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{ReferenceOptions, VolumetricScene, render_inscatter};
 use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
 use crepuscular::volumetric::{
     Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricShadowConfig,
-    VolumetricShadowPass, VolumetricTargets,
+    VolumetricShadowPass,
 };
-use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
+use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::render::render_depth;
+use crepuscular_dev::scenes::test_sphere_scene;
+use crepuscular_dev::targets::read_texels;
 use glam::{Mat4, Vec3};
 
 const SIZE: (u32, u32) = (96, 64);
@@ -28,7 +27,7 @@ struct Scene {
 }
 
 fn scenes() -> Vec<Scene> {
-    let (camera, sphere) = sphere_scene();
+    let (camera, sphere) = test_sphere_scene();
     let light = PointLight {
         position: Vec3::new(2.0, 5.0, 1.0),
         intensity: Vec3::splat(40.0),
@@ -159,22 +158,7 @@ fn gpu_inscatter(
         upsample: Upsample::default(),
         size: SIZE,
     };
-    let plan = pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
-    let color = color_target(ctx, SIZE, [0.0; 4]);
-    let (dv, cv) = (
-        depth.create_view(&Default::default()),
-        color.create_view(&Default::default()),
-    );
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    pass.record(
-        &mut encoder,
-        &VolumetricTargets {
-            depth: &dv,
-            color: &cv,
-        },
-    )
-    .unwrap();
-    ctx.queue.submit([encoder.finish()]);
+    let (plan, _) = pass_frame(ctx, &mut pass, &frame, &depth, [0.0; 4]);
     let s = read_texels(ctx, pass.scattering_texture().unwrap());
     (s.chunks_exact(4).map(|c| c[0]).collect(), plan)
 }
@@ -240,7 +224,9 @@ fn errors(got: &[f32], want: &[f32]) -> (f64, f64) {
 
 #[test]
 fn hybrid_and_brute_force_match_the_exact_reference() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     for scene in scenes() {
         let (truth, unshadowed) = reference(&scene);
         // How much the shadows change the image: the errors must be far below it.
@@ -358,7 +344,9 @@ fn extreme_cases() -> Vec<(&'static str, Scene, f64)> {
 
 #[test]
 fn extreme_parameters_stay_finite_and_bounded() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     for (name, scene, tol) in extreme_cases() {
         let (truth, unshadowed) = reference(&scene);
         let (hybrid, plan) = gpu_inscatter(&ctx, &scene, Method::Hybrid { steps: 64 });
@@ -403,8 +391,10 @@ fn spotlights_match_the_exact_reference() {
     use crepuscular::reference::{SpotScene, render_spot_inscatter};
     use crepuscular::scene::{LightTexture, SpotLight};
     use crepuscular::volumetric::{Light, StepPlacement};
-    let Some(ctx) = common::gpu() else { return };
-    let (camera, meshes) = sphere_scene();
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let (camera, meshes) = test_sphere_scene();
     let cookie = LightTexture::cookie(64);
     let gpu_tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
     let view = gpu_tex.create_view(&Default::default());
@@ -478,22 +468,7 @@ fn spotlights_match_the_exact_reference() {
                 upsample: Upsample::default(),
                 size: SIZE,
             };
-            pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
-            let color = color_target(&ctx, SIZE, [0.0; 4]);
-            let (dv, cv) = (
-                depth.create_view(&Default::default()),
-                color.create_view(&Default::default()),
-            );
-            let mut encoder = ctx.device.create_command_encoder(&Default::default());
-            pass.record(
-                &mut encoder,
-                &VolumetricTargets {
-                    depth: &dv,
-                    color: &cv,
-                },
-            )
-            .unwrap();
-            ctx.queue.submit([encoder.finish()]);
+            pass_frame(&ctx, &mut pass, &frame, &depth, [0.0; 4]);
             let s = read_texels(&ctx, pass.scattering_texture().unwrap());
             let img: Vec<f32> = s.chunks_exact(4).map(|c| c[0] + c[1] + c[2]).collect();
             assert!(
@@ -533,7 +508,9 @@ fn spotlights_match_the_exact_reference() {
 /// tent, the same filter with an infinite threshold, leaks light across them).
 #[test]
 fn upsampled_scattering_matches_the_reference() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let scene = scenes().into_iter().next().unwrap();
     let (truth, _) = reference(&scene);
     let config = VolumetricShadowConfig {
@@ -553,23 +530,8 @@ fn upsampled_scattering_matches_the_reference() {
             upsample,
             size: SIZE,
         };
-        pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
         // Over black, the composite is the in-scattering itself (f16).
-        let color = color_target(&ctx, SIZE, [0.0, 0.0, 0.0, 1.0]);
-        let (dv, cv) = (
-            depth.create_view(&Default::default()),
-            color.create_view(&Default::default()),
-        );
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        pass.record(
-            &mut encoder,
-            &VolumetricTargets {
-                depth: &dv,
-                color: &cv,
-            },
-        )
-        .unwrap();
-        ctx.queue.submit([encoder.finish()]);
+        let (_, color) = pass_frame(&ctx, &mut pass, &frame, &depth, [0.0, 0.0, 0.0, 1.0]);
         read_texels(&ctx, &color)
             .chunks_exact(4)
             .map(|c| c[0])

@@ -1,10 +1,6 @@
 //! `VolumetricShadowPass` on the GPU (lavapipe in CI): every stage against its CPU twin, the plan
 //! for each kind of frame, and the error paths.
 
-mod common;
-#[path = "support/fog_scene.rs"]
-mod fog_scene;
-
 use crepuscular::gpu::{GpuContext, create_light_texture};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
@@ -12,7 +8,10 @@ use crepuscular::volumetric::{
     Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, StepPlacement,
     Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
-use fog_scene::{color_target, read_texels, render_depth, sphere_scene};
+use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::render::render_depth;
+use crepuscular_dev::scenes::test_sphere_scene;
+use crepuscular_dev::targets::{cleared_target, read_texels};
 use glam::{Mat4, Vec3};
 
 const SIZE: (u32, u32) = (96, 64);
@@ -25,7 +24,7 @@ struct Fixture {
 }
 
 fn fixture(ctx: &GpuContext, config: &VolumetricShadowConfig) -> (VolumetricShadowPass, Fixture) {
-    let (camera, meshes) = sphere_scene();
+    let (camera, meshes) = test_sphere_scene();
     let mut pass = VolumetricShadowPass::new(&ctx.device, config).expect("pass");
     let mut occluders = Vec::new();
     let mut triangles = Vec::new();
@@ -81,23 +80,13 @@ fn run(
     frame: &VolumetricFrame<'_>,
     background: f64,
 ) -> (crepuscular::volumetric::VolumetricPlan, wgpu::Texture) {
-    let plan = pass
-        .prepare(&ctx.device, &ctx.queue, frame)
-        .expect("prepare");
-    let color = color_target(ctx, SIZE, [background, background, background, 1.0]);
-    let depth_view = f.depth.create_view(&Default::default());
-    let color_view = color.create_view(&Default::default());
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    pass.record(
-        &mut encoder,
-        &VolumetricTargets {
-            depth: &depth_view,
-            color: &color_view,
-        },
+    pass_frame(
+        ctx,
+        pass,
+        frame,
+        &f.depth,
+        [background, background, background, 1.0],
     )
-    .expect("record");
-    ctx.queue.submit([encoder.finish()]);
-    (plan, color)
 }
 
 fn rgba(v: &[f32]) -> Vec<[f32; 4]> {
@@ -119,7 +108,9 @@ fn agreement(a: &[f32], b: &[f32], rel: f32, floor: f32) -> f64 {
 
 #[test]
 fn every_stage_matches_its_cpu_twin() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 128,
         f_prime_size: (128, 256),
@@ -246,7 +237,9 @@ fn every_stage_matches_its_cpu_twin() {
 
 #[test]
 fn the_plan_leaves_out_what_the_frame_does_not_need() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 64,
         f_prime_size: (64, 64),
@@ -377,7 +370,9 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
 
 #[test]
 fn the_eye_in_shadow_marches_from_the_eye() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 64,
         f_prime_size: (64, 64),
@@ -409,7 +404,9 @@ fn the_eye_in_shadow_marches_from_the_eye() {
 
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let bad_configs = [
         VolumetricShadowConfig {
             color_format: wgpu::TextureFormat::Rgba8Unorm,
@@ -453,7 +450,7 @@ fn bad_input_is_an_error_not_a_panic() {
     let (mut pass, f) = fixture(&ctx, &config);
     // record before prepare
     let depth_view = f.depth.create_view(&Default::default());
-    let color = color_target(&ctx, SIZE, [0.0; 4]);
+    let color = cleared_target(&ctx, SIZE, [0.0; 4]);
     let color_view = color.create_view(&Default::default());
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     assert!(
@@ -518,7 +515,7 @@ fn bad_input_is_an_error_not_a_panic() {
     }
     // A target of the wrong size.
     pass.prepare(&ctx.device, &ctx.queue, &base).unwrap();
-    let small = color_target(&ctx, (32, 32), [0.0; 4]);
+    let small = cleared_target(&ctx, (32, 32), [0.0; 4]);
     let small_view = small.create_view(&Default::default());
     assert!(
         pass.record(
@@ -601,7 +598,9 @@ fn spot() -> SpotLight {
 
 #[test]
 fn spotlight_stages_match_their_cpu_twins() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 128,
         f_prime_size: (128, 256),
@@ -664,7 +663,9 @@ fn spotlight_stages_match_their_cpu_twins() {
 
 #[test]
 fn spotlight_plans_and_errors() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 64,
         f_prime_size: (64, 64),
@@ -784,7 +785,9 @@ fn spotlight_plans_and_errors() {
 
 #[test]
 fn variance_shadow_maps_match_their_cpu_twins() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 128,
         f_prime_size: (128, 256),
@@ -853,7 +856,9 @@ fn variance_shadow_maps_match_their_cpu_twins() {
 /// steps too long and the planes are worse (0.039 against 0.015), which is why the test uses 150.
 #[test]
 fn seed_sampling_planes_remove_the_crease() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 256,
         f_prime_size: (256, 512),
@@ -924,7 +929,9 @@ fn seed_sampling_planes_remove_the_crease() {
 /// OUTPUT_MAX clamp is what guarantees it on drivers that do not.)
 #[test]
 fn an_extreme_light_saturates_instead_of_overflowing() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 64,
         f_prime_size: (64, 64),
@@ -958,7 +965,9 @@ fn an_extreme_light_saturates_instead_of_overflowing() {
 /// map stay (and stay reusable); the same size twice recreates nothing.
 #[test]
 fn a_resize_rebuilds_only_what_depends_on_the_size() {
-    let Some(ctx) = common::gpu() else { return };
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
     let config = VolumetricShadowConfig {
         shadow_map_size: 64,
         f_prime_size: (64, 64),

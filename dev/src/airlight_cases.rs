@@ -1,6 +1,5 @@
 //! The airlight test sweep shared by the CPU and GPU tests: ordinary fog and every stiff or
 //! extreme case the foundation issue names.
-#![allow(dead_code)]
 
 use crepuscular::airlight::{AIRLIGHT_F32_MIN_SIN, airlight};
 use std::f64::consts::PI;

@@ -15,6 +15,27 @@ pub struct Opt {
     pub help: &'static str,
 }
 
+/// `--width`, image width, default 512 (read with [`Args::size`]).
+pub const WIDTH: Opt = Opt {
+    name: "--width",
+    takes_value: true,
+    help: "image width (default 512)",
+};
+
+/// `--height`, image height, default 512 (read with [`Args::size`]).
+pub const HEIGHT: Opt = Opt {
+    name: "--height",
+    takes_value: true,
+    help: "image height (default 512)",
+};
+
+/// `--out`, the output folder, default `out`.
+pub const OUT: Opt = Opt {
+    name: "--out",
+    takes_value: true,
+    help: "output folder (default out)",
+};
+
 /// Parsed options: the values given, the flags set, and the command line as typed.
 #[derive(Clone, Debug)]
 pub struct Args {
@@ -96,6 +117,14 @@ impl Args {
     /// Whether `name` was given a value on the command line.
     pub fn has(&self, name: &str) -> bool {
         self.values.contains_key(name)
+    }
+
+    /// `--width` and `--height` ([`WIDTH`], [`HEIGHT`]), each `default` when not given.
+    pub fn size(&self, default: u32) -> (u32, u32) {
+        (
+            self.value("--width", default),
+            self.value("--height", default),
+        )
     }
 
     /// Whether the bare flag `name` was given.

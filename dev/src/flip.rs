@@ -3,35 +3,42 @@
 //! implementation's LDR metric at its default 67 pixels per degree; 0 for identical pixels, 1
 //! for the largest perceptible difference). `CREPUSCULAR_BLESS=1` writes the reference instead;
 //! on failure the actual image and the FLIP error map (magma colours) go to
-//! `target/tmp/TEST/` and their paths are printed.
+//! `target/tmp/TEST/` (the test's `CARGO_TARGET_TMPDIR`) and their paths are printed.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What an image may differ from its reference by: the mean and the 99th percentile of the
 /// per-pixel FLIP error. The largest single pixel is printed, not tested.
 #[derive(Clone, Copy, Debug)]
 pub struct Thresholds {
+    /// The mean of the per-pixel FLIP error at most this.
     pub mean: f32,
+    /// Its 99th percentile at most this.
     pub p99: f32,
 }
 
+/// `tests/reference_images/NAME.png` of the crepuscular checkout this crate sits in.
 fn reference_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("dev/ sits in the crepuscular checkout")
         .join("tests/reference_images")
         .join(format!("{name}.png"))
 }
 
-fn save_png(path: &std::path::Path, (w, h): (u32, u32), rgb8: Vec<u8>) {
+fn save_png(path: &Path, (w, h): (u32, u32), rgb8: Vec<u8>) {
     image::RgbImage::from_raw(w, h, rgb8)
         .expect("width·height·3 bytes")
         .save(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
 }
 
-/// Compares `actual` (RGB8, `size`) with the reference `name` of test binary `test`; blesses
-/// instead under `CREPUSCULAR_BLESS`. Panics (after writing the images) above `limit`.
+/// Compares `actual` (RGB8, `size`) with the reference `name` of test binary `test`, whose
+/// `CARGO_TARGET_TMPDIR` is `tmp`; blesses instead under `CREPUSCULAR_BLESS`. Panics (after
+/// writing the images into `tmp/TEST/`) above `limit`.
 pub fn compare(
     test: &str,
+    tmp: &Path,
     name: &str,
     size: (u32, u32),
     actual: Vec<u8>,
@@ -71,7 +78,7 @@ pub fn compare(
         limit.mean, limit.p99
     );
     if mean > limit.mean || p99 > limit.p99 {
-        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(test);
+        let dir = tmp.join(test);
         std::fs::create_dir_all(&dir).expect("failure folder");
         let actual_path = dir.join(format!("{name}_actual.png"));
         let flip_path = dir.join(format!("{name}_flip.png"));

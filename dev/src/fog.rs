@@ -36,11 +36,12 @@
 //! engine: composite the first light over the scene, and add the others' black-cleared targets
 //! with an additive blend. This headless example adds the read-back images on the CPU.
 
-use super::image_io::rgba_to_rgb;
-use super::render::{
-    HDR_FORMAT, SceneRenderer, color_target, depth_target, read_rgba, record_clear, wait_idle,
+use crate::image_io::rgba_to_rgb;
+use crate::render::SceneRenderer;
+use crate::scenes::SceneDesc;
+use crate::targets::{
+    HDR_FORMAT, cleared_target, color_target, depth_target, read_texels, record_clear, wait_idle,
 };
-use super::scenes::SceneDesc;
 use crepuscular::gpu::{GpuContext, create_light_texture};
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame, VolumetricPlan,
@@ -174,7 +175,7 @@ pub fn render_fog(
         // Step 4: record the scene, then the pass, into one encoder of our own. The pass is
         // recorded twice: over the scene (T·L_k + S_k) and over black (S_k alone).
         let mut encoder = device.create_command_encoder(&Default::default());
-        renderer.record(&mut encoder, &depth_view, &lit_view, None);
+        renderer.record(&mut encoder, &depth_view, Some(&lit_view), None);
         pass.record(
             &mut encoder,
             &VolumetricTargets {
@@ -198,8 +199,8 @@ pub fn render_fog(
         queue.submit([encoder.finish()]);
         wait_idle(ctx);
         image.gpu_ms.push(start.elapsed().as_secs_f64() * 1e3);
-        let lit_rgb = rgba_to_rgb(&read_rgba(ctx, &lit));
-        let alone_rgb = rgba_to_rgb(&read_rgba(ctx, &alone));
+        let lit_rgb = rgba_to_rgb(&read_texels(ctx, &lit));
+        let alone_rgb = rgba_to_rgb(&read_texels(ctx, &alone));
         for (sum, v) in image.color.iter_mut().zip(&lit_rgb) {
             *sum += v;
         }
@@ -220,7 +221,7 @@ pub fn write_fog_outputs(
     lights: &[SceneDesc],
     image: &FogImage,
 ) -> Result<Vec<std::path::PathBuf>, String> {
-    use super::image_io::{write_exr, write_png_tonemapped};
+    use crate::image_io::{write_exr, write_png_tonemapped};
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let (w, h) = image.size;
     let scene = &lights[0];
@@ -233,4 +234,35 @@ pub fn write_fog_outputs(
     }
     let json = scene.write_json_with_lights(dir, name, w, h, lights)?;
     Ok(vec![png, exr, json])
+}
+
+/// The tests' and the stability sweep's frame of a pass: `prepare` `frame`, then `record` over
+/// `depth` into a new colour target ([`HDR_FORMAT`], the frame's size) cleared to `clear`,
+/// submitted. Returns the plan and the colour target; panics on an error.
+pub fn pass_frame(
+    ctx: &GpuContext,
+    pass: &mut VolumetricShadowPass,
+    frame: &VolumetricFrame<'_>,
+    depth: &wgpu::Texture,
+    clear: [f64; 4],
+) -> (VolumetricPlan, wgpu::Texture) {
+    let plan = pass
+        .prepare(&ctx.device, &ctx.queue, frame)
+        .expect("prepare");
+    let color = cleared_target(ctx, frame.size, clear);
+    let (depth_view, color_view) = (
+        depth.create_view(&Default::default()),
+        color.create_view(&Default::default()),
+    );
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    pass.record(
+        &mut encoder,
+        &VolumetricTargets {
+            depth: &depth_view,
+            color: &color_view,
+        },
+    )
+    .expect("record");
+    ctx.queue.submit([encoder.finish()]);
+    (plan, color)
 }

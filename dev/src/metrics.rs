@@ -1,5 +1,7 @@
 //! Error and timing statistics for comparing a rendering against a reference.
 
+use glam::Vec3;
+
 /// How far an image is from its reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ErrorStats {
@@ -63,5 +65,30 @@ pub fn median(values: &[f64]) -> f64 {
         0 => f64::NAN,
         n if n % 2 == 1 => v[n / 2],
         n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// Relative RMSE of the luminance over the pixels where `mask`: √(Σ(Y_a − Y_b)²/ΣY_b²), with
+/// the Rec. 709 luminance taken in f32 (the environment tests' measure).
+pub fn relative_rmse(a: &[Vec3], b: &[Vec3], mask: &[bool]) -> f64 {
+    let lum = |c: Vec3| f64::from(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z);
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((x, y), m) in a.iter().zip(b).zip(mask) {
+        if *m {
+            num += (lum(*x) - lum(*y)).powi(2);
+            den += lum(*y).powi(2);
+        }
+    }
+    (num / den.max(1e-300)).sqrt()
+}
+
+/// Milliseconds with three significant figures or so: "123", "12.3", "1.23".
+pub fn format_ms(v: f64) -> String {
+    if v >= 100.0 {
+        format!("{v:.0}")
+    } else if v >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
     }
 }

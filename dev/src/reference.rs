@@ -1,4 +1,5 @@
-//! The exact in-scattering of a scene (`crepuscular::reference`), cached on disk.
+//! The ground truths of both passes (`crepuscular::reference`), cached on disk: the exact
+//! in-scattering of a fog scene, and the converged radiance of an environment-light scene.
 //!
 //! The reference takes seconds to minutes at 512², so [`cached_inscatter`] stores it as a raw
 //! f32 file in the output folder, named after the scene and size and keyed by a hash of
@@ -11,15 +12,25 @@
 //! do row by row, so that it can print its progress; [`check_matches_render_inscatter`]
 //! confirms on a small image that the two agree bit for bit.
 //!
+//! [`cached_env_reference`] keeps the environment ground truth in `DIR/cache/` as a raw f32
+//! file (RGB and the hit flag per pixel), named after the scene, size and sample count and
+//! keyed by a hash of everything it depends on (camera, map texels, rotation, every triangle
+//! and material, size, samples, seed); [`env_reference`] is the same ground truth uncached, as
+//! the tests render it.
+//!
 //! [`Camera::ray`]: crepuscular::scene::Camera::ray
 
-use super::image_io::{read_f32_file, write_f32_file};
-use super::scenes::SceneDesc;
+use crate::env::to_world;
+use crate::image_io::{read_f32_file, write_f32_file};
+use crate::scenes::SceneDesc;
+use crate::scenes::env::EnvSceneDesc;
+use crepuscular::envmap::EnvironmentMap;
 use crepuscular::reference::{
-    Bvh, ReferenceOptions, SpotScene, VolumetricScene, inscatter_along_ray, render_inscatter,
+    Bvh, EnvReferenceOptions, EnvScene, ReferenceOptions, SpotScene, VolumetricScene,
+    inscatter_along_ray, render_env_radiance, render_env_radiance_with_progress, render_inscatter,
     render_spot_inscatter, spot_inscatter_along_ray,
 };
-use crepuscular::scene::Camera;
+use crepuscular::scene::{Camera, Material};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -163,7 +174,7 @@ pub fn cached_inscatter(
         if spot.is_some() { ", spotlight" } else { "" },
         path.display()
     );
-    let bar = super::progress::bar(u64::from(height), "reference rows");
+    let bar = crate::progress::bar(u64::from(height), "reference rows");
     let progress = |done: u32| bar.set_position(u64::from(done));
     let values = match &spot {
         None => render_with_progress(&vs, width, height, rel_tol, progress),
@@ -276,4 +287,152 @@ pub fn check_matches_render_inscatter(
             scene.name
         ))
     }
+}
+
+fn material_floats(m: &Material) -> Vec<f32> {
+    match *m {
+        Material::Lambert { albedo } => vec![0.0, albedo.x, albedo.y, albedo.z],
+        Material::Phong {
+            albedo,
+            specular,
+            exponent,
+        } => [1.0]
+            .into_iter()
+            .chain(albedo.to_array())
+            .chain(specular.to_array())
+            .chain([exponent])
+            .collect(),
+        Material::Ggx {
+            albedo,
+            f0,
+            roughness,
+        } => [2.0]
+            .into_iter()
+            .chain(albedo.to_array())
+            .chain(f0.to_array())
+            .chain([roughness])
+            .collect(),
+    }
+}
+
+/// The cache key of a reference image.
+pub fn env_cache_key(
+    scene: &EnvScene,
+    width: u32,
+    height: u32,
+    options: &EnvReferenceOptions,
+) -> u64 {
+    let mut floats: Vec<f32> = Vec::new();
+    let c = &scene.camera;
+    floats.extend(c.eye.to_array());
+    floats.extend(c.target.to_array());
+    floats.extend(c.up.to_array());
+    floats.extend([c.fov_y_deg, c.near, c.far]);
+    floats.extend(scene.to_world.to_cols_array());
+    floats.extend([
+        scene.environment.width() as f32,
+        scene.environment.height() as f32,
+    ]);
+    floats.extend(scene.environment.rgb_floats());
+    for o in &scene.objects {
+        floats.extend(material_floats(&o.material));
+        floats.push(o.triangles.len() as f32);
+        for t in &o.triangles {
+            for v in t {
+                floats.extend(v.to_array());
+            }
+        }
+    }
+    let mut h = fnv1a(b"crepuscular env reference v1", 0xcbf2_9ce4_8422_2325);
+    for v in [width, height, options.samples] {
+        h = fnv1a(&v.to_le_bytes(), h);
+    }
+    h = fnv1a(&options.seed.to_le_bytes(), h);
+    h = fnv1a(format!("{:?}", options.strategy).as_bytes(), h);
+    fnv1a(bytemuck::cast_slice(&floats), h)
+}
+
+/// The ground truth of `setup` at `size` with `samples` samples per pixel: RGB (three values
+/// per pixel) and the hit mask, read from `dir/cache/` when cached, else rendered on every
+/// core and stored. Prints what it does, with an estimate of the total from a 32×32 pilot
+/// render, and shows a progress bar over the rows while rendering (on a terminal). Returns the image, the mask
+/// and whether it came from the cache.
+pub fn cached_env_reference(
+    dir: &Path,
+    setup: &crate::env::EnvSetup,
+    size: (u32, u32),
+    samples: u32,
+) -> Result<(Vec<f32>, Vec<bool>, bool), String> {
+    let (w, h) = size;
+    let scene = setup.reference_scene();
+    let options = EnvReferenceOptions {
+        samples,
+        ..Default::default()
+    };
+    let key = env_cache_key(&scene, w, h, &options);
+    let cache = dir.join("cache");
+    std::fs::create_dir_all(&cache).map_err(|e| format!("{}: {e}", cache.display()))?;
+    let path = cache.join(format!(
+        "env_reference_{}_{w}x{h}_{samples}spp_{key:016x}.f32",
+        setup.name
+    ));
+    let n = (w * h) as usize;
+    if let Some(values) = read_f32_file(&path, 4 * n) {
+        println!("  reference: cached in {}", path.display());
+        let rgb = values
+            .chunks_exact(4)
+            .flat_map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let hit = values.chunks_exact(4).map(|c| c[3] > 0.5).collect();
+        return Ok((rgb, hit, true));
+    }
+    // A pilot at 32×32 (1/256 of 512²) for the estimate.
+    let pilot_start = Instant::now();
+    render_env_radiance(&scene, 32, 32, &options).map_err(|e| e.to_string())?;
+    let estimate = pilot_start.elapsed().as_secs_f64() * f64::from(w * h) / 1024.0;
+    println!(
+        "  reference: rendering {w}×{h} at {samples} samples, {} triangles, about {estimate:.0} s (cache: {})",
+        scene.all_triangles().len(),
+        path.display()
+    );
+    let start = Instant::now();
+    let bar = crate::progress::bar(u64::from(h), "reference rows");
+    let image = render_env_radiance_with_progress(&scene, w, h, &options, &|done| {
+        bar.set_position(u64::from(done))
+    })
+    .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    println!(
+        "  reference: done in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+    let mut values = Vec::with_capacity(4 * n);
+    for (l, hit) in image.radiance.iter().zip(&image.hit) {
+        values.extend([l.x, l.y, l.z, if *hit { 1.0 } else { 0.0 }]);
+    }
+    write_f32_file(&path, &values)?;
+    let rgb = image.radiance.iter().flat_map(|v| v.to_array()).collect();
+    Ok((rgb, image.hit, false))
+}
+
+/// The ground truth of `scene` under `env` (map +z at world +y) at `size` with `samples`
+/// samples per pixel, uncached: the radiance (one RGB per pixel) and the hit mask.
+pub fn env_reference(
+    scene: &EnvSceneDesc,
+    env: &EnvironmentMap,
+    size: (u32, u32),
+    samples: u32,
+) -> (Vec<Vec3>, Vec<bool>) {
+    let s = scene.reference_scene(env, to_world());
+    let img = render_env_radiance(
+        &s,
+        size.0,
+        size.1,
+        &EnvReferenceOptions {
+            samples,
+            ..Default::default()
+        },
+    )
+    .expect("reference");
+    (img.radiance, img.hit)
 }

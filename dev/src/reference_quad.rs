@@ -1,6 +1,5 @@
 //! Independent quadrature for the accuracy tests: Gauss–Legendre pairs built at run time by
 //! Newton iteration (so they share no constants with the crate's Gauss–Kronrod), and tanh-sinh.
-#![allow(dead_code)]
 
 /// Gauss–Legendre nodes and weights on [−1, 1], by Newton iteration on Pₙ.
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {

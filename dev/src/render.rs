@@ -1,9 +1,11 @@
-//! The caller's side of a frame: the scene's own render (depth, and a simple Lambert-shaded HDR
-//! colour), the targets the volumetric pass reads and writes, clears, copies and read-back.
+//! The caller's own scene render, one copy for the examples, the benches, the tests and the
+//! stability sweep: depth with `Camera::projection` (the buffer the volumetric pass reads) and,
+//! unless it is a depth-only render, a simple Lambert-shaded HDR colour.
 //!
 //! [`SceneRenderer`] follows the library's pattern: `new` builds the pipeline and uploads the
 //! triangles once, [`SceneRenderer::prepare`] writes the per-frame uniform, and
-//! [`SceneRenderer::record`] only encodes into the caller's encoder.
+//! [`SceneRenderer::record`] only encodes into the caller's encoder. [`render_depth`] is the
+//! tests' depth-only frame of bare triangles.
 //!
 //! The shading is the pass's light, unshadowed: Lambert with albedo ρ lit by the point light
 //! through the medium, L = ρ/π · I · max(0, n·l) · e^(−β·d)/d² (d the distance to the light),
@@ -14,219 +16,12 @@
 //! the air, and the colour's own attenuation towards the eye, e^(−β·t), is the pass's
 //! composite's job. The sky is black.
 
-use super::scenes::{SceneDesc, Shape};
-use crepuscular::gpu::f16_to_f32;
+use crate::scenes::{SceneDesc, Shape};
+use crate::targets::{DEPTH_FORMAT, depth_target};
 use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture};
 use crepuscular::scene::{Camera, LightTexture, Medium, PointLight, SpotLight};
 use glam::Vec3;
 use wgpu::util::DeviceExt as _;
-
-/// The HDR colour format the examples use (the pass also accepts `Rgba32Float` on devices with
-/// `FLOAT32_BLENDABLE`).
-pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-/// The depth format the examples use (`VolumetricShadowConfig`'s default).
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// [`GpuContext::new`], then, when the adapter offers `FLOAT32_BLENDABLE` but the context's
-/// device was created without it (`GpuContext` does not ask for it), a second device from the
-/// same adapter with the same features and limits plus `FLOAT32_BLENDABLE`, so that an
-/// `Rgba32Float` colour target can be blended into (see [`best_hdr_format`]).
-pub fn context_with_float32_blending() -> Result<GpuContext, String> {
-    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
-    let blendable = wgpu::Features::FLOAT32_BLENDABLE;
-    if ctx.device.features().contains(blendable) || !ctx.adapter.features().contains(blendable) {
-        return Ok(ctx);
-    }
-    let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
-        label: Some("crepuscular example (FLOAT32_BLENDABLE)"),
-        required_features: ctx.device.features() | blendable,
-        required_limits: ctx.device.limits(),
-        ..Default::default()
-    }))
-    .map_err(|e| format!("request_device with FLOAT32_BLENDABLE: {e}"))?;
-    Ok(GpuContext {
-        adapter: ctx.adapter,
-        device,
-        queue,
-        info: ctx.info,
-    })
-}
-
-/// The colour format to use on this device: `Rgba32Float` if the device has
-/// `FLOAT32_BLENDABLE` (so the pass can blend into it), else [`HDR_FORMAT`].
-pub fn best_hdr_format(device: &wgpu::Device) -> wgpu::TextureFormat {
-    if device
-        .features()
-        .contains(wgpu::Features::FLOAT32_BLENDABLE)
-    {
-        wgpu::TextureFormat::Rgba32Float
-    } else {
-        HDR_FORMAT
-    }
-}
-
-fn texture_2d(
-    ctx: &GpuContext,
-    label: &str,
-    size: (u32, u32),
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    })
-}
-
-/// An HDR colour target: `RENDER_ATTACHMENT | TEXTURE_BINDING | COPY_SRC | COPY_DST`.
-pub fn color_target(
-    ctx: &GpuContext,
-    label: &str,
-    size: (u32, u32),
-    format: wgpu::TextureFormat,
-) -> wgpu::Texture {
-    texture_2d(
-        ctx,
-        label,
-        size,
-        format,
-        wgpu::TextureUsages::RENDER_ATTACHMENT
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC
-            | wgpu::TextureUsages::COPY_DST,
-    )
-}
-
-/// A depth buffer the pass can read: [`DEPTH_FORMAT`], `RENDER_ATTACHMENT | TEXTURE_BINDING |
-/// COPY_SRC`.
-pub fn depth_target(ctx: &GpuContext, size: (u32, u32)) -> wgpu::Texture {
-    texture_2d(
-        ctx,
-        "scene depth",
-        size,
-        DEPTH_FORMAT,
-        wgpu::TextureUsages::RENDER_ATTACHMENT
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
-    )
-}
-
-/// Records a clear of a colour target to `value` into `encoder`.
-pub fn record_clear(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView, value: [f64; 4]) {
-    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("clear"),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(wgpu::Color {
-                    r: value[0],
-                    g: value[1],
-                    b: value[2],
-                    a: value[3],
-                }),
-                store: wgpu::StoreOp::Store,
-            },
-        })],
-        depth_stencil_attachment: None,
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-}
-
-/// Records a whole-texture copy (same size and format) into `encoder`.
-pub fn record_copy(encoder: &mut wgpu::CommandEncoder, src: &wgpu::Texture, dst: &wgpu::Texture) {
-    encoder.copy_texture_to_texture(
-        src.as_image_copy(),
-        dst.as_image_copy(),
-        wgpu::Extent3d {
-            width: src.width(),
-            height: src.height(),
-            depth_or_array_layers: 1,
-        },
-    );
-}
-
-/// Reads an `Rgba16Float` or `Rgba32Float` texture (with `COPY_SRC`) back as RGBA `f32`s, row
-/// 0 at the top. Waits for the device.
-pub fn read_rgba(ctx: &GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
-    let half = match texture.format() {
-        wgpu::TextureFormat::Rgba16Float => true,
-        wgpu::TextureFormat::Rgba32Float => false,
-        other => panic!("read_rgba: unsupported format {other:?}"),
-    };
-    let bpp = if half { 8 } else { 16 };
-    let (w, h) = (texture.width(), texture.height());
-    let row =
-        (w * bpp).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("read_rgba"),
-        size: u64::from(row * h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    ctx.queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |r| r.expect("read_rgba: map failed"));
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("read_rgba: poll failed");
-    let data = slice.get_mapped_range().expect("read_rgba: mapped range");
-    let mut out = Vec::with_capacity((w * h * 4) as usize);
-    for r in 0..h {
-        let bytes = &data[(r * row) as usize..(r * row + w * bpp) as usize];
-        if half {
-            out.extend(
-                bytes
-                    .chunks_exact(2)
-                    .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]]))),
-            );
-        } else {
-            out.extend(
-                bytes
-                    .chunks_exact(4)
-                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])),
-            );
-        }
-    }
-    out
-}
-
-/// Submits nothing new; waits until everything submitted so far has finished.
-pub fn wait_idle(ctx: &GpuContext) {
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("device poll failed");
-}
 
 /// `SceneUniforms` in [`SHADER`].
 #[repr(C)]
@@ -311,12 +106,17 @@ fn fs_scene(v: Varyings) -> @location(0) vec4<f32> {
 }
 "#;
 
-/// The scene's own render: depth with [`Camera::projection`] and Lambert-shaded colour (see
-/// the [module docs](self)).
+/// One vertex of the scene render: world position, normal and Lambert albedo (non-indexed, so
+/// each triangle has its own normals).
+type SceneVertex = [f32; 9];
+
+/// The scene's own render: depth with [`Camera::projection`] and, unless depth-only,
+/// Lambert-shaded colour (see the [module docs](self)).
 pub struct SceneRenderer {
     pipeline: wgpu::RenderPipeline,
-    /// The spotlight's texture (1×1 white for a point light), bound with the uniforms.
-    _light_texture: wgpu::Texture,
+    /// The spotlight's texture (1×1 white for a point light), bound with the uniforms; `None`
+    /// for a depth-only render.
+    _light_texture: Option<wgpu::Texture>,
     uniforms: wgpu::Buffer,
     group: wgpu::BindGroup,
     vertices: wgpu::Buffer,
@@ -328,8 +128,7 @@ impl SceneRenderer {
     /// (position, normal, albedo per vertex: non-indexed, so each triangle has its own normal)
     /// and a spotlight's texture.
     pub fn new(ctx: &GpuContext, scene: &SceneDesc, color_format: wgpu::TextureFormat) -> Self {
-        let device = &ctx.device;
-        let mut data: Vec<[f32; 9]> = Vec::new();
+        let mut data: Vec<SceneVertex> = Vec::new();
         for o in &scene.occluders {
             for t in o.mesh.world_triangles(&o.transform) {
                 let face = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or(Vec3::Y);
@@ -344,9 +143,34 @@ impl SceneRenderer {
                 }
             }
         }
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
+        let texture = scene.spot.as_ref().map_or(&white, |s| &s.texture);
+        Self::build(ctx, &data, Some((color_format, texture)))
+    }
+
+    /// A depth-only render of world-space triangles (no colour target, no shading), as the
+    /// tests' depth buffer: [`SceneRenderer::prepare_depth`], then
+    /// [`SceneRenderer::record`] with no colour.
+    pub fn depth_only(ctx: &GpuContext, triangles: &[[Vec3; 3]]) -> Self {
+        let data: Vec<SceneVertex> = triangles
+            .iter()
+            .flatten()
+            .map(|p| [p.x, p.y, p.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        Self::build(ctx, &data, None)
+    }
+
+    /// The pipeline, buffers and bind group of `vertices`, shaded into `color` (its format and
+    /// the spotlight's texture) or depth-only.
+    fn build(
+        ctx: &GpuContext,
+        vertices: &[SceneVertex],
+        color: Option<(wgpu::TextureFormat, &LightTexture)>,
+    ) -> Self {
+        let device = &ctx.device;
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene vertices"),
-            contents: bytemuck::cast_slice(&data),
+            contents: bytemuck::cast_slice(vertices),
             usage: wgpu::BufferUsages::VERTEX,
         });
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -359,6 +183,7 @@ impl SceneRenderer {
             label: Some("scene lambert"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
         });
+        let targets = color.map(|(format, _)| [Some(format.into())]);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("scene lambert"),
             layout: None,
@@ -367,7 +192,7 @@ impl SceneRenderer {
                 entry_point: Some("vs_scene"),
                 compilation_options: Default::default(),
                 buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 36,
+                    array_stride: size_of::<SceneVertex>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
                     attributes: &wgpu::vertex_attr_array![
                         0 => Float32x3, 1 => Float32x3, 2 => Float32x3
@@ -383,43 +208,43 @@ impl SceneRenderer {
                 bias: Default::default(),
             }),
             multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
+            fragment: targets.as_ref().map(|targets| wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_scene"),
                 compilation_options: Default::default(),
-                targets: &[Some(color_format.into())],
+                targets,
             }),
             multiview_mask: None,
             cache: None,
         });
-        let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
-        let light_texture = create_light_texture(
-            device,
-            &ctx.queue,
-            scene.spot.as_ref().map_or(&white, |s| &s.texture),
-        );
-        let texture_view = light_texture.create_view(&Default::default());
+        // A depth-only pipeline's layout (derived from its vertex stage) has the uniforms
+        // alone; the shaded one also the spotlight's texture.
+        let light_texture = color.map(|(_, t)| create_light_texture(device, &ctx.queue, t));
+        let texture_view = light_texture
+            .as_ref()
+            .map(|t| t.create_view(&Default::default()));
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniforms.as_entire_binding(),
+        }];
+        if let Some(view) = &texture_view {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(view),
+            });
+        }
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("scene uniforms"),
             layout: &pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&texture_view),
-                },
-            ],
+            entries: &entries,
         });
         SceneRenderer {
             pipeline,
             _light_texture: light_texture,
             uniforms,
             group,
-            vertices,
-            vertex_count: data.len() as u32,
+            vertices: vertex_buffer,
+            vertex_count: vertices.len() as u32,
         }
     }
 
@@ -434,7 +259,6 @@ impl SceneRenderer {
         medium: &Medium,
         size: (u32, u32),
     ) {
-        let view_proj = camera.projection(size.0 as f32 / size.1 as f32) * camera.view();
         let (right, up, forward, tan_half, is_spot) = match spot {
             Some(s) => {
                 let (r, u, f) = s.basis();
@@ -443,7 +267,7 @@ impl SceneRenderer {
             None => (Vec3::X, Vec3::Y, Vec3::Z, 1.0, 0.0),
         };
         let u = SceneUniforms {
-            view_proj: view_proj.to_cols_array(),
+            view_proj: view_proj(camera, size),
             eye: camera.eye.extend(1.0).to_array(),
             light: light.position.extend(medium.beta).to_array(),
             intensity: light.intensity.extend(0.0).to_array(),
@@ -454,26 +278,41 @@ impl SceneRenderer {
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
     }
 
-    /// Records the scene into `depth` (cleared to 1) and `color` (cleared to black), timed as
-    /// the scope `scene` when a timer is given.
+    /// Writes the frame's camera for a `size` target: all a depth-only render reads.
+    pub fn prepare_depth(&self, queue: &wgpu::Queue, camera: &Camera, size: (u32, u32)) {
+        let u = SceneUniforms {
+            view_proj: view_proj(camera, size),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+    }
+
+    /// Records the scene into `depth` (cleared to 1) and `color` (cleared to black; `None` for
+    /// a depth-only render), timed as the scope `scene` when a timer is given.
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         depth: &wgpu::TextureView,
-        color: &wgpu::TextureView,
+        color: Option<&wgpu::TextureView>,
         timer: Option<&mut GpuTimer>,
     ) {
+        let color_attachment = color.map(|view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Store,
+            },
+        });
+        let color_attachments = [color_attachment];
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: if color.is_some() {
+                &color_attachments
+            } else {
+                &[]
+            },
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: depth,
                 depth_ops: Some(wgpu::Operations {
@@ -486,14 +325,44 @@ impl SceneRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.group, &[]);
-        pass.set_vertex_buffer(0, self.vertices.slice(..));
-        pass.draw(0..self.vertex_count, 0..1);
+        if self.vertex_count > 0 {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.group, &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            pass.draw(0..self.vertex_count, 0..1);
+        }
     }
 
     /// Triangles drawn per frame.
     pub fn triangle_count(&self) -> u32 {
         self.vertex_count / 3
     }
+}
+
+/// The camera's view-projection for a `size` target, column-major.
+fn view_proj(camera: &Camera, size: (u32, u32)) -> [f32; 16] {
+    (camera.projection(size.0 as f32 / size.1 as f32) * camera.view()).to_cols_array()
+}
+
+/// A depth-only render of world-space `triangles` with `camera.projection` into a new
+/// [`depth_target`] of `size` (`Depth32Float`, `TEXTURE_BINDING | RENDER_ATTACHMENT |
+/// COPY_SRC`), submitted: the caller's depth buffer in the tests.
+pub fn render_depth(
+    ctx: &GpuContext,
+    camera: &Camera,
+    triangles: &[[Vec3; 3]],
+    size: (u32, u32),
+) -> wgpu::Texture {
+    let renderer = SceneRenderer::depth_only(ctx, triangles);
+    renderer.prepare_depth(&ctx.queue, camera, size);
+    let depth = depth_target(ctx, size);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    renderer.record(
+        &mut encoder,
+        &depth.create_view(&Default::default()),
+        None,
+        None,
+    );
+    ctx.queue.submit([encoder.finish()]);
+    depth
 }

@@ -38,7 +38,6 @@ pub mod cpu;
 mod gpu;
 mod mesh;
 mod plan;
-pub mod scenes;
 
 pub use crate::plan::Decision;
 pub use gpu::{EnvMeshId, EnvShadowPass, EnvTextureId};

@@ -1,57 +1,8 @@
-//! What the environment-light examples (`env_boxes`, `env_robot`, `env_bench`, `paper_scenes`)
-//! do around `EnvShadowPass`: load a scene into a pass, render a frame into an `Rgba32Float`
-//! colour and `Depth32Float` depth target and read it back, write the images and the scene
-//! file, and compare against the cached ground truth (`reference::render_env_radiance`).
-//!
-//! # Files
-//!
-//! [`write_env_outputs`] writes, for a render called NAME:
-//! - `NAME_radiance.exr`: the reflected radiance, linear RGB, 32-bit float, black where no
-//!   object is hit (the background is not drawn);
-//! - `NAME.png`: the same, tone-mapped ([`super::image_io::write_png_tonemapped`]);
-//! - `NAME_scene.json`: the scene, and the files it names, beside it.
-//!
-//! The scene file (right-handed, y up, pixel centres, row j = 0 at the top; the camera block is
-//! the fog scenes' one, see [`super::scenes`]):
-//!
-//! ```json
-//! { "width": 512, "height": 512,
-//!   "camera": { "eye": [3.2, 3, 4.6], "target": [0, 0.4, 0], "up": [0, 1, 0], "fov_y_deg": 40, "near": 0.1, "far": 50 },
-//!   "environment": { "exr": "boxes_env.exr", "to_world": [1, 0, 0, 0, 0, -1, 0, 1, 0] },
-//!   "objects": [ { "plane":  { "point": [0, 0, 0], "normal": [0, 1, 0], "half_size": 3, "albedo": [0.5, 0.5, 0.5], "obj": "boxes_0.obj" } },
-//!                { "box":    { "center": [-0.7, 0.5, -0.3], "half_extents": [0.5, 0.5, 0.5], "albedo": [0.8, 0.3, 0.25], "obj": "boxes_1.obj" } },
-//!                { "sphere": { "center": [0, 2.05, 0], "radius": 0.32, "albedo": [0.5, 0.5, 0.55], "obj": "robot_6.obj",
-//!                              "material": { "kind": "phong", "albedo": [0.5, 0.5, 0.55], "specular": [0.4, 0.4, 0.4], "exponent": 60 } } } ] }
-//! ```
-//!
-//! - **environment**: `exr` is the lat-long map exactly as used (procedural or loaded, saved
-//!   with `EnvironmentMap::save_exr`), in the map's own z-up convention
-//!   (`crepuscular::envmap`); `to_world` is the column-major 3×3 rotation R taking map
-//!   directions to the world: world direction ω sees `map(Rᵀ·ω)`. Here always
-//!   `Mat3::from_rotation_x(-FRAC_PI_2)`, the map's +z at world +y.
-//! - **objects**: every object casts and receives shadows; there is no interreflection. The
-//!   block names the analytic shape (`box`: centre and half extents; `sphere`: centre and
-//!   radius; `plane`: a point, the unit normal and `half_size`, the half side of the finite
-//!   square actually rendered) and its `albedo` (linear RGB, the Lambert albedo, or the
-//!   diffuse albedo of a glossy BRDF). `obj` names a Wavefront OBJ (`v`, `vt`, `f a/a b/b c/c`,
-//!   world space) with the exact triangles and UVs both the pass and the ground truth used:
-//!   the sphere is tessellated, so its analytic block is only approximately what was rendered.
-//!   A `mesh` entry (`{ "mesh": { "obj": ..., "transform": [16 floats, column-major] } }`) is
-//!   accepted by the format but no scene here uses one.
-//! - **material** (only for a non-Lambert or textured object): the BRDF of
-//!   `crepuscular::scene::Material`:
-//!   - `"kind": "lambert"`: `albedo` (f = albedo/π);
-//!   - `"kind": "phong"`: `albedo`, `specular`, `exponent` (f = albedo/π +
-//!     specular·(e + 2)/(2π)·max(0, r·ωi)^e, the normalised modified Phong of the crate);
-//!   - `"kind": "ggx"`: `albedo`, `f0` (Schlick's Fresnel at normal incidence), `roughness`
-//!     (f = albedo/π·(1 − F) + D·G·F/(4(n·ωi)(n·ωo)), GGX D with α = roughness², Smith
-//!     height-correlated G, Schlick F at ωi·h; see `Material::Ggx`);
-//!   - `albedo_texture`: an EXR (linear RGB) that multiplies `albedo` per channel at the
-//!     mesh's UV; `gloss_texture`: an EXR whose red channel multiplies `exponent` or
-//!     `roughness` (the roughness then clamped to \[0.01, 1\]). UV (0, 0) is the texture's
-//!     top-left corner. The ground truth looks each texture up at the nearest texel of the
-//!     triangle's centroid UV (per triangle, see `env::scenes::reference_objects`); the pass
-//!     filters it bilinearly per pixel, which is part of its error at texel edges.
+//! What the environment-light examples (`env_boxes`, `env_robot`, `env_bench`, `paper_scenes`),
+//! the environment tests and the stability sweep do around `EnvShadowPass`: load a scene into a
+//! pass, render a frame into the caller's colour and depth targets and read it back (one copy
+//! of the caller's frame), write the images and the scene file ([`files`]), and compare against
+//! the ground truth (`reference::render_env_radiance`, cached by [`crate::reference`]).
 //!
 //! # Errors
 //!
@@ -59,31 +10,26 @@
 //! the pixels the reference's rays hit, and the 99th percentile of |Y − Y_ref| over the same
 //! pixels (radiance units). Both are computable from `NAME_radiance.exr` and a reference
 //! rendered from `NAME_scene.json` (the bench also writes the reference it used as EXR).
-//!
-//! # The reference cache
-//!
-//! [`cached_env_reference`] keeps the ground truth in `DIR/cache/` as a raw f32 file (RGB and
-//! the hit flag per pixel), named after the scene, size and sample count and keyed by a hash of
-//! everything it depends on (camera, map texels, rotation, every triangle and material, size,
-//! samples, seed).
 
-use super::image_io::{read_f32_file, write_exr, write_f32_file, write_png_tonemapped};
-use super::metrics::percentile;
-use super::render::{depth_target, wait_idle};
-use crepuscular::env::scenes::{EnvSceneDesc, SceneObject, Shape};
+use crate::args::{Args, Opt};
+use crate::image_io::rgba_to_rgb;
+use crate::metrics::percentile;
+use crate::scenes::env::EnvSceneDesc;
+use crate::targets::{DEPTH_FORMAT, color_target, depth_target, read_texels, wait_idle};
 use crepuscular::env::{
     EnvFrame, EnvInstance, EnvMethod, EnvShadowConfig, EnvShadowPass, EnvShadowPlan, EnvTargets,
 };
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming};
-use crepuscular::reference::{
-    EnvReferenceOptions, EnvScene, render_env_radiance, render_env_radiance_with_progress,
-};
-use crepuscular::scene::{LightTexture, Material};
-use glam::{Mat3, Vec2, Vec3};
-use std::fmt::Write as _;
+use crepuscular::reference::EnvScene;
+use crepuscular::scene::Camera;
+use glam::{Mat3, Vec3};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+mod files;
+
+pub use files::{env_scene_json, write_env_assets, write_env_json, write_env_outputs};
 
 /// The colour format the examples render into (read back exactly).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -142,7 +88,7 @@ pub fn environment_from(
 pub fn boxes_setup(env: Option<EnvironmentMap>) -> EnvSetup {
     EnvSetup {
         name: "boxes".into(),
-        scene: crepuscular::env::scenes::boxes(48),
+        scene: crate::scenes::env::boxes(48),
         env: env.unwrap_or_else(default_sky),
         exposure: 0.7,
     }
@@ -152,7 +98,7 @@ pub fn boxes_setup(env: Option<EnvironmentMap>) -> EnvSetup {
 pub fn robot_setup(env: Option<EnvironmentMap>) -> EnvSetup {
     EnvSetup {
         name: "robot".into(),
-        scene: crepuscular::env::scenes::robot(16),
+        scene: crate::scenes::env::robot(16),
         env: env.unwrap_or_else(default_studio),
         exposure: 1.0,
     }
@@ -179,38 +125,59 @@ pub struct LoadedEnv {
     pub set_environment_ms: f64,
 }
 
-/// The default configuration with the examples' colour format, and `directions` and `bands`.
-pub fn env_config(directions: u32, bands: u32) -> EnvShadowConfig {
+/// The default configuration with the examples' colour format ([`COLOR_FORMAT`]: 64
+/// directions, 4 bands).
+pub fn default_config() -> EnvShadowConfig {
     EnvShadowConfig {
-        directions,
-        bands,
         color_format: COLOR_FORMAT,
-        depth_format: super::render::DEPTH_FORMAT,
+        depth_format: DEPTH_FORMAT,
         ..Default::default()
     }
 }
 
-/// Creates a pass with `config`, inserts every object's mesh and textures, and sets the
-/// environment (map +z at world +y).
+/// [`default_config`] with `directions` and `bands`.
+pub fn env_config(directions: u32, bands: u32) -> EnvShadowConfig {
+    EnvShadowConfig {
+        directions,
+        bands,
+        ..default_config()
+    }
+}
+
+/// Creates a pass with `config` and inserts every object's mesh and textures of `scene`; the
+/// environment is not set (`set_environment_ms` is 0).
+pub fn load_scene(
+    ctx: &GpuContext,
+    config: &EnvShadowConfig,
+    scene: &EnvSceneDesc,
+) -> Result<LoadedEnv, String> {
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    let mut pass = EnvShadowPass::new(device, config).map_err(|e| e.to_string())?;
+    let instances = scene.insert_into(&mut pass, device, queue);
+    Ok(LoadedEnv {
+        pass,
+        instances,
+        set_environment_ms: 0.0,
+    })
+}
+
+/// [`load_scene`] of the setup's scene, and its environment set (map +z at world +y).
 pub fn load_env(
     ctx: &GpuContext,
     config: &EnvShadowConfig,
     setup: &EnvSetup,
 ) -> Result<LoadedEnv, String> {
-    let (device, queue) = (&ctx.device, &ctx.queue);
-    let mut pass = EnvShadowPass::new(device, config).map_err(|e| e.to_string())?;
-    let instances = setup.scene.insert_into(&mut pass, device, queue);
+    let mut loaded = load_scene(ctx, config, &setup.scene)?;
     let start = Instant::now();
-    pass.set_environment(device, queue, &setup.env, to_world())
+    loaded
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, &setup.env, to_world())
         .map_err(|e| e.to_string())?;
-    Ok(LoadedEnv {
-        pass,
-        instances,
-        set_environment_ms: start.elapsed().as_secs_f64() * 1e3,
-    })
+    loaded.set_environment_ms = start.elapsed().as_secs_f64() * 1e3;
+    Ok(loaded)
 }
 
-/// The caller's targets: `Rgba32Float` colour and `Depth32Float` depth.
+/// The caller's targets: colour ([`COLOR_FORMAT`] in the examples) and `Depth32Float` depth.
 pub struct EnvTargetSet {
     /// Colour (`COPY_SRC`, read back by [`read_env_radiance`]).
     pub color: wgpu::Texture,
@@ -220,9 +187,13 @@ pub struct EnvTargetSet {
     depth_view: wgpu::TextureView,
 }
 
-/// Targets of `size`.
-pub fn env_targets(ctx: &GpuContext, size: (u32, u32)) -> EnvTargetSet {
-    let color = super::render::color_target(ctx, "env colour", size, COLOR_FORMAT);
+/// Targets of `size`, the colour in `format`.
+pub fn env_targets(
+    ctx: &GpuContext,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+) -> EnvTargetSet {
+    let color = color_target(ctx, "env colour", size, format);
     let depth = depth_target(ctx, size);
     EnvTargetSet {
         color_view: color.create_view(&Default::default()),
@@ -244,19 +215,19 @@ pub struct EnvFrameResult {
     pub scopes: Vec<ScopeTiming>,
 }
 
-/// One frame: `prepare` (the scene's camera, `loaded.instances`, `method`), `record` (or
-/// `record_timed`) over targets cleared to black, submit, wait until idle.
+/// One frame: `prepare` (`camera`, `loaded.instances`, `method`), `record` (or `record_timed`)
+/// over targets cleared to black, submit, wait until idle.
 pub fn render_env_frame(
     ctx: &GpuContext,
     loaded: &mut LoadedEnv,
-    setup: &EnvSetup,
+    camera: Camera,
     method: EnvMethod,
     targets: &EnvTargetSet,
     timer: Option<&mut GpuTimer>,
 ) -> Result<EnvFrameResult, String> {
     let size = (targets.color.width(), targets.color.height());
     let frame = EnvFrame {
-        camera: setup.scene.camera,
+        camera,
         instances: &loaded.instances,
         method,
         size,
@@ -303,12 +274,10 @@ pub fn render_env_frame(
     })
 }
 
-/// The colour target's RGB (three values per pixel, row 0 at the top).
-pub fn read_env_radiance(ctx: &GpuContext, targets: &EnvTargetSet) -> Result<Vec<f32>, String> {
-    let data = ctx
-        .read_texture_f32(&targets.color)
-        .map_err(|e| e.to_string())?;
-    Ok(super::image_io::rgba_to_rgb(&data))
+/// The colour target's RGB (three values per pixel, row 0 at the top; `Rgba32Float` or
+/// `Rgba16Float`).
+pub fn read_env_radiance(ctx: &GpuContext, targets: &EnvTargetSet) -> Vec<f32> {
+    rgba_to_rgb(&read_texels(ctx, &targets.color))
 }
 
 /// Loads `setup` with `config`, renders one frame with `method` at `size`, and reads it back.
@@ -320,236 +289,29 @@ pub fn render_env_image(
     size: (u32, u32),
 ) -> Result<(EnvFrameResult, Vec<f32>), String> {
     let mut loaded = load_env(ctx, config, setup)?;
-    let targets = env_targets(ctx, size);
-    let result = render_env_frame(ctx, &mut loaded, setup, method, &targets, None)?;
-    let rgb = read_env_radiance(ctx, &targets)?;
+    let targets = env_targets(ctx, size, config.color_format);
+    let result = render_env_frame(ctx, &mut loaded, setup.scene.camera, method, &targets, None)?;
+    let rgb = read_env_radiance(ctx, &targets);
     Ok((result, rgb))
 }
 
-fn vec3(v: Vec3) -> String {
-    format!("[{}, {}, {}]", v.x, v.y, v.z)
-}
-
-/// The file names of an object's textures: `NAME_K_albedo.exr`, `NAME_K_gloss.exr`.
-fn texture_files(name: &str, k: usize, o: &SceneObject) -> (Option<String>, Option<String>) {
-    (
-        o.albedo_texture
-            .as_ref()
-            .map(|_| format!("{name}_{k}_albedo.exr")),
-        o.gloss_texture
-            .as_ref()
-            .map(|_| format!("{name}_{k}_gloss.exr")),
-    )
-}
-
-/// The `"material"` block of a non-Lambert or textured object (see the module docs).
-fn material_json(name: &str, k: usize, o: &SceneObject) -> Option<String> {
-    let (albedo_tex, gloss_tex) = texture_files(name, k, o);
-    let mut s = match o.material {
-        Material::Lambert { albedo } => {
-            if albedo_tex.is_none() && gloss_tex.is_none() {
-                return None;
-            }
-            format!("\"kind\": \"lambert\", \"albedo\": {}", vec3(albedo))
-        }
-        Material::Phong {
-            albedo,
-            specular,
-            exponent,
-        } => format!(
-            "\"kind\": \"phong\", \"albedo\": {}, \"specular\": {}, \"exponent\": {exponent}",
-            vec3(albedo),
-            vec3(specular)
-        ),
-        Material::Ggx {
-            albedo,
-            f0,
-            roughness,
-        } => format!(
-            "\"kind\": \"ggx\", \"albedo\": {}, \"f0\": {}, \"roughness\": {roughness}",
-            vec3(albedo),
-            vec3(f0)
-        ),
-    };
-    if let Some(f) = albedo_tex {
-        let _ = write!(s, ", \"albedo_texture\": \"{f}\"");
-    }
-    if let Some(f) = gloss_tex {
-        let _ = write!(s, ", \"gloss_texture\": \"{f}\"");
-    }
-    Some(format!("\"material\": {{ {s} }}"))
-}
-
-fn albedo_of(m: &Material) -> Vec3 {
-    match *m {
-        Material::Lambert { albedo }
-        | Material::Phong { albedo, .. }
-        | Material::Ggx { albedo, .. } => albedo,
-    }
-}
-
-/// The scene file's text for a `width × height` image (see the module docs).
-pub fn env_scene_json(setup: &EnvSetup, width: u32, height: u32) -> String {
-    let c = &setup.scene.camera;
-    let mut s = format!("{{ \"width\": {width}, \"height\": {height},\n");
-    let _ = writeln!(
-        s,
-        "  \"camera\": {{ \"eye\": {}, \"target\": {}, \"up\": {}, \"fov_y_deg\": {}, \"near\": {}, \"far\": {} }},",
-        vec3(c.eye),
-        vec3(c.target),
-        vec3(c.up),
-        c.fov_y_deg,
-        c.near,
-        c.far
-    );
-    let r: Vec<String> = to_world()
-        .to_cols_array()
-        .iter()
-        .map(|v| format!("{}", if v.abs() < 1e-6 { 0.0 } else { v.round() }))
-        .collect();
-    let _ = writeln!(
-        s,
-        "  \"environment\": {{ \"exr\": \"{}\", \"to_world\": [{}] }},",
-        setup.env_file(),
-        r.join(", ")
-    );
-    let entries: Vec<String> = setup
-        .scene
-        .objects
-        .iter()
-        .enumerate()
-        .map(|(k, o)| {
-            let albedo = vec3(albedo_of(&o.material));
-            let obj = format!("{}_{k}.obj", setup.name);
-            let (kind, shape) = match &o.shape {
-                Shape::Box {
-                    center,
-                    half_extents,
-                } => (
-                    "box",
-                    format!(
-                        "\"center\": {}, \"half_extents\": {}",
-                        vec3(*center),
-                        vec3(*half_extents)
-                    ),
-                ),
-                Shape::Sphere { center, radius } => (
-                    "sphere",
-                    format!("\"center\": {}, \"radius\": {radius}", vec3(*center)),
-                ),
-                Shape::Plane {
-                    point,
-                    normal,
-                    half_size,
-                } => (
-                    "plane",
-                    format!(
-                        "\"point\": {}, \"normal\": {}, \"half_size\": {half_size}",
-                        vec3(*point),
-                        vec3(*normal)
-                    ),
-                ),
-            };
-            let material = material_json(&setup.name, k, o)
-                .map(|m| format!(", {m}"))
-                .unwrap_or_default();
-            format!(
-                "{{ \"{kind}\": {{ {shape}, \"albedo\": {albedo}, \"obj\": \"{obj}\"{material} }} }}"
-            )
-        })
-        .collect();
-    let _ = writeln!(
-        s,
-        "  \"objects\": [ {} ] }}",
-        entries.join(",\n               ")
-    );
-    s
-}
-
-/// Writes an object's world-space triangles and UVs as OBJ (`v`, `vt`, `f a/a b/b c/c`).
-fn write_env_obj(path: &Path, o: &SceneObject) -> Result<(), String> {
-    let v = o.mesh.vertices();
-    let mut s = format!(
-        "# crepuscular env object: {} vertices, {} triangles (world space)\n",
-        v.len(),
-        o.mesh.indices().len() / 3
-    );
-    for vert in v {
-        let p = o.transform.transform_point3(Vec3::from(vert.position));
-        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
-    }
-    for vert in v {
-        let uv = Vec2::from(vert.uv);
-        let _ = writeln!(s, "vt {} {}", uv.x, uv.y);
-    }
-    for t in o.mesh.indices().chunks_exact(3) {
-        let (a, b, c) = (t[0] + 1, t[1] + 1, t[2] + 1);
-        let _ = writeln!(s, "f {a}/{a} {b}/{b} {c}/{c}");
-    }
-    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-fn write_texture(path: &Path, t: &LightTexture) -> Result<(), String> {
-    let rgb: Vec<f32> = t.texels().iter().flat_map(|v| v.to_array()).collect();
-    write_exr(path, t.width(), t.height(), &rgb)
-}
-
-/// Writes the files the scene file names into `dir`: the map (`NAME_env.exr`), one OBJ per
-/// object and the material textures. Returns their paths.
-pub fn write_env_assets(dir: &Path, setup: &EnvSetup) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut written = Vec::new();
-    let env = dir.join(setup.env_file());
-    setup.env.save_exr(&env).map_err(|e| e.to_string())?;
-    written.push(env);
-    for (k, o) in setup.scene.objects.iter().enumerate() {
-        let obj = dir.join(format!("{}_{k}.obj", setup.name));
-        write_env_obj(&obj, o)?;
-        written.push(obj);
-        let (a, g) = texture_files(&setup.name, k, o);
-        for (file, tex) in [(a, &o.albedo_texture), (g, &o.gloss_texture)] {
-            if let (Some(file), Some(tex)) = (file, tex) {
-                let p = dir.join(file);
-                write_texture(&p, tex)?;
-                written.push(p);
-            }
-        }
-    }
-    Ok(written)
-}
-
-/// Writes `dir/STEM_scene.json` for a `width × height` image. Returns its path.
-pub fn write_env_json(
-    dir: &Path,
-    stem: &str,
-    setup: &EnvSetup,
-    width: u32,
-    height: u32,
-) -> Result<PathBuf, String> {
-    let path = dir.join(format!("{stem}_scene.json"));
-    std::fs::write(&path, env_scene_json(setup, width, height))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(path)
-}
-
-/// Writes `STEM.png`, `STEM_radiance.exr`, `STEM_scene.json` and the assets it names. Returns
-/// the paths, the PNG first.
-pub fn write_env_outputs(
-    dir: &Path,
-    stem: &str,
-    setup: &EnvSetup,
+/// The tests' frame: `render_env_frame` with the scene's camera into new [`COLOR_FORMAT`]
+/// targets of `size`, and the radiance read back (one RGB per pixel). Panics on an error.
+pub fn render_frame(
+    ctx: &GpuContext,
+    loaded: &mut LoadedEnv,
+    scene: &EnvSceneDesc,
+    method: EnvMethod,
     size: (u32, u32),
-    rgb: &[f32],
-) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let png = dir.join(format!("{stem}.png"));
-    write_png_tonemapped(&png, size.0, size.1, rgb, setup.exposure)?;
-    let exr = dir.join(format!("{stem}_radiance.exr"));
-    write_exr(&exr, size.0, size.1, rgb)?;
-    let json = write_env_json(dir, stem, setup, size.0, size.1)?;
-    let mut out = vec![png, exr, json];
-    out.extend(write_env_assets(dir, setup)?);
-    Ok(out)
+) -> (EnvShadowPlan, Vec<Vec3>) {
+    let targets = env_targets(ctx, size, COLOR_FORMAT);
+    let frame =
+        render_env_frame(ctx, loaded, scene.camera, method, &targets, None).expect("a frame");
+    let pixels = read_env_radiance(ctx, &targets)
+        .chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect();
+    (frame.plan, pixels)
 }
 
 /// How far a render is from the ground truth (see the module docs).
@@ -590,159 +352,12 @@ pub fn env_errors(got: &[f32], reference: &[f32], hit: &[bool]) -> EnvErrors {
     }
 }
 
-/// FNV-1a, 64 bits.
-fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-fn material_floats(m: &Material) -> Vec<f32> {
-    match *m {
-        Material::Lambert { albedo } => vec![0.0, albedo.x, albedo.y, albedo.z],
-        Material::Phong {
-            albedo,
-            specular,
-            exponent,
-        } => [1.0]
-            .into_iter()
-            .chain(albedo.to_array())
-            .chain(specular.to_array())
-            .chain([exponent])
-            .collect(),
-        Material::Ggx {
-            albedo,
-            f0,
-            roughness,
-        } => [2.0]
-            .into_iter()
-            .chain(albedo.to_array())
-            .chain(f0.to_array())
-            .chain([roughness])
-            .collect(),
-    }
-}
-
-/// The cache key of a reference image.
-pub fn env_cache_key(
-    scene: &EnvScene,
-    width: u32,
-    height: u32,
-    options: &EnvReferenceOptions,
-) -> u64 {
-    let mut floats: Vec<f32> = Vec::new();
-    let c = &scene.camera;
-    floats.extend(c.eye.to_array());
-    floats.extend(c.target.to_array());
-    floats.extend(c.up.to_array());
-    floats.extend([c.fov_y_deg, c.near, c.far]);
-    floats.extend(scene.to_world.to_cols_array());
-    floats.extend([
-        scene.environment.width() as f32,
-        scene.environment.height() as f32,
-    ]);
-    floats.extend(scene.environment.rgb_floats());
-    for o in &scene.objects {
-        floats.extend(material_floats(&o.material));
-        floats.push(o.triangles.len() as f32);
-        for t in &o.triangles {
-            for v in t {
-                floats.extend(v.to_array());
-            }
-        }
-    }
-    let mut h = fnv1a(b"crepuscular env reference v1", 0xcbf2_9ce4_8422_2325);
-    for v in [width, height, options.samples] {
-        h = fnv1a(&v.to_le_bytes(), h);
-    }
-    h = fnv1a(&options.seed.to_le_bytes(), h);
-    h = fnv1a(format!("{:?}", options.strategy).as_bytes(), h);
-    fnv1a(bytemuck::cast_slice(&floats), h)
-}
-
-/// The ground truth of `setup` at `size` with `samples` samples per pixel: RGB (three values
-/// per pixel) and the hit mask, read from `dir/cache/` when cached, else rendered on every
-/// core and stored. Prints what it does, with an estimate of the total from a 32×32 pilot
-/// render, and shows a progress bar over the rows while rendering (on a terminal). Returns the image, the mask
-/// and whether it came from the cache.
-pub fn cached_env_reference(
-    dir: &Path,
-    setup: &EnvSetup,
-    size: (u32, u32),
-    samples: u32,
-) -> Result<(Vec<f32>, Vec<bool>, bool), String> {
-    let (w, h) = size;
-    let scene = setup.reference_scene();
-    let options = EnvReferenceOptions {
-        samples,
-        ..Default::default()
-    };
-    let key = env_cache_key(&scene, w, h, &options);
-    let cache = dir.join("cache");
-    std::fs::create_dir_all(&cache).map_err(|e| format!("{}: {e}", cache.display()))?;
-    let path = cache.join(format!(
-        "env_reference_{}_{w}x{h}_{samples}spp_{key:016x}.f32",
-        setup.name
-    ));
-    let n = (w * h) as usize;
-    if let Some(values) = read_f32_file(&path, 4 * n) {
-        println!("  reference: cached in {}", path.display());
-        let rgb = values
-            .chunks_exact(4)
-            .flat_map(|c| [c[0], c[1], c[2]])
-            .collect();
-        let hit = values.chunks_exact(4).map(|c| c[3] > 0.5).collect();
-        return Ok((rgb, hit, true));
-    }
-    // A pilot at 32×32 (1/256 of 512²) for the estimate.
-    let pilot_start = Instant::now();
-    render_env_radiance(&scene, 32, 32, &options).map_err(|e| e.to_string())?;
-    let estimate = pilot_start.elapsed().as_secs_f64() * f64::from(w * h) / 1024.0;
-    println!(
-        "  reference: rendering {w}×{h} at {samples} samples, {} triangles, about {estimate:.0} s (cache: {})",
-        scene.all_triangles().len(),
-        path.display()
-    );
-    let start = Instant::now();
-    let bar = super::progress::bar(u64::from(h), "reference rows");
-    let image = render_env_radiance_with_progress(&scene, w, h, &options, &|done| {
-        bar.set_position(u64::from(done))
-    })
-    .map_err(|e| e.to_string())?;
-    bar.finish_and_clear();
-    println!(
-        "  reference: done in {:.1} s",
-        start.elapsed().as_secs_f64()
-    );
-    let mut values = Vec::with_capacity(4 * n);
-    for (l, hit) in image.radiance.iter().zip(&image.hit) {
-        values.extend([l.x, l.y, l.z, if *hit { 1.0 } else { 0.0 }]);
-    }
-    write_f32_file(&path, &values)?;
-    let rgb = image.radiance.iter().flat_map(|v| v.to_array()).collect();
-    Ok((rgb, image.hit, false))
-}
-
 /// The options of `env_boxes` and `env_robot`.
-pub const EXAMPLE_OPTS: &[super::args::Opt] = &[
-    super::args::Opt {
-        name: "--width",
-        takes_value: true,
-        help: "image width (default 512)",
-    },
-    super::args::Opt {
-        name: "--height",
-        takes_value: true,
-        help: "image height (default 512)",
-    },
-    super::args::Opt {
-        name: "--out",
-        takes_value: true,
-        help: "output folder (default out)",
-    },
-    super::args::Opt {
+pub const EXAMPLE_OPTS: &[Opt] = &[
+    crate::args::WIDTH,
+    crate::args::HEIGHT,
+    crate::args::OUT,
+    Opt {
         name: "--env",
         takes_value: true,
         help: "environment map, .hdr or .exr, lat-long, z up (default: procedural)",
@@ -752,8 +367,8 @@ pub const EXAMPLE_OPTS: &[super::args::Opt] = &[
 /// The whole of `env_boxes` and `env_robot`: parse the options, build the scene under its map,
 /// render one frame with the paper's method, print the plan and write the files as `stem`.
 pub fn env_example_main(stem: &str, about: &str, make: fn(Option<EnvironmentMap>) -> EnvSetup) {
-    let args = super::args::Args::parse(about, EXAMPLE_OPTS);
-    let size = (args.value("--width", 512), args.value("--height", 512));
+    let args = Args::parse(about, EXAMPLE_OPTS);
+    let size = args.size(512);
     let out = PathBuf::from(args.value("--out", "out".to_string()));
     let env_path: Option<String> = args
         .has("--env")

@@ -1,15 +1,16 @@
 //! The seed's two environment-light scenes (ShaderX7 Figure 4.3.1), built in code so that the
 //! examples, the tests and the bench share them: boxes on a ground plane (diffuse) and a
-//! robot-like figure with spatially varying glossy materials.
+//! robot-like figure with spatially varying glossy materials. They are example content, so
+//! they live here rather than in the library.
 //!
 //! A [`SceneObject`] holds what the pass needs (mesh, transform, material and its texture
 //! images) and what the ground truth needs ([`reference_objects`] turns each object into
 //! [`EnvObject`]s, one per distinct textured material, at triangle granularity).
 
-use super::{EnvInstance, EnvMaterial, EnvMesh, EnvShadowPass};
-use crate::envmap::EnvironmentMap;
-use crate::reference::{EnvObject, EnvScene};
-use crate::scene::{Camera, LightTexture, Material};
+use crepuscular::env::{EnvInstance, EnvMaterial, EnvMesh, EnvShadowPass};
+use crepuscular::envmap::EnvironmentMap;
+use crepuscular::reference::{EnvObject, EnvScene};
+use crepuscular::scene::{Camera, LightTexture, Material};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// What an object is, for the scene file (`NAME_scene.json`).
@@ -339,4 +340,25 @@ pub fn reference_objects(objects: &[SceneObject]) -> Vec<EnvObject> {
         }
     }
     out
+}
+
+/// The ground plane of [`boxes`]`(24)` with a sphere of radius 0.7 resting on it in place of
+/// the boxes (`EnvMesh::sphere` 48×24), of `material`: the glossy tests' and the stability
+/// sweep's scene.
+pub fn sphere_on_plane(material: Material) -> EnvSceneDesc {
+    let mut s = boxes(24);
+    s.objects.truncate(1);
+    let c = Vec3::new(0.0, 0.7, 0.0);
+    s.objects.push(SceneObject {
+        shape: Shape::Sphere {
+            center: c,
+            radius: 0.7,
+        },
+        mesh: EnvMesh::sphere(c, 0.7, 48, 24),
+        transform: Mat4::IDENTITY,
+        material,
+        albedo_texture: None,
+        gloss_texture: None,
+    });
+    s
 }
