@@ -45,7 +45,8 @@
 //!   rendered from the scene file; `SCENE_reference_radiance.exr` is the reference used
 //!   (hit mask: non-zero pixels, or re-render), `ROW.png` for the N = 64 rows, the
 //!   measurement tables (`env_bench_rows.csv`, `env_bench_scenes.csv`, `env_bench_run.csv`:
-//!   see `crepuscular_dev::env_bench::tables`) and `env_bench.md`. A run with all defaults also writes `docs/env_bench.md` (or `--docs`).
+//!   see `crepuscular_dev::env_bench::tables`) and `env_bench.md`. A run with all defaults
+//!   also writes `docs/env_bench.md` (or `--docs`).
 
 use crepuscular::env::{Decision, EnvMethod, EnvStage};
 use crepuscular::gpu::{GpuContext, GpuTimer};

@@ -1,6 +1,6 @@
 //! Boxes on a ground plane under an HDR environment, diffuse (Lambert): the shortest complete
 //! use of `EnvShadowPass`, and the first scene of ShaderX7 Figure 4.3.1
-//! (`crepuscular::env::scenes::boxes`).
+//! (`crepuscular_dev::scenes::env::boxes`).
 //!
 //! ```text
 //! cargo run --release --example env_boxes -- [--width 512] [--height 512] [--out out] [--env sky.hdr]

@@ -1,6 +1,6 @@
 //! A robot-like figure on a ground plane under a studio environment, with glossy, spatially
 //! varying materials: the second scene of ShaderX7 Figure 4.3.1
-//! (`crepuscular::env::scenes::robot`). A GGX body with a textured albedo and a roughness
+//! (`crepuscular_dev::scenes::env::robot`). A GGX body with a textured albedo and a roughness
 //! pattern, GGX arms and legs, a Phong head, a Lambert ground.
 //!
 //! ```text
@@ -11,7 +11,7 @@
 //! dome with three soft boxes (key, fill, rim), whose reflections show in the glossy parts.
 //! Writes `env_robot.png`, `env_robot_radiance.exr` (linear, background black) and
 //! `env_robot_scene.json` with its assets (`robot_env.exr`, one OBJ per object with UVs, and
-//! the body's albedo and gloss textures as EXR; see `crepuscular_dev::env` (`dev/src/env/`) for the
+//! the body's albedo and gloss textures as EXR; see `crepuscular_dev::env` for the
 //! `"material"` block).
 //!
 //! # Step by step

@@ -12,7 +12,7 @@
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
-//! in `crepuscular_dev::fog` (`dev/src/fog.rs`)): a `GpuContext`, the application's own depth and colour,
+//! in `crepuscular_dev::fog`): a `GpuContext`, the application's own depth and colour,
 //! `VolumetricShadowPass::new` and one `insert_mesh` per mesh, `prepare` (read the plan),
 //! `record` into your encoder after the scene, submit, read back. What changes with a complex
 //! mesh:

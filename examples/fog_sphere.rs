@@ -11,7 +11,7 @@
 //!
 //! # Step by step
 //!
-//! The code of every step is in `crepuscular_dev::fog` (`dev/src/fog.rs`) (`render_fog`), shared with the other
+//! The code of every step is in `crepuscular_dev::fog` (`render_fog`), shared with the other
 //! fog examples and with the image regression test; this is what it does.
 //!
 //! 1. **A GPU context.** `GpuContext::new()` picks a headless adapter (`WGPU_BACKEND`,

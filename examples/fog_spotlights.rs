@@ -13,7 +13,7 @@
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
-//! in `crepuscular_dev::fog` (`dev/src/fog.rs`)), once per light:
+//! in `crepuscular_dev::fog`), once per light:
 //!
 //! 1. a `GpuContext`; upload each light's texture with `gpu::create_light_texture` (a
 //!    `LightTexture`, e.g. `LightTexture::load("slide.png")`) and take a view of it;
@@ -37,7 +37,7 @@
 //! image: the surfaces attenuated once, the in-scattering of every light added. (An engine
 //! that shades all lights in one scene pass would instead composite the first light over the
 //! scene and add the others' passes recorded over black-cleared targets, which hold S_k alone,
-//! with an additive blend.) The module docs of `crepuscular_dev::fog` (`dev/src/fog.rs`) say the same with
+//! with an additive blend.) The module docs of `crepuscular_dev::fog` say the same with
 //! the details.
 
 use crepuscular::gpu::GpuContext;

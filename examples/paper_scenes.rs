@@ -1,7 +1,7 @@
 //! Renders every scene of the crate's two papers into one folder, and a contact sheet: the
 //! fog scenes of Wyman & Ramsey 2008 (`fog_sphere`, `fog_sculpture`, `fog_spotlights`, through
-//! `crepuscular_dev::fog` (`dev/src/fog.rs`)) and the environment-light scenes of ShaderX7 4.3 (`env_boxes`,
-//! `env_robot`, through `crepuscular_dev::env` (`dev/src/env/`)), each with the files its own example
+//! `crepuscular_dev::fog`) and the environment-light scenes of ShaderX7 4.3 (`env_boxes`,
+//! `env_robot`, through `crepuscular_dev::env`), each with the files its own example
 //! writes. No references are computed, so it takes seconds.
 //!
 //! ```text

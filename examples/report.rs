@@ -22,7 +22,8 @@
 //! the benches' own reports, `stability.md`, `plots/` and `gallery/`. Then it rewrites
 //! `docs/report/README.md` and `docs/report/stability.md` as indexes of every adapter's
 //! report found there, so a run on another adapter lands beside the first with nothing edited
-//! by hand.
+//! by hand. The prose of these files is `dev/templates/report.md` (`crepuscular_dev::template`),
+//! the plots are `crepuscular_dev::plot`'s.
 //!
 //! The plots need a TrueType font for their labels: `DejaVuSans.ttf` from `fonts-dejavu-core`
 //! (`apt-get install fonts-dejavu-core`), or any file named by `CREPUSCULAR_FONT`.

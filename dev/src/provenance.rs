@@ -1,4 +1,5 @@
-//! Where a generated report came from: the date and the crate's revision.
+//! Where a generated report came from: the date, the crate's revision, and a bench run's
+//! [`Provenance`] (adapter, date, revision, command).
 
 /// The current date and time in UTC, as `date -u` prints it ("unknown" without `date`).
 pub fn today() -> String {

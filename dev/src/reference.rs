@@ -355,8 +355,8 @@ pub fn env_cache_key(
 /// The ground truth of `setup` at `size` with `samples` samples per pixel: RGB (three values
 /// per pixel) and the hit mask, read from `dir/cache/` when cached, else rendered on every
 /// core and stored. Prints what it does, with an estimate of the total from a 32×32 pilot
-/// render, and shows a progress bar over the rows while rendering (on a terminal). Returns the image, the mask
-/// and whether it came from the cache.
+/// render, and shows a progress bar over the rows while rendering (on a terminal). Returns the
+/// image, the mask and whether it came from the cache.
 pub fn cached_env_reference(
     dir: &Path,
     setup: &crate::env::EnvSetup,
