@@ -48,7 +48,6 @@ mod environment;
 mod mesh;
 mod pass;
 mod plan;
-pub mod scenes;
 mod stages;
 mod uniforms;
 
