@@ -404,7 +404,7 @@ fn the_eye_in_shadow_marches_from_the_eye() {
     .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert!(plan.march_from_eye, "{plan}");
-    assert_eq!(pass.uniforms().march[2], 1.0);
+    assert_eq!(pass.uniforms().march_from_eye, 1.0);
 }
 
 #[test]
@@ -635,7 +635,7 @@ fn spotlight_stages_match_their_cpu_twins() {
         };
         let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
         let r = readback(&ctx, &pass, &f);
-        assert_eq!(r.u.sizes[3], if textured { 2 } else { 1 });
+        assert_eq!(r.u.light_kind, if textured { 2 } else { 1 });
         let inputs = r.inputs(None, textured.then_some((&tex_texels[..], (32, 32))));
         let cpu = cpu::march(&inputs, plan.scattering);
         let gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
@@ -804,7 +804,7 @@ fn variance_shadow_maps_match_their_cpu_twins() {
     assert!(plan.runs(Stage::Moments), "{plan}");
     let r = readback(&ctx, &pass, &f);
     let m_gpu: Vec<f32> = read_texels(&ctx, pass.moments_texture().unwrap());
-    let m_cpu = cpu::moments(&r.shadow, 128, 6, r.u.spot[1]);
+    let m_cpu = cpu::moments(&r.shadow, 128, 6, r.u.vsm_range);
     let m_cpu_flat: Vec<f32> = m_cpu.iter().flatten().copied().collect();
     let a = agreement(&m_gpu, &m_cpu_flat, 1e-5, 1e-6);
     assert!(a == 1.0, "moments agreement {a}");

@@ -1,37 +1,61 @@
 // Uniforms and helpers shared by the volumetric stages. Mirrors `VolumetricUniforms` and
-// `ShadowFaces` in src/volumetric/gpu.rs (one definition each side; the layouts are checked by
-// tests/volumetric_gpu.rs through the CPU twins).
+// `ShadowFaces` in src/volumetric/uniforms.rs (one definition each side, same names and order;
+// its unit tests check every offset against this file). CPU twin of the helpers:
+// src/volumetric/cpu/common.rs.
 
 struct VolumetricUniforms {
-    // xyz: eye position; w: camera near.
-    eye: vec4<f32>,
-    // xyz: light position; w: camera far (view depth).
-    light: vec4<f32>,
-    // rgb: light intensity; w: beta.
-    intensity: vec4<f32>,
-    // xyz: camera right · tan(fov_y/2) · aspect; w: full-resolution width.
-    right: vec4<f32>,
-    // xyz: camera up · tan(fov_y/2); w: full-resolution height.
-    up: vec4<f32>,
-    // xyz: camera forward (unit); w: scattering scale s (1, 2 or 4).
-    forward: vec4<f32>,
-    // x: distance from the eye to the light; y: march steps; z: 1 if the march starts at the eye;
-    // w: shadow-map bias, as a fraction of the distance to the light.
-    march: vec4<f32>,
-    // x: upsample depth threshold (relative); y: bilateral range sigma (relative);
-    // z: bilateral spatial sigma (coarse texels); w: unused.
-    upsample: vec4<f32>,
-    // x, y: scattering width and height; z: shadow-map face size; w: unused.
-    sizes: vec4<u32>,
-    // Spotlights: the light's right, up and forward axes (SpotLight::basis); forward.w holds
-    // tan(φ/2), right.w 1 for the seed's sampling planes (else 0), up.w sin φ. Unused for point
-    // lights.
-    spot_right: vec4<f32>,
-    spot_up: vec4<f32>,
-    spot_forward: vec4<f32>,
-    // x: steps in each lit segment of a textured spotlight; y: the range E that variance shadow
-    // maps normalise distances by; z: unused; w: VSM light-bleeding reduction.
-    spot: vec4<f32>,
+    // The eye (camera position); the camera's near plane (view depth).
+    eye: vec3<f32>,
+    near: f32,
+    // The light's position (a spotlight's apex); the camera's far plane (view depth).
+    light: vec3<f32>,
+    far: f32,
+    // The light's radiant intensity; the medium's coefficient beta.
+    intensity: vec3<f32>,
+    beta: f32,
+    // Camera right · tan(fov_y/2) · aspect; the full-resolution width.
+    right: vec3<f32>,
+    width: f32,
+    // Camera up · tan(fov_y/2); the full-resolution height.
+    up: vec3<f32>,
+    height: f32,
+    // Camera forward (unit); the scattering scale s (1, 2 or 4).
+    forward: vec3<f32>,
+    scale: f32,
+    // The distance from the eye to the light; the method's march steps; 1 if the march starts
+    // at the eye (else 0); the shadow-map bias, as a fraction of the distance to the light.
+    light_distance: f32,
+    steps: u32,
+    march_from_eye: f32,
+    shadow_bias: f32,
+    // Upsampling: the depth threshold (relative), the bilateral range sigma (relative) and
+    // spatial sigma (coarse texels). Then the range E that variance shadow maps normalise
+    // distances by.
+    depth_threshold: f32,
+    bilateral_depth_sigma: f32,
+    bilateral_spatial_sigma: f32,
+    vsm_range: f32,
+    // The scattering width and height; the shadow-map face size; the LIGHT_KIND the
+    // scattering pipeline is specialised with (0 point, 1 spot, 2 textured spot; set from the
+    // same value as the override constant, and read here by the CPU twins).
+    scattering_size: vec2<u32>,
+    shadow_map_size: u32,
+    light_kind: u32,
+    // Spotlights: the light's right, up and forward axes (SpotLight::basis); 1 for the seed's
+    // sampling planes (else 0); sin phi; tan(phi/2). Unused for point lights.
+    spot_right: vec3<f32>,
+    seed_planes: f32,
+    spot_up: vec3<f32>,
+    sin_fov: f32,
+    spot_forward: vec3<f32>,
+    tan_half_fov: f32,
+    // The steps in each lit segment of a textured spotlight; the SHADOW_FILTER the scattering
+    // pipeline is specialised with (0 PCF, 1 VSM; as light_kind); the VSM light-bleeding
+    // reduction.
+    lit_steps: u32,
+    shadow_filter: u32,
+    vsm_bleed_reduction: f32,
+    _pad: f32,
 }
 
 // The six faces of the light's cube shadow map: world → clip of each face (reverse-Z, infinite).
@@ -42,9 +66,9 @@ struct ShadowFaces {
 // The unit ray through the continuous full-resolution pixel position `px` (pixel centres at
 // +0.5; j = 0 the top row), and the factor by which its length exceeds its view depth.
 fn camera_ray(u: VolumetricUniforms, px: vec2<f32>) -> vec4<f32> {
-    let sx = 2.0 * px.x / u.right.w - 1.0;
-    let sy = 1.0 - 2.0 * px.y / u.up.w;
-    let d = u.forward.xyz + sx * u.right.xyz + sy * u.up.xyz;
+    let sx = 2.0 * px.x / u.width - 1.0;
+    let sy = 1.0 - 2.0 * px.y / u.height;
+    let d = u.forward + sx * u.right + sy * u.up;
     let len = length(d);
     return vec4<f32>(d / len, len);
 }
@@ -52,7 +76,7 @@ fn camera_ray(u: VolumetricUniforms, px: vec2<f32>) -> vec4<f32> {
 // View depth from a depth-buffer value written with the camera's projection
 // (Camera::projection: depth 0 at near, 1 at far).
 fn view_depth_from_depth(u: VolumetricUniforms, depth: f32) -> f32 {
-    let near = u.eye.w;
-    let far = u.light.w;
+    let near = u.near;
+    let far = u.far;
     return near * far / (far - depth * (far - near));
 }

@@ -6,7 +6,7 @@
 // its depth differs from the pixel's by more than a relative threshold), `fs_bilateral` (3×3
 // coarse texels, Gaussian in screen distance times Gaussian in relative depth difference) and
 // `fs_attenuate` (no in-scattering, only T). When every weight is zero, the coarse texel whose
-// depth is closest to the pixel's is used. CPU twin: `cpu::composite`.
+// depth is closest to the pixel's is used. CPU twin: `cpu::composite` (src/volumetric/cpu/composite.rs).
 
 //!include "volumetric/common.wgsl"
 
@@ -32,18 +32,18 @@ fn pixel_distance(pix: vec2<u32>) -> f32 {
 override OUTPUT_MAX: f32 = 65504.0;
 
 fn output(inscatter: vec3<f32>, t: f32) -> vec4<f32> {
-    return vec4<f32>(min(inscatter, vec3<f32>(OUTPUT_MAX)), exp(-u.intensity.w * t));
+    return vec4<f32>(min(inscatter, vec3<f32>(OUTPUT_MAX)), exp(-u.beta * t));
 }
 
 // The continuous coarse coordinate of a full-resolution pixel (coarse texel centres at
 // integers): texel i stands for the pixel i·s + s/2.
 fn coarse_coord(pix: vec2<u32>) -> vec2<f32> {
-    let s = u.forward.w;
+    let s = u.scale;
     return (vec2<f32>(pix) - vec2<f32>(floor(s / 2.0))) / s;
 }
 
 fn coarse_load(c: vec2<i32>) -> vec4<f32> {
-    let limit = vec2<i32>(u.sizes.xy) - vec2<i32>(1);
+    let limit = vec2<i32>(u.scattering_size) - vec2<i32>(1);
     return textureLoad(scatter, clamp(c, vec2<i32>(0), limit), 0);
 }
 
@@ -80,7 +80,7 @@ fn fs_tent(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let c = coarse_coord(pix);
     let base = floor(c);
     let f = c - base;
-    let threshold = u.upsample.x * t;
+    let threshold = u.depth_threshold * t;
     var sum = vec3<f32>(0.0);
     var weight = 0.0;
     for (var k = 0; k < 4; k++) {
@@ -105,8 +105,8 @@ fn fs_bilateral(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let t = pixel_distance(pix);
     let c = coarse_coord(pix);
     let center = vec2<i32>(floor(c + vec2<f32>(0.5)));
-    let inv_space = 1.0 / (2.0 * u.upsample.z * u.upsample.z);
-    let sigma_t = max(u.upsample.y * t, 1e-6);
+    let inv_space = 1.0 / (2.0 * u.bilateral_spatial_sigma * u.bilateral_spatial_sigma);
+    let sigma_t = max(u.bilateral_depth_sigma * t, 1e-6);
     let inv_range = 1.0 / (2.0 * sigma_t * sigma_t);
     var sum = vec3<f32>(0.0);
     var weight = 0.0;

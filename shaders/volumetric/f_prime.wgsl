@@ -9,17 +9,17 @@
 // bounded and smooth in γ (the seed's cos γ columns and plain airlight cannot follow the glow
 // around the light); and s = x/(x + D) spends half the rows within one light distance of the
 // eye and still reaches x = ∞, so no far plane is needed and none is too large.
-// Depends only on D and β: rebuilt only when they change. CPU twin: `cpu::f_prime_table`.
+// Depends only on D and β: rebuilt only when they change. CPU twin: `cpu::f_prime_table` (src/volumetric/cpu/f_prime.rs).
 
 //!include "airlight.wgsl"
 
+// Mirrors `FPrimeParams` in src/volumetric/uniforms.rs.
 struct FPrimeParams {
     beta: f32,
+    // D: the distance from the eye to the light.
     light_distance: f32,
-    _unused: f32,
-    _pad: f32,
+    // The table's size (gamma samples, distance samples).
     size: vec2<u32>,
-    _pad2: vec2<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: FPrimeParams;

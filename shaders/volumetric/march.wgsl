@@ -15,7 +15,7 @@
 // from the nearest and farthest shadow-volume crossings; t_a = 0 when the march must start at the
 // eye). The override constant LIGHT_KIND specialises each for point lights (0), spotlights (1)
 // and textured spotlights (2). Output: rgb = in-scattered radiance, a = t_end.
-// CPU twin: `cpu::march` (src/volumetric/cpu.rs), line for line.
+// CPU twin: `cpu::march` (src/volumetric/cpu/march.rs), line for line.
 
 //!include "common/constants.wgsl"
 //!include "volumetric/common.wgsl"
@@ -37,6 +37,9 @@
 // The spotlight's projected texture (a 1×1 white texture when there is none).
 @group(3) @binding(0) var light_texture: texture_2d<f32>;
 
+// The pipeline's specialisation. Both constants are set from the same `Specialisation`
+// (src/volumetric/uniforms.rs) as the uniforms' `light_kind` and `shadow_filter`, which hold
+// the same values for the CPU twin; the shader reads only the constants.
 // 0: point light; 1: spotlight; 2: textured spotlight.
 override LIGHT_KIND: u32 = 0u;
 // 0: 2×2 PCF of depth comparisons; 1: variance shadow map.
@@ -55,8 +58,8 @@ struct Ray {
 
 // The full-resolution pixel a coarse texel stands for.
 fn sample_pixel(coarse: vec2<u32>) -> vec2<u32> {
-    let s = u32(u.forward.w);
-    let full = vec2<u32>(u32(u.right.w), u32(u.up.w));
+    let s = u32(u.scale);
+    let full = vec2<u32>(u32(u.width), u32(u.height));
     return min(coarse * s + vec2<u32>(s / 2u), full - vec2<u32>(1u));
 }
 
@@ -68,7 +71,7 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
     ray.len = r.w;
     let depth = textureLoad(scene_depth, pix, 0);
     ray.t_end = view_depth_from_depth(u, depth) * r.w;
-    let to_light = u.light.xyz - u.eye.xyz;
+    let to_light = u.light - u.eye;
     let dist = length(to_light);
     let l = to_light / max(dist, 1e-30);
     let sin_gamma = length(cross(ray.dir, l));
@@ -86,7 +89,7 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
 // row s = x/(x + D).
 fn f_prime_at(ray: Ray, x: f32) -> f32 {
     let height = textureDimensions(f_prime).y;
-    let fy = clamp(x / (x + u.march.x), 0.0, 1.0) * f32(height - 1u);
+    let fy = clamp(x / (x + u.light_distance), 0.0, 1.0) * f32(height - 1u);
     let j0 = min(u32(floor(fy)), height - 2u);
     let ty = clamp(fy - f32(j0), 0.0, 1.0);
     let a = textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;
@@ -111,7 +114,7 @@ fn cube_face(v: vec3<f32>) -> u32 {
 }
 
 // Chebyshev's upper bound on the lit fraction from bilinearly interpolated moments, with the
-// light-bleeding reduction p ↦ clamp((p − k)/(1 − k), 0, 1), k = u.spot.w.
+// light-bleeding reduction p ↦ clamp((p − k)/(1 − k), 0, 1), k = u.vsm_bleed_reduction.
 fn vsm_visibility(base: vec2<f32>, f: vec2<f32>, face: i32, limit: i32, reach: f32) -> f32 {
     var m = array<vec2<f32>, 4>(vec2<f32>(0.0), vec2<f32>(0.0), vec2<f32>(0.0), vec2<f32>(0.0));
     for (var k = 0; k < 4; k++) {
@@ -121,20 +124,20 @@ fn vsm_visibility(base: vec2<f32>, f: vec2<f32>, face: i32, limit: i32, reach: f
     let top = m[0] + f.x * (m[1] - m[0]);
     let bottom = m[2] + f.x * (m[3] - m[2]);
     let mean = top + f.y * (bottom - top);
-    let t = reach / u.spot.y;
+    let t = reach / u.vsm_range;
     if t <= mean.x {
         return 1.0;
     }
     let variance = max(mean.y - mean.x * mean.x, 1e-7);
     let dt = t - mean.x;
     let p = variance / (variance + dt * dt);
-    let k = u.spot.w;
+    let k = u.vsm_bleed_reduction;
     return clamp((p - k) / (1.0 - k), 0.0, 1.0);
 }
 
 // 1 if the light sees p, 0 if an occluder is in between; bilinear PCF of four comparisons.
 fn light_visibility(p: vec3<f32>) -> f32 {
-    let v = p - u.light.xyz;
+    let v = p - u.light;
     let dist = length(v);
     var face = 0u;
     if LIGHT_KIND == 0u {
@@ -142,12 +145,12 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     }
     let clip = faces.view_proj[face] * vec4<f32>(p, 1.0);
     let ndc = clip.xy / clip.w;
-    let res = f32(u.sizes.z);
+    let res = f32(u.shadow_map_size);
     let st = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * res - vec2<f32>(0.5);
     let base = floor(st);
     let f = st - base;
-    let limit = i32(u.sizes.z) - 1;
-    let reach = dist - u.march.w * dist;
+    let limit = i32(u.shadow_map_size) - 1;
+    let reach = dist - u.shadow_bias * dist;
     if SHADOW_FILTER == 1u {
         return vsm_visibility(base, f, i32(face), limit, reach);
     }
@@ -168,14 +171,14 @@ fn light_interval(ray: Ray) -> vec2<f32> {
     if LIGHT_KIND == 0u {
         return vec2<f32>(0.0, ray.t_end);
     }
-    let o = u.eye.xyz - u.light.xyz;
-    let t = u.spot_forward.w;
+    let o = u.eye - u.light;
+    let t = u.tan_half_fov;
     var lo = 0.0;
     var hi = ray.t_end;
     for (var k = 0u; k < 4u; k++) {
-        let axis = select(u.spot_up.xyz, u.spot_right.xyz, k < 2u);
+        let axis = select(u.spot_up, u.spot_right, k < 2u);
         let sign = select(-1.0, 1.0, (k & 1u) == 0u);
-        let n = t * u.spot_forward.xyz + sign * axis;
+        let n = t * u.spot_forward + sign * axis;
         let a = dot(o, n);
         let b = dot(ray.dir, n);
         if abs(b) < 1e-30 {
@@ -197,10 +200,10 @@ fn emission(p: vec3<f32>) -> vec3<f32> {
     if LIGHT_KIND != 2u {
         return vec3<f32>(1.0);
     }
-    let d = p - u.light.xyz;
-    let pf = max(dot(d, u.spot_forward.xyz), 1e-30);
-    let scale = 2.0 * u.spot_forward.w * pf;
-    let uv = vec2<f32>(0.5 + dot(d, u.spot_right.xyz) / scale, 0.5 - dot(d, u.spot_up.xyz) / scale);
+    let d = p - u.light;
+    let pf = max(dot(d, u.spot_forward), 1e-30);
+    let scale = 2.0 * u.tan_half_fov * pf;
+    let uv = vec2<f32>(0.5 + dot(d, u.spot_right) / scale, 0.5 - dot(d, u.spot_up) / scale);
     let size = textureDimensions(light_texture);
     let st = clamp(uv * vec2<f32>(size) - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(size - vec2<u32>(1u)));
     let base = vec2<u32>(floor(st));
@@ -225,7 +228,7 @@ fn march_shadowed(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
     for (var k = 0u; k < steps; k++) {
         let x1 = select(a + f32(k + 1u) * dt, b, k + 1u == steps);
         let next = f_prime_at(ray, x1);
-        let p = u.eye.xyz + (a + (f32(k) + 0.5) * dt) * ray.dir;
+        let p = u.eye + (a + (f32(k) + 0.5) * dt) * ray.dir;
         sum += emission(p) * light_visibility(p) * (next - prev);
         prev = next;
     }
@@ -240,7 +243,7 @@ fn march_lit(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
     for (var k = 0u; k < steps; k++) {
         let x1 = select(a + f32(k + 1u) * dt, b, k + 1u == steps);
         let next = f_prime_at(ray, x1);
-        let p = u.eye.xyz + (a + (f32(k) + 0.5) * dt) * ray.dir;
+        let p = u.eye + (a + (f32(k) + 0.5) * dt) * ray.dir;
         sum += emission(p) * (next - prev);
         prev = next;
     }
@@ -253,7 +256,7 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
         return vec3<f32>(0.0);
     }
     if LIGHT_KIND == 2u {
-        return march_lit(ray, a, b, u32(u.spot.x));
+        return march_lit(ray, a, b, u.lit_steps);
     }
     return vec3<f32>(f_prime_at(ray, b) - f_prime_at(ray, a));
 }
@@ -266,9 +269,9 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
 // crossing jumps (as uniform subdivision of [t_a, t_b] does); steps past the geometry are simply
 // not taken. At most 8N steps: a longer stretch gets longer steps.
 fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
-    let steps = max(u32(u.march.y), 1u);
-    let d0 = length(u.eye.xyz + lo * ray.dir - u.light.xyz);
-    let dt = max(6.0 * d0 * u.spot_up.w / f32(steps), (hi - lo) / f32(8u * steps));
+    let steps = max(u.steps, 1u);
+    let d0 = length(u.eye + lo * ray.dir - u.light);
+    let dt = max(6.0 * d0 * u.sin_fov / f32(steps), (hi - lo) / f32(8u * steps));
     let n = min(u32(ceil((hi - lo) / dt)), 8u * steps);
     var prev = f_prime_at(ray, lo);
     var sum = vec3<f32>(0.0);
@@ -277,7 +280,7 @@ fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
         let x1 = select(min(x0 + dt, hi), hi, k + 1u == n);
         let next = f_prime_at(ray, x1);
         let mid = 0.5 * (x0 + x1);
-        let p = u.eye.xyz + mid * ray.dir;
+        let p = u.eye + mid * ray.dir;
         var w = emission(p);
         if mid >= t_a && mid <= t_b {
             w *= light_visibility(p);
@@ -296,11 +299,11 @@ fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     }
     let t_a = clamp(t_a_in, reach.x, reach.y);
     let t_b = clamp(t_b_in, t_a, reach.y);
-    if LIGHT_KIND == 2u && u.spot_right.w > 0.5 {
+    if LIGHT_KIND == 2u && u.seed_planes > 0.5 {
         return march_planes(ray, reach.x, reach.y, t_a, t_b);
     }
     var sum = lit_segment(ray, reach.x, t_a);
-    sum += march_shadowed(ray, t_a, t_b, u32(u.march.y));
+    sum += march_shadowed(ray, t_a, t_b, u.steps);
     sum += lit_segment(ray, t_b, reach.y);
     return sum;
 }
@@ -314,13 +317,13 @@ fn scatter_lit(ray: Ray) -> vec3<f32> {
 // `scaled`: sin γ times the airlight of a unit light (differences of F′); clamps the
 // rounding-level negatives of differences of a monotone table.
 fn store(coarse: vec2<u32>, ray: Ray, scaled: vec3<f32>) {
-    let radiance = u.intensity.rgb * (max(scaled, vec3<f32>(0.0)) * ray.inv_sin);
+    let radiance = u.intensity * (max(scaled, vec3<f32>(0.0)) * ray.inv_sin);
     textureStore(out_scatter, coarse, vec4<f32>(radiance, ray.t_end));
 }
 
 @compute @workgroup_size(8, 8)
 fn march_analytic(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= u.sizes.x || id.y >= u.sizes.y {
+    if id.x >= u.scattering_size.x || id.y >= u.scattering_size.y {
         return;
     }
     let ray = setup_ray(id.xy);
@@ -329,7 +332,7 @@ fn march_analytic(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(8, 8)
 fn march_brute(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= u.sizes.x || id.y >= u.sizes.y {
+    if id.x >= u.scattering_size.x || id.y >= u.scattering_size.y {
         return;
     }
     let ray = setup_ray(id.xy);
@@ -338,7 +341,7 @@ fn march_brute(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(8, 8)
 fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= u.sizes.x || id.y >= u.sizes.y {
+    if id.x >= u.scattering_size.x || id.y >= u.scattering_size.y {
         return;
     }
     let ray = setup_ray(id.xy);
@@ -347,7 +350,7 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
         // No shadow-volume polygon on this ray: its visibility never changes. Lit all the
         // way — unless the eye may be inside a volume, where it may be shadowed all the way:
         // then march it whole.
-        if u.march.z > 0.5 {
+        if u.march_from_eye > 0.5 {
             store(id.xy, ray, scatter(ray, 0.0, ray.t_end));
         } else {
             store(id.xy, ray, scatter_lit(ray));
@@ -355,9 +358,9 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let far_depth = textureLoad(volume_far, id.xy, 0);
-    let near = u.eye.w;
+    let near = u.near;
     var t_a = near / near_depth * ray.len;
-    if u.march.z > 0.5 {
+    if u.march_from_eye > 0.5 {
         t_a = 0.0;
     }
     let t_b = near / max(far_depth, 1e-30) * ray.len;

@@ -2,8 +2,10 @@
 // light is rendered from the occluder meshes (one draw per instance, model matrices in a
 // storage buffer); each texel stores the distance from the light to the nearest occluder, in
 // world units (cleared to 3e38: nothing there). CPU twin: `cpu::shadow_map_texel` ray-casts
-// the same texel centres (tests/volumetric_gpu.rs).
+// the same texel centres (src/volumetric/cpu/shadow_cube.rs (tests/volumetric_gpu.rs).
 
+// Mirrors `FaceUniform` in src/volumetric/uniforms.rs (which pads it to the 256-byte dynamic
+// offset).
 struct FaceUniform {
     // World → clip of this face (reverse-Z infinite perspective, 90° field of view).
     view_proj: mat4x4<f32>,

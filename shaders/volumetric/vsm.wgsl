@@ -1,7 +1,7 @@
 // Variance shadow maps (Donnelly & Lauritzen 2006), built from the distance shadow map: each
 // texel of each face gets the first two moments (m1, m2) of the normalised distance
 // d = min(stored, E)/E over its 3×3 neighbourhood (clamped at the face's edges), E the range of
-// the shadow volumes (uniform `spot.y`). The march then bounds the lit fraction with
+// the shadow volumes (uniform `vsm_range`). The march then bounds the lit fraction with
 // Chebyshev's inequality (`light_visibility` with SHADOW_FILTER = 1). CPU twin: `cpu::moments`.
 
 //!include "volumetric/common.wgsl"
@@ -12,11 +12,11 @@
 
 @compute @workgroup_size(8, 8)
 fn build_moments(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = i32(u.sizes.z);
-    if id.x >= u.sizes.z || id.y >= u.sizes.z {
+    let size = i32(u.shadow_map_size);
+    if id.x >= u.shadow_map_size || id.y >= u.shadow_map_size {
         return;
     }
-    let range = u.spot.y;
+    let range = u.vsm_range;
     var m1 = 0.0;
     var m2 = 0.0;
     for (var dy = -1; dy <= 1; dy++) {

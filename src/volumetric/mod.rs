@@ -25,19 +25,43 @@
 //! below [`VolumetricShadowConfig::min_radiance`], records only the attenuation; no occluders
 //! means no shadow map, no volumes and a fully analytic scattering pass; brute force needs no
 //! volumes; an unchanged light and occluder set reuses the shadow map; an unchanged light
-//! distance, β and far plane reuse the F′ table; scale 1 needs no upsampling filter. Pipelines
-//! are built the first time a frame needs them, specialised by entry point.
+//! distance and β reuse the F′ table; scale 1 needs no upsampling filter. Pipelines are built
+//! the first time a frame needs them, each keyed by what specialises it (entry point, light
+//! kind, shadow filter, target format).
+//!
+//! # Layout
+//! [`VolumetricShadowPass::prepare`] is validate → decide → pack → each stage's prepare, and
+//! `record` replays what `prepare` left, stage by stage:
+//! - `plan.rs`: the plan types and a pure `decide(frame, …, cache)` (no GPU): every run, reuse
+//!   and skip decision and its reason;
+//! - `uniforms.rs`: the `Pod` structs that mirror the WGSL structs, and their packing;
+//! - `geometry.rs`: the frame's ray extent, the light's and the camera's projections;
+//! - `validate.rs`: the checks on the configuration and the frame;
+//! - `pass.rs`: [`VolumetricShadowPass`];
+//! - `stages/`: one file per stage (shadow map and moments, volumes, F′, march, composite),
+//!   each owning its targets, its pipelines (by a typed key) and its `encode`;
+//! - [`cpu`]: one CPU twin per shader, which depends on no stage;
+//! - [`volumes`]: the CPU construction of the shadow-volume polygons.
 
 pub mod cpu;
-mod gpu;
+mod geometry;
+mod pass;
 mod plan;
+mod stages;
+mod uniforms;
+mod validate;
 pub mod volumes;
 
-pub use gpu::{MeshId, ShadowFaces, VolumetricShadowPass, VolumetricUniforms};
+pub use pass::VolumetricShadowPass;
 pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
+pub use uniforms::{ShadowFaces, VolumetricUniforms};
 
 use crate::scene::{Camera, Medium, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
+
+/// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MeshId(pub(crate) u32);
 
 /// How the scattering integral along each eye ray is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,6 +78,16 @@ pub enum Method {
         /// Steps over the whole ray (1..=4096).
         steps: u32,
     },
+}
+
+impl Method {
+    /// The steps of the march: between the crossings (hybrid) or over the whole ray (brute
+    /// force).
+    pub fn steps(self) -> u32 {
+        match self {
+            Method::Hybrid { steps } | Method::BruteForce { steps } => steps,
+        }
+    }
 }
 
 impl Default for Method {
@@ -239,13 +273,7 @@ impl Light<'_> {
 
     /// 0: point light; 1: spotlight; 2: textured spotlight (`LIGHT_KIND` in the shader).
     pub fn kind(&self) -> u32 {
-        match self {
-            Light::Point(_) => 0,
-            Light::Spot { texture: None, .. } => 1,
-            Light::Spot {
-                texture: Some(_), ..
-            } => 2,
-        }
+        uniforms::LightKind::of(self) as u32
     }
 }
 

@@ -1,6 +1,16 @@
-//! What a frame will record, and why: the plan `VolumetricShadowPass::prepare` returns.
+//! What a frame will record, and why: the plan types that `VolumetricShadowPass::prepare`
+//! returns, and [`decide`], the pure function (no GPU) that makes every run, reuse and skip
+//! decision, with its reason, from the frame, the pass's configuration and meshes, and what the
+//! pass remembers of the frames it prepared before ([`PlanCache`]).
 
+use super::geometry::{FrameGeometry, spot_misses_view};
+use super::uniforms::LightKind;
+use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
+use super::{
+    Light, MeshId, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig,
+};
 pub use crate::plan::Decision;
+use crate::scene::Mesh;
 use std::fmt;
 
 /// A stage of the volumetric pass, in recording order.
@@ -154,3 +164,366 @@ impl fmt::Display for VolumetricPlan {
         Ok(())
     }
 }
+
+/// The composite's entry points (`shaders/volumetric/composite.wgsl`): what the plan draws, the
+/// key of its pipeline, and which entry point the CPU twin ([`super::cpu::composite`]) mirrors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CompositeMode {
+    /// `fs_direct`.
+    Direct,
+    /// `fs_tent`.
+    Tent,
+    /// `fs_bilateral`.
+    Bilateral,
+    /// `fs_attenuate`.
+    Attenuate,
+}
+
+impl CompositeMode {
+    /// The WGSL entry point.
+    pub(crate) fn entry_point(self) -> &'static str {
+        match self {
+            CompositeMode::Direct => "fs_direct",
+            CompositeMode::Tent => "fs_tent",
+            CompositeMode::Bilateral => "fs_bilateral",
+            CompositeMode::Attenuate => "fs_attenuate",
+        }
+    }
+}
+
+/// The CPU side of a mesh inserted into the pass: what [`decide`] needs to build the shadow
+/// volumes and to test whether the eye is in shadow.
+pub(crate) struct ShadowCaster {
+    /// The mesh's edges and the triangles adjacent to each.
+    pub adjacency: EdgeAdjacency,
+    /// The mesh.
+    pub mesh: Mesh,
+}
+
+/// What a shadow map was rendered from, bit for bit: the same key, the same shadow map.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct ShadowMapKey {
+    size: u32,
+    light: LightKind,
+    position: [u32; 3],
+    /// A spotlight's direction, up vector and field of view.
+    spot: Option<([u32; 3], [u32; 3], u32)>,
+    /// Each occluder's mesh and model matrix.
+    occluders: Vec<(MeshId, [u32; 16])>,
+}
+
+impl ShadowMapKey {
+    /// The key of `frame`'s shadow map at face size `size`.
+    fn of(frame: &VolumetricFrame<'_>, size: u32) -> ShadowMapKey {
+        let bits3 = |v: glam::Vec3| v.to_array().map(f32::to_bits);
+        ShadowMapKey {
+            size,
+            light: LightKind::of(&frame.light),
+            position: bits3(frame.light.position()),
+            spot: match frame.light {
+                Light::Spot { light, .. } => Some((
+                    bits3(light.direction),
+                    bits3(light.up),
+                    light.fov_deg.to_bits(),
+                )),
+                Light::Point(_) => None,
+            },
+            occluders: frame
+                .occluders
+                .iter()
+                .map(|o| (o.mesh, o.transform.to_cols_array().map(f32::to_bits)))
+                .collect(),
+        }
+    }
+}
+
+/// What an F′ table was built from, bit for bit: β, the light's distance and the table size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct FPrimeKey {
+    beta: u32,
+    light_distance: u32,
+    size: (u32, u32),
+}
+
+/// What the pass remembers of the frames it prepared: what its shadow map and its F′ table
+/// hold. Every prepared frame is assumed recorded, so a stage planned to run leaves its key
+/// here for the next frame to compare against.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct PlanCache {
+    /// The shadow map (and its moments), once a frame has rendered it.
+    pub shadow_map: Option<ShadowMapKey>,
+    /// The F′ table, once a frame has built it.
+    pub f_prime: Option<FPrimeKey>,
+}
+
+/// Everything [`decide`] decided for a frame: the public plan, and what the stages need of it.
+pub(crate) struct FramePlan {
+    /// The plan `prepare` returns.
+    pub plan: VolumetricPlan,
+    /// The frame's lengths.
+    pub geometry: FrameGeometry,
+    /// The light's kind.
+    pub light: LightKind,
+    /// The composite's entry point, when the composite runs.
+    pub composite: Option<CompositeMode>,
+    /// The hybrid's shadow-volume polygons (empty otherwise).
+    pub volume: VolumeGeometry,
+    /// What the pass remembers once this frame is prepared.
+    pub cache: PlanCache,
+}
+
+/// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
+/// whether the march starts at the eye, and the shadow-volume polygons, given the pass's
+/// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]) and what it remembers of
+/// earlier frames (`cache`). Pure: no GPU, nothing changed. `frame` must be valid.
+pub(crate) fn decide(
+    frame: &VolumetricFrame<'_>,
+    config: &VolumetricShadowConfig,
+    casters: &[ShadowCaster],
+    cache: &PlanCache,
+) -> FramePlan {
+    let geometry = FrameGeometry::of(frame);
+    let mut out = FramePlan {
+        plan: VolumetricPlan::all_skipped("", geometry.coarse),
+        geometry,
+        light: LightKind::of(&frame.light),
+        composite: None,
+        volume: VolumeGeometry::default(),
+        cache: cache.clone(),
+    };
+    if frame.medium.beta == 0.0 {
+        out.plan = VolumetricPlan::all_skipped(
+            "β = 0: the medium neither scatters nor attenuates",
+            geometry.coarse,
+        );
+        return out;
+    }
+    let plan = &mut out.plan;
+    if let Some(reason) = nothing_to_scatter(frame, config, &geometry) {
+        for stage in [
+            Stage::ShadowMap,
+            Stage::Moments,
+            Stage::ShadowVolumes,
+            Stage::FPrimeTable,
+            Stage::Scattering,
+            Stage::Upsample,
+        ] {
+            plan.set(stage, Decision::Skip, reason);
+        }
+        plan.set(
+            Stage::Composite,
+            Decision::Run,
+            format!("{reason}: attenuation e^(−β·t) only"),
+        );
+        out.composite = Some(CompositeMode::Attenuate);
+        return out;
+    }
+
+    let steps = frame.method.steps();
+    if frame.occluders.is_empty() {
+        plan.scattering = ScatteringKind::Analytic;
+        plan.set(Stage::ShadowMap, Decision::Skip, "no occluders");
+        plan.set(Stage::Moments, Decision::Skip, "no occluders");
+        plan.set(Stage::ShadowVolumes, Decision::Skip, "no occluders");
+        plan.set(
+            Stage::Scattering,
+            Decision::Run,
+            "analytic: no occluders, every ray is lit end to end",
+        );
+    } else {
+        let key = ShadowMapKey::of(frame, config.shadow_map_size);
+        let shadow = if cache.shadow_map.as_ref() == Some(&key) {
+            plan.set(
+                Stage::ShadowMap,
+                Decision::Reuse,
+                "the light and the occluders did not change",
+            );
+            Decision::Reuse
+        } else {
+            plan.set(Stage::ShadowMap, Decision::Run, "occluders present");
+            Decision::Run
+        };
+        out.cache.shadow_map = Some(key);
+        if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
+            let why = if shadow == Decision::Run {
+                "variance shadow map: moments of the new shadow map"
+            } else {
+                "the shadow map, and so its moments, did not change"
+            };
+            plan.set(Stage::Moments, shadow, why);
+        } else {
+            plan.set(
+                Stage::Moments,
+                Decision::Skip,
+                "PCF shadow queries need no moments",
+            );
+        }
+        match frame.method {
+            Method::BruteForce { .. } => {
+                plan.scattering = ScatteringKind::BruteForce { steps };
+                plan.set(
+                    Stage::ShadowVolumes,
+                    Decision::Skip,
+                    "brute force marches the whole ray",
+                );
+                plan.set(
+                    Stage::Scattering,
+                    Decision::Run,
+                    format!("brute force, {steps} steps over the whole ray"),
+                );
+            }
+            Method::Hybrid { .. } => {
+                let volume = shadow_volumes(frame, casters, &geometry);
+                let eye_in_shadow = eye_in_shadow(frame, casters);
+                // The eye in shadow, or shadow polygons within the near plane's reach (they
+                // would be clipped): march from the eye.
+                let near_reach = frame.camera.near * geometry.stretch * 1.01;
+                let march_from_eye =
+                    eye_in_shadow || volume.distance_to(frame.camera.eye) <= near_reach;
+                plan.scattering = ScatteringKind::Hybrid { steps };
+                plan.march_from_eye = march_from_eye;
+                plan.volume_triangles = volume.triangle_count();
+                plan.set(
+                    Stage::ShadowVolumes,
+                    Decision::Run,
+                    format!(
+                        "{} triangles ({} caps, {} edge quads)",
+                        volume.triangle_count(),
+                        volume.caps,
+                        volume.edge_quads
+                    ),
+                );
+                plan.set(
+                    Stage::Scattering,
+                    Decision::Run,
+                    format!(
+                        "hybrid, {steps} steps between the shadow-volume crossings{}",
+                        if eye_in_shadow {
+                            "; the eye is in shadow, so the march starts at the eye"
+                        } else if march_from_eye {
+                            "; the near plane cuts a shadow volume, so the march starts at the eye"
+                        } else {
+                            ""
+                        }
+                    ),
+                );
+                out.volume = volume;
+            }
+        }
+    }
+
+    let key = FPrimeKey {
+        beta: frame.medium.beta.to_bits(),
+        light_distance: geometry.d_light.to_bits(),
+        size: config.f_prime_size,
+    };
+    if cache.f_prime == Some(key) {
+        plan.set(
+            Stage::FPrimeTable,
+            Decision::Reuse,
+            "the light distance and β did not change",
+        );
+    } else {
+        plan.set(
+            Stage::FPrimeTable,
+            Decision::Run,
+            "the light distance or β changed",
+        );
+    }
+    out.cache.f_prime = Some(key);
+
+    let s = geometry.scale;
+    out.composite = Some(if s == 1 {
+        plan.set(
+            Stage::Upsample,
+            Decision::Skip,
+            "scale 1: scattering is at full resolution",
+        );
+        CompositeMode::Direct
+    } else {
+        let (name, mode) = match frame.upsample {
+            Upsample::DepthThreshold { .. } => ("depth-threshold tent filter", CompositeMode::Tent),
+            Upsample::Bilateral { .. } => ("3×3 bilateral filter", CompositeMode::Bilateral),
+        };
+        plan.set(Stage::Upsample, Decision::Run, format!("{name}, ×{s}"));
+        mode
+    });
+    plan.set(
+        Stage::Composite,
+        Decision::Run,
+        "in-scattering and attenuation into the colour target",
+    );
+    out
+}
+
+/// Why the frame needs no in-scattering at all, if it does not: a dark light, a spotlight
+/// that misses the view, or a light whose largest possible contribution to any pixel (the
+/// unshadowed airlight of an infinitely long ray that passes as close to the light as any
+/// visible ray) is at or below `min_radiance`.
+fn nothing_to_scatter(
+    frame: &VolumetricFrame<'_>,
+    config: &VolumetricShadowConfig,
+    geometry: &FrameGeometry,
+) -> Option<&'static str> {
+    let cam = &frame.camera;
+    let intensity = frame.light.intensity();
+    let (_, _, forward) = cam.basis();
+    let half_diag = (geometry.stretch.recip()).acos();
+    let to_light = (frame.light.position() - cam.eye).normalize_or_zero();
+    let gamma_min = (forward.dot(to_light).clamp(-1.0, 1.0).acos() - half_diag).max(0.0);
+    let bound = f64::from(intensity.max_element())
+        * crate::airlight::airlight(
+            f64::from(frame.medium.beta),
+            f64::from(geometry.d_light),
+            f64::INFINITY,
+            f64::from(gamma_min),
+        );
+    let misses = match frame.light {
+        Light::Spot { light, .. } => {
+            spot_misses_view(&light, cam, geometry.aspect, geometry.ray_extent())
+        }
+        Light::Point(_) => false,
+    };
+    if intensity.max_element() == 0.0 {
+        Some("the light's intensity is 0")
+    } else if misses {
+        Some("the spotlight's frustum misses the view")
+    } else if bound <= f64::from(config.min_radiance) {
+        Some(
+            "the light's largest possible contribution to any visible pixel is at or below min_radiance",
+        )
+    } else {
+        None
+    }
+}
+
+/// The shadow-volume polygons of every occluder, extruded to the frame's ray extent.
+fn shadow_volumes(
+    frame: &VolumetricFrame<'_>,
+    casters: &[ShadowCaster],
+    geometry: &FrameGeometry,
+) -> VolumeGeometry {
+    let mut volume = VolumeGeometry::default();
+    let extent = geometry.ray_extent();
+    for o in frame.occluders {
+        let caster = &casters[o.mesh.0 as usize];
+        volume.add_instance(
+            &caster.adjacency,
+            &o.transform,
+            frame.light.position(),
+            extent,
+        );
+    }
+    volume
+}
+
+/// Whether an occluder blocks the segment from the eye to the light.
+fn eye_in_shadow(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> bool {
+    let triangles = frame.occluders.iter().flat_map(|o| {
+        casters[o.mesh.0 as usize]
+            .mesh
+            .world_triangles(&o.transform)
+    });
+    segment_blocked(frame.camera.eye, frame.light.position(), triangles)
+}
+

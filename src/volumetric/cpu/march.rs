@@ -1,0 +1,398 @@
+//! Twin of `shaders/volumetric/march.wgsl`, line for line: the scattering of each coarse
+//! texel's eye ray, analytic where the light's visibility is known and marched through the
+//! shadow map (PCF or variance shadow map) elsewhere, for point lights, spotlights and textured
+//! spotlights. The light kind and the shadow filter, override constants on the GPU, are read
+//! from the uniforms' `light_kind` and `shadow_filter`, which are set from the same value.
+
+use super::common::{camera_ray, view_depth_from_depth};
+use crate::airlight::AIRLIGHT_F32_MIN_SIN;
+use crate::volumetric::plan::ScatteringKind;
+use crate::volumetric::uniforms::{FilterKind, LightKind, ShadowFaces, VolumetricUniforms};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use std::f32::consts::PI;
+
+/// RGBA f32 texels, row-major, and their (width, height).
+pub type TexelsRgba<'a> = (&'a [[f32; 4]], (u32, u32));
+
+/// The inputs of the scattering stage, as the GPU sees them.
+#[derive(Clone, Copy, Debug)]
+pub struct MarchInputs<'a> {
+    /// The uniforms of the frame ([`crate::volumetric::VolumetricShadowPass::uniforms`]).
+    pub uniforms: &'a VolumetricUniforms,
+    /// The caller's depth buffer at full resolution, row-major.
+    pub scene_depth: &'a [f32],
+    /// The F′ table and its size.
+    pub f_prime: (&'a [f32], (u32, u32)),
+    /// The cube-face matrices and the six shadow-map faces (face-major, row-major each).
+    pub shadow: Option<(&'a ShadowFaces, &'a [f32])>,
+    /// The nearest and farthest shadow-volume depths at the scattering resolution.
+    pub volumes: Option<(&'a [f32], &'a [f32])>,
+    /// The variance-shadow-map moments as the GPU holds them (face-major, row-major), when the
+    /// pass uses `ShadowFilter::Vsm` (`uniforms.shadow_filter == 1`).
+    pub moments: Option<&'a [[f32; 2]]>,
+    /// A textured spotlight's texture as the GPU reads it (linear RGBA texels, row-major, row 0
+    /// at the top) and its size; `None` reads as the 1×1 white texture.
+    pub light_texture: Option<TexelsRgba<'a>>,
+}
+
+struct Ray {
+    dir: Vec3,
+    len: f32,
+    t_end: f32,
+    col: u32,
+    col_w: f32,
+    inv_sin: f32,
+}
+
+/// The full-resolution pixel a coarse texel stands for.
+pub(super) fn sample_pixel(u: &VolumetricUniforms, coarse: (u32, u32)) -> (u32, u32) {
+    let s = u.scale as u32;
+    let (w, h) = (u.width as u32, u.height as u32);
+    (
+        (coarse.0 * s + s / 2).min(w - 1),
+        (coarse.1 * s + s / 2).min(h - 1),
+    )
+}
+
+fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
+    let u = inp.uniforms;
+    let pix = sample_pixel(u, coarse);
+    let (dir, len) = camera_ray(u, Vec2::new(pix.0 as f32 + 0.5, pix.1 as f32 + 0.5));
+    let w_full = u.width as u32;
+    let depth = inp.scene_depth[(pix.1 * w_full + pix.0) as usize];
+    let t_end = view_depth_from_depth(u, depth) * len;
+    let to_light = Vec3::from_array(u.light) - Vec3::from_array(u.eye);
+    let dist = to_light.length();
+    let l = to_light / dist.max(1e-30);
+    let sin_gamma = dir.cross(l).length();
+    let gamma = sin_gamma.atan2(dir.dot(l));
+    let inv_sin = 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN);
+
+    let width = inp.f_prime.1.0;
+    let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
+    let col = (fx.floor() as u32).min(width - 2);
+    let col_w = (fx - col as f32).clamp(0.0, 1.0);
+    Ray {
+        dir,
+        len,
+        t_end,
+        col,
+        col_w,
+        inv_sin,
+    }
+}
+
+fn f_prime_at(inp: &MarchInputs<'_>, ray: &Ray, x: f32) -> f32 {
+    let (table, (width, height)) = inp.f_prime;
+    let fy = (x / (x + inp.uniforms.light_distance)).clamp(0.0, 1.0) * (height - 1) as f32;
+    let j0 = (fy.floor() as u32).min(height - 2);
+    let ty = (fy - j0 as f32).clamp(0.0, 1.0);
+    let at = |i: u32, j: u32| table[(j * width + i) as usize];
+    let a = at(ray.col, j0);
+    let b = at(ray.col + 1, j0);
+    let c = at(ray.col, j0 + 1);
+    let d = at(ray.col + 1, j0 + 1);
+    let lo = a + ray.col_w * (b - a);
+    let hi = c + ray.col_w * (d - c);
+    lo + ty * (hi - lo)
+}
+
+/// Which cube face sees direction v from the light (the WGSL `cube_face`).
+pub fn cube_face(v: Vec3) -> usize {
+    let a = v.abs();
+    if a.x >= a.y && a.x >= a.z {
+        return if v.x > 0.0 { 0 } else { 1 };
+    }
+    if a.y >= a.z {
+        return if v.y > 0.0 { 2 } else { 3 };
+    }
+    if v.z > 0.0 { 4 } else { 5 }
+}
+
+fn vsm_visibility(inp: &MarchInputs<'_>, base: Vec2, f: Vec2, face: usize, reach: f32) -> f32 {
+    let u = inp.uniforms;
+    let moments = inp.moments.expect("a VSM pass needs its moments");
+    let n = u.shadow_map_size as usize;
+    let limit = u.shadow_map_size as i32 - 1;
+    let mut m = [Vec2::ZERO; 4];
+    for (k, mk) in m.iter_mut().enumerate() {
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit) as usize;
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit) as usize;
+        *mk = Vec2::from_array(moments[face * n * n + ty * n + tx]);
+    }
+    let top = m[0] + f.x * (m[1] - m[0]);
+    let bottom = m[2] + f.x * (m[3] - m[2]);
+    let mean = top + f.y * (bottom - top);
+    let t = reach / u.vsm_range;
+    if t <= mean.x {
+        return 1.0;
+    }
+    let variance = (mean.y - mean.x * mean.x).max(1e-7);
+    let dt = t - mean.x;
+    let p = variance / (variance + dt * dt);
+    let k = u.vsm_bleed_reduction;
+    ((p - k) / (1.0 - k)).clamp(0.0, 1.0)
+}
+
+fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
+    let u = inp.uniforms;
+    let Some((faces, texels)) = inp.shadow else {
+        return 1.0;
+    };
+    let v = p - Vec3::from_array(u.light);
+    let dist = v.length();
+    let face = if u.light_kind == LightKind::Point as u32 {
+        cube_face(v)
+    } else {
+        0
+    };
+    let clip = Mat4::from_cols_array(&faces.view_proj[face]) * p.extend(1.0);
+    let ndc = Vec2::new(clip.x, clip.y) / clip.w;
+    let res = u.shadow_map_size as f32;
+    let st = Vec2::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * res - Vec2::splat(0.5);
+    let base = st.floor();
+    let f = st - base;
+    let limit = u.shadow_map_size as i32 - 1;
+    let reach = dist - u.shadow_bias * dist;
+    if u.shadow_filter == FilterKind::Vsm as u32 {
+        return vsm_visibility(inp, base, f, face, reach);
+    }
+    let n = u.shadow_map_size as usize;
+    let mut lit = [0.0f32; 4];
+    for (k, l) in lit.iter_mut().enumerate() {
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit) as usize;
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit) as usize;
+        let stored = texels[face * n * n + ty * n + tx];
+        *l = if reach <= stored { 1.0 } else { 0.0 };
+    }
+    let top = lit[0] + f.x * (lit[1] - lit[0]);
+    let bottom = lit[2] + f.x * (lit[3] - lit[2]);
+    top + f.y * (bottom - top)
+}
+
+fn light_interval(inp: &MarchInputs<'_>, ray: &Ray) -> (f32, f32) {
+    let u = inp.uniforms;
+    if u.light_kind == LightKind::Point as u32 {
+        return (0.0, ray.t_end);
+    }
+    let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
+    let t = u.tan_half_fov;
+    let (fwd, right, up) = (
+        Vec3::from_array(u.spot_forward),
+        Vec3::from_array(u.spot_right),
+        Vec3::from_array(u.spot_up),
+    );
+    let mut lo = 0.0f32;
+    let mut hi = ray.t_end;
+    for k in 0..4u32 {
+        let axis = if k < 2 { right } else { up };
+        let sign = if k & 1 == 0 { 1.0 } else { -1.0 };
+        let n = t * fwd + sign * axis;
+        let a = o.dot(n);
+        let b = ray.dir.dot(n);
+        if b.abs() < 1e-30 {
+            if a < 0.0 {
+                hi = -1.0;
+            }
+        } else if b > 0.0 {
+            lo = lo.max(-a / b);
+        } else {
+            hi = hi.min(-a / b);
+        }
+    }
+    (lo, hi)
+}
+
+fn emission(inp: &MarchInputs<'_>, p: Vec3) -> Vec3 {
+    let u = inp.uniforms;
+    if u.light_kind != LightKind::TexturedSpot as u32 {
+        return Vec3::ONE;
+    }
+    let white = [[1.0f32; 4]];
+    let (texels, (w, h)) = inp.light_texture.unwrap_or((&white, (1, 1)));
+    let d = p - Vec3::from_array(u.light);
+    let pf = d.dot(Vec3::from_array(u.spot_forward)).max(1e-30);
+    let scale = 2.0 * u.tan_half_fov * pf;
+    let uv = Vec2::new(
+        0.5 + d.dot(Vec3::from_array(u.spot_right)) / scale,
+        0.5 - d.dot(Vec3::from_array(u.spot_up)) / scale,
+    );
+    let st = (uv * Vec2::new(w as f32, h as f32) - Vec2::splat(0.5))
+        .clamp(Vec2::ZERO, Vec2::new((w - 1) as f32, (h - 1) as f32));
+    let (bx, by) = (st.x.floor() as u32, st.y.floor() as u32);
+    let f = st - Vec2::new(bx as f32, by as f32);
+    let (nx, ny) = ((bx + 1).min(w - 1), (by + 1).min(h - 1));
+    let at = |x: u32, y: u32| Vec4::from_array(texels[(y * w + x) as usize]).truncate();
+    let top = at(bx, by).lerp(at(nx, by), f.x);
+    let bottom = at(bx, ny).lerp(at(nx, ny), f.x);
+    top.lerp(bottom, f.y)
+}
+
+fn march_segment(
+    inp: &MarchInputs<'_>,
+    ray: &Ray,
+    a: f32,
+    b: f32,
+    steps_in: u32,
+    shadowed: bool,
+) -> Vec3 {
+    let steps = steps_in.max(1);
+    let dt = (b - a) / steps as f32;
+    let mut prev = f_prime_at(inp, ray, a);
+    let mut sum = Vec3::ZERO;
+    let eye = Vec3::from_array(inp.uniforms.eye);
+    for k in 0..steps {
+        let x1 = if k + 1 == steps {
+            b
+        } else {
+            a + (k + 1) as f32 * dt
+        };
+        let next = f_prime_at(inp, ray, x1);
+        let p = eye + (a + (k as f32 + 0.5) * dt) * ray.dir;
+        let mut w = emission(inp, p);
+        if shadowed {
+            w *= light_visibility(inp, p);
+        }
+        sum += w * (next - prev);
+        prev = next;
+    }
+    sum
+}
+
+fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
+    if b <= a {
+        return Vec3::ZERO;
+    }
+    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 {
+        return march_segment(inp, ray, a, b, inp.uniforms.lit_steps, false);
+    }
+    Vec3::splat(f_prime_at(inp, ray, b) - f_prime_at(inp, ray, a))
+}
+
+fn march_planes(inp: &MarchInputs<'_>, ray: &Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> Vec3 {
+    let u = inp.uniforms;
+    let steps = u.steps.max(1);
+    let eye = Vec3::from_array(u.eye);
+    let d0 = (eye + lo * ray.dir - Vec3::from_array(u.light)).length();
+    let dt = (6.0 * d0 * u.sin_fov / steps as f32).max((hi - lo) / (8 * steps) as f32);
+    let n = (((hi - lo) / dt).ceil() as u32).min(8 * steps);
+    let mut prev = f_prime_at(inp, ray, lo);
+    let mut sum = Vec3::ZERO;
+    for k in 0..n {
+        let x0 = lo + k as f32 * dt;
+        let x1 = if k + 1 == n { hi } else { (x0 + dt).min(hi) };
+        let next = f_prime_at(inp, ray, x1);
+        let mid = 0.5 * (x0 + x1);
+        let p = eye + mid * ray.dir;
+        let mut w = emission(inp, p);
+        if mid >= t_a && mid <= t_b {
+            w *= light_visibility(inp, p);
+        }
+        sum += w * (next - prev);
+        prev = next;
+    }
+    sum
+}
+
+fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
+    let (lo, hi) = light_interval(inp, ray);
+    if hi <= lo {
+        return Vec3::ZERO;
+    }
+    let t_a = t_a_in.clamp(lo, hi);
+    let t_b = t_b_in.clamp(t_a, hi);
+    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 && inp.uniforms.seed_planes > 0.5 {
+        return march_planes(inp, ray, lo, hi, t_a, t_b);
+    }
+    let mut sum = lit_segment(inp, ray, lo, t_a);
+    sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.steps, true);
+    sum += lit_segment(inp, ray, t_b, hi);
+    sum
+}
+
+fn scatter_lit(inp: &MarchInputs<'_>, ray: &Ray) -> Vec3 {
+    let (lo, hi) = light_interval(inp, ray);
+    lit_segment(inp, ray, lo, hi)
+}
+
+/// Twin of the `march_*` entry points (`shaders/volumetric/march.wgsl`) for the light kind in
+/// `uniforms.light_kind`: the coarse scattering image, rgba per texel (rgb in-scattering, a ray
+/// length), row-major.
+pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
+    let u = inp.uniforms;
+    let (w, h) = (u.scattering_size[0], u.scattering_size[1]);
+    let intensity = Vec3::from_array(u.intensity);
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for j in 0..h {
+        for i in 0..w {
+            let ray = setup_ray(inp, (i, j));
+            let scaled = match kind {
+                ScatteringKind::None => Vec3::ZERO,
+                ScatteringKind::Analytic => scatter_lit(inp, &ray),
+                ScatteringKind::BruteForce { .. } => scatter(inp, &ray, 0.0, ray.t_end),
+                ScatteringKind::Hybrid { .. } => {
+                    let (near_d, far_d) = inp.volumes.expect("the hybrid needs volume depths");
+                    let near_depth = near_d[(j * w + i) as usize];
+                    if near_depth <= 0.0 {
+                        if u.march_from_eye > 0.5 {
+                            scatter(inp, &ray, 0.0, ray.t_end)
+                        } else {
+                            scatter_lit(inp, &ray)
+                        }
+                    } else {
+                        let far_depth = far_d[(j * w + i) as usize];
+                        let near = u.near;
+                        let mut t_a = near / near_depth * ray.len;
+                        if u.march_from_eye > 0.5 {
+                            t_a = 0.0;
+                        }
+                        let t_b = near / far_depth.max(1e-30) * ray.len;
+                        scatter(inp, &ray, t_a, t_b)
+                    }
+                }
+            };
+            let radiance = intensity * (scaled.max(Vec3::ZERO) * ray.inv_sin);
+            out.push([radiance.x, radiance.y, radiance.z, ray.t_end]);
+        }
+    }
+    out
+}
+
+/// The unit-intensity airlight over [0, x] of a ray at angle `gamma` from the light, looked up in
+/// an F′ table exactly as the scattering shader does (bilinear in the table, divided by the
+/// clamped sin γ). `table` is [`f_prime_table`](super::f_prime_table)`(beta, light_distance, width, height)`.
+pub fn f_prime_lookup(
+    table: &[f32],
+    size: (u32, u32),
+    light_distance: f32,
+    gamma: f32,
+    x: f32,
+) -> f32 {
+    let (width, _) = size;
+    let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
+    let col = (fx.floor() as u32).min(width - 2);
+    let col_w = (fx - col as f32).clamp(0.0, 1.0);
+    let uniforms = VolumetricUniforms {
+        light_distance,
+        ..Default::default()
+    };
+    let inp = MarchInputs {
+        uniforms: &uniforms,
+        scene_depth: &[],
+        f_prime: (table, size),
+        shadow: None,
+        volumes: None,
+        moments: None,
+        light_texture: None,
+    };
+    let inv_sin = 1.0 / gamma.sin().max(AIRLIGHT_F32_MIN_SIN);
+    let ray = Ray {
+        dir: Vec3::ZERO,
+        len: 1.0,
+        t_end: x,
+        col,
+        col_w,
+        inv_sin,
+    };
+    (f_prime_at(&inp, &ray, x) - f_prime_at(&inp, &ray, 0.0)) * inv_sin
+}

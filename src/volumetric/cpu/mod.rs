@@ -1,0 +1,35 @@
+//! CPU twins of the volumetric shaders, one per WGSL file, each written to mirror its shader
+//! line for line (as Vello's `vello_shaders/src/cpu`). Given the same inputs as the GPU stage,
+//! each returns what the stage writes; `tests/volumetric_gpu.rs` runs both on lavapipe and
+//! compares them. The twins read the same [`VolumetricUniforms`](super::VolumetricUniforms) as
+//! the shaders and depend on no GPU stage.
+//!
+//! | shader | twin |
+//! |---|---|
+//! | `volumetric/common.wgsl` | `common.rs` (camera rays, view depth) |
+//! | `volumetric/shadow_cube.wgsl` | [`shadow_map_texel`] |
+//! | `volumetric/shadow_volume.wgsl` | [`volume_depths`] |
+//! | `volumetric/vsm.wgsl` | [`moments`] |
+//! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
+//! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
+//! | `volumetric/composite.wgsl` | [`composite()`] |
+//!
+//! Rasterisation has no line-for-line twin: [`shadow_map_texel`] and [`volume_depths`] ray-cast
+//! the same sample points exactly (`raycast.rs`), so they agree with the GPU everywhere but on
+//! the few texels that straddle a triangle edge.
+
+mod common;
+mod composite;
+mod f_prime;
+mod march;
+mod raycast;
+mod shadow_cube;
+mod shadow_volume;
+mod vsm;
+
+pub use composite::{CompositeMode, composite};
+pub use f_prime::f_prime_table;
+pub use march::{MarchInputs, TexelsRgba, cube_face, f_prime_lookup, march};
+pub use shadow_cube::shadow_map_texel;
+pub use shadow_volume::volume_depths;
+pub use vsm::moments;

@@ -1,0 +1,166 @@
+//! The pure geometry of a volumetric frame, shared by the plan, the GPU stages and the CPU twins:
+//! how far an eye ray reaches, the light's shadow-map projections (six cube faces, or a
+//! spotlight's frustum), the camera's projection at the scattering resolution, and whether a
+//! spotlight's frustum misses the view. No wgpu.
+
+use super::VolumetricFrame;
+use crate::scene::{Camera, SpotLight};
+use glam::{Mat4, Vec3, Vec4};
+
+/// The shadow map's "nothing here" distance: what a texel holds when no occluder covers it.
+pub(crate) const SHADOW_CLEAR: f32 = 3.0e38;
+
+/// Face directions and up vectors of the cube shadow map, in the WGSL's face order
+/// (+x, −x, +y, −y, +z, −z).
+const CUBE_FACES: [(Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Y),
+    (Vec3::NEG_X, Vec3::NEG_Y),
+    (Vec3::Y, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::NEG_Z),
+    (Vec3::Z, Vec3::NEG_Y),
+    (Vec3::NEG_Z, Vec3::NEG_Y),
+];
+
+/// The lengths of a frame that every stage derives from its camera, light and size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FrameGeometry {
+    /// Width / height of the caller's targets.
+    pub aspect: f32,
+    /// [`max_ray_stretch`]: ray length per unit view depth at the view's corners.
+    pub stretch: f32,
+    /// The longest eye ray: far × stretch.
+    pub x_max: f32,
+    /// Distance from the eye to the light.
+    pub d_light: f32,
+    /// The scattering scale s (1, 2 or 4).
+    pub scale: u32,
+    /// The scattering resolution: the targets' size divided by s, rounded up.
+    pub coarse: (u32, u32),
+}
+
+impl FrameGeometry {
+    /// The geometry of `frame` (whose size must be non-zero).
+    pub fn of(frame: &VolumetricFrame<'_>) -> FrameGeometry {
+        let cam = &frame.camera;
+        let (w, h) = frame.size;
+        let scale = frame.scale.factor();
+        let aspect = w as f32 / h as f32;
+        let stretch = max_ray_stretch(cam, aspect);
+        FrameGeometry {
+            aspect,
+            stretch,
+            x_max: cam.far * stretch,
+            d_light: (frame.light.position() - cam.eye).length(),
+            scale,
+            coarse: (w.div_ceil(scale), h.div_ceil(scale)),
+        }
+    }
+
+    /// How far from the light anything the frame looks at can be, with a margin:
+    /// `d_light + 1.01·x_max + 1`. The shadow volumes are extruded this far, a spotlight's
+    /// frustum is truncated here for the visibility test, and variance shadow maps normalise
+    /// distances by it.
+    pub fn ray_extent(&self) -> f32 {
+        self.d_light + self.x_max * 1.01 + 1.0
+    }
+
+    /// The near plane of the light's shadow-map projections: 10⁻⁵ of the scene's extent.
+    pub fn shadow_near(&self) -> f32 {
+        1e-5 * (self.d_light + self.x_max)
+    }
+}
+
+/// Length of the corner ray's direction per unit view depth: ray lengths never exceed far × it.
+pub(crate) fn max_ray_stretch(camera: &Camera, aspect: f32) -> f32 {
+    let t = (0.5 * camera.fov_y_deg.to_radians()).tan();
+    (1.0 + t * t * (1.0 + aspect * aspect)).sqrt()
+}
+
+/// World → clip of cube face `k` around `light`: 90° reverse-Z infinite perspective.
+pub(crate) fn cube_face_view_proj(light: Vec3, k: usize, near: f32) -> Mat4 {
+    let (dir, up) = CUBE_FACES[k];
+    let view = glam::camera::rh::view::look_to_mat4(light, dir, up);
+    let proj = glam::camera::rh::proj::directx::perspective_infinite_reverse(
+        std::f32::consts::FRAC_PI_2,
+        1.0,
+        near,
+    );
+    proj * view
+}
+
+/// World → clip of a spotlight's frustum (its one shadow-map face): the same basis as
+/// [`SpotLight::texture_uv`], reverse-Z infinite perspective.
+pub(crate) fn spot_view_proj(light: &SpotLight, near: f32) -> Mat4 {
+    let (_, up, f) = light.basis();
+    let view = glam::camera::rh::view::look_to_mat4(light.position, f, up);
+    let proj = glam::camera::rh::proj::directx::perspective_infinite_reverse(
+        light.fov_deg.to_radians(),
+        1.0,
+        near,
+    );
+    proj * view
+}
+
+/// The camera's world → clip at the scattering resolution, for the shadow-volume passes:
+/// infinite reverse-Z perspective (depth = near / view depth), shifted so that coarse texel
+/// (i, j) samples exactly the full-resolution pixel centre (i·s + s/2 + ½, j·s + s/2 + ½).
+pub(crate) fn volume_view_proj(
+    camera: &Camera,
+    full: (u32, u32),
+    coarse: (u32, u32),
+    s: u32,
+) -> Mat4 {
+    let (w, h) = (full.0 as f32, full.1 as f32);
+    let (wc, hc) = (coarse.0 as f32, coarse.1 as f32);
+    let s_f = s as f32;
+    let o = (s / 2) as f32 + 0.5 - 0.5 * s_f;
+    let ax = w / (wc * s_f);
+    let bx = ax - 2.0 * o / (wc * s_f) - 1.0;
+    let ay = h / (hc * s_f);
+    let by = 1.0 - ay + 2.0 * o / (hc * s_f);
+    let shift = Mat4::from_cols(
+        Vec4::new(ax, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, ay, 0.0, 0.0),
+        Vec4::Z,
+        Vec4::new(bx, by, 0.0, 1.0),
+    );
+    let proj = glam::camera::rh::proj::directx::perspective_infinite_reverse(
+        camera.fov_y_deg.to_radians(),
+        w / h,
+        camera.near,
+    );
+    shift * proj * camera.view()
+}
+
+/// Whether a spotlight's frustum (truncated at `range`) certainly misses the camera's view
+/// frustum: some face plane of one polytope has every corner of the other outside it
+/// (conservative: "false" may still miss).
+pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, range: f32) -> bool {
+    let (r, u, f) = light.basis();
+    let t = light.tan_half_fov();
+    let mut spot_pts = vec![light.position];
+    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        spot_pts.push(light.position + range * (f + t * sx * r + t * sy * u));
+    }
+    let (cr, cu, cf) = cam.basis();
+    let ty = (0.5 * cam.fov_y_deg.to_radians()).tan();
+    let tx = ty * aspect;
+    let mut cam_pts = Vec::new();
+    for d in [cam.near, cam.far] {
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            cam_pts.push(cam.eye + d * (cf + tx * sx * cr + ty * sy * cu));
+        }
+    }
+    // Inward planes through an apex: n·(p − apex) ≥ 0 inside.
+    let separated = |apex: Vec3, normals: &[Vec3], pts: &[Vec3]| {
+        normals
+            .iter()
+            .any(|n| pts.iter().all(|p| n.dot(*p - apex) < 0.0))
+    };
+    let spot_normals = [t * f - r, t * f + r, t * f - u, t * f + u];
+    let cam_normals = [tx * cf - cr, tx * cf + cr, ty * cf - cu, ty * cf + cu, cf];
+    let beyond_far = spot_pts.iter().all(|p| cf.dot(*p - cam.eye) > cam.far);
+    separated(light.position, &spot_normals, &cam_pts)
+        || separated(cam.eye, &cam_normals, &spot_pts)
+        || beyond_far
+}

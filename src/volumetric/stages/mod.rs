@@ -1,0 +1,193 @@
+//! The GPU stages of the volumetric pass, one file each, in recording order: the light's shadow
+//! map and its VSM moments ([`shadow_map`]), the shadow-volume crossing depths ([`volumes`]),
+//! the F′ table ([`f_prime`]), the scattering march ([`march`]) and the composite
+//! ([`composite`]). Each owns its targets, its pipelines and its `encode`; this file holds what
+//! they share: texture and layout helpers and the small pipeline cache.
+
+pub(crate) mod composite;
+pub(crate) mod f_prime;
+pub(crate) mod march;
+pub(crate) mod shadow_map;
+pub(crate) mod volumes;
+
+use std::collections::HashMap;
+use std::hash::Hash;
+
+/// Pipelines built on first use, keyed by what specialises them (as glyphon's `cache.rs`).
+pub(crate) struct PipelineCache<K, P> {
+    pipelines: HashMap<K, P>,
+}
+
+impl<K: Copy + Eq + Hash, P> PipelineCache<K, P> {
+    /// An empty cache.
+    pub fn new() -> Self {
+        PipelineCache {
+            pipelines: HashMap::new(),
+        }
+    }
+
+    /// Builds the pipeline of `key` with `build` unless it exists.
+    pub fn ensure(
+        &mut self,
+        key: K,
+        build: impl FnOnce(K) -> Result<P, crate::Error>,
+    ) -> Result<(), crate::Error> {
+        if let std::collections::hash_map::Entry::Vacant(slot) = self.pipelines.entry(key) {
+            slot.insert(build(key)?);
+        }
+        Ok(())
+    }
+
+    /// The pipeline of `key`, if it was built.
+    pub fn get(&self, key: &K) -> Option<&P> {
+        self.pipelines.get(key)
+    }
+
+    /// The keys built so far.
+    pub fn keys(&self) -> impl Iterator<Item = &K> {
+        self.pipelines.keys()
+    }
+}
+
+/// A single-mip, single-sample 2D texture with `layers` array layers.
+pub(crate) fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    layers: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: layers,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// A bind-group layout with `entries`.
+pub(crate) fn layout(
+    device: &wgpu::Device,
+    label: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries,
+    })
+}
+
+/// A pipeline layout of `groups` (`None`: a group the entry point does not use).
+pub(crate) fn pipeline_layout(
+    device: &wgpu::Device,
+    label: &str,
+    groups: &[Option<&wgpu::BindGroupLayout>],
+) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: groups,
+        immediate_size: 0,
+    })
+}
+
+/// A sampled texture, visible to compute and fragment stages.
+pub(crate) fn tex_entry(
+    binding: u32,
+    sample: wgpu::TextureSampleType,
+    dim: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: sample,
+            view_dimension: dim,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A uniform buffer.
+pub(crate) fn uniform_entry(
+    binding: u32,
+    stages: wgpu::ShaderStages,
+    dynamic: bool,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: stages,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A write-only storage texture of `format` and `dim`, for compute.
+pub(crate) fn storage_tex_entry(
+    binding: u32,
+    format: wgpu::TextureFormat,
+    dim: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension: dim,
+        },
+        count: None,
+    }
+}
+
+/// An unfilterable float texture (read with `textureLoad`).
+pub(crate) const UNFILTERED: wgpu::TextureSampleType =
+    wgpu::TextureSampleType::Float { filterable: false };
+/// A 2D view.
+pub(crate) const D2: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2;
+/// A 2D array view.
+pub(crate) const D2_ARRAY: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2Array;
+
+/// The vertex layout of the shadow-casting meshes and the shadow-volume polygons: one
+/// `vec3<f32>` position at location 0.
+pub(crate) const POSITION_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 12,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &[wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x3,
+        offset: 0,
+        shader_location: 0,
+    }],
+};
+
+/// A `Depth32Float` test that writes, with `compare`.
+pub(crate) fn depth_state(compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: wgpu::TextureFormat::Depth32Float,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+/// The error of `record` when a stage's resources are missing (prepare did not make them).
+pub(crate) fn missing() -> crate::Error {
+    crate::Error::InvalidArgument {
+        name: "record",
+        reason: "internal resources missing: prepare again".into(),
+    }
+}

@@ -1,0 +1,467 @@
+//! Stage 1: the light's shadow map (`shaders/volumetric/shadow_cube.wgsl`), six cube faces for a
+//! point light or the one face of a spotlight's frustum, each texel the distance from the light
+//! to the nearest occluder; and, with `ShadowFilter::Vsm`, the variance-shadow-map moments after
+//! it (`shaders/volumetric/vsm.wgsl`). Owns the occluder meshes' vertex and index buffers, the
+//! face and model-matrix uniforms, the shadow-map and moments textures and their pipelines, and
+//! the bind group through which the march reads them.
+
+use super::{
+    D2_ARRAY, POSITION_LAYOUT, UNFILTERED, depth_state, layout, missing, pipeline_layout,
+    storage_tex_entry, tex_entry, texture_2d, uniform_entry,
+};
+use crate::Error;
+use crate::gpu::{GpuTimer, bind_group, create_shader_module};
+use crate::scene::Mesh;
+use crate::volumetric::geometry::SHADOW_CLEAR;
+use crate::volumetric::uniforms::{FACE_STRIDE, FaceUniform, LightKind, ShadowFaces};
+use crate::volumetric::{MeshId, VolumetricFrame};
+use wgpu::util::DeviceExt;
+
+/// An occluder mesh on the GPU.
+struct MeshBuffers {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// The shadow map, its depth buffer and the VSM moments, at one face size.
+struct Targets {
+    size: u32,
+    texture: wgpu::Texture,
+    layer_views: Vec<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
+    /// Rg32Float, six layers; filled only with `ShadowFilter::Vsm`.
+    moments: wgpu::Texture,
+    moments_group: wgpu::BindGroup,
+    /// Group 1 of `march.wgsl`: the faces, the distances, the moments.
+    read_group: wgpu::BindGroup,
+}
+
+/// What `encode` draws for a prepared frame.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ShadowDraws {
+    /// Faces to render: 6 for a point light, 1 for a spotlight.
+    pub faces: u32,
+    /// One draw per occluder: its mesh and its instance (model matrix) index.
+    pub draws: Vec<(MeshId, u32)>,
+}
+
+/// The shadow-map stage (see the module docs).
+pub(crate) struct ShadowMapStage {
+    /// The face size (`config.shadow_map_size`).
+    size: u32,
+    /// The pass's uniforms (the moments pass reads them).
+    uniforms: wgpu::Buffer,
+    draw_layout: wgpu::BindGroupLayout,
+    moments_layout: wgpu::BindGroupLayout,
+    /// How the march reads the shadow map (group 1 of `march.wgsl`).
+    pub read_layout: wgpu::BindGroupLayout,
+    meshes: Vec<MeshBuffers>,
+    faces: wgpu::Buffer,
+    face_uniforms: wgpu::Buffer,
+    /// The model matrices, their capacity, and the draw group that binds them.
+    models: Option<(wgpu::Buffer, usize, wgpu::BindGroup)>,
+    targets: Option<Targets>,
+    draw_pipeline: Option<wgpu::RenderPipeline>,
+    moments_pipeline: Option<wgpu::ComputePipeline>,
+    /// The faces and near plane of the last prepared shadow map (for the CPU twins).
+    last_faces: Option<ShadowFaces>,
+    last_near: f32,
+}
+
+impl ShadowMapStage {
+    /// Layouts and uniform buffers for faces of `size`² texels; no texture or pipeline yet.
+    /// `uniforms` is the pass's uniform buffer.
+    pub fn new(device: &wgpu::Device, size: u32, uniforms: &wgpu::Buffer) -> ShadowMapStage {
+        let cs = wgpu::ShaderStages::COMPUTE;
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let buffer = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        ShadowMapStage {
+            size,
+            uniforms: uniforms.clone(),
+            draw_layout: layout(
+                device,
+                "volumetric shadow cube",
+                &[
+                    uniform_entry(0, vf, true),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::VERTEX,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only: true },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                ],
+            ),
+            moments_layout: layout(
+                device,
+                "volumetric moments",
+                &[
+                    uniform_entry(0, cs, false),
+                    tex_entry(1, UNFILTERED, D2_ARRAY),
+                    storage_tex_entry(2, wgpu::TextureFormat::Rg32Float, D2_ARRAY),
+                ],
+            ),
+            read_layout: layout(
+                device,
+                "volumetric march 1 (shadow map)",
+                &[
+                    uniform_entry(0, cs, false),
+                    tex_entry(1, UNFILTERED, D2_ARRAY),
+                    tex_entry(2, UNFILTERED, D2_ARRAY),
+                ],
+            ),
+            meshes: Vec::new(),
+            faces: buffer("volumetric shadow faces", size_of::<ShadowFaces>() as u64),
+            face_uniforms: buffer("volumetric face uniforms", 6 * FACE_STRIDE),
+            models: None,
+            targets: None,
+            draw_pipeline: None,
+            moments_pipeline: None,
+            last_faces: None,
+            last_near: 0.0,
+        }
+    }
+
+    /// Uploads an occluder mesh; its [`MeshId`] is its index.
+    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &Mesh) -> MeshId {
+        let positions: Vec<[f32; 3]> = mesh.positions().iter().map(|p| p.to_array()).collect();
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("volumetric mesh vertices"),
+            contents: bytemuck::cast_slice(&positions),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("volumetric mesh indices"),
+            contents: bytemuck::cast_slice(mesh.indices()),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        self.meshes.push(MeshBuffers {
+            vertices,
+            indices,
+            index_count: mesh.indices().len() as u32,
+        });
+        MeshId(self.meshes.len() as u32 - 1)
+    }
+
+    /// Makes the targets and pipelines a frame with a shadow map needs (`moments`: the VSM
+    /// pass too), and uploads the faces of `frame`'s light with near plane `near` and the
+    /// occluders' model matrices. Returns what `encode` draws.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &VolumetricFrame<'_>,
+        moments: bool,
+        near: f32,
+    ) -> Result<ShadowDraws, Error> {
+        let (light, occluders) = (&frame.light, frame.occluders);
+        self.ensure_targets(device);
+        if self.draw_pipeline.is_none() {
+            self.draw_pipeline = Some(self.build_draw_pipeline(device)?);
+        }
+        if moments && self.moments_pipeline.is_none() {
+            let module = create_shader_module(device, "volumetric/vsm.wgsl")?;
+            let layout = pipeline_layout(device, "build_moments", &[Some(&self.moments_layout)]);
+            self.moments_pipeline = Some(device.create_compute_pipeline(
+                &wgpu::ComputePipelineDescriptor {
+                    label: Some("build_moments"),
+                    layout: Some(&layout),
+                    module: &module,
+                    entry_point: Some("build_moments"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                },
+            ));
+        }
+        let faces = ShadowFaces::of(light, near);
+        self.last_faces = Some(faces);
+        self.last_near = near;
+        queue.write_buffer(&self.faces, 0, bytemuck::bytes_of(&faces));
+        queue.write_buffer(
+            &self.face_uniforms,
+            0,
+            &FaceUniform::pack_all(&faces, light.position()),
+        );
+        let models: Vec<[f32; 16]> = occluders
+            .iter()
+            .map(|o| o.transform.to_cols_array())
+            .collect();
+        self.ensure_models(device, models.len());
+        if let Some((buf, _, _)) = &self.models {
+            queue.write_buffer(buf, 0, bytemuck::cast_slice(&models));
+        }
+        Ok(ShadowDraws {
+            faces: LightKind::of(light).shadow_faces(),
+            draws: (0..).zip(occluders).map(|(k, o)| (o.mesh, k)).collect(),
+        })
+    }
+
+    fn build_draw_pipeline(&self, device: &wgpu::Device) -> Result<wgpu::RenderPipeline, Error> {
+        let module = create_shader_module(device, "volumetric/shadow_cube.wgsl")?;
+        let layout = pipeline_layout(device, "vs_shadow", &[Some(&self.draw_layout)]);
+        Ok(
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("volumetric shadow cube"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_shadow"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(POSITION_LAYOUT)],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: Some(depth_state(wgpu::CompareFunction::Greater)),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_shadow"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::R32Float,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::RED,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            }),
+        )
+    }
+
+    fn ensure_targets(&mut self, device: &wgpu::Device) {
+        let size = self.size;
+        if self.targets.as_ref().is_some_and(|t| t.size == size) {
+            return;
+        }
+        let texture = texture_2d(
+            device,
+            "volumetric cube shadow map",
+            (size, size),
+            6,
+            wgpu::TextureFormat::R32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        );
+        let layer_views = (0..6)
+            .map(|k| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    label: Some("volumetric shadow face"),
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: k,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let array_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("volumetric shadow array"),
+            dimension: Some(D2_ARRAY),
+            ..Default::default()
+        });
+        let depth = texture_2d(
+            device,
+            "volumetric shadow depth",
+            (size, size),
+            1,
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let moments = texture_2d(
+            device,
+            "volumetric VSM moments",
+            (size, size),
+            6,
+            wgpu::TextureFormat::Rg32Float,
+            wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        );
+        let moments_view = moments.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(D2_ARRAY),
+            ..Default::default()
+        });
+        let moments_group = bind_group(
+            device,
+            "volumetric moments",
+            &self.moments_layout,
+            &[
+                self.uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&array_view),
+                wgpu::BindingResource::TextureView(&moments_view),
+            ],
+        );
+        let read_group = bind_group(
+            device,
+            "volumetric march 1",
+            &self.read_layout,
+            &[
+                self.faces.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&array_view),
+                wgpu::BindingResource::TextureView(&moments_view),
+            ],
+        );
+        self.targets = Some(Targets {
+            size,
+            texture,
+            layer_views,
+            depth_view: depth.create_view(&Default::default()),
+            moments,
+            moments_group,
+            read_group,
+        });
+    }
+
+    fn ensure_models(&mut self, device: &wgpu::Device, count: usize) {
+        if self.models.as_ref().is_some_and(|m| m.1 >= count) {
+            return;
+        }
+        let capacity = count.next_power_of_two().max(4);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric model matrices"),
+            size: (capacity * 64) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = bind_group(
+            device,
+            "volumetric shadow cube",
+            &self.draw_layout,
+            &[
+                wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &self.face_uniforms,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size_of::<FaceUniform>() as u64),
+                }),
+                buffer.as_entire_binding(),
+            ],
+        );
+        self.models = Some((buffer, capacity, group));
+    }
+
+    /// Renders the faces of `draws` (timer scopes `shadow_map +x` … `shadow_map -z`).
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        draws: &ShadowDraws,
+        mut timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        const NAMES: [&str; 6] = [
+            "shadow_map +x",
+            "shadow_map -x",
+            "shadow_map +y",
+            "shadow_map -y",
+            "shadow_map +z",
+            "shadow_map -z",
+        ];
+        let targets = self.targets.as_ref().ok_or_else(missing)?;
+        let pipeline = self.draw_pipeline.as_ref().ok_or_else(missing)?;
+        let (_, _, group) = self.models.as_ref().ok_or_else(missing)?;
+        for k in 0..draws.faces {
+            let name = NAMES[k as usize];
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some(name),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.layer_views[k as usize],
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: f64::from(SHADOW_CLEAR),
+                            g: 0.0,
+                            b: 0.0,
+                            a: 0.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timer.as_deref_mut().and_then(|t| t.render_pass(name)),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, group, &[k * FACE_STRIDE as u32]);
+            for &(mesh, instance) in &draws.draws {
+                let m = &self.meshes[mesh.0 as usize];
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.index_count, 0, instance..instance + 1);
+            }
+        }
+        Ok(())
+    }
+
+    /// Builds the VSM moments of the `faces` rendered faces (timer scope `moments`).
+    pub fn encode_moments(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        faces: u32,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let targets = self.targets.as_ref().ok_or_else(missing)?;
+        let pipeline = self.moments_pipeline.as_ref().ok_or_else(missing)?;
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("moments"),
+            timestamp_writes: timer.and_then(|t| t.compute_pass("moments")),
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &targets.moments_group, &[]);
+        let n = targets.size.div_ceil(8);
+        pass.dispatch_workgroups(n, n, faces);
+        Ok(())
+    }
+
+    /// Group 1 of the march, once a shadow map exists.
+    pub fn read_group(&self) -> Option<&wgpu::BindGroup> {
+        self.targets.as_ref().map(|t| &t.read_group)
+    }
+
+    /// The names of the pipelines built so far.
+    pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
+        let draw = self.draw_pipeline.as_ref().map(|_| "vs_shadow".to_string());
+        let moments = self
+            .moments_pipeline
+            .as_ref()
+            .map(|_| "build_moments".to_string());
+        draw.into_iter().chain(moments)
+    }
+
+    /// The shadow map (R32Float, six layers).
+    pub fn texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|t| &t.texture)
+    }
+
+    /// The VSM moments (Rg32Float, six layers).
+    pub fn moments_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|t| &t.moments)
+    }
+
+    /// The faces of the last prepared shadow map.
+    pub fn last_faces(&self) -> Option<ShadowFaces> {
+        self.last_faces
+    }
+
+    /// The near plane of the last prepared shadow map.
+    pub fn last_near(&self) -> f32 {
+        self.last_near
+    }
+}

@@ -1,0 +1,290 @@
+//! Stage 3 of the hybrid: the shadow-volume polygons (built on the CPU by
+//! [`crate::volumetric::volumes`]) rasterised depth-only at the scattering resolution
+//! (`shaders/volumetric/shadow_volume.wgsl`), once for the nearest crossing of each eye ray and
+//! once for the farthest. Owns the polygon vertex buffer, the projection uniform, the two depth
+//! targets, the two pipelines, and the bind group through which the march reads the depths.
+
+use super::{
+    D2, POSITION_LAYOUT, PipelineCache, depth_state, layout, missing, pipeline_layout, tex_entry,
+    texture_2d, uniform_entry,
+};
+use crate::Error;
+use crate::gpu::{GpuTimer, bind_group, create_shader_module};
+use crate::scene::Camera;
+use crate::volumetric::geometry::volume_view_proj;
+use crate::volumetric::uniforms::VolumeUniform;
+use crate::volumetric::volumes::VolumeGeometry;
+
+/// Which crossing a depth pass keeps: the key of its pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Crossing {
+    /// The nearest (depth compare Greater, cleared to 0: reverse-Z).
+    Nearest,
+    /// The farthest (depth compare Less, cleared to 1).
+    Farthest,
+}
+
+impl Crossing {
+    const BOTH: [Crossing; 2] = [Crossing::Nearest, Crossing::Farthest];
+
+    /// The pipeline's and the timer scope's name.
+    fn name(self) -> &'static str {
+        match self {
+            Crossing::Nearest => "volume_near",
+            Crossing::Farthest => "volume_far",
+        }
+    }
+
+    fn compare(self) -> wgpu::CompareFunction {
+        match self {
+            Crossing::Nearest => wgpu::CompareFunction::Greater,
+            Crossing::Farthest => wgpu::CompareFunction::Less,
+        }
+    }
+
+    fn clear(self) -> f32 {
+        match self {
+            Crossing::Nearest => 0.0,
+            Crossing::Farthest => 1.0,
+        }
+    }
+}
+
+/// The two depth targets at one scattering resolution.
+struct Targets {
+    full: (u32, u32),
+    scale: u32,
+    textures: (wgpu::Texture, wgpu::Texture),
+    views: (wgpu::TextureView, wgpu::TextureView),
+    /// Group 2 of `march.wgsl`.
+    read_group: wgpu::BindGroup,
+}
+
+/// The shadow-volume stage (see the module docs).
+pub(crate) struct VolumesStage {
+    layout: wgpu::BindGroupLayout,
+    /// How the march reads the crossing depths (group 2 of `march.wgsl`).
+    pub read_layout: wgpu::BindGroupLayout,
+    uniform: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    /// The polygon vertices and their capacity.
+    vertices: Option<(wgpu::Buffer, usize)>,
+    targets: Option<Targets>,
+    pipelines: PipelineCache<Crossing, wgpu::RenderPipeline>,
+}
+
+impl VolumesStage {
+    /// Layouts and the projection uniform; no target or pipeline yet.
+    pub fn new(device: &wgpu::Device) -> VolumesStage {
+        let layout_ = layout(
+            device,
+            "volumetric volume",
+            &[uniform_entry(0, wgpu::ShaderStages::VERTEX, false)],
+        );
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric volume uniform"),
+            size: size_of::<VolumeUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = bind_group(
+            device,
+            "volumetric volume",
+            &layout_,
+            &[uniform.as_entire_binding()],
+        );
+        VolumesStage {
+            read_layout: layout(
+                device,
+                "volumetric march 2 (volume depths)",
+                &[
+                    tex_entry(0, wgpu::TextureSampleType::Depth, D2),
+                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
+                ],
+            ),
+            layout: layout_,
+            uniform,
+            group,
+            vertices: None,
+            targets: None,
+            pipelines: PipelineCache::new(),
+        }
+    }
+
+    /// Makes the targets (at the scattering resolution `coarse` of `full` / `scale`) and the
+    /// pipelines, and uploads `camera`'s projection and the polygons of `geometry`. Returns
+    /// the vertex count `encode` draws.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        camera: &Camera,
+        (full, scale, coarse): ((u32, u32), u32, (u32, u32)),
+        geometry: &VolumeGeometry,
+    ) -> Result<u32, Error> {
+        for crossing in Crossing::BOTH {
+            self.pipelines
+                .ensure(crossing, |c| build_pipeline(device, &self.layout, c))?;
+        }
+        self.ensure_targets(device, full, scale, coarse);
+        let vp = volume_view_proj(camera, full, coarse, scale);
+        let uniform = VolumeUniform {
+            view_proj: vp.to_cols_array(),
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        let verts: Vec<[f32; 3]> = geometry.vertices.iter().map(|v| v.to_array()).collect();
+        self.ensure_vertices(device, verts.len().max(3));
+        if let Some((buf, _)) = &self.vertices {
+            queue.write_buffer(buf, 0, bytemuck::cast_slice(&verts));
+        }
+        Ok(verts.len() as u32)
+    }
+
+    fn ensure_targets(
+        &mut self,
+        device: &wgpu::Device,
+        full: (u32, u32),
+        scale: u32,
+        coarse: (u32, u32),
+    ) {
+        if self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.full == full && t.scale == scale)
+        {
+            return;
+        }
+        let depth = |label: &str| {
+            texture_2d(
+                device,
+                label,
+                coarse,
+                1,
+                wgpu::TextureFormat::Depth32Float,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+            )
+        };
+        let near = depth("volumetric volume nearest");
+        let far = depth("volumetric volume farthest");
+        let views = (
+            near.create_view(&Default::default()),
+            far.create_view(&Default::default()),
+        );
+        let read_group = bind_group(
+            device,
+            "volumetric march 2",
+            &self.read_layout,
+            &[
+                wgpu::BindingResource::TextureView(&views.0),
+                wgpu::BindingResource::TextureView(&views.1),
+            ],
+        );
+        self.targets = Some(Targets {
+            full,
+            scale,
+            textures: (near, far),
+            views,
+            read_group,
+        });
+    }
+
+    fn ensure_vertices(&mut self, device: &wgpu::Device, count: usize) {
+        if self.vertices.as_ref().is_some_and(|v| v.1 >= count) {
+            return;
+        }
+        let capacity = count.next_power_of_two();
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric shadow-volume vertices"),
+            size: (capacity * 12) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.vertices = Some((buffer, capacity));
+    }
+
+    /// Rasterises the `vertex_count` prepared vertices into both targets (timer scopes
+    /// `volume_near` and `volume_far`).
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        vertex_count: u32,
+        mut timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let (buffer, _) = self.vertices.as_ref().ok_or_else(missing)?;
+        let targets = self.targets.as_ref().ok_or_else(missing)?;
+        for (crossing, view) in Crossing::BOTH
+            .into_iter()
+            .zip([&targets.views.0, &targets.views.1])
+        {
+            let name = crossing.name();
+            let pipeline = self.pipelines.get(&crossing).ok_or_else(missing)?;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some(name),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(crossing.clear()),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timer.as_deref_mut().and_then(|t| t.render_pass(name)),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.group, &[]);
+            pass.set_vertex_buffer(0, buffer.slice(..));
+            pass.draw(0..vertex_count, 0..1);
+        }
+        Ok(())
+    }
+
+    /// Group 2 of the march, once the targets exist.
+    pub fn read_group(&self) -> Option<&wgpu::BindGroup> {
+        self.targets.as_ref().map(|t| &t.read_group)
+    }
+
+    /// The names of the pipelines built so far.
+    pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
+        self.pipelines.keys().map(|c| c.name().to_string())
+    }
+
+    /// The nearest and farthest crossing depths (Depth32Float, reverse-Z).
+    pub fn textures(&self) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
+        self.targets
+            .as_ref()
+            .map(|t| (&t.textures.0, &t.textures.1))
+    }
+}
+
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    crossing: Crossing,
+) -> Result<wgpu::RenderPipeline, Error> {
+    let module = create_shader_module(device, "volumetric/shadow_volume.wgsl")?;
+    let name = crossing.name();
+    let layout = pipeline_layout(device, name, &[Some(layout)]);
+    Ok(
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(name),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_volume"),
+                compilation_options: Default::default(),
+                buffers: &[Some(POSITION_LAYOUT)],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(depth_state(crossing.compare())),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        }),
+    )
+}

@@ -1,0 +1,203 @@
+//! The checks a [`VolumetricShadowConfig`] and a [`VolumetricFrame`] must pass before the pass
+//! builds or plans anything: formats, sizes, ranges and finiteness, each failure an
+//! [`Error`] that names the field.
+
+use super::geometry::FrameGeometry;
+use super::{Light, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
+use crate::Error;
+
+fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
+    Error::InvalidArgument {
+        name,
+        reason: reason.into(),
+    }
+}
+
+/// Checks the construction-time options against `device`'s features and limits.
+pub(crate) fn validate_config(
+    device: &wgpu::Device,
+    config: &VolumetricShadowConfig,
+) -> Result<(), Error> {
+    match config.color_format {
+        wgpu::TextureFormat::Rgba16Float => {}
+        wgpu::TextureFormat::Rgba32Float
+            if device
+                .features()
+                .contains(wgpu::Features::FLOAT32_BLENDABLE) => {}
+        other => {
+            return Err(invalid(
+                "config.color_format",
+                format!(
+                    "{other:?} is not supported: use Rgba16Float (or Rgba32Float with FLOAT32_BLENDABLE)"
+                ),
+            ));
+        }
+    }
+    if !matches!(
+        config.depth_format,
+        wgpu::TextureFormat::Depth32Float | wgpu::TextureFormat::Depth24Plus
+    ) {
+        return Err(invalid(
+            "config.depth_format",
+            format!(
+                "{:?} is not supported: use Depth32Float or Depth24Plus",
+                config.depth_format
+            ),
+        ));
+    }
+    let max_2d = device.limits().max_texture_dimension_2d;
+    if !(16..=4096.min(max_2d)).contains(&config.shadow_map_size) {
+        return Err(invalid(
+            "config.shadow_map_size",
+            format!("must be in 16..=4096, got {}", config.shadow_map_size),
+        ));
+    }
+    let (fw, fh) = config.f_prime_size;
+    if !(2..=4096.min(max_2d)).contains(&fw) || !(2..=4096.min(max_2d)).contains(&fh) {
+        return Err(invalid(
+            "config.f_prime_size",
+            format!("each side must be in 2..=4096, got {fw}×{fh}"),
+        ));
+    }
+    if !(config.shadow_bias.is_finite() && (0.0..0.5).contains(&config.shadow_bias)) {
+        return Err(invalid(
+            "config.shadow_bias",
+            format!("must be in [0, 0.5), got {}", config.shadow_bias),
+        ));
+    }
+    if let ShadowFilter::Vsm { bleed_reduction } = config.shadow_filter
+        && !(bleed_reduction.is_finite() && (0.0..1.0).contains(&bleed_reduction))
+    {
+        return Err(invalid(
+            "config.shadow_filter",
+            format!("bleed_reduction must be in [0, 1), got {bleed_reduction}"),
+        ));
+    }
+    if !(config.min_radiance.is_finite() && config.min_radiance >= 0.0) {
+        return Err(invalid("config.min_radiance", "must be finite and ≥ 0"));
+    }
+    Ok(())
+}
+
+/// Checks a frame: camera, size (against `device`'s limits), light, medium, method,
+/// upsampling, occluders (each mesh one of the pass's `mesh_count`), and that the scene's extent
+/// stays representable in f32.
+pub(crate) fn validate_frame(
+    device: &wgpu::Device,
+    frame: &VolumetricFrame<'_>,
+    mesh_count: usize,
+) -> Result<(), Error> {
+    frame.camera.validate()?;
+    let (w, h) = frame.size;
+    let max_2d = device.limits().max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max_2d || h > max_2d {
+        return Err(Error::InvalidSize(format!(
+            "frame size {w}×{h} must be within 1..={max_2d}"
+        )));
+    }
+    let (position, intensity) = (frame.light.position(), frame.light.intensity());
+    if !position.is_finite() {
+        return Err(invalid("light.position", "must be finite"));
+    }
+    if !(intensity.is_finite() && intensity.min_element() >= 0.0) {
+        return Err(invalid(
+            "light.intensity",
+            format!("must be finite and ≥ 0, got {intensity}"),
+        ));
+    }
+    if let Light::Spot {
+        light,
+        texture,
+        lit_steps,
+        ..
+    } = frame.light
+    {
+        light.validate()?;
+        if !(1..=4096).contains(&lit_steps) {
+            return Err(invalid(
+                "light.lit_steps",
+                format!("must be in 1..=4096, got {lit_steps}"),
+            ));
+        }
+        if let Some(view) = texture {
+            validate_light_texture(view.texture())?;
+        }
+    }
+    let beta = frame.medium.beta;
+    if !(beta.is_finite() && beta >= 0.0) {
+        return Err(invalid(
+            "medium.beta",
+            format!("must be finite and ≥ 0, got {beta}"),
+        ));
+    }
+    let steps = frame.method.steps();
+    if !(1..=4096).contains(&steps) {
+        return Err(invalid(
+            "method.steps",
+            format!("must be in 1..=4096, got {steps}"),
+        ));
+    }
+    match frame.upsample {
+        Upsample::DepthThreshold { relative } if !(relative.is_finite() && relative > 0.0) => {
+            return Err(invalid("upsample.relative", "must be finite and > 0"));
+        }
+        Upsample::Bilateral {
+            spatial_sigma,
+            depth_sigma,
+        } if !(spatial_sigma.is_finite()
+            && spatial_sigma > 0.0
+            && depth_sigma.is_finite()
+            && depth_sigma > 0.0) =>
+        {
+            return Err(invalid("upsample sigmas", "must be finite and > 0"));
+        }
+        _ => {}
+    }
+    for o in frame.occluders {
+        if o.mesh.0 as usize >= mesh_count {
+            return Err(invalid(
+                "occluders",
+                format!("{:?} was not inserted into this pass", o.mesh),
+            ));
+        }
+        if !o.transform.is_finite() {
+            return Err(invalid("occluders", "every transform must be finite"));
+        }
+    }
+    // The F′ range must stay representable.
+    let geometry = FrameGeometry::of(frame);
+    let span = geometry.d_light + geometry.x_max;
+    if !(span.is_finite() && span < 1e30 && (beta * span).is_finite()) {
+        return Err(invalid("frame", "the scene extent overflows f32"));
+    }
+    Ok(())
+}
+
+/// A spotlight's texture: a single-sampled 2D `Rgba16Float`, `Rgba8Unorm` or `Rgba8UnormSrgb`
+/// texture with `TEXTURE_BINDING`.
+fn validate_light_texture(t: &wgpu::Texture) -> Result<(), Error> {
+    if !matches!(
+        t.format(),
+        wgpu::TextureFormat::Rgba16Float
+            | wgpu::TextureFormat::Rgba8Unorm
+            | wgpu::TextureFormat::Rgba8UnormSrgb
+    ) {
+        return Err(invalid(
+            "light.texture",
+            format!(
+                "format {:?}: use Rgba16Float, Rgba8Unorm or Rgba8UnormSrgb",
+                t.format()
+            ),
+        ));
+    }
+    if !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING) {
+        return Err(invalid("light.texture", "needs TEXTURE_BINDING usage"));
+    }
+    if t.dimension() != wgpu::TextureDimension::D2 || t.sample_count() != 1 {
+        return Err(invalid(
+            "light.texture",
+            "must be a single-sampled 2D texture",
+        ));
+    }
+    Ok(())
+}
