@@ -1,0 +1,101 @@
+//! Unit tests of [`decide`](super::decide): what the cache of one frame makes of the next.
+
+use super::*;
+use crate::scene::{Camera, Medium, PointLight};
+use crate::volumetric::{Occluder, Scale};
+use glam::{Mat4, Vec3};
+
+fn camera() -> Camera {
+    Camera {
+        eye: Vec3::new(0.0, 2.0, 8.0),
+        target: Vec3::new(0.0, 1.0, 0.0),
+        up: Vec3::Y,
+        fov_y_deg: 50.0,
+        near: 0.1,
+        far: 100.0,
+    }
+}
+
+fn frame<'a>(occluders: &'a [Occluder], light: Vec3, method: Method) -> VolumetricFrame<'a> {
+    VolumetricFrame {
+        camera: camera(),
+        light: Light::Point(PointLight {
+            position: light,
+            intensity: Vec3::splat(40.0),
+        }),
+        medium: Medium { beta: 0.05 },
+        occluders,
+        method,
+        scale: Scale::Half,
+        upsample: Upsample::default(),
+        size: (96, 64),
+    }
+}
+
+fn sphere() -> Vec<ShadowCaster> {
+    let mesh = Mesh::uv_sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, 16, 8);
+    vec![ShadowCaster {
+        adjacency: EdgeAdjacency::new(&mesh),
+        mesh,
+    }]
+}
+
+/// The cache a decision leaves is what the next decision reuses; anything the shadow map
+/// or the F′ table depends on changing makes them run again.
+#[test]
+fn the_cache_of_one_frame_is_what_the_next_reuses() {
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0),
+        transform: Mat4::IDENTITY,
+    }];
+    let config = VolumetricShadowConfig::default();
+    let light = Vec3::new(2.0, 5.0, 1.0);
+    let fr = frame(&occluders, light, Method::Hybrid { steps: 8 });
+    let first = decide(&fr, &config, &casters, &PlanCache::default());
+    assert!(first.plan.runs(Stage::ShadowMap) && first.plan.runs(Stage::FPrimeTable));
+    assert!(first.plan.runs(Stage::ShadowVolumes) && first.plan.volume_triangles > 0);
+    assert_eq!(first.volume.triangle_count(), first.plan.volume_triangles);
+    assert_eq!(first.composite, Some(CompositeMode::Tent));
+
+    let again = decide(&fr, &config, &casters, &first.cache);
+    assert_eq!(again.plan.decision(Stage::ShadowMap), Decision::Reuse);
+    assert_eq!(again.plan.decision(Stage::FPrimeTable), Decision::Reuse);
+    assert_eq!(again.cache, first.cache);
+
+    let moved = frame(&occluders, light + Vec3::X, Method::Hybrid { steps: 8 });
+    let moved = decide(&moved, &config, &casters, &first.cache);
+    assert!(moved.plan.runs(Stage::ShadowMap) && moved.plan.runs(Stage::FPrimeTable));
+    assert_ne!(moved.cache, first.cache);
+}
+
+/// Frames that record nothing, or only the attenuation, leave the cache as it was.
+#[test]
+fn frames_without_scattering_leave_the_cache_alone() {
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0),
+        transform: Mat4::IDENTITY,
+    }];
+    let config = VolumetricShadowConfig::default();
+    let light = Vec3::new(2.0, 5.0, 1.0);
+    let fr = frame(&occluders, light, Method::BruteForce { steps: 8 });
+    let cache = decide(&fr, &config, &casters, &PlanCache::default()).cache;
+    assert!(cache.shadow_map.is_some() && cache.f_prime.is_some());
+
+    let mut clear = fr;
+    clear.medium.beta = 0.0;
+    let d = decide(&clear, &config, &casters, &cache);
+    assert!(d.plan.records_nothing() && d.composite.is_none());
+    assert_eq!(d.cache, cache);
+
+    let mut dark = fr;
+    dark.light = Light::Point(PointLight {
+        position: light,
+        intensity: Vec3::ZERO,
+    });
+    let d = decide(&dark, &config, &casters, &cache);
+    assert_eq!(d.plan.scattering, ScatteringKind::None);
+    assert_eq!(d.composite, Some(CompositeMode::Attenuate));
+    assert_eq!(d.cache, cache);
+}
