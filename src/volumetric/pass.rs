@@ -3,15 +3,15 @@
 //! the caller's encoder. Nothing flows back from `record` to the next `prepare`.
 
 use super::plan::{FramePlan, PlanCache, ShadowCaster, Stage, VolumetricPlan, decide};
-use super::stages::composite::{CompositeInputs, CompositeKey, CompositeStage};
+use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
 use super::stages::f_prime::FPrimeStage;
-use super::stages::march::{MarchEntry, MarchInputs, MarchKey, MarchStage};
+use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
 use super::stages::shadow_map::{ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
 use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniforms};
 use super::validate::{validate_config, validate_frame};
 use super::volumes::{EdgeAdjacency, VolumeGeometry};
-use super::{Decision, MeshId, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::{Decision, Light, MeshId, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::targets::check_target;
@@ -213,7 +213,7 @@ impl VolumetricShadowPass {
             march,
             composite,
             light_texture: match frame.light {
-                super::Light::Spot {
+                Light::Spot {
                     texture: Some(t), ..
                 } => Some(t.clone()),
                 _ => None,
@@ -271,7 +271,7 @@ impl VolumetricShadowPass {
             self.f_prime.encode(encoder, timer.as_deref_mut())?;
         }
         if let Some(key) = prepared.march {
-            let inputs = MarchInputs {
+            let inputs = MarchBindings {
                 uniforms: &self.uniforms,
                 depth: targets.depth,
                 f_prime: self.f_prime.view().ok_or_else(missing)?,
@@ -283,7 +283,7 @@ impl VolumetricShadowPass {
                 .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
         }
         if let Some(key) = prepared.composite {
-            let inputs = CompositeInputs {
+            let inputs = CompositeBindings {
                 uniforms: &self.uniforms,
                 depth: targets.depth,
                 scattering: self.march.view().ok_or_else(missing)?,

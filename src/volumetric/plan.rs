@@ -527,6 +527,5 @@ fn eye_in_shadow(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> bool 
     segment_blocked(frame.camera.eye, frame.light.position(), triangles)
 }
 
-
 #[cfg(test)]
 mod tests;

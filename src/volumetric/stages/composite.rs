@@ -18,7 +18,7 @@ pub(crate) struct CompositeKey {
 }
 
 /// The caller's views and the pass's resources a composite draw reads and writes.
-pub(crate) struct CompositeInputs<'a> {
+pub(crate) struct CompositeBindings<'a> {
     /// The pass's uniforms.
     pub uniforms: &'a wgpu::Buffer,
     /// The caller's depth buffer.
@@ -65,7 +65,7 @@ impl CompositeStage {
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         key: CompositeKey,
-        inputs: &CompositeInputs<'_>,
+        inputs: &CompositeBindings<'_>,
         timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let pipeline = self.pipelines.get(&key).ok_or_else(super::missing)?;

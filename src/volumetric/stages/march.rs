@@ -89,7 +89,7 @@ struct Target {
 }
 
 /// The bind groups of a recorded march that the other stages own.
-pub(crate) struct MarchInputs<'a> {
+pub(crate) struct MarchBindings<'a> {
     /// The pass's uniforms.
     pub uniforms: &'a wgpu::Buffer,
     /// The caller's depth buffer.
@@ -245,7 +245,7 @@ impl MarchStage {
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         key: MarchKey,
-        inputs: &MarchInputs<'_>,
+        inputs: &MarchBindings<'_>,
         timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let target = self.target.as_ref().ok_or_else(missing)?;

@@ -240,10 +240,10 @@ impl ShadowMapStage {
     }
 
     fn ensure_targets(&mut self, device: &wgpu::Device) {
-        let size = self.size;
-        if self.targets.as_ref().is_some_and(|t| t.size == size) {
+        if self.targets.is_some() {
             return;
         }
+        let size = self.size;
         let texture = texture_2d(
             device,
             "volumetric cube shadow map",
