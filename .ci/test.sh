@@ -5,4 +5,4 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 echo "test.sh: WGPU_BACKEND=$WGPU_BACKEND WGPU_ADAPTER_NAME=${WGPU_ADAPTER_NAME:-<any>} CI=${CI:-<unset>}"
-exec cargo test --release "$@"
+exec cargo test --release --workspace "$@"

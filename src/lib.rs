@@ -99,11 +99,16 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Modules: [`airlight`], [`sampling`], [`sh`], [`envmap`] and [`scene`] are pure mathematics; [`gpu`] is the wgpu
-//! plumbing (headless context, embedded WGSL, timestamp timing); [`volumetric`] and [`env`](mod@env) are
-//! the passes, each with one CPU twin per shader ([`volumetric::cpu`], [`env::cpu`]); [`reference`](mod@reference) holds the slow exact ground
-//! truths that the tests and reports measure against. Bad input gives an [`Error`], never a
-//! panic, a NaN or a wgpu validation error.
+//! Modules: [`airlight`], [`sampling`], [`sh`] and [`scene`] (camera, lights and medium,
+//! meshes, materials, images and environment maps; [`envmap`] is kept as a path to the last)
+//! are pure mathematics; [`plan`] is the vocabulary both passes' plans share; [`gpu`] is the
+//! wgpu plumbing (headless context, WGSL embedded and validated by `build.rs`, timestamp
+//! timing); [`volumetric`] and [`env`](mod@env) are the passes, each split into a pure plan,
+//! named uniforms, one file per stage and one CPU twin per shader ([`volumetric::cpu`],
+//! [`env::cpu`]); [`reference`](mod@reference) holds the slow exact ground truths that the
+//! tests and reports measure against (no pass imports it, and it imports no pass). The passes,
+//! their configurations, frames, targets and plans are also re-exported here at the root. Bad
+//! input gives an [`Error`], never a panic, a NaN or a wgpu validation error.
 #![warn(missing_docs)]
 pub mod airlight;
 pub mod env;
@@ -120,3 +125,12 @@ pub mod sh;
 pub mod volumetric;
 
 pub use error::Error;
+pub use plan::Decision;
+
+// The two passes, their configurations, frames, targets and plans at the crate root; the
+// module paths (`crepuscular::volumetric::VolumetricShadowPass`, …) stay as they are.
+pub use env::{EnvFrame, EnvShadowConfig, EnvShadowPass, EnvShadowPlan, EnvTargets};
+pub use volumetric::{
+    VolumetricFrame, VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass,
+    VolumetricTargets,
+};
