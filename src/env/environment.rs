@@ -6,8 +6,8 @@ use super::EnvShadowConfig;
 use super::cpu::{self, SampledDirection};
 use super::uniforms::MapInfo;
 use crate::Error;
-use crate::envmap::EnvironmentMap;
 use crate::f16::f32_to_f16;
+use crate::scene::EnvironmentMap;
 use glam::Mat3;
 
 /// What `set_environment` built for the current map.

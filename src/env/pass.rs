@@ -17,9 +17,9 @@ use super::stages::{FrameBuffers, GpuMesh};
 use super::uniforms::{self, STRIDE};
 use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
-use crate::envmap::EnvironmentMap;
 use crate::gpu::GpuTimer;
 use crate::gpu::targets::check_target;
+use crate::scene::EnvironmentMap;
 use crate::scene::LightTexture;
 use glam::Mat3;
 

@@ -10,6 +10,7 @@
 //!
 //! The pure-math modules never use this one.
 
+pub(crate) mod cache;
 pub mod context;
 pub mod shaders;
 pub mod tables;

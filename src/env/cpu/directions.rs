@@ -2,8 +2,8 @@
 //! ∝ luminance·sin θ with the folded Hammersley points, and their SH projection weights.
 
 use crate::Error;
-use crate::envmap::EnvironmentMap;
 use crate::sampling::{EnvMapSampler, folded_hammersley};
+use crate::scene::EnvironmentMap;
 use crate::sh;
 use glam::{Mat3, Vec3};
 

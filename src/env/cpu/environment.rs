@@ -2,7 +2,7 @@
 //! mip chain rounded to f16 (saturating at 65504), bilinear within a level, linear between.
 
 use super::lighting::latlong_bilinear;
-use crate::envmap::EnvironmentMap;
+use crate::scene::EnvironmentMap;
 use glam::Vec3;
 
 /// The largest radiance the mip-mapped environment copy holds (f16).

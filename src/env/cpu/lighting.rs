@@ -3,7 +3,7 @@
 //! world normals on a lat-long grid.
 
 use super::common::sh_basis_f32;
-use crate::envmap::EnvironmentMap;
+use crate::scene::EnvironmentMap;
 use crate::sh;
 use glam::{Mat3, Vec3};
 use std::f32::consts::PI;

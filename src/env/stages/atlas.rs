@@ -136,7 +136,7 @@ impl AtlasStage {
 
     /// The names of the pipelines built.
     pub fn pipeline_names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.pipelines.names()
+        self.pipelines.keys().map(|k| k.name())
     }
 
     /// The targets (position, normal) of receiving instance `instance`, once made.
@@ -163,7 +163,7 @@ impl AtlasStage {
         };
         let pipeline = self
             .pipelines
-            .get(AtlasKey)
+            .get(&AtlasKey)
             .ok_or_else(|| missing("atlas pipeline"))?;
         let attachment = |view| {
             Some(wgpu::RenderPassColorAttachment {

@@ -8,7 +8,7 @@ pub(crate) mod shadow_maps;
 pub(crate) mod visibility;
 
 use super::uniforms::{DirectionUniform, ModelUniform};
-use std::collections::HashMap;
+pub(crate) use crate::gpu::cache::{PipelineCache, layout};
 use std::hash::Hash;
 
 /// An uploaded mesh: what every stage draws or dispatches over.
@@ -139,38 +139,6 @@ pub(crate) trait PipelineKey: Copy + Eq + Hash {
     fn name(&self) -> &'static str;
 }
 
-/// The pipelines a stage has built, by typed key: each is built the first time a frame needs
-/// it (glyphon's `cache.rs` pattern).
-pub(crate) struct PipelineCache<K, P> {
-    built: HashMap<K, P>,
-}
-
-impl<K: PipelineKey, P> PipelineCache<K, P> {
-    pub fn new() -> Self {
-        PipelineCache {
-            built: HashMap::new(),
-        }
-    }
-
-    /// Builds the pipeline of `key` unless it is built.
-    pub fn ensure<E>(&mut self, key: K, build: impl FnOnce(K) -> Result<P, E>) -> Result<(), E> {
-        if let std::collections::hash_map::Entry::Vacant(slot) = self.built.entry(key) {
-            slot.insert(build(key)?);
-        }
-        Ok(())
-    }
-
-    /// The pipeline of `key`, if built.
-    pub fn get(&self, key: K) -> Option<&P> {
-        self.built.get(&key)
-    }
-
-    /// The names of the pipelines built so far.
-    pub fn names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.built.keys().map(|k| k.name())
-    }
-}
-
 /// The error of a stage whose resources `prepare` should have made.
 pub(crate) fn missing(what: &str) -> crate::Error {
     crate::Error::InvalidArgument {
@@ -221,18 +189,6 @@ pub(crate) fn texture(
         view_dimension: dim,
         multisampled: false,
     }
-}
-
-/// A bind group layout.
-pub(crate) fn layout(
-    device: &wgpu::Device,
-    label: &str,
-    entries: &[wgpu::BindGroupLayoutEntry],
-) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries,
-    })
 }
 
 /// A uniform slice of one `T` at a dynamic offset.

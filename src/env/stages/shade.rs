@@ -289,7 +289,7 @@ impl ShadeStage {
 
     /// The names of the pipelines built.
     pub fn pipeline_names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.pipelines.names()
+        self.pipelines.keys().map(|k| k.name())
     }
 
     /// Records the one render pass into the caller's targets (timer scope "shade").
@@ -337,7 +337,7 @@ impl ShadeStage {
         for d in draws {
             let pipeline = self
                 .pipelines
-                .get(d.key)
+                .get(&d.key)
                 .ok_or_else(|| missing("shading pipeline"))?;
             let group = self
                 .draw_groups

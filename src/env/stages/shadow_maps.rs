@@ -141,7 +141,7 @@ impl ShadowMapsStage {
 
     /// The names of the pipelines built.
     pub fn pipeline_names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.pipelines.names()
+        self.pipelines.keys().map(|k| k.name())
     }
 
     /// Records one depth pass per map (timer scopes "shadow k").
@@ -161,7 +161,7 @@ impl ShadowMapsStage {
         };
         let pipeline = self
             .pipelines
-            .get(key)
+            .get(&key)
             .ok_or_else(|| missing("shadow pipeline"))?;
         for k in 0..draws.layers {
             let name = format!("shadow {k}");

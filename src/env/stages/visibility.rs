@@ -188,7 +188,7 @@ impl VisibilityStage {
 
     /// The names of the pipelines built.
     pub fn pipeline_names(&self) -> impl Iterator<Item = &'static str> + '_ {
-        self.pipelines.names()
+        self.pipelines.keys().map(|k| k.name())
     }
 
     /// Records every dispatch in one compute pass (timer scope "visibility");
@@ -211,7 +211,7 @@ impl VisibilityStage {
             .ok_or_else(|| missing("visibility group"))?;
         let pipeline = |entry| {
             self.pipelines
-                .get(VisibilityKey { entry, bands })
+                .get(&VisibilityKey { entry, bands })
                 .ok_or_else(|| missing("visibility pipeline"))
         };
         let ts = timer.as_mut().and_then(|t| t.compute_pass("visibility"));

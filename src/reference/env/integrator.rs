@@ -6,9 +6,9 @@ use super::super::SplitMix64;
 use super::lobes::Lobes;
 use super::scene::EnvScene;
 use crate::Error;
-use crate::envmap::EnvironmentMap;
 use crate::reference::bvh::Bvh;
 use crate::sampling::{EnvMapSampler, hammersley};
+use crate::scene::EnvironmentMap;
 use crate::scene::Material;
 use glam::{DMat3, DVec2, DVec3, Vec2, Vec3};
 

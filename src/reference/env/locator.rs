@@ -113,10 +113,10 @@ impl TriangleLocator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::envmap::EnvironmentMap;
     use crate::reference::SplitMix64;
     use crate::reference::bvh::{Bvh, unit_ray};
     use crate::reference::env::EnvObject;
+    use crate::scene::EnvironmentMap;
     use crate::scene::{Camera, Material};
     use glam::{Mat3, Vec3};
 

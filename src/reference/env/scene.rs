@@ -3,7 +3,7 @@
 //! shadow-ray offset ε and its re-orthonormalised rotation.
 
 use crate::Error;
-use crate::envmap::EnvironmentMap;
+use crate::scene::EnvironmentMap;
 use crate::scene::{Camera, Material};
 use glam::{DMat3, DVec3, Mat3, Vec3};
 // Named only in the docs.

@@ -2,7 +2,8 @@
 //! map and its VSM moments ([`shadow_map`]), the shadow-volume crossing depths ([`volumes`]),
 //! the F′ table ([`f_prime`]), the scattering march ([`march`]) and the composite
 //! ([`composite`]). Each owns its targets, its pipelines and its `encode`; this file holds what
-//! they share: texture and layout helpers and the small pipeline cache.
+//! they share: texture and layout helpers (the pipeline cache and the bind-group-layout helper
+//! are `crate::gpu::cache`'s, shared with the environment pass).
 
 pub(crate) mod composite;
 pub(crate) mod f_prime;
@@ -10,44 +11,7 @@ pub(crate) mod march;
 pub(crate) mod shadow_map;
 pub(crate) mod volumes;
 
-use std::collections::HashMap;
-use std::hash::Hash;
-
-/// Pipelines built on first use, keyed by what specialises them (as glyphon's `cache.rs`).
-pub(crate) struct PipelineCache<K, P> {
-    pipelines: HashMap<K, P>,
-}
-
-impl<K: Copy + Eq + Hash, P> PipelineCache<K, P> {
-    /// An empty cache.
-    pub fn new() -> Self {
-        PipelineCache {
-            pipelines: HashMap::new(),
-        }
-    }
-
-    /// Builds the pipeline of `key` with `build` unless it exists.
-    pub fn ensure(
-        &mut self,
-        key: K,
-        build: impl FnOnce(K) -> Result<P, crate::Error>,
-    ) -> Result<(), crate::Error> {
-        if let std::collections::hash_map::Entry::Vacant(slot) = self.pipelines.entry(key) {
-            slot.insert(build(key)?);
-        }
-        Ok(())
-    }
-
-    /// The pipeline of `key`, if it was built.
-    pub fn get(&self, key: &K) -> Option<&P> {
-        self.pipelines.get(key)
-    }
-
-    /// The keys built so far.
-    pub fn keys(&self) -> impl Iterator<Item = &K> {
-        self.pipelines.keys()
-    }
-}
+pub(crate) use crate::gpu::cache::{PipelineCache, layout};
 
 /// A single-mip, single-sample 2D texture with `layers` array layers.
 pub(crate) fn texture_2d(
@@ -71,18 +35,6 @@ pub(crate) fn texture_2d(
         format,
         usage,
         view_formats: &[],
-    })
-}
-
-/// A bind-group layout with `entries`.
-pub(crate) fn layout(
-    device: &wgpu::Device,
-    label: &str,
-    entries: &[wgpu::BindGroupLayoutEntry],
-) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries,
     })
 }
 
