@@ -891,20 +891,13 @@ fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
         .unwrap();
     let size = (24, 16);
     let make = |format| {
-        ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        crepuscular_dev::targets::texture_2d(
+            &ctx,
+            "target",
+            size,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
     };
     let (color, depth) = (make(cfg.color_format), make(cfg.depth_format));
     let (cv, dv) = (

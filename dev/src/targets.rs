@@ -49,7 +49,8 @@ pub fn best_hdr_format(device: &wgpu::Device) -> wgpu::TextureFormat {
     }
 }
 
-fn texture_2d(
+/// A single-mip, single-sample 2D texture of `size`, `format` and `usage`.
+pub fn texture_2d(
     ctx: &GpuContext,
     label: &str,
     size: (u32, u32),
