@@ -216,11 +216,23 @@ fn emission(p: vec3<f32>) -> vec3<f32> {
     return mix(mix(a, b, f.x), mix(c, e, f.x), f.y);
 }
 
+// Whether [a, b] is too short to hold any airlight worth a step: b − a ≤ 10⁻⁶·b (a stretch
+// collapsed to a point by the clamps is exactly empty). Such a stretch costs nothing.
+const EMPTY_STRETCH: f32 = 1e-6;
+
+fn empty_stretch(a: f32, b: f32) -> bool {
+    return b - a <= EMPTY_STRETCH * abs(b);
+}
+
 // `steps` equal steps over [a, b], each the exact airlight of the step (an F′ difference) times
 // the texture at its middle and (march_shadowed) the light's visibility there. Two functions,
 // not one with a flag: march_lit never touches the shadow map, so `march_analytic` needs no
 // shadow bindings.
 fn march_shadowed(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
+    // An empty stretch (a crossing clamped onto the surface, or none at all) marches nothing.
+    if empty_stretch(a, b) {
+        return vec3<f32>(0.0);
+    }
     let steps = max(steps_in, 1u);
     let dt = (b - a) / f32(steps);
     var prev = f_prime_at(ray, a);

@@ -228,6 +228,13 @@ fn emission(inp: &MarchInputs<'_>, p: Vec3) -> Vec3 {
     top.lerp(bottom, f.y)
 }
 
+/// `EMPTY_STRETCH` of `march.wgsl`: a stretch with b − a ≤ 10⁻⁶·b marches nothing.
+const EMPTY_STRETCH: f32 = 1e-6;
+
+fn empty_stretch(a: f32, b: f32) -> bool {
+    b - a <= EMPTY_STRETCH * b.abs()
+}
+
 fn march_segment(
     inp: &MarchInputs<'_>,
     ray: &Ray,
@@ -236,6 +243,10 @@ fn march_segment(
     steps_in: u32,
     shadowed: bool,
 ) -> Vec3 {
+    // An empty stretch (a crossing clamped onto the surface, or none at all) marches nothing.
+    if shadowed && empty_stretch(a, b) {
+        return Vec3::ZERO;
+    }
     let steps = steps_in.max(1);
     let dt = (b - a) / steps as f32;
     let mut prev = f_prime_at(inp, ray, a);
