@@ -237,14 +237,14 @@ fn hybrid_and_brute_force_match_the_exact_reference() {
         let (b_rmse, b_mae) = errors(&brute, &truth);
         let (hb_rmse, _) = errors(&hybrid, &brute);
         println!(
-            "{}: {:22} shadows {signal:.3} | hybrid rel RMSE {h_rmse:.4} MAE {h_mae:.4} | brute rel RMSE {b_rmse:.4} MAE {b_mae:.4} | hybrid vs brute {hb_rmse:.4} | march from eye: {}",
+            "{}: {:22} shadows {signal:.3} | hybrid rel RMSE {h_rmse:.4} MAE {h_mae:.4} | brute rel RMSE {b_rmse:.4} MAE {b_mae:.4} | hybrid vs brute {hb_rmse:.4} | eye in shadow: {}",
             ctx.describe(),
             scene.name,
-            plan.march_from_eye
+            plan.eye_in_shadow
         );
         assert!(hybrid.iter().chain(&brute).all(|v| v.is_finite()));
         if scene.name == "eye inside a shadow" {
-            assert!(plan.march_from_eye);
+            assert!(plan.eye_in_shadow);
         }
         // Tolerances, relative to the image mean (measured on lavapipe: RMSE ≤ 0.02, MAE ≤
         // 0.011, hybrid vs brute ≤ 0.024). What remains is the shadow map's resolution at

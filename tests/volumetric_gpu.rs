@@ -179,7 +179,8 @@ fn every_stage_matches_its_cpu_twin() {
         // Shadow-volume depths: rasterised against ray-cast.
         let (vn, vf) = pass.volume_depth_textures().unwrap();
         let (vn_gpu, vf_gpu) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
-        let (vn_cpu, vf_cpu) = cpu::volume_depths(&u, pass.volume_geometry());
+        let scene_depth = read_texels(&ctx, &f.depth);
+        let (vn_cpu, vf_cpu) = cpu::volume_depths(&u, &scene_depth, pass.volume_geometry());
         let (an, af) = (
             agreement(&vn_gpu, &vn_cpu, 1e-3, 1e-6),
             agreement(&vf_gpu, &vf_cpu, 1e-3, 1e-6),
@@ -190,7 +191,6 @@ fn every_stage_matches_its_cpu_twin() {
         );
 
         // Scattering: the twin given exactly the GPU's inputs.
-        let scene_depth = read_texels(&ctx, &f.depth);
         let faces = pass.shadow_faces().unwrap();
         let inputs = MarchInputs {
             uniforms: &u,
@@ -326,7 +326,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.5);
     assert_eq!(plan.decision(Stage::ShadowMap), Decision::Reuse, "{plan}");
     assert!(plan.runs(Stage::ShadowVolumes));
-    assert!(!plan.march_from_eye);
+    assert!(!plan.eye_in_shadow);
     assert!(plan.volume_triangles > 0);
 
     // The light moved: the shadow map and the F′ table are redone.
@@ -369,7 +369,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
 }
 
 #[test]
-fn the_eye_in_shadow_marches_from_the_eye() {
+fn the_eye_in_shadow_is_reported() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
@@ -398,8 +398,7 @@ fn the_eye_in_shadow_marches_from_the_eye() {
     }
     .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
-    assert!(plan.march_from_eye, "{plan}");
-    assert_eq!(pass.uniforms().march_from_eye, 1.0);
+    assert!(plan.eye_in_shadow, "{plan}");
 }
 
 #[test]

@@ -22,11 +22,12 @@ struct VolumetricUniforms {
     // Camera forward (unit); the scattering scale s (1, 2 or 4).
     forward: vec3<f32>,
     scale: f32,
-    // The distance from the eye to the light; the method's march steps; 1 if the march starts
-    // at the eye (else 0); the shadow-map bias, as a fraction of the distance to the light.
+    // The distance from the eye to the light; the method's march steps; the relative margin by
+    // which a shadow-volume crossing must lie in front of the caller's surface to count
+    // (shadow_volume.wgsl); the shadow-map bias, as a fraction of the distance to the light.
     light_distance: f32,
     steps: u32,
-    march_from_eye: f32,
+    surface_margin: f32,
     shadow_bias: f32,
     // Upsampling: the depth threshold (relative), the bilateral range sigma (relative) and
     // spatial sigma (coarse texels). Then the range E that variance shadow maps normalise

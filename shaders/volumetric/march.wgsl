@@ -12,9 +12,13 @@
 //   [t_b, f1]     lit, as [f0, t_a].
 // Entry points: `march_analytic` (no occluders: no shadowed stretch), `march_brute` (t_a = f0,
 // t_b = f1: the brute-force baseline, the same renderer otherwise) and `march_hybrid` (t_a, t_b
-// from the nearest and farthest shadow-volume crossings; t_a = 0 when the march must start at the
-// eye). The override constant LIGHT_KIND specialises each for point lights (0), spotlights (1)
-// and textured spotlights (2). Output: rgb = in-scattered radiance, a = t_end.
+// from the nearest and farthest shadow-volume crossings in front of the surface). No crossing
+// lies in [f0, t_a] or [t_b, f1], so the light's visibility is constant on each: the hybrid
+// reads it once, at the stretch's midpoint, and scales that stretch by it (an eye in shadow
+// reads 0 there, per pixel). A ray with no crossing at all is one stretch [f0, f1] with one
+// lookup. An empty stretch (b − a ≤ 10⁻⁶·b) costs nothing. The override constant LIGHT_KIND
+// specialises each for point lights (0), spotlights (1) and textured spotlights (2). Output:
+// rgb = in-scattered radiance, a = t_end.
 // CPU twin: `cpu::march` (src/volumetric/cpu/march.rs), line for line.
 
 //!include "common/constants.wgsl"
@@ -280,7 +284,8 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
 // varies smoothly from pixel to pixel, so the sampling planes do not crease where the farthest
 // crossing jumps (as uniform subdivision of [t_a, t_b] does); steps past the geometry are simply
 // not taken. At most 8N steps: a longer stretch gets longer steps.
-fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
+// The visibilities v.x of [lo, t_a] and v.y of [t_b, hi] scale the steps outside [t_a, t_b].
+fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
     let steps = max(u.steps, 1u);
     let d0 = length(u.eye + lo * ray.dir - u.light);
     let dt = max(6.0 * d0 * u.sin_fov / f32(steps), (hi - lo) / f32(8u * steps));
@@ -294,7 +299,11 @@ fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
         let mid = 0.5 * (x0 + x1);
         let p = u.eye + mid * ray.dir;
         var w = emission(p);
-        if mid >= t_a && mid <= t_b {
+        if mid < t_a {
+            w *= v.x;
+        } else if mid > t_b {
+            w *= v.y;
+        } else {
             w *= light_visibility(p);
         }
         sum += w * (next - prev);
@@ -303,7 +312,31 @@ fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> vec3<f32> {
     return sum;
 }
 
-// The ray within the light's reach, marched with shadows over [t_a, t_b] and lit elsewhere.
+// The light's visibility of a stretch [a, b] that no shadow-volume boundary crosses: one
+// lookup at its midpoint (none for an empty stretch, whose airlight is nothing).
+fn stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
+    if empty_stretch(a, b) {
+        return 1.0;
+    }
+    return light_visibility(u.eye + (0.5 * (a + b)) * ray.dir);
+}
+
+// The ray within the light's reach, marched with shadows over [t_a, t_b]; the stretches before
+// and after have the constant visibilities v.x and v.y (1: lit; see `scatter_split`).
+// The seed's sampling planes serve a shadowed stretch only: a ray with none (no crossing in
+// front of its surface) takes its lit segments' `lit_steps` steps, as an unshadowed ray does.
+fn scatter_between(ray: Ray, reach: vec2<f32>, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
+    if LIGHT_KIND == 2u && u.seed_planes > 0.5 && !empty_stretch(t_a, t_b) {
+        return march_planes(ray, reach.x, reach.y, t_a, t_b, v);
+    }
+    var sum = v.x * lit_segment(ray, reach.x, t_a);
+    sum += march_shadowed(ray, t_a, t_b, u.steps);
+    sum += v.y * lit_segment(ray, t_b, reach.y);
+    return sum;
+}
+
+// The ray within the light's reach, marched with shadows over [t_a, t_b] and lit elsewhere
+// (the brute force: t_a = 0 and t_b = t_end, nothing elsewhere).
 fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     let reach = light_interval(ray);
     if reach.y <= reach.x {
@@ -311,16 +344,23 @@ fn scatter(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     }
     let t_a = clamp(t_a_in, reach.x, reach.y);
     let t_b = clamp(t_b_in, t_a, reach.y);
-    if LIGHT_KIND == 2u && u.seed_planes > 0.5 {
-        return march_planes(ray, reach.x, reach.y, t_a, t_b);
-    }
-    var sum = lit_segment(ray, reach.x, t_a);
-    sum += march_shadowed(ray, t_a, t_b, u.steps);
-    sum += lit_segment(ray, t_b, reach.y);
-    return sum;
+    return scatter_between(ray, reach, t_a, t_b, vec2<f32>(1.0));
 }
 
-// The ray within the light's reach, all lit (no occluders, or no crossing).
+// The hybrid: marched over [t_a, t_b], and the stretches before and after, which no crossing
+// cuts, scaled by their visibility at their midpoints.
+fn scatter_split(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
+    let reach = light_interval(ray);
+    if reach.y <= reach.x {
+        return vec3<f32>(0.0);
+    }
+    let t_a = clamp(t_a_in, reach.x, reach.y);
+    let t_b = clamp(t_b_in, t_a, reach.y);
+    let v = vec2<f32>(stretch_visibility(ray, reach.x, t_a), stretch_visibility(ray, t_b, reach.y));
+    return scatter_between(ray, reach, t_a, t_b, v);
+}
+
+// The ray within the light's reach, all lit (no occluders).
 fn scatter_lit(ray: Ray) -> vec3<f32> {
     let reach = light_interval(ray);
     return lit_segment(ray, reach.x, reach.y);
@@ -357,24 +397,15 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let ray = setup_ray(id.xy);
+    // The crossings in front of the surface (shadow_volume.wgsl); none: t_a = t_b = t_end,
+    // one stretch [0, t_end].
+    var t_a = ray.t_end;
+    var t_b = ray.t_end;
     let near_depth = textureLoad(volume_near, id.xy, 0);
-    if near_depth <= 0.0 {
-        // No shadow-volume polygon on this ray: its visibility never changes. Lit all the
-        // way — unless the eye may be inside a volume, where it may be shadowed all the way:
-        // then march it whole.
-        if u.march_from_eye > 0.5 {
-            store(id.xy, ray, scatter(ray, 0.0, ray.t_end));
-        } else {
-            store(id.xy, ray, scatter_lit(ray));
-        }
-        return;
+    if near_depth > 0.0 {
+        let far_depth = textureLoad(volume_far, id.xy, 0);
+        t_a = u.near / near_depth * ray.len;
+        t_b = u.near / max(far_depth, 1e-30) * ray.len;
     }
-    let far_depth = textureLoad(volume_far, id.xy, 0);
-    let near = u.near;
-    var t_a = near / near_depth * ray.len;
-    if u.march_from_eye > 0.5 {
-        t_a = 0.0;
-    }
-    let t_b = near / max(far_depth, 1e-30) * ray.len;
-    store(id.xy, ray, scatter(ray, t_a, t_b));
+    store(id.xy, ray, scatter_split(ray, t_a, t_b));
 }

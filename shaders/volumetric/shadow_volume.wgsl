@@ -1,9 +1,15 @@
-// Stages 2–3: shadow-volume polygons (built on the CPU, src/volumetric/volumes.rs) rasterised
-// depth-only at the scattering resolution, twice: once keeping the nearest crossing (compare
-// Greater, cleared to 0) and once the farthest (compare Less, cleared to 1). The projection is
-// the camera's with an infinite far plane and reversed depth, so no polygon is clipped by a far
-// plane and depth = near / view depth. CPU twin: `cpu::volume_depths` (src/volumetric/cpu/shadow_volume.rs) ray-casts the
-// polygons.
+// Stages 2–3: shadow-volume polygons (built on the CPU, src/volumetric/volumes.rs; the edge
+// quads reach infinity through vertices with w = 0) rasterised at the scattering resolution,
+// twice: once keeping the nearest crossing (compare Greater, cleared to 0) and once the
+// farthest (compare Less, cleared to 1). The projection is the camera's with an infinite far
+// plane and reversed depth, so no polygon is clipped by a far plane, a point at infinity lands
+// at depth 0, and depth = near / view depth. Only crossings in front of the caller's surface
+// count: the fragment loads the scene depth of its coarse texel's sample pixel and is discarded
+// at or behind (1 − surface_margin) times that surface's view depth, so that the occluder's own
+// surface, and everything behind it, is never a crossing. CPU twin: `cpu::volume_depths`
+// (src/volumetric/cpu/shadow_volume.rs) ray-casts the polygons.
+
+//!include "volumetric/common.wgsl"
 
 // Mirrors `VolumeUniform` in src/volumetric/uniforms.rs.
 struct VolumeUniform {
@@ -12,8 +18,28 @@ struct VolumeUniform {
 }
 
 @group(0) @binding(0) var<uniform> volume: VolumeUniform;
+@group(0) @binding(1) var<uniform> u: VolumetricUniforms;
+@group(0) @binding(2) var scene_depth: texture_depth_2d;
 
 @vertex
-fn vs_volume(@location(0) position: vec3<f32>) -> @builtin(position) vec4<f32> {
-    return volume.view_proj * vec4<f32>(position, 1.0);
+fn vs_volume(@location(0) position: vec4<f32>) -> @builtin(position) vec4<f32> {
+    return volume.view_proj * position;
+}
+
+// The full-resolution pixel a coarse texel stands for (as march.wgsl's `sample_pixel`).
+fn sample_pixel(coarse: vec2<u32>) -> vec2<u32> {
+    let s = u32(u.scale);
+    let full = vec2<u32>(u32(u.width), u32(u.height));
+    return min(coarse * s + vec2<u32>(s / 2u), full - vec2<u32>(1u));
+}
+
+@fragment
+fn fs_volume(@builtin(position) frag: vec4<f32>) {
+    let pix = sample_pixel(vec2<u32>(frag.xy));
+    let surface = view_depth_from_depth(u, textureLoad(scene_depth, pix, 0));
+    // frag.z = near / view depth: in front of the surface when view depth < limit.
+    let limit = surface * (1.0 - u.surface_margin);
+    if frag.z * limit <= u.near {
+        discard;
+    }
 }

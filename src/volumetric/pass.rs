@@ -134,17 +134,13 @@ impl VolumetricShadowPass {
             light: decided.light,
             filter: FilterKind::of(self.config.shadow_filter),
         };
-        let uniforms = VolumetricUniforms::pack(
-            frame,
-            &self.config,
-            &decided.geometry,
-            spec,
-            decided.plan.march_from_eye,
-        );
+        let uniforms = VolumetricUniforms::pack(frame, &self.config, &decided.geometry, spec);
         self.last_uniforms = uniforms;
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
         let prepared = self.prepare_stages(device, queue, frame, &decided, spec)?;
-        self.last_volume = decided.volume;
+        if let Some(volume) = decided.volume {
+            self.last_volume = volume;
+        }
         self.cache = decided.cache;
         let plan = prepared.plan.clone();
         self.prepared = Some(prepared);
@@ -200,7 +196,7 @@ impl VolumetricShadowPass {
                 queue,
                 &frame.camera,
                 (frame.size, g.scale, g.coarse),
-                &decided.volume,
+                decided.volume.as_ref(),
             )?
         } else {
             0
@@ -264,8 +260,13 @@ impl VolumetricShadowPass {
                 .encode_moments(encoder, prepared.shadow.faces, timer.as_deref_mut())?;
         }
         if plan.runs(Stage::ShadowVolumes) {
-            self.volumes
-                .encode(encoder, prepared.volume_vertices, timer.as_deref_mut())?;
+            self.volumes.encode(
+                &self.device,
+                encoder,
+                (&self.uniforms, targets.depth),
+                prepared.volume_vertices,
+                timer.as_deref_mut(),
+            )?;
         }
         if plan.runs(Stage::FPrimeTable) {
             self.f_prime.encode(encoder, timer.as_deref_mut())?;

@@ -87,9 +87,10 @@ pub struct VolumetricPlan {
     pub scattering: ScatteringKind,
     /// The resolution scattering is computed at.
     pub scattering_size: (u32, u32),
-    /// Whether the march starts at the eye because the eye, or the near plane, may be inside a
-    /// shadow volume (hybrid only).
-    pub march_from_eye: bool,
+    /// Whether the eye is in the shadow of an occluder (hybrid only). Informational: each ray
+    /// reads the light's visibility of the stretch before its first crossing once, at the
+    /// stretch's midpoint, so the eye in shadow costs what any other view costs.
+    pub eye_in_shadow: bool,
     /// Shadow-volume triangles rasterised (hybrid only).
     pub volume_triangles: usize,
 }
@@ -132,7 +133,7 @@ impl VolumetricPlan {
                 .collect(),
             scattering: ScatteringKind::None,
             scattering_size,
-            march_from_eye: false,
+            eye_in_shadow: false,
             volume_triangles: 0,
         }
     }
@@ -146,8 +147,8 @@ impl fmt::Display for VolumetricPlan {
             self.scattering,
             self.scattering_size.0,
             self.scattering_size.1,
-            if self.march_from_eye {
-                ", march from the eye"
+            if self.eye_in_shadow {
+                ", the eye in shadow"
             } else {
                 ""
             }
@@ -254,6 +255,21 @@ pub(crate) struct PlanCache {
     pub shadow_map: Option<ShadowMapKey>,
     /// The F′ table, once a frame has built it.
     pub f_prime: Option<FPrimeKey>,
+    /// The shadow-volume polygons the volume stage holds, once a hybrid frame has uploaded
+    /// them: the light and occluders they were built for (a [`ShadowMapKey`] at size 0), and
+    /// their counts for the plan.
+    pub volumes: Option<(ShadowMapKey, VolumeCounts)>,
+}
+
+/// The triangle counts of a set of shadow-volume polygons.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct VolumeCounts {
+    /// All triangles.
+    pub triangles: usize,
+    /// Near caps.
+    pub caps: usize,
+    /// Edge quads.
+    pub edge_quads: usize,
 }
 
 /// Everything [`decide`] decided for a frame: the public plan, and what the stages need of it.
@@ -266,14 +282,16 @@ pub(crate) struct FramePlan {
     pub light: LightKind,
     /// The composite's entry point, when the composite runs.
     pub composite: Option<CompositeMode>,
-    /// The hybrid's shadow-volume polygons (empty otherwise).
-    pub volume: VolumeGeometry,
+    /// The hybrid's shadow-volume polygons when they must be built and uploaded; `None` when
+    /// the volume stage already holds those of this light and these occluders (or the frame
+    /// is not a hybrid frame).
+    pub volume: Option<VolumeGeometry>,
     /// What the pass remembers once this frame is prepared.
     pub cache: PlanCache,
 }
 
 /// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
-/// whether the march starts at the eye, and the shadow-volume polygons, given the pass's
+/// whether the eye is in shadow, and the shadow-volume polygons, given the pass's
 /// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]) and what it remembers of
 /// earlier frames (`cache`). Pure: no GPU, nothing changed. `frame` must be valid.
 pub(crate) fn decide(
@@ -288,7 +306,7 @@ pub(crate) fn decide(
         geometry,
         light: LightKind::of(&frame.light),
         composite: None,
-        volume: VolumeGeometry::default(),
+        volume: None,
         cache: cache.clone(),
     };
     if frame.medium.beta == 0.0 {
@@ -373,41 +391,55 @@ pub(crate) fn decide(
                 );
             }
             Method::Hybrid { .. } => {
-                let volume = shadow_volumes(frame, casters, &geometry);
+                // The polygons depend on the light and the occluders only (they reach
+                // infinity), so a frame that changed neither reuses those already uploaded.
+                let key = ShadowMapKey::of(frame, 0);
+                let (counts, reused) = match &cache.volumes {
+                    Some((k, counts)) if *k == key => (*counts, true),
+                    _ => {
+                        let volume = shadow_volumes(frame, casters);
+                        let counts = VolumeCounts {
+                            triangles: volume.triangle_count(),
+                            caps: volume.caps,
+                            edge_quads: volume.edge_quads,
+                        };
+                        out.volume = Some(volume);
+                        (counts, false)
+                    }
+                };
+                out.cache.volumes = Some((key, counts));
                 let eye_in_shadow = eye_in_shadow(frame, casters);
-                // The eye in shadow, or shadow polygons within the near plane's reach (they
-                // would be clipped): march from the eye.
-                let near_reach = frame.camera.near * geometry.stretch * 1.01;
-                let march_from_eye =
-                    eye_in_shadow || volume.distance_to(frame.camera.eye) <= near_reach;
                 plan.scattering = ScatteringKind::Hybrid { steps };
-                plan.march_from_eye = march_from_eye;
-                plan.volume_triangles = volume.triangle_count();
+                plan.eye_in_shadow = eye_in_shadow;
+                plan.volume_triangles = counts.triangles;
                 plan.set(
                     Stage::ShadowVolumes,
                     Decision::Run,
                     format!(
-                        "{} triangles ({} caps, {} edge quads)",
-                        volume.triangle_count(),
-                        volume.caps,
-                        volume.edge_quads
+                        "{} triangles ({} near caps, {} edge quads to infinity){}",
+                        counts.triangles,
+                        counts.caps,
+                        counts.edge_quads,
+                        if reused {
+                            ", reused: the light and the occluders did not change"
+                        } else {
+                            ""
+                        }
                     ),
                 );
                 plan.set(
                     Stage::Scattering,
                     Decision::Run,
                     format!(
-                        "hybrid, {steps} steps between the shadow-volume crossings{}",
+                        "hybrid, {steps} steps between the shadow-volume crossings in front of \
+                         the surface; one visibility lookup before and one after them{}",
                         if eye_in_shadow {
-                            "; the eye is in shadow, so the march starts at the eye"
-                        } else if march_from_eye {
-                            "; the near plane cuts a shadow volume, so the march starts at the eye"
+                            " (the eye is in shadow)"
                         } else {
                             ""
                         }
                     ),
                 );
-                out.volume = volume;
             }
         }
     }
@@ -497,22 +529,12 @@ fn nothing_to_scatter(
     }
 }
 
-/// The shadow-volume polygons of every occluder, extruded to the frame's ray extent.
-fn shadow_volumes(
-    frame: &VolumetricFrame<'_>,
-    casters: &[ShadowCaster],
-    geometry: &FrameGeometry,
-) -> VolumeGeometry {
+/// The shadow-volume polygons of every occluder, extruded to infinity.
+fn shadow_volumes(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> VolumeGeometry {
     let mut volume = VolumeGeometry::default();
-    let extent = geometry.ray_extent();
     for o in frame.occluders {
         let caster = &casters[o.mesh.0 as usize];
-        volume.add_instance(
-            &caster.adjacency,
-            &o.transform,
-            frame.light.position(),
-            extent,
-        );
+        volume.add_instance(&caster.adjacency, &o.transform, frame.light.position());
     }
     volume
 }

@@ -118,8 +118,10 @@ pub struct VolumetricUniforms {
     pub light_distance: f32,
     /// The method's march steps.
     pub steps: u32,
-    /// 1 if the hybrid's march starts at the eye (the eye may be in shadow), else 0.
-    pub march_from_eye: f32,
+    /// The hybrid's crossing passes keep only crossings in front of the caller's surface:
+    /// closer than (1 − surface_margin) times its view depth ([`SURFACE_MARGIN`]), so that an
+    /// occluder's own surface is not a crossing.
+    pub surface_margin: f32,
     /// The shadow-map bias, as a fraction of the distance to the light.
     pub shadow_bias: f32,
     /// The depth-threshold upsampling's threshold, relative to the pixel's distance.
@@ -162,15 +164,21 @@ pub struct VolumetricUniforms {
     pub _pad: f32,
 }
 
+/// How far in front of the caller's surface, relative to its view depth, a shadow-volume
+/// crossing must be to count (`VolumetricUniforms::surface_margin`): 10⁻³. It is well above
+/// the depth buffer's precision at the far plane (about 10⁻⁵ relative for a 10⁻³ near/far
+/// ratio), so an occluder's own near cap never counts, and it ignores at most the crossings in
+/// the last 0.1% of a ray, whose stretch then takes the visibility of its midpoint.
+pub(crate) const SURFACE_MARGIN: f32 = 1e-3;
+
 impl VolumetricUniforms {
     /// The uniforms of `frame`: camera, light, medium, method, upsampling and spotlight,
-    /// specialised for `spec`; `march_from_eye` is the plan's.
+    /// specialised for `spec`.
     pub(crate) fn pack(
         frame: &VolumetricFrame<'_>,
         config: &VolumetricShadowConfig,
         geometry: &FrameGeometry,
         spec: Specialisation,
-        march_from_eye: bool,
     ) -> VolumetricUniforms {
         let cam = &frame.camera;
         let (w, h) = frame.size;
@@ -203,7 +211,7 @@ impl VolumetricUniforms {
             scale: geometry.scale as f32,
             light_distance: geometry.d_light,
             steps: frame.method.steps(),
-            march_from_eye: if march_from_eye { 1.0 } else { 0.0 },
+            surface_margin: SURFACE_MARGIN,
             shadow_bias: config.shadow_bias,
             depth_threshold,
             bilateral_depth_sigma,
@@ -368,7 +376,7 @@ mod tests {
             "volumetric/common.wgsl",
             "VolumetricUniforms",
             fields!(VolumetricUniforms; eye, near, light, far, intensity, beta, right, width,
-                up, height, forward, scale, light_distance, steps, march_from_eye, shadow_bias,
+                up, height, forward, scale, light_distance, steps, surface_margin, shadow_bias,
                 depth_threshold, bilateral_depth_sigma, bilateral_spatial_sigma, vsm_range,
                 scattering_size, shadow_map_size, light_kind, spot_right, seed_planes, spot_up,
                 sin_fov, spot_forward, tan_half_fov, lit_steps, shadow_filter,

@@ -10,14 +10,19 @@
 //! used, which is what makes open and non-manifold meshes work.
 //!
 //! # Construction
-//! The shadow of one triangle is the prism between the triangle (near cap), its projection from
-//! the light onto a sphere of radius `R` around the light (far cap), and the three quads that
-//! extrude its edges. The union of all prisms is the shadow of the mesh. Inside that union, the
-//! quad of an edge shared by exactly two triangles that face the light the same way separates two
-//! prisms that lie on opposite sides of it: it is interior and can be dropped. Every other edge —
-//! a silhouette (the two faces disagree), a boundary edge (one face), a non-manifold edge (three
-//! or more faces) — keeps its quad. Caps are kept for every triangle. For a closed mesh this is
-//! the classic silhouette volume plus caps; for an open one it is still exact.
+//! The shadow of one triangle is the prism between the triangle (near cap) and the three quads
+//! that extrude its edges away from the light **to infinity**: each quad has two finite
+//! vertices and two vertices at infinity, `(p − light, 0)` in homogeneous coordinates, which the
+//! crossing passes' infinite reverse-Z projection rasterises like any other (a point at infinity
+//! lands at depth 0). The far cap of such a prism lies at infinity, behind every finite surface,
+//! so it is never a crossing in front of one and is not emitted: no planar far cap can cut
+//! through the shadow of a triangle that spans a wide angle seen from the light (issue 11's
+//! canopy). The union of all prisms is the shadow of the mesh. Inside that union, the quad of an
+//! edge shared by exactly two triangles that face the light the same way separates two prisms
+//! that lie on opposite sides of it: it is interior and can be dropped. Every other edge — a
+//! silhouette (the two faces disagree), a boundary edge (one face), a non-manifold edge (three
+//! or more faces) — keeps its quad. A near cap is kept for every triangle. For a closed mesh
+//! this is the classic silhouette volume plus front caps; for an open one it is still exact.
 //!
 //! # Why on the CPU
 //! Silhouette extraction is a pass over the edge list per instance per frame (microseconds for
@@ -27,7 +32,7 @@
 //! exact position, so seams with duplicated vertices do not turn into boundary edges.
 
 use crate::scene::Mesh;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
 
 /// The undirected edges of a mesh with the triangles adjacent to each (built once per mesh).
@@ -102,45 +107,35 @@ impl EdgeAdjacency {
     }
 }
 
-/// Shadow-volume triangles in world space, three vertices each, unindexed.
+/// Shadow-volume triangles in homogeneous world space, three vertices each, unindexed: finite
+/// vertices have w = 1, the extruded ones are directions away from the light with w = 0.
 #[derive(Clone, Debug, Default)]
 pub struct VolumeGeometry {
-    /// World positions, three per triangle.
-    pub vertices: Vec<Vec3>,
+    /// Homogeneous world positions, three per triangle.
+    pub vertices: Vec<Vec4>,
     /// Quads kept (silhouette, boundary and non-manifold edges).
     pub edge_quads: usize,
-    /// Caps (near + far).
+    /// Caps (near caps only: the far caps lie at infinity).
     pub caps: usize,
 }
 
 impl VolumeGeometry {
-    /// Appends the shadow-volume polygons of one mesh instance: caps for every triangle and
-    /// quads for every edge that is not interior (see the module docs). `extent` is the radius
-    /// of the sphere around the light onto which the far caps are projected; it must exceed the
-    /// distance from the light of every point the march can reach. Vertices already farther
-    /// than `extent` are pushed 0.1% beyond themselves instead (nothing past `extent` is
-    /// marched, and no shadow of theirs can lie closer). Triangles with a vertex
-    /// within 1e-6 of the light are skipped (their shadow is not defined).
-    pub fn add_instance(
-        &mut self,
-        adj: &EdgeAdjacency,
-        transform: &Mat4,
-        light: Vec3,
-        extent: f32,
-    ) {
+    /// Appends the shadow-volume polygons of one mesh instance: a near cap for every triangle
+    /// and a quad extruded to infinity for every edge that is not interior (see the module
+    /// docs). Triangles and edges with a vertex within 1e-6 of the light are skipped (their
+    /// shadow is not defined).
+    pub fn add_instance(&mut self, adj: &EdgeAdjacency, transform: &Mat4, light: Vec3) {
         let world: Vec<Vec3> = adj
             .welded
             .iter()
             .map(|p| transform.transform_point3(*p))
             .collect();
-        let far: Vec<Option<Vec3>> = world
+        // The direction away from the light, as a point at infinity (w = 0).
+        let far: Vec<Option<Vec4>> = world
             .iter()
             .map(|&p| {
                 let d = p - light;
-                let len = d.length();
-                // Onto the sphere of radius `extent`, or just beyond the vertex itself when it
-                // is already farther: a far vertex must never come back towards the light.
-                (len > 1e-6).then(|| light + d * (extent / len).max(1.001))
+                (d.length() > 1e-6).then(|| d.normalize().extend(0.0))
             })
             .collect();
         // +1 / −1: which side of the triangle the light is on; 0 for degenerate triangles.
@@ -160,21 +155,14 @@ impl VolumeGeometry {
                 }
             })
             .collect();
+        let finite = |i: u32| world[i as usize].extend(1.0);
         for c in &adj.corners {
-            let (Some(f0), Some(f1), Some(f2)) =
-                (far[c[0] as usize], far[c[1] as usize], far[c[2] as usize])
-            else {
+            if c.iter().any(|&i| far[i as usize].is_none()) {
                 continue;
-            };
-            self.vertices.extend_from_slice(&[
-                world[c[0] as usize],
-                world[c[1] as usize],
-                world[c[2] as usize],
-                f0,
-                f1,
-                f2,
-            ]);
-            self.caps += 2;
+            }
+            self.vertices
+                .extend_from_slice(&[finite(c[0]), finite(c[1]), finite(c[2])]);
+            self.caps += 1;
         }
         for (a, b, tris) in &adj.edges {
             let interior = tris.len() == 2 && {
@@ -187,7 +175,7 @@ impl VolumeGeometry {
             let (Some(fa), Some(fb)) = (far[*a as usize], far[*b as usize]) else {
                 continue;
             };
-            let (pa, pb) = (world[*a as usize], world[*b as usize]);
+            let (pa, pb) = (finite(*a), finite(*b));
             self.vertices.extend_from_slice(&[pa, pb, fb, pa, fb, fa]);
             self.edge_quads += 1;
         }
@@ -198,11 +186,26 @@ impl VolumeGeometry {
         self.vertices.len() / 3
     }
 
-    /// The smallest distance from `p` to any of the triangles (+∞ when there are none).
+    /// The smallest distance from `p` to the finite part of the polygons: the near caps, and
+    /// the segments that the edge quads start from (+∞ when there are none). The quads
+    /// themselves reach infinity; this is what the near plane can come close to first only
+    /// when `p` sees them edge-on, so it is used only as a hint in the plan.
     pub fn distance_to(&self, p: Vec3) -> f32 {
         self.vertices
             .chunks_exact(3)
-            .map(|t| (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length())
+            .map(|t| {
+                let finite: Vec<Vec3> = t
+                    .iter()
+                    .filter(|v| v.w != 0.0)
+                    .map(|v| v.truncate())
+                    .collect();
+                match finite[..] {
+                    [a, b, c] => (closest_point_on_triangle(p, a, b, c) - p).length(),
+                    [a, b] => (closest_point_on_triangle(p, a, b, b) - p).length(),
+                    [a] => (a - p).length(),
+                    _ => f32::INFINITY,
+                }
+            })
             .fold(f32::INFINITY, f32::min)
     }
 }
@@ -305,8 +308,8 @@ mod tests {
         // Welding closes the seam and the poles: a closed manifold.
         assert_eq!(adj.open_edge_count(), 0);
         let mut g = VolumeGeometry::default();
-        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 10.0, 0.0), 100.0);
-        assert_eq!(g.caps, 2 * mesh.triangle_count());
+        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 10.0, 0.0));
+        assert_eq!(g.caps, mesh.triangle_count());
         // Seen from above, the silhouette is the equator ring of 24 edges (plus a few edges of
         // triangles exactly edge-on to the light).
         assert!(
@@ -323,12 +326,16 @@ mod tests {
         assert_eq!(adj.edge_count(), 5);
         assert_eq!(adj.open_edge_count(), 4);
         let mut g = VolumeGeometry::default();
-        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 5.0, 0.0), 50.0);
+        g.add_instance(&adj, &Mat4::IDENTITY, Vec3::new(0.0, 5.0, 0.0));
         assert_eq!(g.edge_quads, 4);
-        assert_eq!(g.triangle_count(), 4 + 8);
-        // The far cap lies on the sphere of radius 50 around the light.
-        for v in &g.vertices[3..6] {
-            assert!(((*v - Vec3::new(0.0, 5.0, 0.0)).length() - 50.0).abs() < 1e-3);
+        // Two near caps and four quads; no far cap.
+        assert_eq!(g.triangle_count(), 2 + 8);
+        // Each quad has two finite vertices and two at infinity, pointing away from the light.
+        for quad in g.vertices[6..].chunks_exact(6) {
+            assert_eq!(quad.iter().filter(|v| v.w == 0.0).count(), 3);
+            for v in quad.iter().filter(|v| v.w == 0.0) {
+                assert!((v.truncate().length() - 1.0).abs() < 1e-6 && v.y < 0.0);
+            }
         }
     }
 

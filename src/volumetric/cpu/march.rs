@@ -280,7 +280,14 @@ fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
     Vec3::splat(f_prime_at(inp, ray, b) - f_prime_at(inp, ray, a))
 }
 
-fn march_planes(inp: &MarchInputs<'_>, ray: &Ray, lo: f32, hi: f32, t_a: f32, t_b: f32) -> Vec3 {
+fn march_planes(
+    inp: &MarchInputs<'_>,
+    ray: &Ray,
+    (lo, hi): (f32, f32),
+    t_a: f32,
+    t_b: f32,
+    v: Vec2,
+) -> Vec3 {
     let u = inp.uniforms;
     let steps = u.steps.max(1);
     let eye = Vec3::from_array(u.eye);
@@ -296,12 +303,46 @@ fn march_planes(inp: &MarchInputs<'_>, ray: &Ray, lo: f32, hi: f32, t_a: f32, t_
         let mid = 0.5 * (x0 + x1);
         let p = eye + mid * ray.dir;
         let mut w = emission(inp, p);
-        if mid >= t_a && mid <= t_b {
+        if mid < t_a {
+            w *= v.x;
+        } else if mid > t_b {
+            w *= v.y;
+        } else {
             w *= light_visibility(inp, p);
         }
         sum += w * (next - prev);
         prev = next;
     }
+    sum
+}
+
+fn stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> f32 {
+    if empty_stretch(a, b) {
+        return 1.0;
+    }
+    light_visibility(
+        inp,
+        Vec3::from_array(inp.uniforms.eye) + (0.5 * (a + b)) * ray.dir,
+    )
+}
+
+fn scatter_between(
+    inp: &MarchInputs<'_>,
+    ray: &Ray,
+    reach: (f32, f32),
+    t_a: f32,
+    t_b: f32,
+    v: Vec2,
+) -> Vec3 {
+    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32
+        && inp.uniforms.seed_planes > 0.5
+        && !empty_stretch(t_a, t_b)
+    {
+        return march_planes(inp, ray, reach, t_a, t_b, v);
+    }
+    let mut sum = v.x * lit_segment(inp, ray, reach.0, t_a);
+    sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.steps, true);
+    sum += v.y * lit_segment(inp, ray, t_b, reach.1);
     sum
 }
 
@@ -312,13 +353,21 @@ fn scatter(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
     }
     let t_a = t_a_in.clamp(lo, hi);
     let t_b = t_b_in.clamp(t_a, hi);
-    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 && inp.uniforms.seed_planes > 0.5 {
-        return march_planes(inp, ray, lo, hi, t_a, t_b);
+    scatter_between(inp, ray, (lo, hi), t_a, t_b, Vec2::ONE)
+}
+
+fn scatter_split(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> Vec3 {
+    let (lo, hi) = light_interval(inp, ray);
+    if hi <= lo {
+        return Vec3::ZERO;
     }
-    let mut sum = lit_segment(inp, ray, lo, t_a);
-    sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.steps, true);
-    sum += lit_segment(inp, ray, t_b, hi);
-    sum
+    let t_a = t_a_in.clamp(lo, hi);
+    let t_b = t_b_in.clamp(t_a, hi);
+    let v = Vec2::new(
+        stretch_visibility(inp, ray, lo, t_a),
+        stretch_visibility(inp, ray, t_b, hi),
+    );
+    scatter_between(inp, ray, (lo, hi), t_a, t_b, v)
 }
 
 fn scatter_lit(inp: &MarchInputs<'_>, ray: &Ray) -> Vec3 {
@@ -343,23 +392,15 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
                 ScatteringKind::BruteForce { .. } => scatter(inp, &ray, 0.0, ray.t_end),
                 ScatteringKind::Hybrid { .. } => {
                     let (near_d, far_d) = inp.volumes.expect("the hybrid needs volume depths");
+                    let mut t_a = ray.t_end;
+                    let mut t_b = ray.t_end;
                     let near_depth = near_d[(j * w + i) as usize];
-                    if near_depth <= 0.0 {
-                        if u.march_from_eye > 0.5 {
-                            scatter(inp, &ray, 0.0, ray.t_end)
-                        } else {
-                            scatter_lit(inp, &ray)
-                        }
-                    } else {
+                    if near_depth > 0.0 {
                         let far_depth = far_d[(j * w + i) as usize];
-                        let near = u.near;
-                        let mut t_a = near / near_depth * ray.len;
-                        if u.march_from_eye > 0.5 {
-                            t_a = 0.0;
-                        }
-                        let t_b = near / far_depth.max(1e-30) * ray.len;
-                        scatter(inp, &ray, t_a, t_b)
+                        t_a = u.near / near_depth * ray.len;
+                        t_b = u.near / far_depth.max(1e-30) * ray.len;
                     }
+                    scatter_split(inp, &ray, t_a, t_b)
                 }
             };
             let radiance = intensity * (scaled.max(Vec3::ZERO) * ray.inv_sin);

@@ -55,7 +55,10 @@ fn the_cache_of_one_frame_is_what_the_next_reuses() {
     let first = decide(&fr, &config, &casters, &PlanCache::default());
     assert!(first.plan.runs(Stage::ShadowMap) && first.plan.runs(Stage::FPrimeTable));
     assert!(first.plan.runs(Stage::ShadowVolumes) && first.plan.volume_triangles > 0);
-    assert_eq!(first.volume.triangle_count(), first.plan.volume_triangles);
+    assert_eq!(
+        first.volume.as_ref().map_or(0, |v| v.triangle_count()),
+        first.plan.volume_triangles
+    );
     assert_eq!(first.composite, Some(CompositeMode::Tent));
 
     let again = decide(&fr, &config, &casters, &first.cache);

@@ -161,8 +161,8 @@ pub(crate) const D2: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2
 /// A 2D array view.
 pub(crate) const D2_ARRAY: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2Array;
 
-/// The vertex layout of the shadow-casting meshes and the shadow-volume polygons: one
-/// `vec3<f32>` position at location 0.
+/// The vertex layout of the shadow-casting meshes: one `vec3<f32>` position at location 0
+/// (the shadow-volume polygons, which reach infinity, are homogeneous: see `volumes.rs`).
 pub(crate) const POSITION_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: 12,
     step_mode: wgpu::VertexStepMode::Vertex,

@@ -1,12 +1,13 @@
 //! Stage 3 of the hybrid: the shadow-volume polygons (built on the CPU by
-//! [`crate::volumetric::volumes`]) rasterised depth-only at the scattering resolution
-//! (`shaders/volumetric/shadow_volume.wgsl`), once for the nearest crossing of each eye ray and
-//! once for the farthest. Owns the polygon vertex buffer, the projection uniform, the two depth
+//! [`crate::volumetric::volumes`], extruded to infinity) rasterised at the scattering
+//! resolution (`shaders/volumetric/shadow_volume.wgsl`), once for the nearest crossing of each
+//! eye ray in front of the caller's surface and once for the farthest. Owns the polygon vertex
+//! buffer (uploaded only when the polygons change), the projection uniform, the two depth
 //! targets, the two pipelines, and the bind group through which the march reads the depths.
 
 use super::{
-    D2, POSITION_LAYOUT, PipelineCache, depth_state, layout, missing, pipeline_layout, tex_entry,
-    texture_2d, uniform_entry,
+    D2, PipelineCache, depth_state, layout, missing, pipeline_layout, tex_entry, texture_2d,
+    uniform_entry,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
@@ -66,9 +67,10 @@ pub(crate) struct VolumesStage {
     /// How the march reads the crossing depths (group 2 of `march.wgsl`).
     pub read_layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
-    group: wgpu::BindGroup,
     /// The polygon vertices and their capacity.
     vertices: Option<(wgpu::Buffer, usize)>,
+    /// How many vertices the buffer holds (those of the last uploaded polygons).
+    vertex_count: u32,
     targets: Option<Targets>,
     pipelines: PipelineCache<Crossing, wgpu::RenderPipeline>,
 }
@@ -79,7 +81,11 @@ impl VolumesStage {
         let layout_ = layout(
             device,
             "volumetric volume",
-            &[uniform_entry(0, wgpu::ShaderStages::VERTEX, false)],
+            &[
+                uniform_entry(0, wgpu::ShaderStages::VERTEX, false),
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT, false),
+                tex_entry(2, wgpu::TextureSampleType::Depth, D2),
+            ],
         );
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("volumetric volume uniform"),
@@ -87,12 +93,6 @@ impl VolumesStage {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = bind_group(
-            device,
-            "volumetric volume",
-            &layout_,
-            &[uniform.as_entire_binding()],
-        );
         VolumesStage {
             read_layout: layout(
                 device,
@@ -104,23 +104,24 @@ impl VolumesStage {
             ),
             layout: layout_,
             uniform,
-            group,
             vertices: None,
+            vertex_count: 0,
             targets: None,
             pipelines: PipelineCache::new(),
         }
     }
 
     /// Makes the targets (at the scattering resolution `coarse` of `full` / `scale`) and the
-    /// pipelines, and uploads `camera`'s projection and the polygons of `geometry`. Returns
-    /// the vertex count `encode` draws.
+    /// pipelines, and uploads `camera`'s projection and, when the plan built new ones, the
+    /// polygons of `geometry` (`None`: those already uploaded still hold). Returns the vertex
+    /// count `encode` draws.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         camera: &Camera,
         (full, scale, coarse): ((u32, u32), u32, (u32, u32)),
-        geometry: &VolumeGeometry,
+        geometry: Option<&VolumeGeometry>,
     ) -> Result<u32, Error> {
         for crossing in Crossing::BOTH {
             self.pipelines
@@ -132,12 +133,15 @@ impl VolumesStage {
             view_proj: vp.to_cols_array(),
         };
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-        let verts: Vec<[f32; 3]> = geometry.vertices.iter().map(|v| v.to_array()).collect();
-        self.ensure_vertices(device, verts.len().max(3));
-        if let Some((buf, _)) = &self.vertices {
-            queue.write_buffer(buf, 0, bytemuck::cast_slice(&verts));
+        if let Some(geometry) = geometry {
+            let verts: Vec<[f32; 4]> = geometry.vertices.iter().map(|v| v.to_array()).collect();
+            self.ensure_vertices(device, verts.len().max(3));
+            if let Some((buf, _)) = &self.vertices {
+                queue.write_buffer(buf, 0, bytemuck::cast_slice(&verts));
+            }
+            self.vertex_count = verts.len() as u32;
         }
-        Ok(verts.len() as u32)
+        Ok(self.vertex_count)
     }
 
     fn ensure_targets(
@@ -197,23 +201,38 @@ impl VolumesStage {
         let capacity = count.next_power_of_two();
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("volumetric shadow-volume vertices"),
-            size: (capacity * 12) as u64,
+            size: (capacity * 16) as u64,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         self.vertices = Some((buffer, capacity));
     }
 
-    /// Rasterises the `vertex_count` prepared vertices into both targets (timer scopes
-    /// `volume_near` and `volume_far`).
+    /// Rasterises the `vertex_count` prepared vertices into both targets, keeping only the
+    /// fragments in front of the caller's surface in `depth` (timer scopes `volume_near` and
+    /// `volume_far`). `uniforms` is the pass's [`VolumetricUniforms`] buffer.
+    ///
+    /// [`VolumetricUniforms`]: crate::volumetric::VolumetricUniforms
     pub fn encode(
         &self,
+        device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
+        (uniforms, depth): (&wgpu::Buffer, &wgpu::TextureView),
         vertex_count: u32,
         mut timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let (buffer, _) = self.vertices.as_ref().ok_or_else(missing)?;
         let targets = self.targets.as_ref().ok_or_else(missing)?;
+        let group = bind_group(
+            device,
+            "volumetric volume",
+            &self.layout,
+            &[
+                self.uniform.as_entire_binding(),
+                uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(depth),
+            ],
+        );
         for (crossing, view) in Crossing::BOTH
             .into_iter()
             .zip([&targets.views.0, &targets.views.1])
@@ -236,7 +255,7 @@ impl VolumesStage {
                 multiview_mask: None,
             });
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &self.group, &[]);
+            pass.set_bind_group(0, &group, &[]);
             pass.set_vertex_buffer(0, buffer.slice(..));
             pass.draw(0..vertex_count, 0..1);
         }
@@ -261,6 +280,18 @@ impl VolumesStage {
     }
 }
 
+/// The polygons' vertex layout: one homogeneous `vec4<f32>` position at location 0 (w = 0 for
+/// the vertices at infinity).
+const HOMOGENEOUS_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 16,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &[wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x4,
+        offset: 0,
+        shader_location: 0,
+    }],
+};
+
 fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
@@ -277,12 +308,17 @@ fn build_pipeline(
                 module: &module,
                 entry_point: Some("vs_volume"),
                 compilation_options: Default::default(),
-                buffers: &[Some(POSITION_LAYOUT)],
+                buffers: &[Some(HOMOGENEOUS_LAYOUT)],
             },
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: Some(depth_state(crossing.compare())),
             multisample: Default::default(),
-            fragment: None,
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_volume"),
+                compilation_options: Default::default(),
+                targets: &[],
+            }),
             multiview_mask: None,
             cache: None,
         }),
