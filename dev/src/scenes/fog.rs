@@ -1,6 +1,7 @@
 //! The fog scenes: the issue's sphere over a ground plane, the self-shadowing sculpture, the
 //! sphere under a textured spotlight, three textured spotlights on one stage, a user's OBJ as
-//! the sculpture, and the coarser sphere scene of the volumetric tests.
+//! the sculpture, the two scenes that broke the old hybrid (issue 11: the canopy and the eye
+//! under the louvre), and the coarser sphere scene of the volumetric tests.
 
 use super::{SceneDesc, SceneOccluder, Shape, SpotDesc};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight};
@@ -129,6 +130,59 @@ pub fn sculpture_scene() -> SceneDesc {
         ],
         exposure: 2.0,
     }
+}
+
+/// Issue 11's canopy: a 20×20 quad 1 unit below a point light at (0, 5, 0) (intensity 40,
+/// β = 0.05) and no ground, seen from underneath: the eye at (0, 1.5, 9), inside the canopy's
+/// shadow, looking up past the canopy's far edge at (0, 3.5, 0) (60°, near 0.1, far 100). The
+/// shadow widens without end below the quad; the only light is the air beyond its far edge.
+/// A planar far cap, which passes about 13 units below the light however far its corners are
+/// pushed, cut this shadow and counted the air beyond it as lit.
+pub fn canopy_scene() -> SceneDesc {
+    SceneDesc {
+        name: "canopy".into(),
+        camera: Camera {
+            eye: Vec3::new(0.0, 1.5, 9.0),
+            target: Vec3::new(0.0, 3.5, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 60.0,
+            near: 0.1,
+            far: 100.0,
+        },
+        light: PointLight {
+            position: Vec3::new(0.0, 5.0, 0.0),
+            intensity: Vec3::splat(40.0),
+        },
+        spot: None,
+        medium: Medium { beta: 0.05 },
+        occluders: vec![SceneOccluder {
+            shape: Shape::Mesh {
+                obj: "canopy.obj".into(),
+            },
+            mesh: Mesh::quad(Vec3::new(0.0, 4.0, 0.0), Vec3::Y, 10.0),
+            transform: Mat4::IDENTITY,
+            albedo: Vec3::splat(0.6),
+        }],
+        exposure: 2.0,
+    }
+}
+
+/// The sculpture scene seen from under its louvre: the eye at (0.34, 2.4, 2.2), in the shadow of
+/// the thirteenth slat (the segment to the light is blocked), looking at (0, 0.9, −1.5) past the
+/// crowns (60°, near 0.1, far 100). The sheets of light between the slats pass around the eye;
+/// the old hybrid marched every ray from the eye here.
+pub fn louvre_eye_scene() -> SceneDesc {
+    let mut scene = sculpture_scene();
+    scene.name = "louvre_eye".into();
+    scene.camera = Camera {
+        eye: Vec3::new(0.34, 2.4, 2.2),
+        target: Vec3::new(0.0, 0.9, -1.5),
+        up: Vec3::Y,
+        fov_y_deg: 60.0,
+        near: 0.1,
+        far: 100.0,
+    };
+    scene
 }
 
 /// Where the spotlight of [`spotlight_scene`] sits: above and to the side of the sphere, as in

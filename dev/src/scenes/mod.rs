@@ -45,9 +45,9 @@ mod fog;
 pub(crate) use files::{json_start, vec3};
 pub use files::{read_obj, write_obj};
 pub use fog::{
-    SPOT_POSITION, SPOT_TARGET, grid_texture, ground, issue_camera, merge_meshes,
-    mesh_sculpture_scene, sculpture_scene, sphere_scene, spotlight_scene, spotlights_scene,
-    stripes_texture, test_sphere_scene,
+    SPOT_POSITION, SPOT_TARGET, canopy_scene, grid_texture, ground, issue_camera, louvre_eye_scene,
+    merge_meshes, mesh_sculpture_scene, sculpture_scene, sphere_scene, spotlight_scene,
+    spotlights_scene, stripes_texture, test_sphere_scene,
 };
 
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};

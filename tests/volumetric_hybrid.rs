@@ -1,0 +1,256 @@
+//! The hybrid's crossings against the exact reference (`reference::render_inscatter`) on the
+//! scenes that broke it before issue 11, at 96×64: the canopy (a planar far cap cut its
+//! shadow), the eye under the louvre (the eye in a shadow), the ground as an occluder (its far
+//! cap gave every ground pixel a crossing), and the rays without a crossing against brute force
+//! (one visibility lookup instead of a march).
+
+use crepuscular::gpu::GpuContext;
+use crepuscular::reference::{Bvh, ReferenceOptions, VolumetricScene, render_inscatter};
+use crepuscular::scene::Medium;
+use crepuscular::volumetric::{
+    Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricPlan, VolumetricShadowConfig,
+    VolumetricShadowPass,
+};
+use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::render::render_depth;
+use crepuscular_dev::scenes::{SceneDesc, canopy_scene, louvre_eye_scene, sphere_scene};
+use crepuscular_dev::targets::read_texels;
+
+const SIZE: (u32, u32) = (96, 64);
+
+/// What one hybrid or brute-force frame of `scene` at scale 1 gives: the in-scattering per
+/// pixel (red channel), the plan, and the nearest-crossing depth per pixel (0: no crossing;
+/// empty for brute force).
+struct Run {
+    inscatter: Vec<f32>,
+    plan: VolumetricPlan,
+    nearest: Vec<f32>,
+}
+
+fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
+    let config = VolumetricShadowConfig {
+        shadow_map_size: 1024,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    };
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
+    let occluders: Vec<Occluder> = scene
+        .occluders
+        .iter()
+        .map(|o| Occluder {
+            mesh: pass.insert_mesh(&ctx.device, &o.mesh),
+            transform: o.transform,
+        })
+        .collect();
+    let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), SIZE);
+    let frame = VolumetricFrame {
+        camera: scene.camera,
+        light: scene.light.into(),
+        medium: scene.medium,
+        occluders: &occluders,
+        method,
+        scale: Scale::Full,
+        upsample: Upsample::default(),
+        size: SIZE,
+    };
+    let (plan, _) = pass_frame(ctx, &mut pass, &frame, &depth, [0.0; 4]);
+    let s = read_texels(ctx, pass.scattering_texture().unwrap());
+    let nearest = match method {
+        Method::Hybrid { .. } => read_texels(ctx, pass.volume_depth_textures().unwrap().0),
+        _ => Vec::new(),
+    };
+    Run {
+        inscatter: s.chunks_exact(4).map(|c| c[0]).collect(),
+        plan,
+        nearest,
+    }
+}
+
+/// The exact in-scattering (red channel) and each pixel's ray length.
+fn reference(scene: &SceneDesc) -> (Vec<f32>, Vec<f32>) {
+    let s = VolumetricScene {
+        camera: scene.camera,
+        light: scene.light,
+        medium: Medium {
+            beta: scene.medium.beta,
+        },
+        triangles: scene.world_triangles(),
+    };
+    let options = ReferenceOptions {
+        rel_tol: 1e-6,
+        threads: 0,
+    };
+    let img = render_inscatter(&s, SIZE.0, SIZE.1, &options).unwrap();
+    (img.inscatter.iter().map(|v| v.x).collect(), img.ray_length)
+}
+
+/// RMSE over `pixels` divided by the reference's mean over them.
+fn rel_rmse(got: &[f32], want: &[f32], pixels: impl Iterator<Item = usize>) -> f64 {
+    let (mut n, mut sum, mut sq) = (0.0, 0.0, 0.0);
+    for k in pixels {
+        n += 1.0;
+        sum += f64::from(want[k]);
+        sq += (f64::from(got[k]) - f64::from(want[k])).powi(2);
+    }
+    (sq / n).sqrt() / (sum / n)
+}
+
+fn all() -> std::ops::Range<usize> {
+    0..(SIZE.0 * SIZE.1) as usize
+}
+
+/// Issue 11, item 4: seen from under a 20×20 quad 1 unit below the light, the old planar far
+/// cap cut the shadow and counted the air beyond it as lit (hybrid 50 was 75% too bright at
+/// 512²). With the quads extruded to infinity and no far cap, the hybrid is as exact as brute
+/// force.
+#[test]
+fn the_canopy_matches_the_exact_reference() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = canopy_scene();
+    let (truth, _) = reference(&scene);
+    let hybrid = run(&ctx, &scene, Method::Hybrid { steps: 50 });
+    let h = rel_rmse(&hybrid.inscatter, &truth, all());
+    let brute: Vec<f64> = [150, 600]
+        .map(|steps| {
+            let b = run(&ctx, &scene, Method::BruteForce { steps });
+            rel_rmse(&b.inscatter, &truth, all())
+        })
+        .to_vec();
+    println!(
+        "{}: canopy rel RMSE hybrid 50 {h:.4}, brute force 150 {:.4}, 600 {:.4}",
+        ctx.describe(),
+        brute[0],
+        brute[1]
+    );
+    assert!(hybrid.inscatter.iter().all(|v| v.is_finite()));
+    // Brute force is not asserted: its steps cross the shadow's boundary at grazing angles,
+    // where the shadow map's texels spread it over several units (printed above).
+    assert!(h <= 0.02, "canopy: hybrid 50 {h}");
+}
+
+/// Issue 11, item 5: the eye in the shadow of a slat of the sculpture's louvre. Each ray reads
+/// the visibility of its stretch before the first crossing once, at its midpoint, so the
+/// shadowed eye needs no march from the eye; the result is as exact as anywhere else.
+#[test]
+fn the_eye_under_the_louvre_matches_the_exact_reference() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = louvre_eye_scene();
+    let (truth, _) = reference(&scene);
+    let hybrid = run(&ctx, &scene, Method::Hybrid { steps: 50 });
+    let brute = run(&ctx, &scene, Method::BruteForce { steps: 300 });
+    let (h, b) = (
+        rel_rmse(&hybrid.inscatter, &truth, all()),
+        rel_rmse(&brute.inscatter, &truth, all()),
+    );
+    println!(
+        "{}: eye under the louvre rel RMSE hybrid 50 {h:.4}, brute force 300 {b:.4}\n{}",
+        ctx.describe(),
+        hybrid.plan
+    );
+    assert!(hybrid.plan.eye_in_shadow, "{}", hybrid.plan);
+    assert!(hybrid.inscatter.iter().all(|v| v.is_finite()));
+    // The louvre's sheets are 0.1 apart: the shadow map (1024² per face) and the steps leave a
+    // few per cent on their edges for both methods; the hybrid must be no worse than brute
+    // force 300.
+    assert!(
+        h <= 0.06 && h <= 1.25 * b,
+        "louvre eye: hybrid {h}, brute force {b}"
+    );
+}
+
+/// Issue 11, item 2: only crossings in front of the caller's surface count. The ground is an
+/// occluder whose own surface, and whose shadow below it, lie at or behind every ground pixel:
+/// a texel has a crossing only if its ray crosses a shadow boundary in front of its surface.
+/// Before, the ground's far cap gave every ground pixel a crossing (and a march).
+#[test]
+fn the_ground_as_occluder_gives_no_crossing() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = sphere_scene();
+    let (_, ray_length) = reference(&scene);
+    let bvh = Bvh::new(&scene.world_triangles());
+    let hybrid = run(&ctx, &scene, Method::Hybrid { steps: 50 });
+    // The exact rays that cross a shadow boundary in front of their surface (an end of a
+    // shadowed interval strictly inside (0, 0.998·t_surface)).
+    let (mut exact, mut gpu, mut missed) = (0usize, 0usize, 0usize);
+    for j in 0..SIZE.1 {
+        for i in 0..SIZE.0 {
+            let k = (j * SIZE.0 + i) as usize;
+            let (o, d, _) = scene.camera.ray(i, j, SIZE.0, SIZE.1);
+            let t_surf = f64::from(ray_length[k]);
+            let crosses = bvh
+                .shadowed_intervals(scene.light.position, o, d, t_surf)
+                .iter()
+                .flat_map(|&(a, b)| [a, b])
+                .any(|t| t > 1e-3 && t < 0.998 * t_surf);
+            let has = hybrid.nearest[k] > 0.0;
+            exact += usize::from(crosses);
+            gpu += usize::from(has);
+            missed += usize::from(crosses && !has);
+        }
+    }
+    let n = (SIZE.0 * SIZE.1) as f64;
+    let (exact, gpu, missed) = (exact as f64 / n, gpu as f64 / n, missed as f64 / n);
+    println!(
+        "{}: sphere scene, texels with a crossing: GPU {gpu:.3}, exact {exact:.3}, missed {missed:.3}",
+        ctx.describe()
+    );
+    // Texels on a shadow edge may differ (the polygons are tessellated, the sample is not):
+    // allow 3% of the image either way.
+    assert!(gpu <= exact + 0.03, "GPU crossings {gpu} vs exact {exact}");
+    assert!(missed <= 0.03, "crossings missed on {missed} of the texels");
+}
+
+/// Issue 11, item 1: a ray without a crossing in front of its surface marches nothing (its
+/// one stretch takes the light's visibility at its midpoint). On the sphere scene's lit ground
+/// those rays must give what brute force gives; under the canopy, where they are shadowed all
+/// the way, what the exact reference gives (brute force leaks light there: its last steps
+/// before the canopy fall within the shadow map's bias, 1 unit from the light).
+#[test]
+fn rays_without_a_crossing_match_brute_force() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    for scene in [sphere_scene(), canopy_scene()] {
+        let hybrid = run(&ctx, &scene, Method::Hybrid { steps: 4 });
+        let (want, against) = if scene.name == "canopy" {
+            (reference(&scene).0, "the reference")
+        } else {
+            let brute = run(&ctx, &scene, Method::BruteForce { steps: 300 });
+            (brute.inscatter, "brute force 300")
+        };
+        let empty: Vec<usize> = all().filter(|&k| hybrid.nearest[k] <= 0.0).collect();
+        // RMSE over the texels without a crossing, relative to the mean over the image.
+        let n = empty.len() as f64;
+        let mse = empty
+            .iter()
+            .map(|&k| (f64::from(hybrid.inscatter[k]) - f64::from(want[k])).powi(2))
+            .sum::<f64>()
+            / n;
+        let mean = want.iter().map(|&v| f64::from(v)).sum::<f64>() / want.len() as f64;
+        let e = mse.sqrt() / mean;
+        println!(
+            "{}: {}: {} of {} texels without a crossing, hybrid 4 vs {against} there: RMSE / mean {e:.5}",
+            ctx.describe(),
+            scene.name,
+            empty.len(),
+            SIZE.0 * SIZE.1
+        );
+        assert!(
+            empty.len() > 1000,
+            "{}: {} empty texels",
+            scene.name,
+            empty.len()
+        );
+        assert!(
+            e <= 0.01,
+            "{}: RMSE / mean {e} where nothing is marched",
+            scene.name
+        );
+    }
+}
