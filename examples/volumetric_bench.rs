@@ -1,14 +1,15 @@
 //! Time and error of `VolumetricShadowPass` on the current adapter: brute force against the
 //! hybrid, full against reduced resolution, and the hybrid's speed-up at equal error, on the
-//! issue's sphere scene and a self-shadowing sculpture (point lights) and the sphere under a
-//! textured spotlight; where the textured hybrid stops paying off as the spotlight's frustum
-//! widens (the crossover sweep); and what variance shadow maps cost and save. Everything is
-//! measured against the exact CPU reference. Writes images, the measurements as CSV and a
+//! issue's sphere scene, a self-shadowing sculpture, the canopy and the eye under the louvre
+//! (point lights) and the sphere under a textured spotlight; where the textured hybrid stops
+//! paying off as the spotlight's frustum widens (the crossover sweep); and what variance shadow
+//! maps cost and save. Everything is measured against the exact CPU reference. Writes images, the measurements as CSV and a
 //! Markdown report made from them (see `docs/volumetric_bench.md`).
 //!
 //! ```text
 //! cargo run --release --example volumetric_bench -- [--out DIR] [--width W] [--height H]
-//!     [--frames N] [--crossover-frames N] [--scene sphere,sculpture,spotlights,crossover]
+//!     [--frames N] [--crossover-frames N]
+//!     [--scene sphere,sculpture,canopy,louvre_eye,spotlights,crossover]
 //!     [--verbose] [--docs PATH] [--csv PATH] [--quick] [--report-only]
 //! ```
 //!
@@ -96,7 +97,9 @@ use crepuscular_dev::metrics::{ErrorStats, error_stats, median};
 use crepuscular_dev::provenance::Provenance;
 use crepuscular_dev::reference::{cached_inscatter, check_matches_render_inscatter};
 use crepuscular_dev::render::SceneRenderer;
-use crepuscular_dev::scenes::{SceneDesc, sculpture_scene, sphere_scene, spotlight_scene};
+use crepuscular_dev::scenes::{
+    SceneDesc, canopy_scene, louvre_eye_scene, sculpture_scene, sphere_scene, spotlight_scene,
+};
 use crepuscular_dev::targets::{
     best_hdr_format, color_target, context_with_float32_blending, depth_target, read_texels,
     record_clear, record_copy, wait_idle,
@@ -138,7 +141,7 @@ const OPTS: &[Opt] = &[
     Opt {
         name: "--scene",
         takes_value: true,
-        help: "only these, comma-separated: sphere, sculpture, spotlights, crossover (default all; docs/ is then not written unless --docs)",
+        help: "only these, comma-separated: sphere, sculpture, canopy, louvre_eye, spotlights, crossover (default all; docs/ is then not written unless --docs)",
     },
     Opt {
         name: "--verbose",
@@ -749,7 +752,14 @@ fn run_scene(
 }
 
 /// The scene groups `--scene` accepts.
-const SCENE_GROUPS: [&str; 4] = ["sphere", "sculpture", "spotlights", "crossover"];
+const SCENE_GROUPS: [&str; 6] = [
+    "sphere",
+    "sculpture",
+    "canopy",
+    "louvre_eye",
+    "spotlights",
+    "crossover",
+];
 
 /// The command line, parsed.
 struct Options {
@@ -872,6 +882,12 @@ fn run(args: &Args, options: &Options, started: Instant) -> Result<(), String> {
     }
     if wanted("sculpture") {
         jobs.push((sculpture_scene(), Setup::point(quick, frames, Vec::new())));
+    }
+    if wanted("canopy") {
+        jobs.push((canopy_scene(), Setup::point(quick, frames, Vec::new())));
+    }
+    if wanted("louvre_eye") {
+        jobs.push((louvre_eye_scene(), Setup::point(quick, frames, Vec::new())));
     }
     if wanted("spotlights") {
         jobs.push((
