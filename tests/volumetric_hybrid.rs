@@ -101,8 +101,8 @@ fn all() -> std::ops::Range<usize> {
 
 /// Issue 11, item 4: seen from under a 20×20 quad 1 unit below the light, the old planar far
 /// cap cut the shadow and counted the air beyond it as lit (hybrid 50 was 75% too bright at
-/// 512²). With the quads extruded to infinity and no far cap, the hybrid is as exact as brute
-/// force.
+/// 512²; 0.82 relative RMSE here). With the quads extruded to infinity and no far cap, hybrid
+/// 50 is within 2% of the reference (0.0006 measured on lavapipe).
 #[test]
 fn the_canopy_matches_the_exact_reference() {
     let Some(ctx) = GpuContext::for_tests() else {

@@ -135,7 +135,8 @@ pub fn sculpture_scene() -> SceneDesc {
 /// Issue 11's canopy: a 20×20 quad 1 unit below a point light at (0, 5, 0) (intensity 40,
 /// β = 0.05) and no ground, seen from underneath: the eye at (0, 1.5, 9), inside the canopy's
 /// shadow, looking up past the canopy's far edge at (0, 3.5, 0) (60°, near 0.1, far 100). The
-/// shadow widens without end below the quad; the only light is the air beyond its far edge.
+/// shadow widens without end below the quad; the only light is the air beyond its far edge, so
+/// the image is dark (mean in-scattering 3.7·10⁻⁵ at 256², the sphere scene's 0.046).
 /// A planar far cap, which passes about 13 units below the light however far its corners are
 /// pushed, cut this shadow and counted the air beyond it as lit.
 pub fn canopy_scene() -> SceneDesc {
@@ -163,7 +164,9 @@ pub fn canopy_scene() -> SceneDesc {
             transform: Mat4::IDENTITY,
             albedo: Vec3::splat(0.6),
         }],
-        exposure: 2.0,
+        // The in-scattering is about 1/1000 of the sphere scene's (the light is hidden behind
+        // the canopy, and the lit air is 20 units away): exposed to match.
+        exposure: 2000.0,
     }
 }
 
