@@ -299,7 +299,11 @@ impl Bench<'_> {
                 light: SpotLight { position, ..spot },
                 texture: light_view,
                 lit_steps: match method {
-                    Method::Hybrid { steps } | Method::BruteForce { steps } => steps,
+                    Method::Hybrid { steps }
+                    | Method::BruteForce { steps }
+                    | Method::Auto { steps } => steps,
+                    // Unused: the light volume takes no textured spotlight.
+                    Method::LightVolume => 1,
                 },
                 placement: if variant.planes {
                     StepPlacement::SeedPlanes

@@ -164,3 +164,32 @@ pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, ran
         || separated(cam.eye, &cam_normals, &spot_pts)
         || beyond_far
 }
+
+/// The light volume's fixed index list for faces of `grid`² quads ([`Method::LightVolume`]
+/// (super::Method::LightVolume), `light_volume.wgsl`), and how many of its indices are one
+/// face's grid. Vertex (i, j) of a face, i along its right axis and j down its up axis, is
+/// `j·(grid + 1) + i`; a cube face's draw adds `face·(grid + 1)²` as base vertex. Each quad is
+/// two triangles wound counter-clockwise seen from outside (away from the light). After the
+/// grid come a spotlight's four frustum sides: each border edge fanned to the apex, vertex
+/// `(grid + 1)²`, wound the same way.
+pub(crate) fn light_volume_indices(grid: u32) -> (Vec<u32>, u32) {
+    let side = grid + 1;
+    let c = |i: u32, j: u32| j * side + i;
+    let mut out = Vec::with_capacity((6 * grid * grid + 12 * grid) as usize);
+    for j in 0..grid {
+        for i in 0..grid {
+            let (c00, c10, c01, c11) = (c(i, j), c(i + 1, j), c(i, j + 1), c(i + 1, j + 1));
+            out.extend_from_slice(&[c00, c10, c01, c10, c11, c01]);
+        }
+    }
+    let face = out.len() as u32;
+    let apex = side * side;
+    for k in 0..grid {
+        // Each border edge, reversed from its orientation in the grid's triangles.
+        out.extend_from_slice(&[c(k + 1, 0), c(k, 0), apex]);
+        out.extend_from_slice(&[c(k, grid), c(k + 1, grid), apex]);
+        out.extend_from_slice(&[c(0, k), c(0, k + 1), apex]);
+        out.extend_from_slice(&[c(grid, k + 1), c(grid, k), apex]);
+    }
+    (out, face)
+}

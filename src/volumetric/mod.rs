@@ -15,6 +15,7 @@
 //! | 2. shadow-volume polygons (CPU, [`volumes`]) | — | — |
 //! | 3. nearest / farthest crossing depths | `volumetric/shadow_volume.wgsl` | [`cpu::volume_depths`] |
 //! | 4. F′(γ, x) table | `volumetric/f_prime.wgsl` | [`cpu::f_prime_table`] |
+//! | 4′. light volume: signed F′ at each crossing ([`Method::LightVolume`]) | `volumetric/light_volume.wgsl` | [`cpu::light_volume`] |
 //! | 5. scattering: analytic, hybrid, brute force | `volumetric/march.wgsl` | [`cpu::march`] |
 //! | 6. upsample and composite | `volumetric/composite.wgsl` | [`cpu::composite`] |
 //!
@@ -78,14 +79,30 @@ pub enum Method {
         /// Steps over the whole ray (1..=4096).
         steps: u32,
     },
+    /// Exact single scattering with no march (Billeter, Sintorn & Assarsson, HPG 2010): the
+    /// light volume, a closed mesh displaced from the shadow map, is rasterised with each
+    /// crossing adding ±F′ at its depth (see `docs/volumetric.md`). Exact up to the shadow
+    /// map's resolution, for any number of occluders, with no step count. Needs
+    /// `FLOAT32_BLENDABLE` and an untextured light (a textured spotlight is an error: use
+    /// [`Method::Auto`]).
+    LightVolume,
+    /// [`Method::LightVolume`] where it applies (an untextured light on a device with
+    /// `FLOAT32_BLENDABLE`), else the hybrid with `steps` steps; the plan says which ran and why.
+    Auto {
+        /// The hybrid's steps, where the hybrid runs (1..=4096).
+        steps: u32,
+    },
 }
 
 impl Method {
-    /// The steps of the march: between the crossings (hybrid) or over the whole ray (brute
-    /// force).
+    /// The steps of the march: between the crossings (hybrid, and the hybrid of `Auto`) or
+    /// over the whole ray (brute force); 0 for [`Method::LightVolume`], which does not march.
     pub fn steps(self) -> u32 {
         match self {
-            Method::Hybrid { steps } | Method::BruteForce { steps } => steps,
+            Method::Hybrid { steps } | Method::BruteForce { steps } | Method::Auto { steps } => {
+                steps
+            }
+            Method::LightVolume => 0,
         }
     }
 }

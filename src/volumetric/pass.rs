@@ -2,9 +2,12 @@
 //! pack → each stage's prepare, and `record` replays what `prepare` left, stage by stage, into
 //! the caller's encoder. Nothing flows back from `record` to the next `prepare`.
 
-use super::plan::{FramePlan, PlanCache, ShadowCaster, Stage, VolumetricPlan, decide};
+use super::plan::{
+    FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, decide,
+};
 use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
 use super::stages::f_prime::FPrimeStage;
+use super::stages::light_volume::{LightVolumeBindings, LightVolumeStage};
 use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
 use super::stages::shadow_map::{ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
@@ -47,6 +50,7 @@ pub struct VolumetricShadowPass {
     shadow_map: ShadowMapStage,
     volumes: VolumesStage,
     f_prime: FPrimeStage,
+    light_volume: LightVolumeStage,
     march: MarchStage,
     composite: CompositeStage,
     /// What the shadow map and the F′ table hold, as of the last prepared frame.
@@ -76,6 +80,7 @@ impl VolumetricShadowPass {
             shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
             volumes: VolumesStage::new(device),
             f_prime: FPrimeStage::new(device, config.f_prime_size),
+            light_volume: LightVolumeStage::new(device),
             march: MarchStage::new(device),
             composite: CompositeStage::new(device),
             uniforms,
@@ -116,7 +121,10 @@ impl VolumetricShadowPass {
     ) -> Result<VolumetricPlan, Error> {
         self.prepared = None;
         validate_frame(device, frame, self.casters.len())?;
-        let decided = decide(frame, &self.config, &self.casters, &self.cache);
+        let blendable = device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE);
+        let decided = decide(frame, &self.config, &self.casters, &self.cache, blendable);
         if decided.plan.records_nothing() {
             let plan = decided.plan;
             self.prepared = Some(Prepared {
@@ -194,6 +202,17 @@ impl VolumetricShadowPass {
         } else {
             ShadowDraws::default()
         };
+        if plan.runs(Stage::LightVolume) {
+            self.light_volume.prepare(
+                device,
+                queue,
+                frame,
+                g,
+                decided.light,
+                self.config.shadow_map_size,
+                &self.shadow_map.read_layout,
+            )?;
+        }
         let volume_vertices = if plan.runs(Stage::ShadowVolumes) {
             self.volumes.prepare(
                 device,
@@ -234,8 +253,8 @@ impl VolumetricShadowPass {
     }
 
     /// [`record`](Self::record), with each stage's GPU time measured into `timer` (scopes named
-    /// after the stages: `shadow_map`, `volume_near`, `volume_far`, `f_prime`, `scattering`,
-    /// `composite`).
+    /// after the stages: `shadow_map`, `volume_near`, `volume_far`, `f_prime`,
+    /// `light_volume_build`, `light_volume`, `scattering`, `composite`).
     pub fn record_timed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -269,6 +288,27 @@ impl VolumetricShadowPass {
         }
         if plan.runs(Stage::FPrimeTable) {
             self.f_prime.encode(encoder, timer.as_deref_mut())?;
+        }
+        if plan.runs(Stage::LightVolume) || plan.scattering == ScatteringKind::LightVolume {
+            let inputs = LightVolumeBindings {
+                uniforms: &self.uniforms,
+                depth: targets.depth,
+                f_prime: self.f_prime.view().ok_or_else(missing)?,
+                shadow_map: self.shadow_map.read_group().ok_or_else(missing)?,
+                scattering: self.march.view().ok_or_else(missing)?,
+            };
+            if plan.runs(Stage::LightVolume) {
+                self.light_volume
+                    .encode(&self.device, encoder, &inputs, timer.as_deref_mut())?;
+            }
+            if plan.runs(Stage::Scattering) {
+                self.light_volume.encode_resolve(
+                    &self.device,
+                    encoder,
+                    &inputs,
+                    timer.as_deref_mut(),
+                )?;
+            }
         }
         if let Some(key) = prepared.march {
             let inputs = MarchBindings {
@@ -326,6 +366,7 @@ impl VolumetricShadowPass {
             .pipeline_names()
             .chain(self.volumes.pipeline_names())
             .chain(self.f_prime.pipeline_names())
+            .chain(self.light_volume.pipeline_names())
             .chain(self.march.pipeline_names())
             .chain(self.composite.pipeline_names())
             .collect();

@@ -25,6 +25,9 @@ pub enum Stage {
     ShadowVolumes,
     /// The per-frame F′(γ, x) table.
     FPrimeTable,
+    /// [`Method::LightVolume`]: the light volume displaced from the shadow map and rasterised
+    /// into signed F′ sums (the scattering stage then only resolves them).
+    LightVolume,
     /// Scattering at the reduced resolution: analytic, hybrid march or brute-force march.
     Scattering,
     /// The depth-aware upsampling filter (part of the composite draw).
@@ -35,11 +38,12 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in recording order.
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::ShadowMap,
         Stage::Moments,
         Stage::ShadowVolumes,
         Stage::FPrimeTable,
+        Stage::LightVolume,
         Stage::Scattering,
         Stage::Upsample,
         Stage::Composite,
@@ -63,6 +67,8 @@ pub enum ScatteringKind {
         /// Steps over the whole ray.
         steps: u32,
     },
+    /// Exact: the light volume's signed F′ sums ([`Method::LightVolume`]), no march.
+    LightVolume,
 }
 
 /// One stage's decision and the reason for it.
@@ -272,15 +278,48 @@ pub(crate) struct FramePlan {
     pub cache: PlanCache,
 }
 
+/// The method that runs for `frame`, and why when [`Method::Auto`] chose it: the light volume
+/// for an untextured light on a device that can blend into `R32Float` (`blendable`), the
+/// hybrid otherwise.
+pub(crate) fn chosen_method(
+    frame: &VolumetricFrame<'_>,
+    blendable: bool,
+) -> (Method, &'static str) {
+    match frame.method {
+        Method::Auto { steps } => {
+            if LightKind::of(&frame.light) == LightKind::TexturedSpot {
+                (
+                    Method::Hybrid { steps },
+                    "Auto chose the hybrid: the light volume does not integrate a spotlight's texture",
+                )
+            } else if !blendable {
+                (
+                    Method::Hybrid { steps },
+                    "Auto chose the hybrid: the device lacks FLOAT32_BLENDABLE, which the light volume's sums need",
+                )
+            } else {
+                (
+                    Method::LightVolume,
+                    "Auto chose the light volume: an untextured light",
+                )
+            }
+        }
+        m => (m, ""),
+    }
+}
+
 /// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
 /// whether the march starts at the eye, and the shadow-volume polygons, given the pass's
-/// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]) and what it remembers of
-/// earlier frames (`cache`). Pure: no GPU, nothing changed. `frame` must be valid.
+/// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]), what it remembers of
+/// earlier frames (`cache`) and whether the device has `FLOAT32_BLENDABLE` (`blendable`, which
+/// [`Method::Auto`] needs for the light volume). Pure: no GPU, nothing changed. `frame` must be
+/// valid.
 pub(crate) fn decide(
     frame: &VolumetricFrame<'_>,
     config: &VolumetricShadowConfig,
     casters: &[ShadowCaster],
     cache: &PlanCache,
+    blendable: bool,
 ) -> FramePlan {
     let geometry = FrameGeometry::of(frame);
     let mut out = FramePlan {
@@ -305,6 +344,7 @@ pub(crate) fn decide(
             Stage::Moments,
             Stage::ShadowVolumes,
             Stage::FPrimeTable,
+            Stage::LightVolume,
             Stage::Scattering,
             Stage::Upsample,
         ] {
@@ -319,9 +359,23 @@ pub(crate) fn decide(
         return out;
     }
 
-    let steps = frame.method.steps();
+    let (method, why) = chosen_method(frame, blendable);
+    let auto = |text: String| {
+        if why.is_empty() {
+            text
+        } else {
+            format!("{text} ({why})")
+        }
+    };
+    let steps = method.steps();
+    plan.set(
+        Stage::LightVolume,
+        Decision::Skip,
+        auto(format!("{method:?} does not use the light volume")),
+    );
     if frame.occluders.is_empty() {
         plan.scattering = ScatteringKind::Analytic;
+        plan.set(Stage::LightVolume, Decision::Skip, "no occluders");
         plan.set(Stage::ShadowMap, Decision::Skip, "no occluders");
         plan.set(Stage::Moments, Decision::Skip, "no occluders");
         plan.set(Stage::ShadowVolumes, Decision::Skip, "no occluders");
@@ -344,7 +398,13 @@ pub(crate) fn decide(
             Decision::Run
         };
         out.cache.shadow_map = Some(key);
-        if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
+        if method == Method::LightVolume {
+            plan.set(
+                Stage::Moments,
+                Decision::Skip,
+                "the light volume reads the shadow map's distances, not moments",
+            );
+        } else if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
             let why = if shadow == Decision::Run {
                 "variance shadow map: moments of the new shadow map"
             } else {
@@ -358,7 +418,33 @@ pub(crate) fn decide(
                 "PCF shadow queries need no moments",
             );
         }
-        match frame.method {
+        match method {
+            Method::LightVolume | Method::Auto { .. } => {
+                let n = config.shadow_map_size;
+                let faces = if out.light == LightKind::Point {
+                    "six cube faces"
+                } else {
+                    "one face and the frustum's sides"
+                };
+                plan.scattering = ScatteringKind::LightVolume;
+                plan.set(
+                    Stage::ShadowVolumes,
+                    Decision::Skip,
+                    "the light volume replaces the shadow volumes",
+                );
+                plan.set(
+                    Stage::LightVolume,
+                    Decision::Run,
+                    auto(format!(
+                        "{faces} of {n}² quads displaced to the shadow map's distances, ±F′ at every crossing"
+                    )),
+                );
+                plan.set(
+                    Stage::Scattering,
+                    Decision::Run,
+                    "light volume: the signed F′ sums resolved, exact up to the shadow map's resolution",
+                );
+            }
             Method::BruteForce { .. } => {
                 plan.scattering = ScatteringKind::BruteForce { steps };
                 plan.set(
@@ -381,6 +467,9 @@ pub(crate) fn decide(
                 let march_from_eye =
                     eye_in_shadow || volume.distance_to(frame.camera.eye) <= near_reach;
                 plan.scattering = ScatteringKind::Hybrid { steps };
+                if !why.is_empty() {
+                    plan.set(Stage::LightVolume, Decision::Skip, why);
+                }
                 plan.march_from_eye = march_from_eye;
                 plan.volume_triangles = volume.triangle_count();
                 plan.set(

@@ -3,7 +3,7 @@
 //! [`Error`] that names the field.
 
 use super::geometry::FrameGeometry;
-use super::{Light, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
+use super::{Light, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
 use crate::Error;
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
@@ -131,7 +131,29 @@ pub(crate) fn validate_frame(
         ));
     }
     let steps = frame.method.steps();
-    if !(1..=4096).contains(&steps) {
+    if frame.method == Method::LightVolume {
+        if matches!(
+            frame.light,
+            Light::Spot {
+                texture: Some(_),
+                ..
+            }
+        ) {
+            return Err(invalid(
+                "method",
+                "Method::LightVolume does not integrate a spotlight's texture: use Method::Auto (the hybrid for textured spotlights) or Method::Hybrid",
+            ));
+        }
+        if !device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE)
+        {
+            return Err(invalid(
+                "method",
+                "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (Method::Auto falls back to the hybrid without it)",
+            ));
+        }
+    } else if !(1..=4096).contains(&steps) {
         return Err(invalid(
             "method.steps",
             format!("must be in 1..=4096, got {steps}"),

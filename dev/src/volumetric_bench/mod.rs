@@ -66,6 +66,16 @@ impl Variant {
         }
     }
 
+    /// `Method::LightVolume` (exact up to the shadow map; no steps) at full resolution.
+    pub const fn light_volume() -> Variant {
+        Variant {
+            method: Some(Method::LightVolume),
+            scale: Scale::Full,
+            vsm: false,
+            planes: false,
+        }
+    }
+
     /// The hybrid with `steps` steps at full resolution, with variance shadow maps.
     pub const fn hybrid_vsm(steps: u32) -> Variant {
         Variant {
@@ -82,6 +92,8 @@ impl Variant {
             Some(Method::BruteForce { .. }) => "brute force",
             Some(Method::Hybrid { .. }) if self.vsm => "hybrid, VSM",
             Some(Method::Hybrid { .. }) => "hybrid",
+            Some(Method::LightVolume) => "light volume",
+            Some(Method::Auto { .. }) => "auto",
         }
     }
 
@@ -95,6 +107,8 @@ impl Variant {
         match self.method {
             None => None,
             Some(Method::BruteForce { steps } | Method::Hybrid { steps }) => Some(steps),
+            Some(Method::Auto { steps }) => Some(steps),
+            Some(Method::LightVolume) => None,
         }
     }
 
@@ -113,6 +127,8 @@ impl Variant {
             None => return "none".into(),
             Some(Method::BruteForce { steps }) => format!("brute{steps}"),
             Some(Method::Hybrid { steps }) => format!("hybrid{steps}"),
+            Some(Method::LightVolume) => "lightvolume".into(),
+            Some(Method::Auto { steps }) => format!("auto{steps}"),
         };
         let base = match (self.vsm, self.planes, self.method) {
             (true, _, _) => format!("{base}_vsm"),
@@ -144,7 +160,9 @@ impl Variant {
         let (rest, planes) = rest
             .strip_suffix("_planes")
             .map_or((rest, false), |r| (r, true));
-        let base = if let Some(n) = rest.strip_prefix("brute") {
+        let base = if rest == "lightvolume" {
+            Variant::light_volume()
+        } else if let Some(n) = rest.strip_prefix("brute") {
             Variant {
                 planes,
                 ..Variant::brute(n.parse().ok()?)

@@ -328,6 +328,11 @@ pub fn march(inp: &MarchInputs<'_>, kind: ScatteringKind) -> Vec<[f32; 4]> {
             let ray = setup_ray(inp, (i, j));
             let scaled = match kind {
                 ScatteringKind::None => Vec3::ZERO,
+                ScatteringKind::LightVolume => {
+                    panic!(
+                        "march.wgsl does not run the light volume: its twin is cpu::light_volume"
+                    )
+                }
                 ScatteringKind::Analytic => scatter_lit(inp, &ray),
                 ScatteringKind::BruteForce { .. } => scatter(inp, &ray, 0.0, ray.t_end),
                 ScatteringKind::Hybrid { .. } => {

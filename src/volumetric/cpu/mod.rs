@@ -11,6 +11,7 @@
 //! | `volumetric/shadow_volume.wgsl` | [`volume_depths`] |
 //! | `volumetric/vsm.wgsl` | [`moments`] |
 //! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
+//! | `volumetric/light_volume.wgsl` | [`light_volume::scatter`] (and [`light_volume::light_volume_triangles`]) |
 //! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
 //! | `volumetric/composite.wgsl` | [`composite()`] |
 //!
@@ -21,6 +22,7 @@
 mod common;
 mod composite;
 mod f_prime;
+pub mod light_volume;
 mod march;
 mod raycast;
 mod shadow_cube;

@@ -52,19 +52,19 @@ fn the_cache_of_one_frame_is_what_the_next_reuses() {
     let config = VolumetricShadowConfig::default();
     let light = Vec3::new(2.0, 5.0, 1.0);
     let fr = frame(&occluders, light, Method::Hybrid { steps: 8 });
-    let first = decide(&fr, &config, &casters, &PlanCache::default());
+    let first = decide(&fr, &config, &casters, &PlanCache::default(), true);
     assert!(first.plan.runs(Stage::ShadowMap) && first.plan.runs(Stage::FPrimeTable));
     assert!(first.plan.runs(Stage::ShadowVolumes) && first.plan.volume_triangles > 0);
     assert_eq!(first.volume.triangle_count(), first.plan.volume_triangles);
     assert_eq!(first.composite, Some(CompositeMode::Tent));
 
-    let again = decide(&fr, &config, &casters, &first.cache);
+    let again = decide(&fr, &config, &casters, &first.cache, true);
     assert_eq!(again.plan.decision(Stage::ShadowMap), Decision::Reuse);
     assert_eq!(again.plan.decision(Stage::FPrimeTable), Decision::Reuse);
     assert_eq!(again.cache, first.cache);
 
     let moved = frame(&occluders, light + Vec3::X, Method::Hybrid { steps: 8 });
-    let moved = decide(&moved, &config, &casters, &first.cache);
+    let moved = decide(&moved, &config, &casters, &first.cache, true);
     assert!(moved.plan.runs(Stage::ShadowMap) && moved.plan.runs(Stage::FPrimeTable));
     assert_ne!(moved.cache, first.cache);
 }
@@ -80,12 +80,12 @@ fn frames_without_scattering_leave_the_cache_alone() {
     let config = VolumetricShadowConfig::default();
     let light = Vec3::new(2.0, 5.0, 1.0);
     let fr = frame(&occluders, light, Method::BruteForce { steps: 8 });
-    let cache = decide(&fr, &config, &casters, &PlanCache::default()).cache;
+    let cache = decide(&fr, &config, &casters, &PlanCache::default(), true).cache;
     assert!(cache.shadow_map.is_some() && cache.f_prime.is_some());
 
     let mut clear = fr;
     clear.medium.beta = 0.0;
-    let d = decide(&clear, &config, &casters, &cache);
+    let d = decide(&clear, &config, &casters, &cache, true);
     assert!(d.plan.records_nothing() && d.composite.is_none());
     assert_eq!(d.cache, cache);
 
@@ -94,7 +94,7 @@ fn frames_without_scattering_leave_the_cache_alone() {
         position: light,
         intensity: Vec3::ZERO,
     });
-    let d = decide(&dark, &config, &casters, &cache);
+    let d = decide(&dark, &config, &casters, &cache, true);
     assert_eq!(d.plan.scattering, ScatteringKind::None);
     assert_eq!(d.composite, Some(CompositeMode::Attenuate));
     assert_eq!(d.cache, cache);

@@ -32,6 +32,7 @@ impl MarchEntry {
             ScatteringKind::Analytic => Some(MarchEntry::Analytic),
             ScatteringKind::BruteForce { .. } => Some(MarchEntry::BruteForce),
             ScatteringKind::Hybrid { .. } => Some(MarchEntry::Hybrid),
+            ScatteringKind::LightVolume => None,
         }
     }
 

@@ -6,6 +6,7 @@
 
 pub(crate) mod composite;
 pub(crate) mod f_prime;
+pub(crate) mod light_volume;
 pub(crate) mod march;
 pub(crate) mod shadow_map;
 pub(crate) mod volumes;

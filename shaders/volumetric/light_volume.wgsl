@@ -1,0 +1,217 @@
+// Stage 4′ (Method::LightVolume): exact single scattering with no march, after Billeter,
+// Sintorn & Assarsson, "Real-time volumetric shadows using polygonal light volumes" (HPG 2010).
+//
+// The lit air is the star-shaped region around the light bounded by the shadow map: along each
+// direction v from the light, lit up to the distance d(v) of the nearest occluder (to `radius`,
+// beyond everything the view reaches, where nothing is in the way). Its boundary is a closed
+// mesh: per shadow-map face a grid of (N + 1)² vertices at the texel corners, each displaced
+// along its direction to d(v); for a spotlight one face plus the frustum's four sides, fanned
+// to the apex.
+//   build_light_volume   (compute) writes the displaced vertices into a vertex buffer;
+//   vs/fs_light_volume   rasterise that mesh, no culling, no depth test, additively into an
+//                        R32Float target: each fragment adds ±F′(γ, min(t, t_surface)), − where
+//                        the ray enters the lit region (front face), + where it leaves it;
+//   resolve_light_volume (compute) turns the sum into the scattering texture, as march.wgsl's
+//                        `store` does (times I / sin γ; a = t_end).
+// Along a ray the lit stretches [a_k, b_k] give Σ F′(b_k) − F′(a_k): the exact airlight of the
+// lit part of [0, t_surface]. F′(0) = 0, so an eye inside the lit region needs no first entry;
+// crossings behind the surface clamp to t_surface and cancel in pairs (the same f32, so to the
+// bit). Watertight: a vertex's distance is a function of its direction alone (the texel corner
+// is found again on the direction's own cube face, the same way from every face that shares
+// it), and the seam directions are exact (±1 and (2i − N)/N, negated exactly), so the faces
+// share their seam vertices bit for bit.
+// CPU twin: `cpu::light_volume` (src/volumetric/cpu/light_volume.rs).
+
+//!include "common/constants.wgsl"
+//!include "volumetric/common.wgsl"
+//!include "airlight.wgsl"
+
+// Mirrors `LightVolumeParams` in src/volumetric/stages/light_volume.rs.
+struct LightVolumeParams {
+    // World → clip at the scattering resolution (`volume_view_proj` in geometry.rs).
+    view_proj: mat4x4<f32>,
+    // The distance unoccluded directions are displaced to (the frame's ray extent).
+    radius: f32,
+    // Quads per face side: the shadow map's face size N.
+    grid: u32,
+    // 6 (point light) or 1 (spotlight).
+    faces: u32,
+    _pad: f32,
+}
+
+@group(0) @binding(0) var<uniform> u: VolumetricUniforms;
+@group(0) @binding(1) var scene_depth: texture_depth_2d;
+@group(0) @binding(2) var f_prime: texture_2d<f32>;
+@group(0) @binding(3) var<uniform> params: LightVolumeParams;
+@group(0) @binding(4) var out_scatter: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(5) var accum: texture_2d<f32>;
+@group(0) @binding(6) var<storage, read_write> vertices: array<vec4<f32>>;
+
+@group(1) @binding(1) var shadow_map: texture_2d_array<f32>;
+
+// ---- the mesh -------------------------------------------------------------------------------
+
+// Face directions and up vectors of the cube shadow map (CUBE_FACES in geometry.rs).
+const CUBE_DIR = array<vec3<f32>, 6>(
+    vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(-1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0),
+    vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, -1.0),
+);
+const CUBE_UP = array<vec3<f32>, 6>(
+    vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0),
+    vec3<f32>(0.0, 0.0, -1.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, -1.0, 0.0),
+);
+
+// The face's right, up and forward axes, as its look-to view matrix has them (s = f × up,
+// u = s × f): axis vectors, exact.
+fn face_axes(k: u32) -> array<vec3<f32>, 3> {
+    let f = CUBE_DIR[k];
+    let s = cross(f, CUBE_UP[k]);
+    return array<vec3<f32>, 3>(s, cross(s, f), f);
+}
+
+// Which cube face sees the direction v from the light (march.wgsl's cube_face, same ties).
+fn cube_face(v: vec3<f32>) -> u32 {
+    let a = abs(v);
+    if a.x >= a.y && a.x >= a.z {
+        return select(1u, 0u, v.x > 0.0);
+    }
+    if a.y >= a.z {
+        return select(3u, 2u, v.y > 0.0);
+    }
+    return select(5u, 4u, v.z > 0.0);
+}
+
+// The nearest occluder among the four texels around corner (i, j) of face `layer`
+// (clamped to the face), or `radius` where none is.
+fn corner_distance(i: i32, j: i32, layer: u32) -> f32 {
+    let n = i32(params.grid);
+    var d = 3.0e38;
+    for (var k = 0; k < 4; k++) {
+        let texel = clamp(vec2<i32>(i - 1 + (k & 1), j - 1 + (k >> 1u)), vec2<i32>(0), vec2<i32>(n - 1));
+        d = min(d, textureLoad(shadow_map, texel, i32(layer), 0).r);
+    }
+    return min(d, params.radius);
+}
+
+// The grid coordinate (2k − N)/N of corner k: exact negation between k and N − k.
+fn grid_coord(k: u32) -> f32 {
+    return f32(2 * i32(k) - i32(params.grid)) / f32(params.grid);
+}
+
+// Vertex (i, j) of face `face`: the world position of the texel corner displaced to d(v).
+fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec3<f32> {
+    let a = grid_coord(i);
+    let b = -grid_coord(j);
+    let n = f32(params.grid);
+    if params.faces == 1u {
+        let t = u.tan_half_fov;
+        let v = u.spot_forward + t * (a * u.spot_right + b * u.spot_up);
+        return u.light + normalize(v) * corner_distance(i32(i), i32(j), 0u);
+    }
+    let axes = face_axes(face);
+    let v = axes[2] + a * axes[0] + b * axes[1];
+    // The corner found again on v's own face: the same from every face that shares it.
+    let home = cube_face(v);
+    let h = face_axes(home);
+    let hi = i32(round((dot(v, h[0]) + 1.0) * 0.5 * n));
+    let hj = i32(round((1.0 - dot(v, h[1])) * 0.5 * n));
+    return u.light + normalize(v) * corner_distance(hi, hj, home);
+}
+
+@compute @workgroup_size(8, 8)
+fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
+    let side = params.grid + 1u;
+    if id.x >= side || id.y >= side || id.z >= params.faces {
+        return;
+    }
+    let index = (id.z * side + id.y) * side + id.x;
+    vertices[index] = vec4<f32>(light_volume_vertex(id.z, id.x, id.y), 1.0);
+    if params.faces == 1u && index == 0u {
+        // The apex, where the frustum's sides meet.
+        vertices[side * side] = vec4<f32>(u.light, 1.0);
+    }
+}
+
+// ---- the signed sums ------------------------------------------------------------------------
+
+struct Ray {
+    t_end: f32,
+    col: u32,
+    col_w: f32,
+    inv_sin: f32,
+}
+
+// The full-resolution pixel a coarse texel stands for (march.wgsl's sample_pixel).
+fn sample_pixel(coarse: vec2<u32>) -> vec2<u32> {
+    let s = u32(u.scale);
+    let full = vec2<u32>(u32(u.width), u32(u.height));
+    return min(coarse * s + vec2<u32>(s / 2u), full - vec2<u32>(1u));
+}
+
+// The coarse texel's ray: its surface distance and its F′ column (march.wgsl's setup_ray).
+fn setup_ray(coarse: vec2<u32>) -> Ray {
+    let pix = sample_pixel(coarse);
+    let r = camera_ray(u, vec2<f32>(pix) + vec2<f32>(0.5));
+    var ray: Ray;
+    let depth = textureLoad(scene_depth, pix, 0);
+    ray.t_end = view_depth_from_depth(u, depth) * r.w;
+    let to_light = u.light - u.eye;
+    let l = to_light / max(length(to_light), 1e-30);
+    let sin_gamma = length(cross(r.xyz, l));
+    let gamma = atan2(sin_gamma, dot(r.xyz, l));
+    ray.inv_sin = 1.0 / max(sin_gamma, AIRLIGHT_MIN_SIN);
+    let width = textureDimensions(f_prime).x;
+    let fx = clamp(gamma / PI, 0.0, 1.0) * f32(width - 1u);
+    ray.col = min(u32(floor(fx)), width - 2u);
+    ray.col_w = clamp(fx - f32(ray.col), 0.0, 1.0);
+    return ray;
+}
+
+// F′(γ, x), bilinear in the table (march.wgsl's f_prime_at).
+fn f_prime_at(ray: Ray, x: f32) -> f32 {
+    let height = textureDimensions(f_prime).y;
+    let fy = clamp(x / (x + u.light_distance), 0.0, 1.0) * f32(height - 1u);
+    let j0 = min(u32(floor(fy)), height - 2u);
+    let ty = clamp(fy - f32(j0), 0.0, 1.0);
+    let a = textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;
+    let b = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0), 0).r;
+    let c = textureLoad(f_prime, vec2<u32>(ray.col, j0 + 1u), 0).r;
+    let d = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0 + 1u), 0).r;
+    let lo = a + ray.col_w * (b - a);
+    let hi = c + ray.col_w * (d - c);
+    return lo + ty * (hi - lo);
+}
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+}
+
+@vertex
+fn vs_light_volume(@location(0) position: vec4<f32>) -> VsOut {
+    var out: VsOut;
+    out.clip = params.view_proj * vec4<f32>(position.xyz, 1.0);
+    out.world = position.xyz;
+    return out;
+}
+
+// Front faces look away from the light (the mesh is wound outwards): the ray enters the lit
+// region there, and leaves it at a back face.
+@fragment
+fn fs_light_volume(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) f32 {
+    let ray = setup_ray(vec2<u32>(in.clip.xy));
+    let t = min(length(in.world - u.eye), ray.t_end);
+    let f = f_prime_at(ray, t);
+    return select(f, -f, front);
+}
+
+@compute @workgroup_size(8, 8)
+fn resolve_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= u.scattering_size.x || id.y >= u.scattering_size.y {
+        return;
+    }
+    let ray = setup_ray(id.xy);
+    let scaled = max(textureLoad(accum, id.xy, 0).r, 0.0);
+    let radiance = u.intensity * (scaled * ray.inv_sin);
+    textureStore(out_scatter, id.xy, vec4<f32>(radiance, ray.t_end));
+}

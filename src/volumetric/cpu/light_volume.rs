@@ -1,0 +1,362 @@
+//! Twin of `shaders/volumetric/light_volume.wgsl`: the light volume built on the CPU from the
+//! same shadow map, vertex for vertex as `build_light_volume` builds it, then ray-cast (in
+//! place of the rasteriser) per coarse texel, each crossing adding ±F′(γ, min(t, t_surface)) as
+//! `fs_light_volume` does, and resolved as `resolve_light_volume` does. Crossings nearer than
+//! the camera's near plane are left out, as the GPU clips them.
+
+use super::common::{camera_ray, view_depth_from_depth};
+use crate::airlight::AIRLIGHT_F32_MIN_SIN;
+use crate::volumetric::geometry::light_volume_indices;
+use crate::volumetric::uniforms::VolumetricUniforms;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// The inputs of the light-volume stage, as the GPU sees them.
+#[derive(Clone, Copy, Debug)]
+pub struct LightVolumeInputs<'a> {
+    /// The frame's uniforms ([`crate::volumetric::VolumetricShadowPass::uniforms`]); the light
+    /// volume's radius is their `vsm_range`, the frame's ray extent.
+    pub uniforms: &'a VolumetricUniforms,
+    /// The shadow map's faces (six for a point light, one for a spotlight), face-major,
+    /// row-major each.
+    pub shadow_map: &'a [f32],
+    /// The F′ table and its width and height.
+    pub f_prime: (&'a [f32], u32, u32),
+    /// The caller's depth buffer at full resolution, row-major.
+    pub depth: &'a [f32],
+}
+
+/// Face directions and up vectors of the cube shadow map (`CUBE_DIR`, `CUBE_UP`).
+const CUBE: [([f32; 3], [f32; 3]); 6] = [
+    ([1.0, 0.0, 0.0], [0.0, -1.0, 0.0]),
+    ([-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]),
+    ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+    ([0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+    ([0.0, 0.0, 1.0], [0.0, -1.0, 0.0]),
+    ([0.0, 0.0, -1.0], [0.0, -1.0, 0.0]),
+];
+
+/// `face_axes`: right, up, forward of cube face `k`.
+fn face_axes(k: usize) -> [Vec3; 3] {
+    let f = Vec3::from_array(CUBE[k].0);
+    let s = f.cross(Vec3::from_array(CUBE[k].1));
+    [s, s.cross(f), f]
+}
+
+/// `corner_distance`: the nearest occluder among the four texels around corner (i, j).
+fn corner_distance(inp: &LightVolumeInputs<'_>, i: i32, j: i32, layer: usize) -> f32 {
+    let u = inp.uniforms;
+    let n = u.shadow_map_size as i32;
+    let mut d = 3.0e38f32;
+    for k in 0..4 {
+        let x = (i - 1 + (k & 1)).clamp(0, n - 1) as usize;
+        let y = (j - 1 + (k >> 1)).clamp(0, n - 1) as usize;
+        let nn = n as usize;
+        d = d.min(inp.shadow_map[(layer * nn + y) * nn + x]);
+    }
+    d.min(u.vsm_range)
+}
+
+/// `grid_coord`: (2k − N)/N.
+fn grid_coord(k: u32, n: u32) -> f32 {
+    (2 * k as i32 - n as i32) as f32 / n as f32
+}
+
+/// `light_volume_vertex`: vertex (i, j) of face `face`.
+fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) -> Vec3 {
+    let u = inp.uniforms;
+    let n = u.shadow_map_size;
+    let (a, b) = (grid_coord(i, n), -grid_coord(j, n));
+    let light = Vec3::from_array(u.light);
+    if faces == 1 {
+        let t = u.tan_half_fov;
+        let v = Vec3::from_array(u.spot_forward)
+            + t * (a * Vec3::from_array(u.spot_right) + b * Vec3::from_array(u.spot_up));
+        return light + v.normalize() * corner_distance(inp, i as i32, j as i32, 0);
+    }
+    let axes = face_axes(face);
+    let v = axes[2] + a * axes[0] + b * axes[1];
+    let home = super::cube_face(v);
+    let h = face_axes(home);
+    let nf = n as f32;
+    let hi = ((v.dot(h[0]) + 1.0) * 0.5 * nf).round() as i32;
+    let hj = ((1.0 - v.dot(h[1])) * 0.5 * nf).round() as i32;
+    light + v.normalize() * corner_distance(inp, hi, hj, home)
+}
+
+/// The light volume's triangles in world space, each wound counter-clockwise seen from outside
+/// (away from the light): what `build_light_volume` and the index list give the rasteriser.
+pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
+    let u = inp.uniforms;
+    let n = u.shadow_map_size;
+    let faces: u32 = if u.light_kind == 0 { 6 } else { 1 };
+    let side = n + 1;
+    let mut verts = Vec::with_capacity((faces * side * side + 1) as usize);
+    for face in 0..faces {
+        for j in 0..side {
+            for i in 0..side {
+                verts.push(vertex(inp, faces, face as usize, i, j));
+            }
+        }
+    }
+    verts.push(Vec3::from_array(u.light));
+    let (indices, face_len) = light_volume_indices(n);
+    let mut out = Vec::new();
+    let tri = |base: u32, t: &[u32]| {
+        [
+            verts[(base + t[0]) as usize],
+            verts[(base + t[1]) as usize],
+            verts[(base + t[2]) as usize],
+        ]
+    };
+    if faces == 1 {
+        out.extend(indices.chunks_exact(3).map(|t| tri(0, t)));
+    } else {
+        for face in 0..faces {
+            out.extend(
+                indices[..face_len as usize]
+                    .chunks_exact(3)
+                    .map(|t| tri(face * side * side, t)),
+            );
+        }
+    }
+    out
+}
+
+/// The in-scattering per coarse texel (rgb: the red channel's value for a grey light, as
+/// `u.intensity.x`), row-major: the light volume's signed F′ sums resolved.
+pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
+    let u = inp.uniforms;
+    let (w, h) = (u.scattering_size[0], u.scattering_size[1]);
+    let eye = Vec3::from_array(u.eye);
+    let forward = Vec3::from_array(u.forward);
+    let (right, up) = (Vec3::from_array(u.right), Vec3::from_array(u.up));
+    let s = u.scale as u32;
+    let mut sums = vec![0.0f32; (w * h) as usize];
+    // The coarse texels whose sample rays may cross `t`: its projected bounding box (the whole
+    // view when it reaches behind the near plane).
+    let texel_range = |t: &[Vec3; 3]| -> Option<(u32, u32, u32, u32)> {
+        let mut lo = Vec2::splat(f32::INFINITY);
+        let mut hi = Vec2::splat(f32::NEG_INFINITY);
+        for p in t {
+            let d = *p - eye;
+            let z = d.dot(forward);
+            if z <= u.near {
+                return Some((0, w - 1, 0, h - 1));
+            }
+            let sx = d.dot(right) / (z * right.length_squared());
+            let sy = d.dot(up) / (z * up.length_squared());
+            let px = Vec2::new((sx + 1.0) * 0.5 * u.width, (1.0 - sy) * 0.5 * u.height);
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+        // Sample pixel centres c·s + s/2 + ½ within [lo − 1, hi + 1].
+        let to_coarse = |x: f32| (x - 0.5 - (s / 2) as f32) / s as f32;
+        let (x0, x1) = (to_coarse(lo.x - 1.0).ceil(), to_coarse(hi.x + 1.0).floor());
+        let (y0, y1) = (to_coarse(lo.y - 1.0).ceil(), to_coarse(hi.y + 1.0).floor());
+        if x1 < 0.0 || y1 < 0.0 || x0 > (w - 1) as f32 || y0 > (h - 1) as f32 {
+            return None;
+        }
+        Some((
+            x0.max(0.0) as u32,
+            (x1 as u32).min(w - 1),
+            y0.max(0.0) as u32,
+            (y1 as u32).min(h - 1),
+        ))
+    };
+    for t in light_volume_triangles(inp) {
+        let Some((x0, x1, y0, y1)) = texel_range(&t) else {
+            continue;
+        };
+        let normal = (t[1] - t[0]).cross(t[2] - t[0]);
+        for j in y0..=y1 {
+            for i in x0..=x1 {
+                let ray = setup_ray(inp, (i, j));
+                let Some(dist) = intersect(eye, ray.dir, &t) else {
+                    continue;
+                };
+                if dist / ray.len < u.near {
+                    continue;
+                }
+                let f = f_prime_at(inp, &ray, dist.min(ray.t_end));
+                // Front face (the normal towards the eye): the ray enters the lit region.
+                let front = normal.dot(ray.dir) < 0.0;
+                sums[(j * w + i) as usize] += if front { -f } else { f };
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(sums.len());
+    for j in 0..h {
+        for i in 0..w {
+            let ray = setup_ray(inp, (i, j));
+            out.push(u.intensity[0] * (sums[(j * w + i) as usize].max(0.0) * ray.inv_sin));
+        }
+    }
+    out
+}
+
+/// Möller–Trumbore: the distance along the unit ray `o + t·d` to triangle `t`, if it hits.
+fn intersect(o: Vec3, d: Vec3, t: &[Vec3; 3]) -> Option<f32> {
+    let e1 = t[1] - t[0];
+    let e2 = t[2] - t[0];
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-30 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - t[0];
+    let a = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&a) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let b = d.dot(q) * inv;
+    if b < 0.0 || a + b > 1.0 {
+        return None;
+    }
+    let dist = e2.dot(q) * inv;
+    (dist > 0.0).then_some(dist)
+}
+
+struct Ray {
+    dir: Vec3,
+    len: f32,
+    t_end: f32,
+    col: u32,
+    col_w: f32,
+    inv_sin: f32,
+}
+
+/// `setup_ray`.
+fn setup_ray(inp: &LightVolumeInputs<'_>, coarse: (u32, u32)) -> Ray {
+    let u = inp.uniforms;
+    let pix = super::march::sample_pixel(u, coarse);
+    let (dir, len) = camera_ray(u, Vec2::new(pix.0 as f32 + 0.5, pix.1 as f32 + 0.5));
+    let depth = inp.depth[(pix.1 * u.width as u32 + pix.0) as usize];
+    let t_end = view_depth_from_depth(u, depth) * len;
+    let to_light = Vec3::from_array(u.light) - Vec3::from_array(u.eye);
+    let l = to_light / to_light.length().max(1e-30);
+    let sin_gamma = dir.cross(l).length();
+    let gamma = sin_gamma.atan2(dir.dot(l));
+    let width = inp.f_prime.1;
+    let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
+    let col = (fx.floor() as u32).min(width - 2);
+    Ray {
+        dir,
+        len,
+        t_end,
+        col,
+        col_w: (fx - col as f32).clamp(0.0, 1.0),
+        inv_sin: 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN),
+    }
+}
+
+/// `f_prime_at`.
+fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
+    let (table, width, height) = inp.f_prime;
+    let fy = (x / (x + inp.uniforms.light_distance)).clamp(0.0, 1.0) * (height - 1) as f32;
+    let j0 = (fy.floor() as u32).min(height - 2);
+    let ty = (fy - j0 as f32).clamp(0.0, 1.0);
+    let at = |i: u32, j: u32| table[(j * width + i) as usize];
+    let lo = at(ray.col, j0) + ray.col_w * (at(ray.col + 1, j0) - at(ray.col, j0));
+    let hi = at(ray.col, j0 + 1) + ray.col_w * (at(ray.col + 1, j0 + 1) - at(ray.col, j0 + 1));
+    lo + ty * (hi - lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every edge of the point light's volume is shared by exactly two triangles, in opposite
+    /// directions, at bit-identical positions: the mesh is closed and watertight (the seams of
+    /// the cube faces included), for a shadow map with occluders on every face and seam.
+    #[test]
+    fn the_point_light_volume_is_closed_and_watertight() {
+        let n = 8u32;
+        let shadow: Vec<f32> = (0..6 * n * n)
+            .map(|k| {
+                if k % 3 == 0 {
+                    3.0e38
+                } else {
+                    1.0 + (k % 7) as f32 * 0.37
+                }
+            })
+            .collect();
+        let u = VolumetricUniforms {
+            light: [0.3, 1.7, -0.2],
+            shadow_map_size: n,
+            light_kind: 0,
+            vsm_range: 50.0,
+            ..Default::default()
+        };
+        let inp = LightVolumeInputs {
+            uniforms: &u,
+            shadow_map: &shadow,
+            f_prime: (&[], 2, 2),
+            depth: &[],
+        };
+        let tris = light_volume_triangles(&inp);
+        assert_eq!(tris.len(), (6 * 2 * n * n) as usize);
+        let key = |p: Vec3| p.to_array().map(f32::to_bits);
+        let mut edges = std::collections::HashMap::new();
+        for t in &tris {
+            for k in 0..3 {
+                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+                *edges.entry((a, b)).or_insert(0i32) += 1;
+            }
+        }
+        for (&(a, b), &count) in &edges {
+            if a == b {
+                continue;
+            }
+            let back = edges.get(&(b, a)).copied().unwrap_or(0);
+            assert_eq!(
+                count, back,
+                "edge {a:?} → {b:?}: {count} one way, {back} back"
+            );
+        }
+    }
+
+    /// The spotlight's volume (one face and the frustum's sides) is closed too.
+    #[test]
+    fn the_spotlight_volume_is_closed() {
+        let n = 6u32;
+        let shadow: Vec<f32> = (0..n * n)
+            .map(|k| if k % 2 == 0 { 3.0e38 } else { 2.0 })
+            .collect();
+        let u = VolumetricUniforms {
+            light: [0.0, 4.0, 0.0],
+            shadow_map_size: n,
+            light_kind: 1,
+            vsm_range: 30.0,
+            spot_right: [1.0, 0.0, 0.0],
+            spot_up: [0.0, 0.0, -1.0],
+            spot_forward: [0.0, -1.0, 0.0],
+            tan_half_fov: 0.5,
+            ..Default::default()
+        };
+        let inp = LightVolumeInputs {
+            uniforms: &u,
+            shadow_map: &shadow,
+            f_prime: (&[], 2, 2),
+            depth: &[],
+        };
+        let tris = light_volume_triangles(&inp);
+        let key = |p: Vec3| p.to_array().map(f32::to_bits);
+        let mut edges = std::collections::HashMap::new();
+        for t in &tris {
+            for k in 0..3 {
+                *edges
+                    .entry((key(t[k]), key(t[(k + 1) % 3])))
+                    .or_insert(0i32) += 1;
+            }
+        }
+        for (&(a, b), &count) in &edges {
+            assert_eq!(count, edges.get(&(b, a)).copied().unwrap_or(0));
+        }
+        // Outward: the signed volume (divergence theorem) is positive.
+        let volume: f32 = tris.iter().map(|t| t[0].dot(t[1].cross(t[2])) / 6.0).sum();
+        assert!(volume > 0.0, "signed volume {volume}");
+    }
+}

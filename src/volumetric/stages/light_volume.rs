@@ -1,0 +1,470 @@
+//! Stage 4′ of [`Method::LightVolume`](crate::volumetric::Method::LightVolume)
+//! (`shaders/volumetric/light_volume.wgsl`): the light volume displaced from the shadow map by
+//! a compute pass into a vertex buffer, rasterised with no culling into an additive R32Float
+//! target of signed F′ sums at the scattering resolution, and resolved into the scattering
+//! texture the composite reads. Owns the mesh (vertex and fixed index buffers), the sum target,
+//! the three pipelines and their layouts.
+
+use super::{D2, UNFILTERED, missing, pipeline_layout, tex_entry, texture_2d};
+use crate::Error;
+use crate::gpu::{GpuTimer, create_shader_module};
+use crate::volumetric::VolumetricFrame;
+use crate::volumetric::geometry::{FrameGeometry, light_volume_indices, volume_view_proj};
+use crate::volumetric::uniforms::LightKind;
+
+/// The light volume's parameters (`LightVolumeParams` in `light_volume.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct LightVolumeParams {
+    /// World → clip at the scattering resolution
+    /// ([`volume_view_proj`](crate::volumetric::geometry::volume_view_proj)).
+    pub view_proj: [f32; 16],
+    /// Where unoccluded directions are displaced to: the frame's ray extent.
+    pub radius: f32,
+    /// Quads per face side: the shadow map's face size.
+    pub grid: u32,
+    /// 6 (point light) or 1 (spotlight).
+    pub faces: u32,
+    /// Padding.
+    pub _pad: f32,
+}
+
+/// The mesh buffers for one grid size and face count.
+struct MeshBuffers {
+    grid: u32,
+    faces: u32,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    /// Indices of one face's grid (drawn once per cube face, each with its base vertex).
+    face_indices: u32,
+    /// All indices: one face's grid, then the frustum's sides (a spotlight's one draw).
+    all_indices: u32,
+}
+
+/// The signed-sum target at one scattering resolution.
+struct Accum {
+    full: (u32, u32),
+    scale: u32,
+    coarse: (u32, u32),
+    view: wgpu::TextureView,
+}
+
+/// What the light-volume stage reads from the other stages and the caller.
+pub(crate) struct LightVolumeBindings<'a> {
+    /// The pass's uniforms.
+    pub uniforms: &'a wgpu::Buffer,
+    /// The caller's depth buffer.
+    pub depth: &'a wgpu::TextureView,
+    /// The F′ table.
+    pub f_prime: &'a wgpu::TextureView,
+    /// The shadow map's read group (group 1 of `march.wgsl`).
+    pub shadow_map: &'a wgpu::BindGroup,
+    /// The scattering texture the resolve writes.
+    pub scattering: &'a wgpu::TextureView,
+}
+
+/// The light-volume stage (see the module docs).
+pub(crate) struct LightVolumeStage {
+    build_layout: wgpu::BindGroupLayout,
+    raster_layout: wgpu::BindGroupLayout,
+    resolve_layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    mesh: Option<MeshBuffers>,
+    accum: Option<Accum>,
+    build: Option<wgpu::ComputePipeline>,
+    raster: Option<wgpu::RenderPipeline>,
+    resolve: Option<wgpu::ComputePipeline>,
+}
+
+fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn entries<'a>(resources: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
+    resources
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: *binding,
+            resource: resource.clone(),
+        })
+        .collect()
+}
+
+impl LightVolumeStage {
+    /// Layouts and the parameter buffer; no mesh, target or pipeline yet.
+    pub fn new(device: &wgpu::Device) -> LightVolumeStage {
+        use wgpu::BufferBindingType::{Storage, Uniform};
+        let cs = wgpu::ShaderStages::COMPUTE;
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let layout =
+            |label: &str, e: &[wgpu::BindGroupLayoutEntry]| super::layout(device, label, e);
+        LightVolumeStage {
+            build_layout: layout(
+                "volumetric light volume build",
+                &[
+                    buffer_entry(0, cs, Uniform),
+                    buffer_entry(3, cs, Uniform),
+                    buffer_entry(6, cs, Storage { read_only: false }),
+                ],
+            ),
+            raster_layout: layout(
+                "volumetric light volume raster",
+                &[
+                    buffer_entry(0, vf, Uniform),
+                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
+                    tex_entry(2, UNFILTERED, D2),
+                    buffer_entry(3, vf, Uniform),
+                ],
+            ),
+            resolve_layout: layout(
+                "volumetric light volume resolve",
+                &[
+                    buffer_entry(0, cs, Uniform),
+                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
+                    tex_entry(2, UNFILTERED, D2),
+                    super::storage_tex_entry(4, wgpu::TextureFormat::Rgba32Float, D2),
+                    tex_entry(5, UNFILTERED, D2),
+                ],
+            ),
+            params: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric light volume params"),
+                size: size_of::<LightVolumeParams>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            mesh: None,
+            accum: None,
+            build: None,
+            raster: None,
+            resolve: None,
+        }
+    }
+
+    /// Builds the pipelines (the build's group 1 laid out as `shadow_map`), the mesh buffers
+    /// for `grid`-sized faces and the sum target, and uploads the parameters of `frame`.
+    /// Errors: the device needs `FLOAT32_BLENDABLE`, or the mesh exceeds its buffer limits.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &VolumetricFrame<'_>,
+        g: &FrameGeometry,
+        light: LightKind,
+        grid: u32,
+        shadow_map: &wgpu::BindGroupLayout,
+    ) -> Result<(), Error> {
+        if !device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE)
+        {
+            return Err(Error::InvalidArgument {
+                name: "frame.method",
+                reason: "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (use Method::Auto to fall back to the hybrid)".into(),
+            });
+        }
+        let faces = if light == LightKind::Point { 6 } else { 1 };
+        self.ensure_pipelines(device, shadow_map)?;
+        self.ensure_mesh(device, queue, grid, faces)?;
+        self.ensure_accum(device, frame.size, g.scale, g.coarse);
+        let params = LightVolumeParams {
+            view_proj: volume_view_proj(&frame.camera, frame.size, g.coarse, g.scale)
+                .to_cols_array(),
+            radius: g.ray_extent(),
+            grid,
+            faces,
+            _pad: 0.0,
+        };
+        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        Ok(())
+    }
+
+    fn ensure_pipelines(
+        &mut self,
+        device: &wgpu::Device,
+        shadow_map: &wgpu::BindGroupLayout,
+    ) -> Result<(), Error> {
+        if self.build.is_some() {
+            return Ok(());
+        }
+        let module = create_shader_module(device, "volumetric/light_volume.wgsl")?;
+        let compute = |name: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
+            let layout = pipeline_layout(device, name, groups);
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        self.build = Some(compute(
+            "build_light_volume",
+            &[Some(&self.build_layout), Some(shadow_map)],
+        ));
+        self.resolve = Some(compute(
+            "resolve_light_volume",
+            &[Some(&self.resolve_layout)],
+        ));
+        let layout = pipeline_layout(device, "light_volume", &[Some(&self.raster_layout)]);
+        let additive = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        };
+        self.raster = Some(
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("light_volume"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_light_volume"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: 16,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &[wgpu::VertexAttribute {
+                            format: wgpu::VertexFormat::Float32x4,
+                            offset: 0,
+                            shader_location: 0,
+                        }],
+                    })],
+                },
+                // No culling: front faces subtract, back faces add.
+                primitive: wgpu::PrimitiveState {
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_light_volume"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: wgpu::TextureFormat::R32Float,
+                        blend: Some(wgpu::BlendState {
+                            color: additive,
+                            alpha: additive,
+                        }),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            }),
+        );
+        Ok(())
+    }
+
+    fn ensure_mesh(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        grid: u32,
+        faces: u32,
+    ) -> Result<(), Error> {
+        if self
+            .mesh
+            .as_ref()
+            .is_some_and(|m| m.grid == grid && m.faces == faces)
+        {
+            return Ok(());
+        }
+        let side = u64::from(grid) + 1;
+        let vertex_bytes = (u64::from(faces) * side * side + 1) * 16;
+        let limits = device.limits();
+        if vertex_bytes > u64::from(limits.max_storage_buffer_binding_size)
+            || vertex_bytes > limits.max_buffer_size
+        {
+            return Err(Error::InvalidArgument {
+                name: "config.shadow_map_size",
+                reason: format!(
+                    "the light volume of {faces} face(s) of {grid}² quads needs a {vertex_bytes}-byte vertex buffer, over the device's limits: use a smaller shadow_map_size"
+                ),
+            });
+        }
+        let (indices, face_indices) = light_volume_indices(grid);
+        let index_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric light volume indices"),
+            size: (indices.len() * 4) as u64,
+            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        queue.write_buffer(&index_buffer, 0, bytemuck::cast_slice(&indices));
+        self.mesh = Some(MeshBuffers {
+            grid,
+            faces,
+            vertices: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric light volume vertices"),
+                size: vertex_bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
+                mapped_at_creation: false,
+            }),
+            indices: index_buffer,
+            face_indices,
+            all_indices: indices.len() as u32,
+        });
+        Ok(())
+    }
+
+    fn ensure_accum(
+        &mut self,
+        device: &wgpu::Device,
+        full: (u32, u32),
+        scale: u32,
+        coarse: (u32, u32),
+    ) {
+        if self
+            .accum
+            .as_ref()
+            .is_some_and(|a| a.full == full && a.scale == scale)
+        {
+            return;
+        }
+        let texture = texture_2d(
+            device,
+            "volumetric light volume sums",
+            coarse,
+            1,
+            wgpu::TextureFormat::R32Float,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        self.accum = Some(Accum {
+            full,
+            scale,
+            coarse,
+            view: texture.create_view(&Default::default()),
+        });
+    }
+
+    /// Builds the mesh from the shadow map and rasterises the signed sums (timer scopes
+    /// `light_volume_build` and `light_volume`).
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &LightVolumeBindings<'_>,
+        mut timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let mesh = self.mesh.as_ref().ok_or_else(missing)?;
+        let accum = self.accum.as_ref().ok_or_else(missing)?;
+        let build = self.build.as_ref().ok_or_else(missing)?;
+        let raster = self.raster.as_ref().ok_or_else(missing)?;
+        let build_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("volumetric light volume build"),
+            layout: &self.build_layout,
+            entries: &entries(&[
+                (0, inputs.uniforms.as_entire_binding()),
+                (3, self.params.as_entire_binding()),
+                (6, mesh.vertices.as_entire_binding()),
+            ]),
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("light_volume_build"),
+                timestamp_writes: timer
+                    .as_deref_mut()
+                    .and_then(|t| t.compute_pass("light_volume_build")),
+            });
+            pass.set_pipeline(build);
+            pass.set_bind_group(0, &build_group, &[]);
+            pass.set_bind_group(1, inputs.shadow_map, &[]);
+            let n = (mesh.grid + 1).div_ceil(8);
+            pass.dispatch_workgroups(n, n, mesh.faces);
+        }
+        let raster_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("volumetric light volume raster"),
+            layout: &self.raster_layout,
+            entries: &entries(&[
+                (0, inputs.uniforms.as_entire_binding()),
+                (1, wgpu::BindingResource::TextureView(inputs.depth)),
+                (2, wgpu::BindingResource::TextureView(inputs.f_prime)),
+                (3, self.params.as_entire_binding()),
+            ]),
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("light_volume"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &accum.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: timer.and_then(|t| t.render_pass("light_volume")),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(raster);
+        pass.set_bind_group(0, &raster_group, &[]);
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        if mesh.faces == 1 {
+            pass.draw_indexed(0..mesh.all_indices, 0, 0..1);
+        } else {
+            let side = (mesh.grid + 1) as i32;
+            for face in 0..mesh.faces as i32 {
+                pass.draw_indexed(0..mesh.face_indices, face * side * side, 0..1);
+            }
+        }
+        Ok(())
+    }
+
+    /// Turns the signed sums into the scattering texture (timer scope `scattering`).
+    pub fn encode_resolve(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &LightVolumeBindings<'_>,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let accum = self.accum.as_ref().ok_or_else(missing)?;
+        let resolve = self.resolve.as_ref().ok_or_else(missing)?;
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("volumetric light volume resolve"),
+            layout: &self.resolve_layout,
+            entries: &entries(&[
+                (0, inputs.uniforms.as_entire_binding()),
+                (1, wgpu::BindingResource::TextureView(inputs.depth)),
+                (2, wgpu::BindingResource::TextureView(inputs.f_prime)),
+                (4, wgpu::BindingResource::TextureView(inputs.scattering)),
+                (5, wgpu::BindingResource::TextureView(&accum.view)),
+            ]),
+        });
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("scattering"),
+            timestamp_writes: timer.and_then(|t| t.compute_pass("scattering")),
+        });
+        pass.set_pipeline(resolve);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(accum.coarse.0.div_ceil(8), accum.coarse.1.div_ceil(8), 1);
+        Ok(())
+    }
+
+    /// The names of the pipelines built so far.
+    pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
+        let built = self.build.is_some();
+        ["build_light_volume", "light_volume", "resolve_light_volume"]
+            .into_iter()
+            .filter(move |_| built)
+            .map(str::to_string)
+    }
+}

@@ -1,0 +1,415 @@
+//! `Method::LightVolume` (exact single scattering from the light volume's signed F′ sums)
+//! against the exact CPU ground truth (`reference::render_inscatter`) at 96×64: the sphere, the
+//! box grid, the canopy (a 20×20 quad 1 unit under the light, the eye beneath it, in its
+//! shadow), the eye inside a shadow, and an untextured spotlight; its shader against its CPU
+//! twin (`cpu::light_volume`); and the plan of `Method::Auto`.
+
+use crepuscular::airlight::airlight;
+use crepuscular::gpu::GpuContext;
+use crepuscular::reference::{ReferenceOptions, VolumetricScene, render_inscatter};
+use crepuscular::scene::{Camera, Medium, Mesh, PointLight, SpotLight};
+use crepuscular::volumetric::{
+    Light, Method, Occluder, Scale, ScatteringKind, Stage, StepPlacement, Upsample,
+    VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, cpu,
+};
+use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::render::render_depth;
+use crepuscular_dev::scenes::test_sphere_scene;
+use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
+use glam::{Mat4, Vec3};
+
+const SIZE: (u32, u32) = (96, 64);
+
+struct Scene {
+    name: &'static str,
+    camera: Camera,
+    light: PointLight,
+    beta: f32,
+    meshes: Vec<(Mesh, Mat4)>,
+}
+
+fn ground() -> (Mesh, Mat4) {
+    (Mesh::quad(Vec3::ZERO, Vec3::Y, 200.0), Mat4::IDENTITY)
+}
+
+fn scenes() -> Vec<Scene> {
+    let (camera, sphere) = test_sphere_scene();
+    let light = PointLight {
+        position: Vec3::new(2.0, 5.0, 1.0),
+        intensity: Vec3::splat(40.0),
+    };
+    let mut boxes = vec![ground()];
+    for i in -1..=1 {
+        for k in -1..=1 {
+            let c = Vec3::new(1.6 * i as f32, 0.0, 1.6 * k as f32);
+            boxes.push((
+                Mesh::cuboid(c + Vec3::new(-0.4, 0.0, -0.4), c + Vec3::new(0.4, 1.2, 0.4)),
+                Mat4::IDENTITY,
+            ));
+        }
+    }
+    let roof = vec![
+        ground(),
+        (
+            Mesh::uv_sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, 32, 16),
+            Mat4::IDENTITY,
+        ),
+        (
+            Mesh::quad(Vec3::new(0.0, 3.5, 6.5), Vec3::Y, 2.5),
+            Mat4::IDENTITY,
+        ),
+    ];
+    vec![
+        Scene {
+            name: "sphere over a plane",
+            camera,
+            light,
+            beta: 0.05,
+            meshes: sphere,
+        },
+        Scene {
+            name: "box grid",
+            camera,
+            light,
+            beta: 0.08,
+            meshes: boxes,
+        },
+        Scene {
+            name: "canopy",
+            camera: Camera {
+                eye: Vec3::new(0.0, 1.5, 0.0),
+                target: Vec3::new(0.0, 4.0, 10.0),
+                up: Vec3::Y,
+                fov_y_deg: 60.0,
+                near: 0.1,
+                far: 100.0,
+            },
+            light: PointLight {
+                position: Vec3::new(0.0, 5.0, 0.0),
+                intensity: Vec3::splat(40.0),
+            },
+            beta: 0.05,
+            meshes: vec![
+                ground(),
+                (
+                    Mesh::quad(Vec3::new(0.0, 4.0, 0.0), Vec3::Y, 10.0),
+                    Mat4::IDENTITY,
+                ),
+            ],
+        },
+        Scene {
+            name: "eye inside a shadow",
+            camera,
+            light: PointLight {
+                position: Vec3::new(0.0, 7.0, 6.0),
+                ..light
+            },
+            beta: 0.05,
+            meshes: roof,
+        },
+    ]
+}
+
+struct Gpu {
+    ctx: GpuContext,
+}
+
+/// A context with `FLOAT32_BLENDABLE`, or `None` (the test is skipped) without a GPU or
+/// without the feature.
+fn gpu() -> Option<Gpu> {
+    GpuContext::for_tests()?;
+    let ctx = context_with_float32_blending().expect("a device");
+    if !ctx
+        .device
+        .features()
+        .contains(wgpu::Features::FLOAT32_BLENDABLE)
+    {
+        eprintln!("skipped: the adapter has no FLOAT32_BLENDABLE");
+        return None;
+    }
+    Some(Gpu { ctx })
+}
+
+fn config() -> VolumetricShadowConfig {
+    VolumetricShadowConfig {
+        shadow_map_size: 512,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    }
+}
+
+/// The pass after one frame of `light` and `method` over `scene`'s meshes, the frame's
+/// in-scattering (red channel of the scattering texture, scale 1) and its plan.
+fn run(
+    gpu: &Gpu,
+    scene: &Scene,
+    light: Light<'_>,
+    method: Method,
+) -> (
+    VolumetricShadowPass,
+    Vec<f32>,
+    crepuscular::volumetric::VolumetricPlan,
+    wgpu::Texture,
+) {
+    let ctx = &gpu.ctx;
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config()).unwrap();
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (m, t) in &scene.meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
+    let frame = VolumetricFrame {
+        camera: scene.camera,
+        light,
+        medium: Medium { beta: scene.beta },
+        occluders: &occluders,
+        method,
+        scale: Scale::Full,
+        upsample: Upsample::default(),
+        size: SIZE,
+    };
+    let (plan, _) = pass_frame(ctx, &mut pass, &frame, &depth, [0.0; 4]);
+    let s = read_texels(ctx, pass.scattering_texture().unwrap());
+    (pass, s.chunks_exact(4).map(|c| c[0]).collect(), plan, depth)
+}
+
+/// The exact in-scattering of a point-light scene, and its unshadowed airlight.
+fn reference(scene: &Scene) -> (Vec<f32>, Vec<f32>) {
+    let triangles = scene
+        .meshes
+        .iter()
+        .flat_map(|(m, t)| m.world_triangles(t))
+        .collect();
+    let s = VolumetricScene {
+        camera: scene.camera,
+        light: scene.light,
+        medium: Medium { beta: scene.beta },
+        triangles,
+    };
+    let options = ReferenceOptions {
+        rel_tol: 1e-6,
+        threads: 0,
+    };
+    let img = render_inscatter(&s, SIZE.0, SIZE.1, &options).unwrap();
+    let mut unshadowed = Vec::new();
+    for j in 0..SIZE.1 {
+        for i in 0..SIZE.0 {
+            let (o, d, _) = scene.camera.ray(i, j, SIZE.0, SIZE.1);
+            let to_light = scene.light.position - o;
+            let l_dir = to_light.normalize();
+            let gamma = f64::from(d.cross(l_dir).length()).atan2(f64::from(d.dot(l_dir)));
+            let t = f64::from(img.ray_length[(j * SIZE.0 + i) as usize]);
+            let l = airlight(
+                f64::from(scene.beta),
+                f64::from(to_light.length()),
+                t,
+                gamma,
+            );
+            unshadowed.push((f64::from(scene.light.intensity.x) * l) as f32);
+        }
+    }
+    (img.inscatter.iter().map(|v| v.x).collect(), unshadowed)
+}
+
+/// (relative RMSE, relative MAE): over the image, divided by the reference's mean.
+fn errors(got: &[f32], want: &[f32]) -> (f64, f64) {
+    let n = want.len() as f64;
+    let mean = want.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let (mut se, mut ae) = (0.0, 0.0);
+    for (g, w) in got.iter().zip(want) {
+        let e = f64::from(*g) - f64::from(*w);
+        se += e * e;
+        ae += e.abs();
+    }
+    ((se / n).sqrt() / mean, ae / n / mean)
+}
+
+/// Writes `values` (one channel) beside the test's other outputs, as a grey PNG at `exposure`,
+/// for looking at; failures to write are not test failures.
+fn write_png(name: &str, values: &[f32], exposure: f32) {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("light_volume");
+    let _ = std::fs::create_dir_all(&dir);
+    let rgb: Vec<f32> = values.iter().flat_map(|&v| [v, v, v]).collect();
+    let _ = crepuscular_dev::image_io::write_png_tonemapped(
+        &dir.join(format!("{name}.png")),
+        SIZE.0,
+        SIZE.1,
+        &rgb,
+        exposure,
+    );
+}
+
+#[test]
+fn light_volume_matches_the_exact_reference() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    for scene in scenes() {
+        let (truth, unshadowed) = reference(&scene);
+        let (signal, _) = errors(&unshadowed, &truth);
+        let (_, got, plan, _) = run(&gpu, &scene, scene.light.into(), Method::LightVolume);
+        let (_, brute, _, _) = run(
+            &gpu,
+            &scene,
+            scene.light.into(),
+            Method::BruteForce { steps: 300 },
+        );
+        let (rmse, mae) = errors(&got, &truth);
+        let (b_rmse, _) = errors(&brute, &truth);
+        let stem = scene.name.replace(' ', "_");
+        write_png(&format!("{stem}_light_volume"), &got, 4.0);
+        write_png(&format!("{stem}_reference"), &truth, 4.0);
+        let diff: Vec<f32> = got
+            .iter()
+            .zip(&truth)
+            .map(|(g, t)| 10.0 * (g - t).abs())
+            .collect();
+        write_png(&format!("{stem}_diff_x10"), &diff, 4.0);
+        println!(
+            "{:22} shadows {signal:.3} | light volume rel RMSE {rmse:.4} MAE {mae:.4} | brute 300 rel RMSE {b_rmse:.4}",
+            scene.name
+        );
+        assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+        assert!(plan.runs(Stage::LightVolume));
+        assert!(!plan.runs(Stage::ShadowVolumes));
+        assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
+        assert!(rmse <= 0.02, "{}: rel RMSE {rmse}", scene.name);
+        assert!(mae <= 0.01, "{}: rel MAE {mae}", scene.name);
+        assert!(
+            rmse < 0.25 * signal,
+            "{}: shadows {signal}, error {rmse}",
+            scene.name
+        );
+    }
+}
+
+#[test]
+fn light_volume_spotlight_matches_brute_force() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    // No exact spotlight reference is at hand here for an arbitrary frustum: brute force with
+    // many steps (itself checked against the exact reference in volumetric_accuracy.rs) stands
+    // in for it.
+    let scene = scenes().remove(0);
+    let spot = SpotLight {
+        position: Vec3::new(1.5, 5.0, 1.0),
+        direction: Vec3::new(-0.3, -1.0, -0.1),
+        up: Vec3::Z,
+        fov_deg: 50.0,
+        intensity: Vec3::splat(40.0),
+    };
+    let light = |_| Light::Spot {
+        light: spot,
+        texture: None,
+        lit_steps: 1,
+        placement: StepPlacement::Uniform,
+    };
+    let (_, got, plan, _) = run(&gpu, &scene, light(()), Method::LightVolume);
+    let (_, brute, _, _) = run(&gpu, &scene, light(()), Method::BruteForce { steps: 2000 });
+    let (rmse, mae) = errors(&got, &brute);
+    write_png("spot_light_volume", &got, 4.0);
+    write_png("spot_brute2000", &brute, 4.0);
+    println!("spotlight: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
+    assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+    assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(rmse <= 0.03, "rel RMSE {rmse}");
+}
+
+#[test]
+fn light_volume_shader_matches_its_cpu_twin() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    for scene in scenes() {
+        let (pass, got, _, depth) = run(&gpu, &scene, scene.light.into(), Method::LightVolume);
+        let ctx = &gpu.ctx;
+        let shadow = read_texels(ctx, pass.shadow_map_texture().unwrap());
+        let f_prime = read_texels(ctx, pass.f_prime_texture().unwrap());
+        let depth_values = read_texels(ctx, &depth);
+        let u = pass.uniforms();
+        let f_size = config().f_prime_size;
+        let twin = cpu::light_volume::scatter(&cpu::light_volume::LightVolumeInputs {
+            uniforms: &u,
+            shadow_map: &shadow,
+            f_prime: (&f_prime, f_size.0, f_size.1),
+            depth: &depth_values,
+        });
+        let (rmse, _) = errors(&got, &twin);
+        let worst = got
+            .iter()
+            .zip(&twin)
+            .map(|(g, t)| (g - t).abs())
+            .fold(0.0f32, f32::max);
+        let mean = twin.iter().sum::<f32>() / twin.len() as f32;
+        println!(
+            "{:22} GPU vs CPU twin: rel RMSE {rmse:.2e}, worst {:.2e} of the mean",
+            scene.name,
+            worst / mean
+        );
+        // The rasteriser's coverage of pixel centres on the mesh's edges and the f32 order of
+        // the sums differ; nothing else does.
+        assert!(rmse <= 2e-3, "{}: GPU vs twin rel RMSE {rmse}", scene.name);
+    }
+}
+
+#[test]
+fn auto_picks_the_light_volume_for_untextured_lights() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    let scene = scenes().remove(0);
+    let (pass, _, plan, _) = run(&gpu, &scene, scene.light.into(), Method::Auto { steps: 50 });
+    println!("{plan}");
+    assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+    assert!(
+        plan.stages
+            .iter()
+            .any(|s| s.stage == Stage::LightVolume
+                && s.reason.contains("Auto chose the light volume"))
+    );
+    assert!(
+        pass.built_pipelines()
+            .iter()
+            .all(|p| !p.starts_with("march_")),
+        "{:?}",
+        pass.built_pipelines()
+    );
+    // Without FLOAT32_BLENDABLE, Method::LightVolume is an error and Auto is the hybrid.
+    let plain = GpuContext::new().unwrap();
+    if !plain
+        .device
+        .features()
+        .contains(wgpu::Features::FLOAT32_BLENDABLE)
+    {
+        let mut pass = VolumetricShadowPass::new(&plain.device, &config()).unwrap();
+        let mesh = pass.insert_mesh(&plain.device, &scene.meshes[0].0);
+        let occluders = [Occluder {
+            mesh,
+            transform: Mat4::IDENTITY,
+        }];
+        let mut frame = VolumetricFrame {
+            camera: scene.camera,
+            light: scene.light.into(),
+            medium: Medium { beta: scene.beta },
+            occluders: &occluders,
+            method: Method::LightVolume,
+            scale: Scale::Full,
+            upsample: Upsample::default(),
+            size: SIZE,
+        };
+        let err = pass
+            .prepare(&plain.device, &plain.queue, &frame)
+            .unwrap_err();
+        assert!(err.to_string().contains("FLOAT32_BLENDABLE"), "{err}");
+        frame.method = Method::Auto { steps: 50 };
+        let plan = pass.prepare(&plain.device, &plain.queue, &frame).unwrap();
+        assert_eq!(plan.scattering, ScatteringKind::Hybrid { steps: 50 });
+        assert!(format!("{plan}").contains("FLOAT32_BLENDABLE"));
+    }
+}
