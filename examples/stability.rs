@@ -12,7 +12,6 @@
 //! The sweep is defined once, in `crepuscular_dev::stability`; `tests/stability.rs` runs its
 //! reduced version (`--quick` here) in CI.
 
-use crepuscular::gpu::GpuContext;
 use crepuscular_dev::stability::{
     CaseResult, PassKind, env_cases, markdown_table, run_case, volumetric_cases,
 };
@@ -44,7 +43,8 @@ fn main() {
     let out: String = args.value("--out", "docs/report".to_string());
     let full = !args.flag("--quick");
     let passes: String = args.value("--pass", "volumetric,env".to_string());
-    let ctx = GpuContext::new().expect("a GPU adapter");
+    // FLOAT32_BLENDABLE where the adapter has it, for the light-volume cases.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending().expect("a GPU adapter");
     let start = Instant::now();
     let mut sections = Vec::new();
     for (kind, title, cases) in [

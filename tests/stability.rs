@@ -7,9 +7,11 @@ use crepuscular::gpu::GpuContext;
 use crepuscular_dev::stability::{self, CaseResult, env_cases, run_case, volumetric_cases};
 
 fn run_all(cases: Vec<stability::Case>) {
-    let Some(ctx) = GpuContext::for_tests() else {
+    if GpuContext::for_tests().is_none() {
         return;
-    };
+    }
+    // FLOAT32_BLENDABLE where the adapter has it, for the light-volume cases.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending().expect("a device");
     let start = std::time::Instant::now();
     let results: Vec<CaseResult> = cases
         .iter()

@@ -4,9 +4,11 @@
 // The lit air is the star-shaped region around the light bounded by the shadow map: along each
 // direction v from the light, lit up to the distance d(v) of the nearest occluder (to `radius`,
 // beyond everything the view reaches, where nothing is in the way). Its boundary is a closed
-// mesh: per shadow-map face a grid of (N + 1)² vertices at the texel corners, each displaced
+// mesh: per shadow-map face a grid of (N + 2)² vertices, one at each texel centre (that
+// texel's distance) and a ring on the face's edges (the adjacent texel's), each displaced
 // along its direction to d(v); for a spotlight one face plus the frustum's four sides, fanned
-// to the apex.
+// to the apex. Vertices at texel centres put a shadow's edge, seen from far beyond its
+// occluder, half a texel outside the occluded texels (where PCF puts it too, at its middle).
 //   build_light_volume   (compute) writes the displaced vertices into a vertex buffer;
 //   vs/fs_light_volume   rasterise that mesh, no culling, no depth test, additively into an
 //                        R32Float target: each fragment adds ±F′(γ, min(t, t_surface)), − where
@@ -16,9 +18,9 @@
 // Along a ray the lit stretches [a_k, b_k] give Σ F′(b_k) − F′(a_k): the exact airlight of the
 // lit part of [0, t_surface]. F′(0) = 0, so an eye inside the lit region needs no first entry;
 // crossings behind the surface clamp to t_surface and cancel in pairs (the same f32, so to the
-// bit). Watertight: a vertex's distance is a function of its direction alone (the texel corner
-// is found again on the direction's own cube face, the same way from every face that shares
-// it), and the seam directions are exact (±1 and (2i − N)/N, negated exactly), so the faces
+// bit). Watertight: a vertex's distance is a function of its direction alone (its texel is
+// found again on the direction's own cube face, the same way from every face that shares it),
+// and the seam directions are exact (±1 and (2k − 1 − N)/N, negated exactly), so the faces
 // share their seam vertices bit for bit.
 // CPU twin: `cpu::light_volume` (src/volumetric/cpu/light_volume.rs).
 
@@ -32,7 +34,7 @@ struct LightVolumeParams {
     view_proj: mat4x4<f32>,
     // The distance unoccluded directions are displaced to (the frame's ray extent).
     radius: f32,
-    // Quads per face side: the shadow map's face size N.
+    // The shadow map's face size N (N + 2 vertices per face side).
     grid: u32,
     // 6 (point light) or 1 (spotlight).
     faces: u32,
@@ -81,46 +83,47 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
-// The nearest occluder among the four texels around corner (i, j) of face `layer`
-// (clamped to the face), or `radius` where none is.
-fn corner_distance(i: i32, j: i32, layer: u32) -> f32 {
-    let n = i32(params.grid);
-    var d = 3.0e38;
-    for (var k = 0; k < 4; k++) {
-        let texel = clamp(vec2<i32>(i - 1 + (k & 1), j - 1 + (k >> 1u)), vec2<i32>(0), vec2<i32>(n - 1));
-        d = min(d, textureLoad(shadow_map, texel, i32(layer), 0).r);
-    }
-    return min(d, params.radius);
+// The distance of the texel of face `layer` that holds face coordinates (x, y) ∈ [−1, 1]²
+// (x right, y up; the edges clamp to the edge texels), or `radius` where nothing is.
+fn texel_distance(x: f32, y: f32, layer: u32) -> f32 {
+    let n = f32(params.grid);
+    let last = vec2<i32>(i32(params.grid) - 1);
+    let texel = clamp(vec2<i32>(floor(vec2<f32>(x + 1.0, 1.0 - y) * 0.5 * n)), vec2<i32>(0), last);
+    return min(textureLoad(shadow_map, texel, i32(layer), 0).r, params.radius);
 }
 
-// The grid coordinate (2k − N)/N of corner k: exact negation between k and N − k.
+// The grid coordinate of vertex k ∈ [0, N + 1]: −1, the texel centres (2k − 1 − N)/N, +1;
+// exact negation between k and N + 1 − k.
 fn grid_coord(k: u32) -> f32 {
-    return f32(2 * i32(k) - i32(params.grid)) / f32(params.grid);
+    if k == 0u {
+        return -1.0;
+    }
+    if k == params.grid + 1u {
+        return 1.0;
+    }
+    return f32(2 * i32(k) - 1 - i32(params.grid)) / f32(params.grid);
 }
 
-// Vertex (i, j) of face `face`: the world position of the texel corner displaced to d(v).
+// Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v).
 fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec3<f32> {
     let a = grid_coord(i);
     let b = -grid_coord(j);
-    let n = f32(params.grid);
     if params.faces == 1u {
         let t = u.tan_half_fov;
         let v = u.spot_forward + t * (a * u.spot_right + b * u.spot_up);
-        return u.light + normalize(v) * corner_distance(i32(i), i32(j), 0u);
+        return u.light + normalize(v) * texel_distance(a, b, 0u);
     }
     let axes = face_axes(face);
     let v = axes[2] + a * axes[0] + b * axes[1];
-    // The corner found again on v's own face: the same from every face that shares it.
+    // The texel found again on v's own face: the same from every face that shares v.
     let home = cube_face(v);
     let h = face_axes(home);
-    let hi = i32(round((dot(v, h[0]) + 1.0) * 0.5 * n));
-    let hj = i32(round((1.0 - dot(v, h[1])) * 0.5 * n));
-    return u.light + normalize(v) * corner_distance(hi, hj, home);
+    return u.light + normalize(v) * texel_distance(dot(v, h[0]), dot(v, h[1]), home);
 }
 
 @compute @workgroup_size(8, 8)
 fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
-    let side = params.grid + 1u;
+    let side = params.grid + 2u;
     if id.x >= side || id.y >= side || id.z >= params.faces {
         return;
     }

@@ -165,7 +165,8 @@ pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, ran
         || beyond_far
 }
 
-/// The light volume's fixed index list for faces of `grid`² quads ([`Method::LightVolume`]
+/// The light volume's fixed index list for faces of `grid`² quads (`grid` = N + 1 for a shadow
+/// map of N² texels: a vertex at each texel centre and a ring on the face's edges) ([`Method::LightVolume`]
 /// (super::Method::LightVolume), `light_volume.wgsl`), and how many of its indices are one
 /// face's grid. Vertex (i, j) of a face, i along its right axis and j down its up axis, is
 /// `j·(grid + 1) + i`; a cube face's draw adds `face·(grid + 1)²` as base vertex. Each quad is

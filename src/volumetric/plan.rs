@@ -436,7 +436,7 @@ pub(crate) fn decide(
                     Stage::LightVolume,
                     Decision::Run,
                     auto(format!(
-                        "{faces} of {n}² quads displaced to the shadow map's distances, ±F′ at every crossing"
+                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances, ±F′ at every crossing", q = n + 1
                     )),
                 );
                 plan.set(

@@ -82,7 +82,7 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
         caveat: None,
         kind,
     };
-    vec![
+    let cases = vec![
         case(
             "baseline",
             "none: the sphere scene, β = 0.05 (for scale)",
@@ -237,7 +237,25 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
                 c.beta = 2.0;
             }),
         ),
-    ]
+    ];
+    with_light_volume(cases)
+}
+
+/// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the
+/// same bound): the light volume must be as stable as the hybrid on every extreme case.
+fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
+    let again: Vec<Case> = cases
+        .iter()
+        .map(|c| {
+            let mut lv = c.clone();
+            lv.name = Box::leak(format!("light volume: {}", c.name).into_boxed_str());
+            if let Kind::Vol(v) = &mut lv.kind {
+                v.method = Method::LightVolume;
+            }
+            lv
+        })
+        .collect();
+    cases.into_iter().chain(again).collect()
 }
 
 /// The reproducer of the SH diffuse lighting table's error on maps of a few texels.

@@ -376,11 +376,17 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// A point-light scene (the original benchmark), with VSM pairs at `vsm_steps`.
+    /// A point-light scene (the original benchmark), with VSM pairs at `vsm_steps`, and the
+    /// light volume.
     pub fn point(quick: bool, frames: usize, vsm_steps: Vec<u32>) -> Setup {
         Setup {
             kind: Kind::Point,
-            main: MAIN.to_vec(),
+            // The light volume (exact, no steps) after the seed's rows.
+            main: MAIN
+                .iter()
+                .copied()
+                .chain([Variant::light_volume()])
+                .collect(),
             seed_hybrid: Variant::hybrid(50, Scale::Full),
             sweep: if quick {
                 (vec![16, 150, 300], vec![8, 50])

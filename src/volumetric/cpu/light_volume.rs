@@ -43,23 +43,26 @@ fn face_axes(k: usize) -> [Vec3; 3] {
     [s, s.cross(f), f]
 }
 
-/// `corner_distance`: the nearest occluder among the four texels around corner (i, j).
-fn corner_distance(inp: &LightVolumeInputs<'_>, i: i32, j: i32, layer: usize) -> f32 {
+/// `texel_distance`: the texel of face `layer` holding face coordinates (x, y).
+fn texel_distance(inp: &LightVolumeInputs<'_>, x: f32, y: f32, layer: usize) -> f32 {
     let u = inp.uniforms;
-    let n = u.shadow_map_size as i32;
-    let mut d = 3.0e38f32;
-    for k in 0..4 {
-        let x = (i - 1 + (k & 1)).clamp(0, n - 1) as usize;
-        let y = (j - 1 + (k >> 1)).clamp(0, n - 1) as usize;
-        let nn = n as usize;
-        d = d.min(inp.shadow_map[(layer * nn + y) * nn + x]);
-    }
-    d.min(u.vsm_range)
+    let n = u.shadow_map_size as f32;
+    let last = u.shadow_map_size as i32 - 1;
+    let tx = (((x + 1.0) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
+    let ty = (((1.0 - y) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
+    let nn = u.shadow_map_size as usize;
+    inp.shadow_map[(layer * nn + ty) * nn + tx].min(u.vsm_range)
 }
 
-/// `grid_coord`: (2k − N)/N.
+/// `grid_coord`: −1, (2k − 1 − N)/N, +1.
 fn grid_coord(k: u32, n: u32) -> f32 {
-    (2 * k as i32 - n as i32) as f32 / n as f32
+    if k == 0 {
+        return -1.0;
+    }
+    if k == n + 1 {
+        return 1.0;
+    }
+    (2 * k as i32 - 1 - n as i32) as f32 / n as f32
 }
 
 /// `light_volume_vertex`: vertex (i, j) of face `face`.
@@ -72,16 +75,13 @@ fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) 
         let t = u.tan_half_fov;
         let v = Vec3::from_array(u.spot_forward)
             + t * (a * Vec3::from_array(u.spot_right) + b * Vec3::from_array(u.spot_up));
-        return light + v.normalize() * corner_distance(inp, i as i32, j as i32, 0);
+        return light + v.normalize() * texel_distance(inp, a, b, 0);
     }
     let axes = face_axes(face);
     let v = axes[2] + a * axes[0] + b * axes[1];
     let home = super::cube_face(v);
     let h = face_axes(home);
-    let nf = n as f32;
-    let hi = ((v.dot(h[0]) + 1.0) * 0.5 * nf).round() as i32;
-    let hj = ((1.0 - v.dot(h[1])) * 0.5 * nf).round() as i32;
-    light + v.normalize() * corner_distance(inp, hi, hj, home)
+    light + v.normalize() * texel_distance(inp, v.dot(h[0]), v.dot(h[1]), home)
 }
 
 /// The light volume's triangles in world space, each wound counter-clockwise seen from outside
@@ -90,7 +90,7 @@ pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
     let u = inp.uniforms;
     let n = u.shadow_map_size;
     let faces: u32 = if u.light_kind == 0 { 6 } else { 1 };
-    let side = n + 1;
+    let side = n + 2;
     let mut verts = Vec::with_capacity((faces * side * side + 1) as usize);
     for face in 0..faces {
         for j in 0..side {
@@ -100,7 +100,7 @@ pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
         }
     }
     verts.push(Vec3::from_array(u.light));
-    let (indices, face_len) = light_volume_indices(n);
+    let (indices, face_len) = light_volume_indices(n + 1);
     let mut out = Vec::new();
     let tri = |base: u32, t: &[u32]| {
         [
@@ -138,6 +138,11 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
     let texel_range = |t: &[Vec3; 3]| -> Option<(u32, u32, u32, u32)> {
         let mut lo = Vec2::splat(f32::INFINITY);
         let mut hi = Vec2::splat(f32::NEG_INFINITY);
+        let depth = |p: &Vec3| (*p - eye).dot(forward);
+        if t.iter().all(|p| depth(p) < u.near) {
+            // Wholly nearer than the near plane: clipped.
+            return None;
+        }
         for p in t {
             let d = *p - eye;
             let z = d.dot(forward);
@@ -164,6 +169,10 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
             (y1 as u32).min(h - 1),
         ))
     };
+    let rays: Vec<Ray> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .map(|c| setup_ray(inp, c))
+        .collect();
     for t in light_volume_triangles(inp) {
         let Some((x0, x1, y0, y1)) = texel_range(&t) else {
             continue;
@@ -171,14 +180,14 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
         let normal = (t[1] - t[0]).cross(t[2] - t[0]);
         for j in y0..=y1 {
             for i in x0..=x1 {
-                let ray = setup_ray(inp, (i, j));
+                let ray = &rays[(j * w + i) as usize];
                 let Some(dist) = intersect(eye, ray.dir, &t) else {
                     continue;
                 };
                 if dist / ray.len < u.near {
                     continue;
                 }
-                let f = f_prime_at(inp, &ray, dist.min(ray.t_end));
+                let f = f_prime_at(inp, ray, dist.min(ray.t_end));
                 // Front face (the normal towards the eye): the ray enters the lit region.
                 let front = normal.dot(ray.dir) < 0.0;
                 sums[(j * w + i) as usize] += if front { -f } else { f };
@@ -188,7 +197,7 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
     let mut out = Vec::with_capacity(sums.len());
     for j in 0..h {
         for i in 0..w {
-            let ray = setup_ray(inp, (i, j));
+            let ray = &rays[(j * w + i) as usize];
             out.push(u.intensity[0] * (sums[(j * w + i) as usize].max(0.0) * ray.inv_sin));
         }
     }
@@ -297,7 +306,7 @@ mod tests {
             depth: &[],
         };
         let tris = light_volume_triangles(&inp);
-        assert_eq!(tris.len(), (6 * 2 * n * n) as usize);
+        assert_eq!(tris.len(), (6 * 2 * (n + 1) * (n + 1)) as usize);
         let key = |p: Vec3| p.to_array().map(f32::to_bits);
         let mut edges = std::collections::HashMap::new();
         for t in &tris {

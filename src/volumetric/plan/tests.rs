@@ -99,3 +99,59 @@ fn frames_without_scattering_leave_the_cache_alone() {
     assert_eq!(d.composite, Some(CompositeMode::Attenuate));
     assert_eq!(d.cache, cache);
 }
+
+/// `Method::LightVolume` runs the light volume and no shadow volumes or moments; `Auto` picks
+/// it for an untextured light on a device that blends R32Float, and the hybrid (with its
+/// steps, and the reason in the plan) without `FLOAT32_BLENDABLE`.
+#[test]
+fn the_plan_says_which_method_runs_and_why() {
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0),
+        transform: Mat4::IDENTITY,
+    }];
+    let config = VolumetricShadowConfig {
+        shadow_filter: ShadowFilter::Vsm {
+            bleed_reduction: 0.2,
+        },
+        ..Default::default()
+    };
+    let light = Vec3::new(2.0, 5.0, 1.0);
+    let cache = PlanCache::default();
+    let lv = decide(
+        &frame(&occluders, light, Method::LightVolume),
+        &config,
+        &casters,
+        &cache,
+        true,
+    );
+    assert_eq!(lv.plan.scattering, ScatteringKind::LightVolume);
+    assert!(lv.plan.runs(Stage::LightVolume) && lv.plan.runs(Stage::Scattering));
+    assert!(!lv.plan.runs(Stage::ShadowVolumes) && !lv.plan.runs(Stage::Moments));
+    assert!(lv.plan.runs(Stage::ShadowMap) && lv.plan.runs(Stage::FPrimeTable));
+    assert_eq!(lv.plan.volume_triangles, 0);
+
+    let auto = frame(&occluders, light, Method::Auto { steps: 40 });
+    let picked = decide(&auto, &config, &casters, &cache, true);
+    assert_eq!(picked.plan.scattering, ScatteringKind::LightVolume);
+    assert!(format!("{}", picked.plan).contains("Auto chose the light volume"));
+    let fallback = decide(&auto, &config, &casters, &cache, false);
+    assert_eq!(
+        fallback.plan.scattering,
+        ScatteringKind::Hybrid { steps: 40 }
+    );
+    assert!(!fallback.plan.runs(Stage::LightVolume));
+    assert!(fallback.plan.runs(Stage::ShadowVolumes) && fallback.plan.runs(Stage::Moments));
+    assert!(format!("{}", fallback.plan).contains("FLOAT32_BLENDABLE"));
+
+    // No occluders: analytic, whatever the method.
+    let clear = decide(
+        &frame(&[], light, Method::LightVolume),
+        &config,
+        &[],
+        &cache,
+        true,
+    );
+    assert_eq!(clear.plan.scattering, ScatteringKind::Analytic);
+    assert!(!clear.plan.runs(Stage::LightVolume));
+}

@@ -21,7 +21,7 @@ pub(crate) struct LightVolumeParams {
     pub view_proj: [f32; 16],
     /// Where unoccluded directions are displaced to: the frame's ray extent.
     pub radius: f32,
-    /// Quads per face side: the shadow map's face size.
+    /// The shadow map's face size N (N + 2 vertices per face side).
     pub grid: u32,
     /// 6 (point light) or 1 (spotlight).
     pub faces: u32,
@@ -285,7 +285,7 @@ impl LightVolumeStage {
         {
             return Ok(());
         }
-        let side = u64::from(grid) + 1;
+        let side = u64::from(grid) + 2;
         let vertex_bytes = (u64::from(faces) * side * side + 1) * 16;
         let limits = device.limits();
         if vertex_bytes > u64::from(limits.max_storage_buffer_binding_size)
@@ -298,7 +298,7 @@ impl LightVolumeStage {
                 ),
             });
         }
-        let (indices, face_indices) = light_volume_indices(grid);
+        let (indices, face_indices) = light_volume_indices(grid + 1);
         let index_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("volumetric light volume indices"),
             size: (indices.len() * 4) as u64,
@@ -384,7 +384,7 @@ impl LightVolumeStage {
             pass.set_pipeline(build);
             pass.set_bind_group(0, &build_group, &[]);
             pass.set_bind_group(1, inputs.shadow_map, &[]);
-            let n = (mesh.grid + 1).div_ceil(8);
+            let n = (mesh.grid + 2).div_ceil(8);
             pass.dispatch_workgroups(n, n, mesh.faces);
         }
         let raster_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -420,7 +420,7 @@ impl LightVolumeStage {
         if mesh.faces == 1 {
             pass.draw_indexed(0..mesh.all_indices, 0, 0..1);
         } else {
-            let side = (mesh.grid + 1) as i32;
+            let side = (mesh.grid + 2) as i32;
             for face in 0..mesh.faces as i32 {
                 pass.draw_indexed(0..mesh.face_indices, face * side * side, 0..1);
             }
