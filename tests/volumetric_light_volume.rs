@@ -402,9 +402,31 @@ fn light_volume_shader_matches_its_cpu_twin() {
             scene.name,
             worst / mean
         );
-        // The rasteriser's coverage of pixel centres on the mesh's edges and the f32 order of
-        // the sums differ; nothing else does.
-        assert!(rmse <= 2e-3, "{}: GPU vs twin rel RMSE {rmse}", scene.name);
+        // What differs: the f32 order of the sums, and rays through a shared edge or vertex
+        // of the mesh, which the twin's ray–triangle test (inclusive on both triangles, or
+        // on neither) may count twice or not at all, where the rasteriser's fill rule counts
+        // once (measured on lavapipe: one such pixel in the canopy, none elsewhere). So: all
+        // but 0.1% of the pixels agree to 1e-3 of the mean, and the RMSE over those is tiny.
+        let close: Vec<(f32, f32)> = got
+            .iter()
+            .zip(&twin)
+            .filter(|(g, t)| (*g - *t).abs() <= 1e-3 * mean)
+            .map(|(g, t)| (*g, *t))
+            .collect();
+        let outliers = got.len() - close.len();
+        assert!(
+            outliers * 1000 <= got.len(),
+            "{}: {outliers} pixels differ from the twin",
+            scene.name
+        );
+        let (g, t): (Vec<f32>, Vec<f32>) = close.into_iter().unzip();
+        let (close_rmse, _) = errors(&g, &t);
+        println!("  {outliers} pixels differ; rel RMSE of the rest {close_rmse:.2e}");
+        assert!(
+            close_rmse <= 1e-4,
+            "{}: GPU vs twin rel RMSE {close_rmse}",
+            scene.name
+        );
     }
 }
 

@@ -107,6 +107,35 @@ impl Method {
     }
 }
 
+impl Method {
+    /// The method that runs under `light`, and why when [`Method::Auto`] chose it: the light
+    /// volume for an untextured light on a device that can blend into `R32Float`
+    /// (`blendable`), the hybrid otherwise.
+    pub(crate) fn chosen(self, light: &Light<'_>, blendable: bool) -> (Method, &'static str) {
+        match self {
+            Method::Auto { steps } => {
+                if uniforms::LightKind::of(light) == uniforms::LightKind::TexturedSpot {
+                    (
+                        Method::Hybrid { steps },
+                        "Auto chose the hybrid: the light volume does not integrate a spotlight's texture",
+                    )
+                } else if !blendable {
+                    (
+                        Method::Hybrid { steps },
+                        "Auto chose the hybrid: the device lacks FLOAT32_BLENDABLE, which the light volume's sums need",
+                    )
+                } else {
+                    (
+                        Method::LightVolume,
+                        "Auto chose the light volume: an untextured light",
+                    )
+                }
+            }
+            m => (m, ""),
+        }
+    }
+}
+
 impl Default for Method {
     fn default() -> Self {
         Method::Hybrid { steps: 50 }

@@ -278,36 +278,6 @@ pub(crate) struct FramePlan {
     pub cache: PlanCache,
 }
 
-/// The method that runs for `frame`, and why when [`Method::Auto`] chose it: the light volume
-/// for an untextured light on a device that can blend into `R32Float` (`blendable`), the
-/// hybrid otherwise.
-pub(crate) fn chosen_method(
-    frame: &VolumetricFrame<'_>,
-    blendable: bool,
-) -> (Method, &'static str) {
-    match frame.method {
-        Method::Auto { steps } => {
-            if LightKind::of(&frame.light) == LightKind::TexturedSpot {
-                (
-                    Method::Hybrid { steps },
-                    "Auto chose the hybrid: the light volume does not integrate a spotlight's texture",
-                )
-            } else if !blendable {
-                (
-                    Method::Hybrid { steps },
-                    "Auto chose the hybrid: the device lacks FLOAT32_BLENDABLE, which the light volume's sums need",
-                )
-            } else {
-                (
-                    Method::LightVolume,
-                    "Auto chose the light volume: an untextured light",
-                )
-            }
-        }
-        m => (m, ""),
-    }
-}
-
 /// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
 /// whether the march starts at the eye, and the shadow-volume polygons, given the pass's
 /// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]), what it remembers of
@@ -359,7 +329,7 @@ pub(crate) fn decide(
         return out;
     }
 
-    let (method, why) = chosen_method(frame, blendable);
+    let (method, why) = frame.method.chosen(&frame.light, blendable);
     let auto = |text: String| {
         if why.is_empty() {
             text
