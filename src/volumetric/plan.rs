@@ -25,6 +25,9 @@ pub enum Stage {
     ShadowVolumes,
     /// The per-frame F′(γ, x) table.
     FPrimeTable,
+    /// [`Method::LightVolume`]: the light volume displaced from the shadow map and rasterised
+    /// into signed F′ sums (the scattering stage then only resolves them).
+    LightVolume,
     /// Scattering at the reduced resolution: analytic, hybrid march or brute-force march.
     Scattering,
     /// The depth-aware upsampling filter (part of the composite draw).
@@ -35,11 +38,12 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in recording order.
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::ShadowMap,
         Stage::Moments,
         Stage::ShadowVolumes,
         Stage::FPrimeTable,
+        Stage::LightVolume,
         Stage::Scattering,
         Stage::Upsample,
         Stage::Composite,
@@ -63,6 +67,8 @@ pub enum ScatteringKind {
         /// Steps over the whole ray.
         steps: u32,
     },
+    /// Exact: the light volume's signed F′ sums ([`Method::LightVolume`]), no march.
+    LightVolume,
 }
 
 /// One stage's decision and the reason for it.
@@ -292,13 +298,16 @@ pub(crate) struct FramePlan {
 
 /// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
 /// whether the eye is in shadow, and the shadow-volume polygons, given the pass's
-/// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]) and what it remembers of
-/// earlier frames (`cache`). Pure: no GPU, nothing changed. `frame` must be valid.
+/// `config`, its inserted meshes (`casters`, indexed by [`MeshId`]), what it remembers of
+/// earlier frames (`cache`) and whether the device has `FLOAT32_BLENDABLE` (`blendable`, which
+/// [`Method::Auto`] needs for the light volume). Pure: no GPU, nothing changed. `frame` must be
+/// valid.
 pub(crate) fn decide(
     frame: &VolumetricFrame<'_>,
     config: &VolumetricShadowConfig,
     casters: &[ShadowCaster],
     cache: &PlanCache,
+    blendable: bool,
 ) -> FramePlan {
     let geometry = FrameGeometry::of(frame);
     let mut out = FramePlan {
@@ -323,6 +332,7 @@ pub(crate) fn decide(
             Stage::Moments,
             Stage::ShadowVolumes,
             Stage::FPrimeTable,
+            Stage::LightVolume,
             Stage::Scattering,
             Stage::Upsample,
         ] {
@@ -337,9 +347,23 @@ pub(crate) fn decide(
         return out;
     }
 
-    let steps = frame.method.steps();
+    let (method, why) = frame.method.chosen(&frame.light, blendable);
+    let auto = |text: String| {
+        if why.is_empty() {
+            text
+        } else {
+            format!("{text} ({why})")
+        }
+    };
+    let steps = method.steps();
+    plan.set(
+        Stage::LightVolume,
+        Decision::Skip,
+        auto(format!("{method:?} does not use the light volume")),
+    );
     if frame.occluders.is_empty() {
         plan.scattering = ScatteringKind::Analytic;
+        plan.set(Stage::LightVolume, Decision::Skip, "no occluders");
         plan.set(Stage::ShadowMap, Decision::Skip, "no occluders");
         plan.set(Stage::Moments, Decision::Skip, "no occluders");
         plan.set(Stage::ShadowVolumes, Decision::Skip, "no occluders");
@@ -362,7 +386,13 @@ pub(crate) fn decide(
             Decision::Run
         };
         out.cache.shadow_map = Some(key);
-        if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
+        if method == Method::LightVolume {
+            plan.set(
+                Stage::Moments,
+                Decision::Skip,
+                "the light volume reads the shadow map's distances, not moments",
+            );
+        } else if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
             let why = if shadow == Decision::Run {
                 "variance shadow map: moments of the new shadow map"
             } else {
@@ -376,7 +406,33 @@ pub(crate) fn decide(
                 "PCF shadow queries need no moments",
             );
         }
-        match frame.method {
+        match method {
+            Method::LightVolume | Method::Auto { .. } => {
+                let n = config.shadow_map_size;
+                let faces = if out.light == LightKind::Point {
+                    "six cube faces"
+                } else {
+                    "one face and the frustum's sides"
+                };
+                plan.scattering = ScatteringKind::LightVolume;
+                plan.set(
+                    Stage::ShadowVolumes,
+                    Decision::Skip,
+                    "the light volume replaces the shadow volumes",
+                );
+                plan.set(
+                    Stage::LightVolume,
+                    Decision::Run,
+                    auto(format!(
+                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances, ±F′ at every crossing", q = n + 1
+                    )),
+                );
+                plan.set(
+                    Stage::Scattering,
+                    Decision::Run,
+                    "light volume: the signed F′ sums resolved, exact up to the shadow map's resolution",
+                );
+            }
             Method::BruteForce { .. } => {
                 plan.scattering = ScatteringKind::BruteForce { steps };
                 plan.set(
@@ -410,6 +466,9 @@ pub(crate) fn decide(
                 out.cache.volumes = Some((key, counts));
                 let eye_in_shadow = eye_in_shadow(frame, casters);
                 plan.scattering = ScatteringKind::Hybrid { steps };
+                if !why.is_empty() {
+                    plan.set(Stage::LightVolume, Decision::Skip, why);
+                }
                 plan.eye_in_shadow = eye_in_shadow;
                 plan.volume_triangles = counts.triangles;
                 plan.set(
