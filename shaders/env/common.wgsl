@@ -125,12 +125,16 @@ fn biased_point(p: vec3<f32>, n: vec3<f32>, dir: vec3<f32>, texel: f32) -> vec3<
     return p + n * (NORMAL_OFFSET_TEXELS * texel) + dir * (LIGHT_OFFSET_TEXELS * texel);
 }
 
-// Clip-space position in map `view_proj` → (uv, depth); the caller tests the range.
+// Clip-space position in map `view_proj` → (uv, depth); the caller tests the rectangle
+// (in_map). The depth is clamped to the map's range [0, 1]: the range is fitted to the casters,
+// so a receiver beyond its far end is behind every caster (shadowed wherever the map holds
+// one, lit where it was cleared to 1), and one in front of its near end is lit.
 fn shadow_coords(view_proj: mat4x4<f32>, p: vec3<f32>) -> vec3<f32> {
     let c = view_proj * vec4<f32>(p, 1.0);
-    return vec3<f32>(0.5 * c.x + 0.5, 0.5 - 0.5 * c.y, c.z);
+    return vec3<f32>(0.5 * c.x + 0.5, 0.5 - 0.5 * c.y, clamp(c.z, 0.0, 1.0));
 }
 
+// Whether the point falls in the map's rectangle (outside it no caster can be in the way).
 fn in_map(t: vec3<f32>) -> bool {
-    return t.x >= 0.0 && t.x <= 1.0 && t.y >= 0.0 && t.y <= 1.0 && t.z >= 0.0 && t.z <= 1.0;
+    return t.x >= 0.0 && t.x <= 1.0 && t.y >= 0.0 && t.y <= 1.0;
 }

@@ -121,16 +121,19 @@ fn coefficients(in: VsOut) -> array<f32, 36> {
 }
 
 // Bilinear lookup of the lighting table at world normal n, dotted with v, clamped to
-// [0, E_unshadowed(n)] (CPU twins: lighting_lookup, shadowed_irradiance).
+// [0, E_unshadowed(n)] (CPU twins: lighting_lookup, shadowed_irradiance). The table's nodes
+// are at φ = 2π·x/w, θ = π·y/(h − 1) in the frame g = (n.z, n.x, n.y): poles on the world's
+// up axis (env::cpu::table_normal).
 fn shadowed_irradiance(v: array<f32, 36>, n: vec3<f32>) -> vec3<f32> {
     let size = fu.table_size;
-    let theta = acos(clamp(n.z, -1.0, 1.0));
-    var phi = atan2(n.y, n.x);
+    let g = n.zxy;
+    let theta = acos(clamp(g.z, -1.0, 1.0));
+    var phi = atan2(g.y, g.x);
     if phi < 0.0 {
         phi += 2.0 * ENV_PI;
     }
-    let tx = phi / (2.0 * ENV_PI) * f32(size.x) - 0.5;
-    let ty = theta / ENV_PI * f32(size.y) - 0.5;
+    let tx = phi / (2.0 * ENV_PI) * f32(size.x);
+    let ty = theta / ENV_PI * f32(max(size.y, 1u) - 1u);
     let x0 = floor(tx);
     let y0 = floor(ty);
     let fx = tx - x0;

@@ -119,7 +119,9 @@ pub struct EnvShadowConfig {
     pub window: ShWindow,
     /// Samples per pixel of the glossy lobe (1 to 1024; default 32).
     pub glossy_samples: u32,
-    /// The size of the diffuse lighting table over world normals (lat-long; default 32×16).
+    /// The size of the diffuse lighting table over world normals: w×h nodes of a lat-long grid
+    /// with its poles on the world's up axis, φ = 2π·x/w, θ = π·y/(h − 1) (default 32×17: an
+    /// odd h puts the walls' normals on a row; see [`cpu::table_normal`]).
     pub lighting_table_size: (u32, u32),
     /// The widest map level integrated into the lighting table (default 64: the table is
     /// computed from the first mip level at most this wide).
@@ -139,7 +141,7 @@ impl Default for EnvShadowConfig {
             bands: 4,
             window: ShWindow::Hanning,
             glossy_samples: 32,
-            lighting_table_size: (32, 16),
+            lighting_table_size: (32, 17),
             lighting_env_width: 64,
             color_format: wgpu::TextureFormat::Rgba16Float,
             depth_format: wgpu::TextureFormat::Depth32Float,

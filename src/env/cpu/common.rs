@@ -11,21 +11,24 @@ pub const LIGHT_OFFSET_TEXELS: f32 = 1.0;
 
 /// The 2×2 PCF test of `shaders/env/common.wgsl`: the fraction of the four texels around the
 /// point's projection (bilinear weights, clamped to the edge) whose stored depth is ≥ the
-/// point's depth. 1 (lit) outside the map's rectangle or depth range. `depth` is one layer,
-/// row 0 at the top (clip y = +1).
+/// point's depth. 1 (lit) outside the map's rectangle. The point's depth is clamped to the
+/// map's range \[0, 1\]: the range is fitted to the casters, so a receiver beyond its far end
+/// is behind every caster (shadowed where the map holds one, lit where it was cleared to 1).
+/// `depth` is one layer, row 0 at the top (clip y = +1).
 pub fn shadow_lit(depth: &[f32], size: u32, view_proj: &Mat4, p: Vec3) -> f32 {
     let c = *view_proj * p.extend(1.0);
     let uv = glam::Vec2::new(0.5 * c.x + 0.5, 0.5 - 0.5 * c.y);
-    if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0 && c.z >= 0.0 && c.z <= 1.0) {
+    if !(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0) {
         return 1.0;
     }
+    let z = c.z.clamp(0.0, 1.0);
     let t = uv * size as f32 - 0.5;
     let i0 = t.floor();
     let f = t - i0;
     let at = |x: f32, y: f32| {
         let xi = (x as i64).clamp(0, size as i64 - 1) as usize;
         let yi = (y as i64).clamp(0, size as i64 - 1) as usize;
-        if c.z <= depth[yi * size as usize + xi] {
+        if z <= depth[yi * size as usize + xi] {
             1.0
         } else {
             0.0

@@ -1,6 +1,12 @@
 //! CPU twin of the diffuse lighting table (CPU only, built by `set_environment`) and of its
 //! bilinear lookup in `shaders/env/shade.wgsl`: T_i(n) = ∫ L(ω)·max(0, n·ω)·y_i(ω) dω over
-//! world normals on a lat-long grid.
+//! world normals on a lat-long grid whose poles lie on the world's up axis (+y).
+//!
+//! The grid's nodes are at θ = π·y/(h − 1) (both poles included) and φ = 2π·x/w, in the frame
+//! g = (n.z, n.x, n.y) (grid z = world up). So floors and ceilings read a pole node exactly,
+//! and with the default 32×17 walls facing ±x and ±z read a node on the equator: these are
+//! the normals a scene has most. (The first version used a z-up grid of texel centres in a
+//! y-up world: walls facing ±z were looked up 5.6° off, at the grid's first row.)
 
 use super::common::sh_basis_f32;
 use crate::envmap::EnvironmentMap;
@@ -37,8 +43,26 @@ pub fn lighting_subdivisions(width: u32, height: u32) -> (u32, u32) {
     (64u32.div_ceil(width.max(1)), 32u32.div_ceil(height.max(1)))
 }
 
-/// The diffuse lighting table: for each world normal n at the texel centres of a `size` lat-long
-/// grid (z up), the SH coefficients T_i(n) = ∫ L(ω)·max(0, n·ω)·y_i(ω) dω of `level` (map
+/// The world normal at node (x, y) of a `size` lighting-table grid: θ = π·y/(h − 1) from the
+/// world's up axis (+y; θ = π/2 for h = 1), φ = 2π·x/w about it, in the frame
+/// g = (n.z, n.x, n.y).
+pub fn table_normal(x: u32, y: u32, size: (u32, u32)) -> Vec3 {
+    let theta = if size.1 > 1 {
+        PI * y as f32 / (size.1 - 1) as f32
+    } else {
+        0.5 * PI
+    };
+    let phi = 2.0 * PI * x as f32 / size.0.max(1) as f32;
+    let g = Vec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    );
+    Vec3::new(g.y, g.z, g.x)
+}
+
+/// The diffuse lighting table: for each world normal n at the nodes of a `size` grid
+/// ([`table_normal`]: poles on the world's up axis), the SH coefficients T_i(n) = ∫ L(ω)·max(0, n·ω)·y_i(ω) dω of `level` (map
 /// directions turned to the world by `to_world`), RGB, the map taken as piecewise constant per
 /// texel and integrated over sub-cells of each texel ([`lighting_subdivisions`]), each at its
 /// centre with its exact solid angle. Layout `[(ty·tw + tx)·L² + i]`. Rows of normals are
@@ -72,7 +96,7 @@ pub fn lighting_table(
     let row = |ty: u32| {
         let mut out = vec![Vec3::ZERO; size.0 as usize * count];
         for tx in 0..size.0 {
-            let n = texel_direction(tx, ty, size.0, size.1);
+            let n = table_normal(tx, ty, size);
             let base = tx as usize * count;
             for (w, l, y) in &cells {
                 let c = n.dot(*w);
@@ -112,11 +136,11 @@ pub fn lighting_table(
     rows.into_iter().flatten().collect()
 }
 
-/// Bilinear lookup of [`lighting_table`] at world normal `n` (φ wraps, θ clamps), as
-/// `shaders/env/shade.wgsl` does it.
+/// Bilinear lookup of [`lighting_table`] at world normal `n` between the grid's nodes
+/// ([`table_normal`]; φ wraps, θ clamps), as `shaders/env/shade.wgsl` does it.
 pub fn lighting_lookup(table: &[Vec3], size: (u32, u32), bands: usize, n: Vec3) -> Vec<Vec3> {
     let count = bands * bands;
-    let (cells, weights) = latlong_bilinear(n, size);
+    let (cells, weights) = table_bilinear(n, size);
     (0..count)
         .map(|i| {
             cells
@@ -126,6 +150,37 @@ pub fn lighting_lookup(table: &[Vec3], size: (u32, u32), bands: usize, n: Vec3) 
                 .sum()
         })
         .collect()
+}
+
+/// The four nodes (row-major indices) and bilinear weights of a `size` lighting-table grid
+/// around world normal `n`: node (x, y) at φ = 2π·x/w, θ = π·y/(h − 1) in the frame
+/// g = (n.z, n.x, n.y); φ wraps, θ clamps.
+pub(crate) fn table_bilinear(n: Vec3, size: (u32, u32)) -> ([usize; 4], [f32; 4]) {
+    let uv = latlong_uv(Vec3::new(n.z, n.x, n.y));
+    let (w, h) = (i64::from(size.0), i64::from(size.1));
+    let tx = uv.x * size.0 as f32;
+    let ty = uv.y * (size.1.max(1) - 1) as f32;
+    let (x0, y0) = (tx.floor(), ty.floor());
+    let (fx, fy) = (tx - x0, ty - y0);
+    let cell = |x: f32, y: f32| {
+        let xi = (x as i64).rem_euclid(w);
+        let yi = (y as i64).clamp(0, h - 1);
+        (yi * w + xi) as usize
+    };
+    (
+        [
+            cell(x0, y0),
+            cell(x0 + 1.0, y0),
+            cell(x0, y0 + 1.0),
+            cell(x0 + 1.0, y0 + 1.0),
+        ],
+        [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ],
+    )
 }
 
 /// The lat-long coordinates (u = φ/2π, v = θ/π, z up) of direction `d`.

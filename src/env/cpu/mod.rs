@@ -30,7 +30,8 @@ pub use common::{
 pub use directions::{SampledDirection, draw_directions};
 pub use environment::{ENV_TEXTURE_MAX, EnvMips};
 pub use lighting::{
-    lighting_level, lighting_lookup, lighting_subdivisions, lighting_table, texel_direction,
+    lighting_level, lighting_lookup, lighting_subdivisions, lighting_table, table_normal,
+    texel_direction,
 };
 pub use shade::{
     ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
