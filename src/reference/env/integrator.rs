@@ -2,9 +2,9 @@
 //! map and the BRDF with the power heuristic, over Cranley–Patterson-rotated Hammersley points,
 //! with exact shadow rays through a [`Bvh`] (see the module docs of [`super`]).
 
+use super::super::SplitMix64;
 use super::lobes::Lobes;
 use super::scene::EnvScene;
-use super::unit_f64;
 use crate::Error;
 use crate::envmap::EnvironmentMap;
 use crate::reference::bvh::Bvh;
@@ -155,8 +155,12 @@ impl<'a> EnvIntegrator<'a> {
         };
         let mis = use_env && use_brdf;
         // One Cranley–Patterson shift per strategy.
-        let mut rng = rng_state;
-        let mut shift = || DVec2::new(unit_f64(&mut rng), unit_f64(&mut rng));
+        // The stream seeded with `rng_state`, past its first value (`SplitMix64::hash` of
+        // `rng_state`, skipped: the shifts have always been drawn from the second value on,
+        // and the cached references depend on them).
+        let mut rng = SplitMix64::new(rng_state);
+        rng.next_u64();
+        let mut shift = || DVec2::new(rng.next_f64(), rng.next_f64());
         let (shift_env, shift_brdf) = (shift(), shift());
         let mut sum = DVec3::ZERO;
         for i in 0..samples {

@@ -112,9 +112,9 @@ impl TriangleLocator {
 
 #[cfg(test)]
 mod tests {
-    use super::super::unit_f64;
     use super::*;
     use crate::envmap::EnvironmentMap;
+    use crate::reference::SplitMix64;
     use crate::reference::bvh::{Bvh, unit_ray};
     use crate::reference::env::EnvObject;
     use crate::scene::{Camera, Material};
@@ -123,18 +123,15 @@ mod tests {
     #[test]
     fn the_locator_finds_the_triangle_the_bvh_hits() {
         // Many small triangles in two objects; every hit must come back with its own normal.
-        let mut state = 17u64;
+        let mut state = SplitMix64::new(17);
+        state.next_u64();
         let mut objects = Vec::new();
         for k in 0..2 {
             let mut triangles = Vec::new();
             for _ in 0..300 {
-                let c = DVec3::new(
-                    unit_f64(&mut state),
-                    unit_f64(&mut state),
-                    unit_f64(&mut state),
-                ) * 4.0;
-                let v = |s: &mut u64| {
-                    (c + DVec3::new(unit_f64(s), unit_f64(s), unit_f64(s)) * 0.5).as_vec3()
+                let c = DVec3::new(state.next_f64(), state.next_f64(), state.next_f64()) * 4.0;
+                let v = |s: &mut SplitMix64| {
+                    (c + DVec3::new(s.next_f64(), s.next_f64(), s.next_f64()) * 0.5).as_vec3()
                 };
                 triangles.push([v(&mut state), v(&mut state), v(&mut state)]);
             }

@@ -90,6 +90,7 @@ mod scene;
 pub use integrator::{EnvIntegrator, EnvStrategy, env_radiance_at};
 pub use scene::{EnvObject, EnvScene};
 
+use super::SplitMix64;
 use super::bvh::{Bvh, unit_ray};
 use crate::Error;
 use glam::Vec3;
@@ -210,7 +211,7 @@ pub fn render_env_radiance_with_progress(
         let (object, normal) = locator.find(o, d, t);
         let n = if normal.dot(d) > 0.0 { -normal } else { normal };
         let index = u64::from(j) * u64::from(width) + u64::from(i);
-        let rng_state = splitmix64(options.seed ^ splitmix64(index));
+        let rng_state = SplitMix64::hash(options.seed ^ SplitMix64::hash(index));
         let material = &scene.objects[object].material;
         let l = integrator.estimate(o + t * d, n, -d, material, options.samples, rng_state);
         (to_f32(l), true)
@@ -230,18 +231,4 @@ pub fn render_env_radiance_with_progress(
         hit,
     };
     Ok(image)
-}
-
-/// SplitMix64's output function.
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// The next uniform f64 in \[0, 1) of the SplitMix64 stream at `state`.
-fn unit_f64(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    (splitmix64(*state) >> 11) as f64 / (1u64 << 53) as f64
 }
