@@ -275,6 +275,7 @@ fn bench_scene(
 
     let mut configs: Vec<(EnvMethod, u32, u32)> = Vec::new();
     for &n in DIRECTIONS.iter().filter(|&&n| !quick || n == 8 || n == 64) {
+        configs.push((EnvMethod::SunAndSky, n, 4));
         configs.push((EnvMethod::ShVisibility, n, 4));
         configs.push((EnvMethod::BruteForce, n, 4));
     }
@@ -288,6 +289,7 @@ fn bench_scene(
     let mut rows = Vec::new();
     for (method, n, bands) in configs {
         let stem = match method {
+            EnvMethod::SunAndSky => format!("{name}_sun_n{n}_b{bands}"),
             EnvMethod::ShVisibility => format!("{name}_sh_n{n}_b{bands}"),
             EnvMethod::BruteForce => format!("{name}_bf_n{n}"),
         };
@@ -325,7 +327,9 @@ fn bench_scene(
                 Mat4::from_translation(Vec3::new(dx, 0.0, 0.0)) * base;
             let f = render_env_frame(ctx, &mut loaded, camera, method, &targets, Some(&mut timer))?;
             let must_run: &[EnvStage] = match method {
-                EnvMethod::ShVisibility => &[EnvStage::ShadowMaps, EnvStage::Visibility],
+                EnvMethod::SunAndSky | EnvMethod::ShVisibility => {
+                    &[EnvStage::ShadowMaps, EnvStage::Visibility]
+                }
                 EnvMethod::BruteForce => &[EnvStage::ShadowMaps],
             };
             for &s in must_run {

@@ -7,6 +7,9 @@
 //   M samples, each looked up at mip level l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and attenuated by
 //   clamp(V_SH(ω), 0, 1).
 // fs_brute: the N directions as shadow-mapped directional lights, evaluated per pixel.
+// sun_term (EnvMethod::SunAndSky, when fu.sun_count > 0; CPU twin: env::cpu::sun_term): the
+//   map's sun shadowed per pixel, Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), added to the SH
+//   irradiance of the three SH entry points.
 
 //!include "env/common.wgsl"
 
@@ -168,6 +171,42 @@ fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
     return clamp(sh_dot(v, w), 0.0, 1.0);
 }
 
+// The 2×2 PCF test of map k for world point p with unit normal n (1 without casters).
+fn lit_by(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let d = dirs[k];
+    let t = shadow_coords(d.view_proj, biased_point(p, n, d.dir, d.texel));
+    if fu.has_shadows == 1u && in_map(t) {
+        return textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
+    }
+    return 1.0;
+}
+
+// The sun's per-pixel shadow: Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), the sun's share of the
+// SH irradiance (what the SH visibility gave it at the cluster's mean direction) replaced by
+// its representatives' shadow-map tests at this pixel.
+fn sun_term(v: ptr<function, array<f32, 36>>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    if fu.sun_count == 0u {
+        return vec3<f32>(0.0);
+    }
+    let v_sh = visibility_in(v, fu.sun_mean);
+    var sum = vec3<f32>(0.0);
+    for (var r = 0u; r < fu.sun_count; r++) {
+        let light = fu.sun[r];
+        let k = u32(light.w);
+        let c = dot(n, dirs[k].dir);
+        if c <= 0.0 {
+            continue;
+        }
+        sum += light.xyz * (c * (lit_by(k, p, n) - v_sh));
+    }
+    return sum;
+}
+
+// The diffuse irradiance of a pixel: the SH term plus the sun's per-pixel shadow, ≥ 0.
+fn diffuse_irradiance(v: ptr<function, array<f32, 36>>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return max(shadowed_irradiance(*v, n) + sun_term(v, p, n), vec3<f32>(0.0));
+}
+
 fn to_map(w: vec3<f32>) -> vec3<f32> {
     return fu.to_map * w;
 }
@@ -243,7 +282,8 @@ fn finish(c: vec3<f32>) -> vec4<f32> {
 @fragment
 fn fs_lambert(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    let e = shadowed_irradiance(coefficients(in), s.n);
+    var v = coefficients(in);
+    let e = diffuse_irradiance(&v, in.world, s.n);
     return finish(s.albedo / ENV_PI * e);
 }
 
@@ -273,7 +313,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
         sum += env_lookup(wi, pdf) * (weight * visibility_in(&v, wi));
     }
-    let e = shadowed_irradiance(v, n);
+    let e = diffuse_irradiance(&v, in.world, n);
     return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
 }
 
@@ -314,7 +354,7 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         sum += env_lookup(wi, pdf) * weight * visibility_in(&v, wi);
     }
     let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
-    let e = shadowed_irradiance(v, n);
+    let e = diffuse_irradiance(&v, in.world, n);
     return finish(s.albedo / ENV_PI * (vec3<f32>(1.0) - f_view) * e + sum / f32(m));
 }
 

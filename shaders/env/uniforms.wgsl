@@ -73,6 +73,12 @@ struct FrameUniform {
     table_size: vec2<u32>,
     // 1 if the shadow maps hold casters (else every direction is lit).
     has_shadows: u32,
+    // The number of sun representatives in `sun` (0: no sun term; EnvMethod::SunAndSky).
+    sun_count: u32,
+    // The sun cluster's mean direction ω̄ (world).
+    sun_mean: vec3<f32>,
+    // The representatives: R_r in xyz, the index of its direction (and map) in w.
+    sun: array<vec4<f32>, 8>,
 }
 
 // One receiver's draw (uniform, at dynamic offsets). Rust: DrawUniform.

@@ -73,7 +73,11 @@ pub struct EnvTextureId(pub(crate) u32);
 pub enum ShWindow {
     /// No window: the plain truncated expansion.
     None,
-    /// σ_l = ½(1 + cos(πl/L)) ([`crate::sh::hanning_window`]): the default.
+    /// σ_l = ½(1 + cos(πl/L)) ([`crate::sh::hanning_window`]): the default at every band
+    /// count. Measured on the boxes under a sky, a studio and a constant map (relative RMSE
+    /// against the reference, `tests/env_sun.rs`), it has the smallest worst-case error at 2,
+    /// 4 and 6 bands; no window is better under the sky at 4 bands (0.098 against 0.104) but
+    /// rings badly under the studio (0.405 against 0.165).
     #[default]
     Hanning,
     /// σ_l = sinc(l/L) ([`crate::sh::lanczos_window`]).
@@ -94,9 +98,16 @@ impl ShWindow {
 /// How shadowed lighting is computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum EnvMethod {
+    /// The default: the paper's SH visibility for the sky, plus per-pixel shadows for the
+    /// map's sun (its compact, bright cluster of sampled directions, [`cpu::find_sun`]): a few
+    /// representative directions of the cluster, each tested against its own shadow map at
+    /// every pixel, replace the sun's share of the SH irradiance ([`cpu::sun_term`]). The SH
+    /// projection weighs directions by solid angle, so on its own it loses a small sun's
+    /// shadow; with no sun in the map this is [`EnvMethod::ShVisibility`].
+    #[default]
+    SunAndSky,
     /// The paper's method: per-vertex SH visibility, SH diffuse, filtered importance sampling
     /// for glossy lobes.
-    #[default]
     ShVisibility,
     /// The baseline: every pixel evaluates all N shadow maps and treats the N directions as
     /// directional lights of radiance L(ω_k)/(N·p_k) (diffuse and glossy alike).

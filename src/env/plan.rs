@@ -288,6 +288,9 @@ pub(crate) struct FramePlan {
     pub coefficient_floats: u64,
     /// Every receiver's draw, in frame order.
     pub draws: Vec<DrawJob>,
+    /// [`EnvMethod::SunAndSky`]: the map's sun, shadowed per pixel by its representatives'
+    /// maps (`None` under the other methods, or when the map has no compact bright cluster).
+    pub sun: Option<cpu::SunCluster>,
     /// What the pass remembers once this frame has been recorded.
     pub next: PlanCache,
 }
@@ -304,7 +307,10 @@ pub(crate) struct FramePlan {
 ///   direction ([`cpu::caster_reaches`] on bounding spheres) or it casts and is not convex.
 ///   Visibility runs when the shadow maps run or the receivers that need it changed since it
 ///   last ran (`cache.visibility_key`), and is reused otherwise.
-/// - The **draws** pick their shader from the method and the material.
+/// - The **draws** pick their shader from the method and the material. Under
+///   [`EnvMethod::SunAndSky`] the map's **sun** ([`cpu::find_sun`]: the compact cluster of
+///   the densest sampled directions, if the map has one) is shadowed per pixel by at most
+///   [`cpu::sun::SUN_LIGHTS`] of its directions' maps, and the SH term keeps the rest.
 ///
 /// Pure: no GPU, and `cache` is only read; the cache after this frame is
 /// [`FramePlan::next`]. (Resources a stage reallocates cannot hold stale outputs the plan
@@ -500,6 +506,11 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     }
 
     // The draws.
+    let sun = if frame.method == EnvMethod::SunAndSky {
+        cpu::find_sun(directions)
+    } else {
+        None
+    };
     let mut draws = Vec::new();
     let (mut lambert, mut glossy) = (0, 0);
     for (i, inst) in frame.instances.iter().enumerate() {
@@ -537,8 +548,21 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         plan.set(Stage::Glossy, Skip, "brute force");
     } else {
         plan.set(Stage::BruteForce, Skip, "SH visibility");
+        let with_sun = match (&sun, frame.method) {
+            (Some(s), _) => format!(
+                "; the sun: {} of its {} directions' maps per pixel",
+                s.lights.len(),
+                s.members.len()
+            ),
+            (None, EnvMethod::SunAndSky) => "; the map has no compact sun".to_string(),
+            _ => String::new(),
+        };
         if lambert > 0 {
-            plan.set(Stage::Diffuse, Run, format!("{lambert} Lambert receivers"));
+            plan.set(
+                Stage::Diffuse,
+                Run,
+                format!("{lambert} Lambert receivers{with_sun}"),
+            );
         } else {
             plan.set(Stage::Diffuse, Skip, "no Lambert receivers");
         }
@@ -547,7 +571,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
                 Stage::Glossy,
                 Run,
                 format!(
-                    "{glossy} Phong/GGX receivers, {} samples each",
+                    "{glossy} Phong/GGX receivers, {} samples each{with_sun}",
                     input.config.glossy_samples
                 ),
             );
@@ -583,6 +607,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         run_visibility,
         coefficient_floats: total,
         draws,
+        sun,
         next,
     }
 }

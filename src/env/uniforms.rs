@@ -157,8 +157,14 @@ pub(crate) struct FrameUniform {
     pub table_size: [u32; 2],
     /// 1 if the shadow maps hold casters.
     pub has_shadows: u32,
-    /// WGSL's implicit padding of the struct to 16 bytes.
+    /// The number of sun representatives in `sun` (0: no sun term).
+    pub sun_count: u32,
+    /// ω̄, the sun cluster's mean direction (world).
+    pub sun_mean: [f32; 3],
+    /// WGSL's padding of `sun_mean` to 16 bytes.
     pub _padding: u32,
+    /// The sun's representatives: R_r in xyz, the index of its direction in w.
+    pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
 }
 
 /// The environment as [`FrameUniform`] needs it.
@@ -182,7 +188,18 @@ impl FrameUniform {
         config: &EnvShadowConfig,
         direction_count: u32,
         has_shadows: bool,
+        sun: Option<&cpu::SunCluster>,
     ) -> FrameUniform {
+        let mut lights = [[0.0f32; 4]; cpu::sun::SUN_LIGHTS];
+        let mut sun_count = 0;
+        let mut sun_mean = [0.0, 1.0, 0.0];
+        if let Some(s) = sun {
+            for (slot, l) in lights.iter_mut().zip(&s.lights) {
+                *slot = [l.radiance.x, l.radiance.y, l.radiance.z, l.index as f32];
+                sun_count += 1;
+            }
+            sun_mean = s.mean.into();
+        }
         let aspect = size.0 as f32 / size.1 as f32;
         FrameUniform {
             view_proj: (camera.projection(aspect) * camera.view()).to_cols_array(),
@@ -194,7 +211,10 @@ impl FrameUniform {
             to_map: mat3_columns(map.to_world.transpose()),
             table_size: [config.lighting_table_size.0, config.lighting_table_size.1],
             has_shadows: u32::from(has_shadows),
+            sun_count,
+            sun_mean,
             _padding: 0,
+            sun: lights,
         }
     }
 }
@@ -325,7 +345,15 @@ pub(crate) fn pack(
                 )
             })
             .collect(),
-        frame: FrameUniform::new(&frame.camera, frame.size, map, config, n, plan.has_shadows),
+        frame: FrameUniform::new(
+            &frame.camera,
+            frame.size,
+            map,
+            config,
+            n,
+            plan.has_shadows,
+            plan.sun.as_ref(),
+        ),
         fits,
     }
 }
@@ -345,7 +373,7 @@ const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
 const _: () = assert!(std::mem::size_of::<VisParams>() == 64);
-const _: () = assert!(std::mem::size_of::<FrameUniform>() == 160);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
 
 #[cfg(test)]

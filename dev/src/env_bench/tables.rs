@@ -23,6 +23,7 @@ pub const RUN_FILE: &str = "env_bench_run.csv";
 
 fn method_name(m: EnvMethod) -> &'static str {
     match m {
+        EnvMethod::SunAndSky => "sun",
         EnvMethod::ShVisibility => "sh",
         EnvMethod::BruteForce => "brute",
     }
@@ -102,6 +103,7 @@ pub fn write(dir: &Path, m: &Measurements) -> Result<(), String> {
 fn read_row(r: &Row) -> Result<Measured, String> {
     Ok(Measured {
         method: match r.get("method")? {
+            "sun" => EnvMethod::SunAndSky,
             "sh" => EnvMethod::ShVisibility,
             "brute" => EnvMethod::BruteForce,
             other => return Err(format!("method {other:?}")),
@@ -186,6 +188,11 @@ pub fn curves_table(m: &Measurements, out: &Path) -> Table {
             let mut curves = Vec::new();
             match row.method {
                 EnvMethod::BruteForce => curves.push(("brute force N sweep", row.directions)),
+                EnvMethod::SunAndSky => {
+                    if row.bands == 4 {
+                        curves.push(("sun + SH N sweep", row.directions));
+                    }
+                }
                 EnvMethod::ShVisibility => {
                     if row.bands == 4 {
                         curves.push(("SH N sweep", row.directions));

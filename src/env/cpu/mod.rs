@@ -13,6 +13,7 @@
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
 //! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_brute_force`] |
+//! | the sun ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) | `env/shade.wgsl`'s `sun_term` | [`sun`]: [`find_sun`] (CPU only, per frame), [`sun_term`] |
 
 pub mod atlas;
 pub mod common;
@@ -21,6 +22,7 @@ pub mod environment;
 pub mod lighting;
 pub mod shade;
 pub mod shadow;
+pub mod sun;
 pub mod visibility;
 
 pub use atlas::{AtlasTexel, rasterize_atlas};
@@ -37,4 +39,5 @@ pub use shade::{
     ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
 };
 pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
+pub use sun::{SunCluster, SunLight, find_sun, sun_term};
 pub use visibility::{atlas_source, texel_visibility, vertex_visibility};
