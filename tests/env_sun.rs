@@ -244,9 +244,9 @@ fn the_sun_cluster_of_a_sky_holds_its_light_and_a_constant_map_has_none() {
 }
 
 /// The ground's (grid of `s`×`s` quads, half size `h`, through the origin facing +y)
-/// per-vertex coefficients interpolated at world point `p` as the rasteriser does (the grid's
-/// triangles split each quad along its (0, 0)–(1, 1) diagonal).
-fn ground_coefficients(coeffs: &[f32], b2: usize, s: u32, h: f32, p: Vec3) -> Vec<f32> {
+/// per-vertex values (`b2` floats each) interpolated at world point `p` as the rasteriser
+/// does (the grid's triangles split each quad along its (0, 0)–(1, 1) diagonal).
+fn ground_values(coeffs: &[f32], b2: usize, s: u32, h: f32, p: Vec3) -> Vec<f32> {
     let t = Vec3::Y.any_orthonormal_vector();
     let b = Vec3::Y.cross(t);
     let (gu, gv) = (
@@ -307,11 +307,28 @@ fn the_sun_term_equals_its_cpu_twin() {
     let dirs = loaded.pass.directions().to_vec();
     let fits = loaded.pass.shadow_fits().to_vec();
     let coeffs: Vec<f32> = ctx.read_buffer(loaded.pass.coefficients_buffer()).unwrap();
+    let stored: Vec<[f32; 4]> = ctx.read_buffer(loaded.pass.irradiance_buffer()).unwrap();
     let sun = cpu::find_sun(&dirs).expect("a sun");
     let level = cpu::lighting_level(&env, cfg.lighting_env_width);
     let table = cpu::lighting_table(&level, to_world(), b, cfg.lighting_table_size);
     let albedo = Vec3::splat(0.5);
     let n = Vec3::Y;
+    let lighting = cpu::lighting_lookup(&table, cfg.lighting_table_size, b, n);
+    // What the visibility stage stores per ground vertex: its twin from the GPU's coefficients.
+    let vertices = ((subdivisions + 1) * (subdivisions + 1)) as usize;
+    let mut twin_stored = Vec::new();
+    let mut worst_stored: f32 = 0.0;
+    for k in 0..vertices {
+        let want = cpu::stored_irradiance(&coeffs[k * b2..(k + 1) * b2], b, &lighting, sun.mean);
+        let got = glam::Vec4::from(stored[k]);
+        let scale = want.truncate().max_element().max(1e-3);
+        worst_stored = worst_stored
+            .max((got.truncate() - want.truncate()).abs().max_element() / scale)
+            .max((got.w - want.w).abs());
+        twin_stored.extend(want.to_array());
+    }
+    println!("stored irradiance: worst difference {worst_stored:.2e}");
+    assert!(worst_stored < 1e-4, "{worst_stored}");
     let (mut diffs, mut shadowed) = (Vec::new(), 0);
     for j in 0..size.1 {
         for i in 0..size.0 {
@@ -321,10 +338,9 @@ fn the_sun_term_equals_its_cpu_twin() {
             if !(t > 0.0 && p.x.abs() < 2.9 && p.z.abs() < 2.9) {
                 continue;
             }
-            let v = ground_coefficients(&coeffs, b2, subdivisions, 3.0, p);
-            let lighting = cpu::lighting_lookup(&table, cfg.lighting_table_size, b, n);
-            let e_sh = cpu::shadowed_irradiance(&v, &lighting);
-            let sun_e = cpu::sun_term(&v, b, &sun, &dirs, n, |k| {
+            let e = ground_values(&twin_stored, 4, subdivisions, 3.0, p);
+            let e_sh = Vec3::new(e[0], e[1], e[2]);
+            let sun_e = cpu::sun_term(e[3], &sun, &dirs, n, |k| {
                 let q = cpu::biased_point(p, n, dirs[k].dir, fits[k].texel);
                 cpu::shadow_lit(
                     &maps[k * layer..(k + 1) * layer],

@@ -1,7 +1,7 @@
 //! Image regression tests of the environment examples' scenes (`env_boxes`, `env_robot`) on
 //! the GPU: lavapipe in CI, where a missing adapter fails the test.
 //!
-//! Each test renders its scene at 128×128 with `EnvShadowPass` (the default configuration but
+//! Each test renders its scene at 128×128 with `EnvShadowPass` (the default method and configuration but
 //! an `Rgba32Float` target: 64 directions, 4 bands, 256² maps, 32 lobe samples), tone-maps it
 //! to 8-bit sRGB (exposure 1) and compares it with `tests/reference_images/NAME.png` by FLIP
 //! (`crepuscular_dev::flip`). Regenerate the references with
@@ -62,7 +62,7 @@ fn render_scene(scene: &EnvSceneDesc, env: &EnvironmentMap) -> Vec<u8> {
     {
         loaded.instances[1].transform = glam::Mat4::from_translation(Vec3::new(d, 0.0, 0.0));
     }
-    let (_, pixels) = render_frame(&ctx, &mut loaded, scene, EnvMethod::ShVisibility, SIZE);
+    let (_, pixels) = render_frame(&ctx, &mut loaded, scene, EnvMethod::default(), SIZE);
     let rgb: Vec<f32> = pixels.iter().flat_map(|p| p.to_array()).collect();
     tone_map_srgb8(&rgb, 1.0)
 }

@@ -116,6 +116,40 @@ fn sh_dot(v: ptr<function, array<f32, 36>>, dir: vec3<f32>) -> f32 {
     return sum;
 }
 
+// The four nodes (row-major cell indices) and bilinear weights of the lighting table around
+// world normal n (CPU twin: env::cpu::lighting_lookup). The table's nodes are at
+// φ = 2π·x/w, θ = π·y/(h − 1) in the frame g = (n.z, n.x, n.y): poles on the world's up axis
+// (env::cpu::table_normal).
+struct TableCells {
+    index: vec4<u32>,
+    weight: vec4<f32>,
+}
+
+fn table_cells(n: vec3<f32>, size: vec2<u32>) -> TableCells {
+    let g = n.zxy;
+    let theta = acos(clamp(g.z, -1.0, 1.0));
+    var phi = atan2(g.y, g.x);
+    if phi < 0.0 {
+        phi += 2.0 * ENV_PI;
+    }
+    let tx = phi / (2.0 * ENV_PI) * f32(size.x);
+    let ty = theta / ENV_PI * f32(max(size.y, 1u) - 1u);
+    let x0 = floor(tx);
+    let y0 = floor(ty);
+    let fx = tx - x0;
+    let fy = ty - y0;
+    let w = i32(size.x);
+    let h = i32(size.y);
+    let xa = u32(((i32(x0) % w) + w) % w);
+    let xb = u32(((i32(x0) + 1) % w + w) % w);
+    let ya = u32(clamp(i32(y0), 0, h - 1));
+    let yb = u32(clamp(i32(y0) + 1, 0, h - 1));
+    var c: TableCells;
+    c.index = vec4<u32>(ya * size.x + xa, ya * size.x + xb, yb * size.x + xa, yb * size.x + xb);
+    c.weight = vec4<f32>((1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy);
+    return c;
+}
+
 // The receiver point a shadow test looks up: offset along the normal and towards the light,
 // in texels of that map.
 const NORMAL_OFFSET_TEXELS: f32 = 1.5;

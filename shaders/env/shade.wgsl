@@ -25,6 +25,8 @@ override OUTPUT_MAX: f32 = 65504.0;
 @group(0) @binding(6) var<storage, read> dirs: array<Direction>;
 @group(0) @binding(7) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(8) var shadow_sampler: sampler_comparison;
+// Per vertex or atlas texel: Σ v_i·T_i(n) (xyz) and V_SH(ω̄) (w), at vis_offset / L² + index.
+@group(0) @binding(9) var<storage, read> irradiance: array<vec4<f32>>;
 
 @group(1) @binding(0) var<uniform> draw: Draw;
 @group(1) @binding(1) var albedo_tex: texture_2d<f32>;
@@ -45,6 +47,7 @@ struct VsOut {
     @location(9) v6: vec4<f32>,
     @location(10) v7: vec4<f32>,
     @location(11) v8: vec4<f32>,
+    @location(12) irr: vec4<f32>,
 }
 
 @vertex
@@ -63,12 +66,17 @@ fn vs_shade(
     out.uv = uv;
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
+    out.irr = vec4<f32>(0.0, 0.0, 0.0, 1.0);
     if draw.vis_offset == NO_VISIBILITY || draw.atlas_size > 0u {
         v[0] = 2.0 * sqrt(ENV_PI);
     } else {
-        let base = draw.vis_offset + vi * count;
-        for (var i = 0u; i < count; i++) {
-            v[i] = coeffs[base + i];
+        out.irr = irradiance[draw.vis_offset / count + vi];
+        if draw.brdf_kind != BRDF_LAMBERT {
+            // Only the glossy lobes evaluate the expansion per pixel.
+            let base = draw.vis_offset + vi * count;
+            for (var i = 0u; i < count; i++) {
+                v[i] = coeffs[base + i];
+            }
         }
     }
     out.v0 = vec4<f32>(v[0], v[1], v[2], v[3]);
@@ -123,48 +131,43 @@ fn coefficients(in: VsOut) -> array<f32, 36> {
     return v;
 }
 
-// Bilinear lookup of the lighting table at world normal n, dotted with v, clamped to
-// [0, E_unshadowed(n)] (CPU twins: lighting_lookup, shadowed_irradiance). The table's nodes
-// are at φ = 2π·x/w, θ = π·y/(h − 1) in the frame g = (n.z, n.x, n.y): poles on the world's
-// up axis (env::cpu::table_normal).
-fn shadowed_irradiance(v: array<f32, 36>, n: vec3<f32>) -> vec3<f32> {
-    let size = fu.table_size;
-    let g = n.zxy;
-    let theta = acos(clamp(g.z, -1.0, 1.0));
-    var phi = atan2(g.y, g.x);
-    if phi < 0.0 {
-        phi += 2.0 * ENV_PI;
-    }
-    let tx = phi / (2.0 * ENV_PI) * f32(size.x);
-    let ty = theta / ENV_PI * f32(max(size.y, 1u) - 1u);
-    let x0 = floor(tx);
-    let y0 = floor(ty);
-    let fx = tx - x0;
-    let fy = ty - y0;
-    let w = i32(size.x);
-    let h = i32(size.y);
-    let xa = u32(((i32(x0) % w) + w) % w);
-    let xb = u32(((i32(x0) + 1) % w + w) % w);
-    let ya = u32(clamp(i32(y0), 0, h - 1));
-    let yb = u32(clamp(i32(y0) + 1, 0, h - 1));
+// Coefficient i of the lighting table at the cells `c` (CPU twin: lighting_lookup). Only
+// receivers without visibility read the table per pixel (its first coefficient); the others
+// read the irradiance the visibility stage stored per vertex or texel.
+fn table_coefficient(c: TableCells, i: u32) -> vec3<f32> {
     let count = BANDS * BANDS;
-    let ca = (ya * size.x + xa) * count;
-    let cb = (ya * size.x + xb) * count;
-    let cc = (yb * size.x + xa) * count;
-    let cd = (yb * size.x + xb) * count;
-    var e = vec3<f32>(0.0);
-    var t0 = vec3<f32>(0.0);
-    for (var i = 0u; i < count; i++) {
-        let top = table[ca + i].xyz * (1.0 - fx) + table[cb + i].xyz * fx;
-        let bottom = table[cc + i].xyz * (1.0 - fx) + table[cd + i].xyz * fx;
-        let t = top * (1.0 - fy) + bottom * fy;
-        if i == 0u {
-            t0 = t;
-        }
-        e += t * v[i];
+    return table[c.index.x * count + i].xyz * c.weight.x
+        + table[c.index.y * count + i].xyz * c.weight.y
+        + table[c.index.z * count + i].xyz * c.weight.z
+        + table[c.index.w * count + i].xyz * c.weight.w;
+}
+
+// A receiver with V ≡ 1: the unshadowed irradiance 2√π·T_0(n), one coefficient.
+// The stored irradiance at a pixel: interpolated from the vertices, or bilinear in the
+// instance's UV atlas (as `coefficients`).
+fn stored_irradiance(in: VsOut) -> vec4<f32> {
+    if draw.atlas_size == 0u {
+        return in.irr;
     }
-    let unshadowed = max(t0 * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
-    return clamp(e, vec3<f32>(0.0), unshadowed);
+    let size = i32(draw.atlas_size);
+    let t = in.uv * f32(size) - 0.5;
+    let t0 = floor(t);
+    let f = t - t0;
+    let x0 = clamp(i32(t0.x), 0, size - 1);
+    let x1 = clamp(i32(t0.x) + 1, 0, size - 1);
+    let y0 = clamp(i32(t0.y), 0, size - 1);
+    let y1 = clamp(i32(t0.y) + 1, 0, size - 1);
+    let base = draw.vis_offset / (BANDS * BANDS);
+    let top = irradiance[base + u32(y0 * size + x0)] * (1.0 - f.x)
+        + irradiance[base + u32(y0 * size + x1)] * f.x;
+    let bottom = irradiance[base + u32(y1 * size + x0)] * (1.0 - f.x)
+        + irradiance[base + u32(y1 * size + x1)] * f.x;
+    return top * (1.0 - f.y) + bottom * f.y;
+}
+
+fn unshadowed_irradiance(n: vec3<f32>) -> vec3<f32> {
+    let c = table_cells(n, fu.table_size);
+    return max(table_coefficient(c, 0u) * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
 }
 
 fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
@@ -184,11 +187,10 @@ fn lit_by(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
 // The sun's per-pixel shadow: Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), the sun's share of the
 // SH irradiance (what the SH visibility gave it at the cluster's mean direction) replaced by
 // its representatives' shadow-map tests at this pixel.
-fn sun_term(v: ptr<function, array<f32, 36>>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+fn sun_term(v_sh: f32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     if fu.sun_count == 0u {
         return vec3<f32>(0.0);
     }
-    let v_sh = visibility_in(v, fu.sun_mean);
     var sum = vec3<f32>(0.0);
     for (var r = 0u; r < fu.sun_count; r++) {
         let light = fu.sun[r];
@@ -202,9 +204,15 @@ fn sun_term(v: ptr<function, array<f32, 36>>, p: vec3<f32>, n: vec3<f32>) -> vec
     return sum;
 }
 
-// The diffuse irradiance of a pixel: the SH term plus the sun's per-pixel shadow, ≥ 0.
-fn diffuse_irradiance(v: ptr<function, array<f32, 36>>, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    return max(shadowed_irradiance(*v, n) + sun_term(v, p, n), vec3<f32>(0.0));
+// The diffuse irradiance of a pixel: the SH term Σ v_i·T_i(n) and V_SH(ω̄), stored per vertex
+// or atlas texel by the visibility stage (constant time in the band count; V ≡ 1: the
+// unshadowed table entry), plus the sun's per-pixel shadow, ≥ 0.
+fn diffuse_irradiance(in: VsOut, n: vec3<f32>) -> vec3<f32> {
+    var stored = vec4<f32>(unshadowed_irradiance(n), 1.0);
+    if draw.vis_offset != NO_VISIBILITY {
+        stored = stored_irradiance(in);
+    }
+    return max(stored.xyz + sun_term(stored.w, in.world, n), vec3<f32>(0.0));
 }
 
 fn to_map(w: vec3<f32>) -> vec3<f32> {
@@ -282,8 +290,7 @@ fn finish(c: vec3<f32>) -> vec4<f32> {
 @fragment
 fn fs_lambert(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    var v = coefficients(in);
-    let e = diffuse_irradiance(&v, in.world, s.n);
+    let e = diffuse_irradiance(in, s.n);
     return finish(s.albedo / ENV_PI * e);
 }
 
@@ -313,7 +320,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
         sum += env_lookup(wi, pdf) * (weight * visibility_in(&v, wi));
     }
-    let e = diffuse_irradiance(&v, in.world, n);
+    let e = diffuse_irradiance(in, n);
     return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
 }
 
@@ -354,7 +361,7 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         sum += env_lookup(wi, pdf) * weight * visibility_in(&v, wi);
     }
     let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
-    let e = diffuse_irradiance(&v, in.world, n);
+    let e = diffuse_irradiance(in, n);
     return finish(s.albedo / ENV_PI * (vec3<f32>(1.0) - f_view) * e + sum / f32(m));
 }
 

@@ -51,6 +51,10 @@ struct VisParams {
     window: array<vec4<f32>, 2>,
     // The side of the instance's UV atlas (texel entry only; 0 per vertex).
     atlas_size: u32,
+    // The lighting table's size (nodes).
+    table_size: vec2<u32>,
+    // The sun cluster's mean direction ω̄ (world; any unit vector without a sun).
+    sun_mean: vec3<f32>,
 }
 
 // What every draw of a frame shares (uniform). Rust: FrameUniform.

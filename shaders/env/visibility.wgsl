@@ -3,7 +3,10 @@
 // receiving instance (`visibility`), or each texel of its UV atlas (`visibility_texel`, from
 // the world positions and normals env/atlas.wgsl rasterised into the atlas):
 // v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above the point's horizon, V_k the
-// 2×2 PCF test of map k, then the ringing window per band.
+// 2×2 PCF test of map k, then the ringing window per band. With the coefficients it stores the
+// point's diffuse irradiance clamp(Σ v_i·T_i(n), 0, E_unshadowed(n)) from the lighting table
+// and V_SH(ω̄) = clamp(Σ v_i·y_i(ω̄), 0, 1) at the sun's mean direction (CPU twin:
+// env::cpu::stored_irradiance), so that shading costs the same at every band count.
 
 //!include "env/common.wgsl"
 
@@ -13,6 +16,9 @@
 @group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(4) var shadow_sampler: sampler_comparison;
 @group(0) @binding(5) var<storage, read_write> coeffs: array<f32>;
+@group(0) @binding(6) var<storage, read> table: array<vec4<f32>>;
+// Per vertex or texel, at out_offset / L² + index: Σ v_i·T_i(n) (xyz) and V_SH(ω̄) (w).
+@group(0) @binding(7) var<storage, read_write> irradiance: array<vec4<f32>>;
 // Interleaved vertices: position (3), normal (3), uv (2).
 @group(1) @binding(0) var<storage, read> vertices: array<f32>;
 // The atlas: world position (w = 1 where a triangle covers the texel) and world normal.
@@ -52,12 +58,27 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
     return v;
 }
 
-fn store(index: u32, v: array<f32, 36>) {
+fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>) {
+    var v = v_in;
     let count = BANDS * BANDS;
     let out = params.out_offset + index * count;
+    let c = table_cells(n, params.table_size);
+    var e = vec3<f32>(0.0);
+    var t0 = vec3<f32>(0.0);
     for (var i = 0u; i < count; i++) {
         coeffs[out + i] = v[i];
+        let t = table[c.index.x * count + i].xyz * c.weight.x
+            + table[c.index.y * count + i].xyz * c.weight.y
+            + table[c.index.z * count + i].xyz * c.weight.z
+            + table[c.index.w * count + i].xyz * c.weight.w;
+        if i == 0u {
+            t0 = t;
+        }
+        e += t * v[i];
     }
+    let unshadowed = max(t0 * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
+    let v_sun = clamp(sh_dot(&v, params.sun_mean), 0.0, 1.0);
+    irradiance[params.out_offset / count + index] = vec4<f32>(clamp(e, vec3<f32>(0.0), unshadowed), v_sun);
 }
 
 @compute @workgroup_size(64)
@@ -70,7 +91,7 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
     let b = vi * 8u;
     let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
     let n = normalize(m.normal * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
-    store(vi, visibility_at(p, n));
+    store(vi, visibility_at(p, n), n);
 }
 
 // One atlas texel. Texels no triangle covers take the nearest covered texel within 2 (so that
@@ -102,10 +123,10 @@ fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
     if best.x < 0 {
         var free: array<f32, 36>;
         free[0] = 2.0 * sqrt(ENV_PI);
-        store(id.x, free);
+        store(id.x, free, vec3<f32>(0.0, 1.0, 0.0));
         return;
     }
     let p = textureLoad(atlas_position, best, 0).xyz;
     let n = normalize(textureLoad(atlas_normal, best, 0).xyz);
-    store(id.x, visibility_at(p, n));
+    store(id.x, visibility_at(p, n), n);
 }

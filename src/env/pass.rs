@@ -375,6 +375,7 @@ impl EnvShadowPass {
             device,
             queue,
             decided.coefficient_floats,
+            self.config.bands,
             &packed.visibility,
         );
         for job in &decided.visibility {
@@ -497,12 +498,14 @@ impl EnvShadowPass {
         let Some(shadow_maps) = self.shadow_maps.array_view() else {
             return;
         };
-        self.visibility.bind(device, &self.frame, shadow_maps);
+        self.visibility
+            .bind(device, &self.frame, shadow_maps, &self.environment.table);
         self.shade.bind(
             device,
             &FrameBindings {
                 models: &self.frame.models.buffer,
                 coefficients: self.visibility.coefficients(),
+                irradiance: self.visibility.irradiance(),
                 table: &self.environment.table,
                 environment: &env.view,
                 environment_sampler: &self.environment.sampler,
@@ -599,6 +602,12 @@ impl EnvShadowPass {
     /// visibility, in instance order), for tests and tools.
     pub fn coefficients_buffer(&self) -> &wgpu::Buffer {
         self.visibility.coefficients()
+    }
+
+    /// The stored irradiance (`vec4<f32>` per vertex or texel at coefficient offset / L²:
+    /// Σ v_i·T_i(n) and V_SH(ω̄); see [`cpu::stored_irradiance`]).
+    pub fn irradiance_buffer(&self) -> &wgpu::Buffer {
+        self.visibility.irradiance()
     }
 
     /// The lighting table buffer (`vec4<f32>` per coefficient; see [`cpu::lighting_table`]).

@@ -103,8 +103,14 @@ pub(crate) struct VisParams {
     pub window: [[f32; 4]; 2],
     /// The side of its UV atlas (0: per vertex).
     pub atlas_size: u32,
+    /// WGSL's implicit padding of `table_size` to 8 bytes.
+    pub _padding: u32,
+    /// The lighting table's size.
+    pub table_size: [u32; 2],
+    /// ω̄, the sun cluster's mean direction (world; +y without a sun).
+    pub sun_mean: [f32; 3],
     /// WGSL's implicit padding of the struct to 16 bytes.
-    pub _padding: [u32; 3],
+    pub _padding_end: u32,
 }
 
 impl VisParams {
@@ -118,6 +124,8 @@ impl VisParams {
         direction_count: u32,
         window: &[f64],
         atlas_size: u32,
+        table_size: (u32, u32),
+        sun_mean: glam::Vec3,
     ) -> VisParams {
         let mut packed = [[0.0f32; 4]; 2];
         for (l, f) in window.iter().enumerate() {
@@ -130,7 +138,10 @@ impl VisParams {
             direction_count,
             window: packed,
             atlas_size,
-            _padding: [0; 3],
+            _padding: 0,
+            table_size: [table_size.0, table_size.1],
+            sun_mean: sun_mean.into(),
+            _padding_end: 0,
         }
     }
 }
@@ -330,6 +341,8 @@ pub(crate) fn pack(
                     n,
                     &window,
                     mesh.atlas,
+                    config.lighting_table_size,
+                    plan.sun.as_ref().map_or(glam::Vec3::Y, |s| s.mean),
                 )
             })
             .collect(),
@@ -372,7 +385,7 @@ fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
 const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
-const _: () = assert!(std::mem::size_of::<VisParams>() == 64);
+const _: () = assert!(std::mem::size_of::<VisParams>() == 80);
 const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
 
@@ -462,7 +475,16 @@ mod tests {
 
     #[test]
     fn the_window_is_packed_by_band() {
-        let p = VisParams::new(3, 10, 32, 8, &[1.0, 0.75, 0.5, 0.25, 0.125], 0);
+        let p = VisParams::new(
+            3,
+            10,
+            32,
+            8,
+            &[1.0, 0.75, 0.5, 0.25, 0.125],
+            0,
+            (4, 3),
+            glam::Vec3::Y,
+        );
         assert_eq!(p.window, [[1.0, 0.75, 0.5, 0.25], [0.125, 0.0, 0.0, 0.0]]);
     }
 }

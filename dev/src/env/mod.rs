@@ -387,7 +387,7 @@ pub fn env_example_main(stem: &str, about: &str, make: fn(Option<EnvironmentMap>
         println!("{}", ctx.describe());
         // Steps 2–7: pass, meshes, environment, prepare, record, submit, read back.
         let config = env_config(64, 4);
-        let (frame, rgb) = render_env_image(&ctx, &setup, &config, EnvMethod::ShVisibility, size)?;
+        let (frame, rgb) = render_env_image(&ctx, &setup, &config, EnvMethod::default(), size)?;
         print!("{}", frame.plan);
         println!(
             "{}: {} objects, {} triangles, map {}×{}; prepare {:.1} ms, frame {:.0} ms (wall clock, submit to idle) at {}×{}",

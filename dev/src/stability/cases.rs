@@ -345,6 +345,30 @@ pub fn env_cases(full: bool) -> Vec<Case> {
             }),
         ),
         case(
+            "single texel, sun + SH",
+            "the same map, the default method: every direction is in the sun cluster (8 of its maps per pixel)",
+            Bound::RelRmse(0.1),
+            with(&|c| {
+                c.env = single_texel(5000.0);
+                c.method = EnvMethod::SunAndSky;
+            }),
+        ),
+        case(
+            "sky, sun + SH",
+            "the base sky (4° sun of 400), the default method",
+            Bound::RelRmse(0.1),
+            with(&|c| c.method = EnvMethod::SunAndSky),
+        ),
+        case(
+            "huge sun, sun + SH",
+            "a 4° sun of 1e6 (beyond f16) in the sky, the default method, Rgba32Float target",
+            Bound::RelRmse(0.1),
+            with(&|c| {
+                c.env = EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 1e6);
+                c.method = EnvMethod::SunAndSky;
+            }),
+        ),
+        case(
             "huge radiance, diffuse",
             "constant map of 1e6 (beyond f16), Lambert, Rgba32Float target",
             Bound::RelRmse(0.16),

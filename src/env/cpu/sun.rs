@@ -17,7 +17,6 @@
 //! visibility at the cluster's mean direction: what the SH term already gave the sun.
 
 use super::SampledDirection;
-use super::visibility_in;
 use glam::Vec3;
 
 /// The most representatives of a sun evaluated per pixel (the WGSL `FrameUniform::sun`).
@@ -110,18 +109,17 @@ pub fn find_sun(directions: &[SampledDirection]) -> Option<SunCluster> {
 }
 
 /// The twin of `sun_term` in `shaders/env/shade.wgsl`: the per-pixel correction
-/// Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)) added to the SH irradiance of a receiver with
-/// visibility coefficients `visibility` (`bands` bands) and unit normal `n`; `lit(k)` is the PCF test of map
-/// k at the pixel (1 where the map holds no caster).
+/// Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)) added to the SH irradiance of a receiver with unit
+/// normal `n`, where `v_sh` is V_SH(ω̄) (stored per vertex by the visibility stage,
+/// [`stored_irradiance`](super::stored_irradiance), and interpolated); `lit(k)` is the PCF
+/// test of map k at the pixel (1 where the map holds no caster).
 pub fn sun_term(
-    visibility: &[f32],
-    bands: usize,
+    v_sh: f32,
     sun: &SunCluster,
     directions: &[SampledDirection],
     n: Vec3,
     lit: impl Fn(usize) -> f32,
 ) -> Vec3 {
-    let v_sh = visibility_in(visibility, bands, sun.mean);
     let mut sum = Vec3::ZERO;
     for light in &sun.lights {
         let w = directions[light.index].dir;

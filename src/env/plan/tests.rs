@@ -243,3 +243,60 @@ fn a_black_map_or_no_caster_needs_no_shadows() {
     assert_eq!(lone.next.shadow_key, None);
     assert_eq!(lone.next.visibility_key, None);
 }
+
+#[test]
+fn the_sun_is_planned_only_by_the_sun_method_and_only_for_a_compact_bright_cluster() {
+    let instances = [
+        instance(2, Vec3::ZERO, lambert()),
+        instance(0, Vec3::new(0.0, 1.0, 0.0), lambert()),
+    ];
+    // Ten directions 1° apart round (0.3, 1, 0.2), dense (a sun), and four spread, sparse.
+    let centre = Vec3::new(0.3, 1.0, 0.2).normalize();
+    let t = centre.any_orthonormal_vector();
+    let mut dirs: Vec<SampledDirection> = (0..10)
+        .map(|k| SampledDirection {
+            dir: (centre + t * (0.017 * (k as f32 - 4.5))).normalize(),
+            pdf: 500.0,
+            radiance: Vec3::splat(1000.0),
+            weight: 0.01,
+        })
+        .collect();
+    dirs.extend(directions());
+    let sun = decide_with(
+        &frame(&instances, EnvMethod::SunAndSky),
+        &dirs,
+        1,
+        &PlanCache::default(),
+    );
+    let cluster = sun.sun.as_ref().expect("a sun");
+    assert_eq!(cluster.members, (0..10).collect::<Vec<_>>());
+    assert_eq!(cluster.lights.len(), 8);
+    assert!(
+        reason(&sun.plan, EnvStage::Diffuse).contains("the sun: 8 of its 10 directions"),
+        "{}",
+        sun.plan
+    );
+    let sh = decide_with(
+        &frame(&instances, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &PlanCache::default(),
+    );
+    assert_eq!(sh.sun, None);
+    // Only the sparse directions: no sun, and the plan says so.
+    let none = decide_with(
+        &frame(&instances, EnvMethod::SunAndSky),
+        &directions(),
+        1,
+        &PlanCache::default(),
+    );
+    assert_eq!(none.sun, None);
+    assert!(reason(&none.plan, EnvStage::Diffuse).contains("no compact sun"));
+}
+
+fn reason(plan: &EnvShadowPlan, stage: EnvStage) -> &str {
+    plan.stages
+        .iter()
+        .find(|s| s.stage == stage)
+        .map_or("", |s| s.reason.as_str())
+}

@@ -70,6 +70,8 @@ pub(crate) struct FrameBindings<'a> {
     pub models: &'a wgpu::Buffer,
     /// The visibility coefficients.
     pub coefficients: &'a wgpu::Buffer,
+    /// The stored irradiance (per vertex or texel).
+    pub irradiance: &'a wgpu::Buffer,
     /// The lighting table.
     pub table: &'a wgpu::Buffer,
     /// The mip-mapped environment.
@@ -145,6 +147,7 @@ impl ShadeStage {
                         S::FRAGMENT,
                         wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     ),
+                    entry(9, vf, storage(true)),
                 ],
             ),
             draw_layout: layout(
@@ -276,6 +279,7 @@ impl ShadeStage {
                 b.directions.as_entire_binding(),
                 wgpu::BindingResource::TextureView(b.shadow_maps),
                 wgpu::BindingResource::Sampler(b.shadow_sampler),
+                b.irradiance.as_entire_binding(),
             ],
         ));
     }

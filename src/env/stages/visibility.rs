@@ -57,6 +57,8 @@ pub(crate) struct VisibilityStage {
     mesh_layout: wgpu::BindGroupLayout,
     params: Grow,
     coefficients: Grow,
+    /// Per vertex or texel: Σ v_i·T_i(n) and V_SH(ω̄) (vec4).
+    irradiance: Grow,
     group: Option<wgpu::BindGroup>,
     pipelines: PipelineCache<VisibilityKey, wgpu::ComputePipeline>,
 }
@@ -86,6 +88,8 @@ impl VisibilityStage {
                         wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     ),
                     entry(5, S::COMPUTE, storage(false)),
+                    entry(6, S::COMPUTE, storage(true)),
+                    entry(7, S::COMPUTE, storage(false)),
                 ],
             ),
             mesh_layout: layout(device, "env mesh", &[entry(0, S::COMPUTE, storage(true))]),
@@ -102,6 +106,14 @@ impl VisibilityStage {
                     | wgpu::BufferUsages::COPY_DST
                     | wgpu::BufferUsages::COPY_SRC,
                 1 << 16,
+            ),
+            irradiance: Grow::new(
+                device,
+                "env stored irradiance",
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                1 << 14,
             ),
             group: None,
             pipelines: PipelineCache::new(),
@@ -123,6 +135,11 @@ impl VisibilityStage {
         &self.coefficients.buffer
     }
 
+    /// The stored irradiance buffer (`vec4<f32>` per vertex or texel).
+    pub fn irradiance(&self) -> &wgpu::Buffer {
+        &self.irradiance.buffer
+    }
+
     /// Makes room for `floats` coefficients and uploads one [`VisParams`] per dispatch, at
     /// [`STRIDE`]; true if a buffer was replaced (bind groups must be rebuilt).
     pub fn prepare(
@@ -130,9 +147,12 @@ impl VisibilityStage {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         floats: u64,
+        bands: u32,
         params: &[VisParams],
     ) -> bool {
         let mut replaced = self.coefficients.ensure(device, floats.max(1) * 4);
+        let points = floats.div_ceil(u64::from(bands * bands).max(1));
+        replaced |= self.irradiance.ensure(device, points.max(1) * 16);
         replaced |= self
             .params
             .ensure(device, (params.len().max(1) as u64) * STRIDE);
@@ -152,6 +172,7 @@ impl VisibilityStage {
         device: &wgpu::Device,
         frame: &FrameBuffers,
         shadow_maps: &wgpu::TextureView,
+        table: &wgpu::Buffer,
     ) {
         self.group = Some(bind_group(
             device,
@@ -164,6 +185,8 @@ impl VisibilityStage {
                 wgpu::BindingResource::TextureView(shadow_maps),
                 wgpu::BindingResource::Sampler(&frame.shadow_sampler),
                 self.coefficients.buffer.as_entire_binding(),
+                table.as_entire_binding(),
+                self.irradiance.buffer.as_entire_binding(),
             ],
         ));
     }
