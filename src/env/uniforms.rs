@@ -446,7 +446,9 @@ mod tests {
                 out_offset,
                 direction_count,
                 window,
-                atlas_size
+                atlas_size,
+                table_size,
+                sun_mean
             ]
         );
         check!(
@@ -461,7 +463,10 @@ mod tests {
                 direction_count,
                 to_map,
                 table_size,
-                has_shadows
+                has_shadows,
+                sun_count,
+                sun_mean,
+                sun
             ]
         );
         check!(
