@@ -432,7 +432,7 @@ fn the_default_keeps_the_sun_shadow_of_the_reference() {
             .fold(f32::INFINITY, f32::min)
     };
     let (mut shadow, mut lit) = (Vec::new(), Vec::new());
-    for k in 0..truth.len() {
+    for (k, &hit_k) in hit.iter().enumerate() {
         let (o, d, _) = scene.camera.ray(
             (k % size.0 as usize) as u32,
             (k / size.0 as usize) as u32,
@@ -440,7 +440,7 @@ fn the_default_keeps_the_sun_shadow_of_the_reference() {
             size.1,
         );
         let p = o - o.y / d.y * d;
-        if !(hit[k] && d.y < 0.0 && p.x.abs() < 2.9 && p.z.abs() < 2.9) {
+        if !(hit_k && d.y < 0.0 && p.x.abs() < 2.9 && p.z.abs() < 2.9) {
             continue;
         }
         if boxes.iter().any(|(lo, hi)| {

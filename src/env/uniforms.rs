@@ -124,8 +124,6 @@ impl VisParams {
         direction_count: u32,
         window: &[f64],
         atlas_size: u32,
-        table_size: (u32, u32),
-        sun_mean: glam::Vec3,
     ) -> VisParams {
         let mut packed = [[0.0f32; 4]; 2];
         for (l, f) in window.iter().enumerate() {
@@ -139,9 +137,19 @@ impl VisParams {
             window: packed,
             atlas_size,
             _padding: 0,
+            table_size: [0, 0],
+            sun_mean: [0.0, 1.0, 0.0],
+            _padding_end: 0,
+        }
+    }
+
+    /// The same dispatch reading a lighting table of `table_size` and storing V_SH at the
+    /// sun's mean direction `sun_mean`.
+    pub fn with_lighting(self, table_size: (u32, u32), sun_mean: glam::Vec3) -> VisParams {
+        VisParams {
             table_size: [table_size.0, table_size.1],
             sun_mean: sun_mean.into(),
-            _padding_end: 0,
+            ..self
         }
     }
 }
@@ -341,6 +349,8 @@ pub(crate) fn pack(
                     n,
                     &window,
                     mesh.atlas,
+                )
+                .with_lighting(
                     config.lighting_table_size,
                     plan.sun.as_ref().map_or(glam::Vec3::Y, |s| s.mean),
                 )
@@ -480,16 +490,7 @@ mod tests {
 
     #[test]
     fn the_window_is_packed_by_band() {
-        let p = VisParams::new(
-            3,
-            10,
-            32,
-            8,
-            &[1.0, 0.75, 0.5, 0.25, 0.125],
-            0,
-            (4, 3),
-            glam::Vec3::Y,
-        );
+        let p = VisParams::new(3, 10, 32, 8, &[1.0, 0.75, 0.5, 0.25, 0.125], 0);
         assert_eq!(p.window, [[1.0, 0.75, 0.5, 0.25], [0.125, 0.0, 0.0, 0.0]]);
     }
 }

@@ -87,6 +87,17 @@ pub fn texel_visibility(
     }
 }
 
+/// The twin of `store` in `shaders/env/visibility.wgsl`: what the visibility stage stores
+/// besides the coefficients `v` (`bands` bands) of a point with lighting coefficients
+/// `lighting` (T_i(n), [`lighting_lookup`](super::lighting_lookup) at its normal):
+/// clamp(Σ v_i·T_i(n), 0, E_unshadowed(n)) in xyz and V_SH(ω̄) = clamp(Σ v_i·y_i(ω̄), 0, 1) at
+/// the sun's mean direction `sun_mean` in w. Shading reads these (interpolated) instead of the
+/// table, so its cost does not grow with the band count.
+pub fn stored_irradiance(v: &[f32], bands: usize, lighting: &[Vec3], sun_mean: Vec3) -> Vec4 {
+    let e = super::shadowed_irradiance(v, lighting);
+    e.extend(super::visibility_in(v, bands, sun_mean))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,15 +124,4 @@ mod tests {
         assert!((v[0] - 2.0 * PI.sqrt()).abs() < 1e-6);
         assert!(v[1..].iter().all(|&c| c == 0.0));
     }
-}
-
-/// The twin of `store` in `shaders/env/visibility.wgsl`: what the visibility stage stores
-/// besides the coefficients `v` (`bands` bands) of a point with lighting coefficients
-/// `lighting` (T_i(n), [`lighting_lookup`](super::lighting_lookup) at its normal):
-/// clamp(Σ v_i·T_i(n), 0, E_unshadowed(n)) in xyz and V_SH(ω̄) = clamp(Σ v_i·y_i(ω̄), 0, 1) at
-/// the sun's mean direction `sun_mean` in w. Shading reads these (interpolated) instead of the
-/// table, so its cost does not grow with the band count.
-pub fn stored_irradiance(v: &[f32], bands: usize, lighting: &[Vec3], sun_mean: Vec3) -> Vec4 {
-    let e = super::shadowed_irradiance(v, lighting);
-    e.extend(super::visibility_in(v, bands, sun_mean))
 }
