@@ -103,8 +103,14 @@ pub(crate) struct VisParams {
     pub window: [[f32; 4]; 2],
     /// The side of its UV atlas (0: per vertex).
     pub atlas_size: u32,
+    /// WGSL's implicit padding of `table_size` to 8 bytes.
+    pub _padding: u32,
+    /// The lighting table's size.
+    pub table_size: [u32; 2],
+    /// ω̄, the sun cluster's mean direction (world; +y without a sun).
+    pub sun_mean: [f32; 3],
     /// WGSL's implicit padding of the struct to 16 bytes.
-    pub _padding: [u32; 3],
+    pub _padding_end: u32,
 }
 
 impl VisParams {
@@ -130,7 +136,20 @@ impl VisParams {
             direction_count,
             window: packed,
             atlas_size,
-            _padding: [0; 3],
+            _padding: 0,
+            table_size: [0, 0],
+            sun_mean: [0.0, 1.0, 0.0],
+            _padding_end: 0,
+        }
+    }
+
+    /// The same dispatch reading a lighting table of `table_size` and storing V_SH at the
+    /// sun's mean direction `sun_mean`.
+    pub fn with_lighting(self, table_size: (u32, u32), sun_mean: glam::Vec3) -> VisParams {
+        VisParams {
+            table_size: [table_size.0, table_size.1],
+            sun_mean: sun_mean.into(),
+            ..self
         }
     }
 }
@@ -157,8 +176,14 @@ pub(crate) struct FrameUniform {
     pub table_size: [u32; 2],
     /// 1 if the shadow maps hold casters.
     pub has_shadows: u32,
-    /// WGSL's implicit padding of the struct to 16 bytes.
+    /// The number of sun representatives in `sun` (0: no sun term).
+    pub sun_count: u32,
+    /// ω̄, the sun cluster's mean direction (world).
+    pub sun_mean: [f32; 3],
+    /// WGSL's padding of `sun_mean` to 16 bytes.
     pub _padding: u32,
+    /// The sun's representatives: R_r in xyz, the index of its direction in w.
+    pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
 }
 
 /// The environment as [`FrameUniform`] needs it.
@@ -182,7 +207,18 @@ impl FrameUniform {
         config: &EnvShadowConfig,
         direction_count: u32,
         has_shadows: bool,
+        sun: Option<&cpu::SunCluster>,
     ) -> FrameUniform {
+        let mut lights = [[0.0f32; 4]; cpu::sun::SUN_LIGHTS];
+        let mut sun_count = 0;
+        let mut sun_mean = [0.0, 1.0, 0.0];
+        if let Some(s) = sun {
+            for (slot, l) in lights.iter_mut().zip(&s.lights) {
+                *slot = [l.radiance.x, l.radiance.y, l.radiance.z, l.index as f32];
+                sun_count += 1;
+            }
+            sun_mean = s.mean.into();
+        }
         let aspect = size.0 as f32 / size.1 as f32;
         FrameUniform {
             view_proj: (camera.projection(aspect) * camera.view()).to_cols_array(),
@@ -194,7 +230,10 @@ impl FrameUniform {
             to_map: mat3_columns(map.to_world.transpose()),
             table_size: [config.lighting_table_size.0, config.lighting_table_size.1],
             has_shadows: u32::from(has_shadows),
+            sun_count,
+            sun_mean,
             _padding: 0,
+            sun: lights,
         }
     }
 }
@@ -311,6 +350,10 @@ pub(crate) fn pack(
                     &window,
                     mesh.atlas,
                 )
+                .with_lighting(
+                    config.lighting_table_size,
+                    plan.sun.as_ref().map_or(glam::Vec3::Y, |s| s.mean),
+                )
             })
             .collect(),
         draws: plan
@@ -325,7 +368,15 @@ pub(crate) fn pack(
                 )
             })
             .collect(),
-        frame: FrameUniform::new(&frame.camera, frame.size, map, config, n, plan.has_shadows),
+        frame: FrameUniform::new(
+            &frame.camera,
+            frame.size,
+            map,
+            config,
+            n,
+            plan.has_shadows,
+            plan.sun.as_ref(),
+        ),
         fits,
     }
 }
@@ -344,8 +395,8 @@ fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
 const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
-const _: () = assert!(std::mem::size_of::<VisParams>() == 64);
-const _: () = assert!(std::mem::size_of::<FrameUniform>() == 160);
+const _: () = assert!(std::mem::size_of::<VisParams>() == 80);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
 
 #[cfg(test)]
@@ -405,7 +456,9 @@ mod tests {
                 out_offset,
                 direction_count,
                 window,
-                atlas_size
+                atlas_size,
+                table_size,
+                sun_mean
             ]
         );
         check!(
@@ -420,7 +473,10 @@ mod tests {
                 direction_count,
                 to_map,
                 table_size,
-                has_shadows
+                has_shadows,
+                sun_count,
+                sun_mean,
+                sun
             ]
         );
         check!(

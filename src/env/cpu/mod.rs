@@ -9,10 +9,11 @@
 //! | shared functions | `env/common.wgsl` | [`common`]: [`sh_basis_f32`], [`shadow_lit`], [`biased_point`] |
 //! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`bounding_sphere`], [`caster_reaches`] |
 //! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
-//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`] |
+//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`] |
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
 //! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_brute_force`] |
+//! | the sun ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) | `env/shade.wgsl`'s `sun_term` | [`sun`]: [`find_sun`] (CPU only, per frame), [`sun_term`] |
 
 pub mod atlas;
 pub mod common;
@@ -21,6 +22,7 @@ pub mod environment;
 pub mod lighting;
 pub mod shade;
 pub mod shadow;
+pub mod sun;
 pub mod visibility;
 
 pub use atlas::{AtlasTexel, rasterize_atlas};
@@ -30,10 +32,12 @@ pub use common::{
 pub use directions::{SampledDirection, draw_directions};
 pub use environment::{ENV_TEXTURE_MAX, EnvMips};
 pub use lighting::{
-    lighting_level, lighting_lookup, lighting_subdivisions, lighting_table, texel_direction,
+    lighting_level, lighting_lookup, lighting_subdivisions, lighting_table, table_normal,
+    texel_direction,
 };
 pub use shade::{
     ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
 };
 pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
-pub use visibility::{atlas_source, texel_visibility, vertex_visibility};
+pub use sun::{SunCluster, SunLight, find_sun, sun_term};
+pub use visibility::{atlas_source, stored_irradiance, texel_visibility, vertex_visibility};
