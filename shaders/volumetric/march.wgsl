@@ -278,17 +278,21 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
 }
 
 // The seed's sampling planes for textured spotlights: one grid of steps of length
-// Δ/N, Δ = 6·d·sin φ (the seed's approximation of its interval; d the distance from the light to
-// where the ray enters the frustum), anchored at the frustum entry and run to the exit, each step
-// shadow-tested only between the crossings. The grid depends on the entry point alone, which
-// varies smoothly from pixel to pixel, so the sampling planes do not crease where the farthest
-// crossing jumps (as uniform subdivision of [t_a, t_b] does); steps past the geometry are simply
-// not taken. At most 8N steps: a longer stretch gets longer steps.
+// Δ/N, Δ = min(6·d·sin φ, the ray's path through the frustum) (6·d·sin φ is the seed's
+// approximation of its interval; d the distance from the light to where the ray enters the
+// frustum), anchored at the frustum entry and run to the exit, each step shadow-tested
+// between the crossings and scaled by its stretch's visibility outside them. The grid depends
+// on the entry point and the path's length, never on the crossings, so the sampling planes do
+// not crease where the farthest crossing jumps (as uniform subdivision of [t_a, t_b] does).
+// Between N and 8N steps: a longer stretch gets longer steps.
 // The visibilities v.x of [lo, t_a] and v.y of [t_b, hi] scale the steps outside [t_a, t_b].
 fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
     let steps = max(u.steps, 1u);
     let d0 = length(u.eye + lo * ray.dir - u.light);
-    let dt = max(6.0 * d0 * u.sin_fov / f32(steps), (hi - lo) / f32(8u * steps));
+    // The seed's interval Δ, clamped by the ray's path through the frustum (issue 11): a
+    // short path gets its N steps, not the few that Δ/N leaves it.
+    let delta = min(6.0 * d0 * u.sin_fov, hi - lo);
+    let dt = max(delta / f32(steps), (hi - lo) / f32(8u * steps));
     let n = min(u32(ceil((hi - lo) / dt)), 8u * steps);
     var prev = f_prime_at(ray, lo);
     var sum = vec3<f32>(0.0);
@@ -323,10 +327,8 @@ fn stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
 
 // The ray within the light's reach, marched with shadows over [t_a, t_b]; the stretches before
 // and after have the constant visibilities v.x and v.y (1: lit; see `scatter_split`).
-// The seed's sampling planes serve a shadowed stretch only: a ray with none (no crossing in
-// front of its surface) takes its lit segments' `lit_steps` steps, as an unshadowed ray does.
 fn scatter_between(ray: Ray, reach: vec2<f32>, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
-    if LIGHT_KIND == 2u && u.seed_planes > 0.5 && !empty_stretch(t_a, t_b) {
+    if LIGHT_KIND == 2u && u.seed_planes > 0.5 {
         return march_planes(ray, reach.x, reach.y, t_a, t_b, v);
     }
     var sum = v.x * lit_segment(ray, reach.x, t_a);

@@ -292,7 +292,8 @@ fn march_planes(
     let steps = u.steps.max(1);
     let eye = Vec3::from_array(u.eye);
     let d0 = (eye + lo * ray.dir - Vec3::from_array(u.light)).length();
-    let dt = (6.0 * d0 * u.sin_fov / steps as f32).max((hi - lo) / (8 * steps) as f32);
+    let delta = (6.0 * d0 * u.sin_fov).min(hi - lo);
+    let dt = (delta / steps as f32).max((hi - lo) / (8 * steps) as f32);
     let n = (((hi - lo) / dt).ceil() as u32).min(8 * steps);
     let mut prev = f_prime_at(inp, ray, lo);
     let mut sum = Vec3::ZERO;
@@ -334,10 +335,7 @@ fn scatter_between(
     t_b: f32,
     v: Vec2,
 ) -> Vec3 {
-    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32
-        && inp.uniforms.seed_planes > 0.5
-        && !empty_stretch(t_a, t_b)
-    {
+    if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 && inp.uniforms.seed_planes > 0.5 {
         return march_planes(inp, ray, reach, t_a, t_b, v);
     }
     let mut sum = v.x * lit_segment(inp, ray, reach.0, t_a);
