@@ -207,8 +207,7 @@ impl VolumetricShadowPass {
                 device,
                 queue,
                 frame,
-                g,
-                decided.light,
+                decided,
                 self.config.shadow_map_size,
                 &self.shadow_map.read_layout,
             )?;

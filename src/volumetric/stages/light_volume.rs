@@ -9,7 +9,8 @@ use super::{D2, UNFILTERED, missing, pipeline_layout, tex_entry, texture_2d};
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::volumetric::VolumetricFrame;
-use crate::volumetric::geometry::{FrameGeometry, light_volume_indices, volume_view_proj};
+use crate::volumetric::geometry::{light_volume_indices, volume_view_proj};
+use crate::volumetric::plan::FramePlan;
 use crate::volumetric::uniforms::LightKind;
 
 /// The light volume's parameters (`LightVolumeParams` in `light_volume.wgsl`).
@@ -154,15 +155,15 @@ impl LightVolumeStage {
     }
 
     /// Builds the pipelines (the build's group 1 laid out as `shadow_map`), the mesh buffers
-    /// for `grid`-sized faces and the sum target, and uploads the parameters of `frame`.
+    /// for `grid`-sized faces and the sum target, and uploads the parameters of `frame` (as
+    /// `decided`).
     /// Errors: the device needs `FLOAT32_BLENDABLE`, or the mesh exceeds its buffer limits.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         frame: &VolumetricFrame<'_>,
-        g: &FrameGeometry,
-        light: LightKind,
+        decided: &FramePlan,
         grid: u32,
         shadow_map: &wgpu::BindGroupLayout,
     ) -> Result<(), Error> {
@@ -175,7 +176,12 @@ impl LightVolumeStage {
                 reason: "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (use Method::Auto to fall back to the hybrid)".into(),
             });
         }
-        let faces = if light == LightKind::Point { 6 } else { 1 };
+        let g = &decided.geometry;
+        let faces = if decided.light == LightKind::Point {
+            6
+        } else {
+            1
+        };
         self.ensure_pipelines(device, shadow_map)?;
         self.ensure_mesh(device, queue, grid, faces)?;
         self.ensure_accum(device, frame.size, g.scale, g.coarse);
@@ -288,7 +294,7 @@ impl LightVolumeStage {
         let side = u64::from(grid) + 2;
         let vertex_bytes = (u64::from(faces) * side * side + 1) * 16;
         let limits = device.limits();
-        if vertex_bytes > u64::from(limits.max_storage_buffer_binding_size)
+        if vertex_bytes > limits.max_storage_buffer_binding_size
             || vertex_bytes > limits.max_buffer_size
         {
             return Err(Error::InvalidArgument {
