@@ -79,7 +79,7 @@ fn run(size: (u32, u32), out: &Path) -> Result<(), String> {
             &ctx,
             &setup,
             &env_config(64, 4),
-            EnvMethod::ShVisibility,
+            EnvMethod::default(), // SunAndSky: the sun keeps its shadows
             size,
         )?;
         write_env_outputs(out, name, &setup, size, &rgb)?;
