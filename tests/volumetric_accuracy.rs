@@ -2,15 +2,15 @@
 //! exact ray–triangle visibility, adaptive quadrature), and the hybrid against brute force, on
 //! the scenes at 96×64, plus the extreme-parameter sweep (never NaN or Inf).
 
-use crepuscular::airlight::airlight;
 use crepuscular::gpu::GpuContext;
-use crepuscular::reference::{ReferenceOptions, VolumetricScene, render_inscatter};
 use crepuscular::scene::{Camera, Medium, Mesh, PointLight};
 use crepuscular::volumetric::{
     Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricShadowConfig,
     VolumetricShadowPass,
 };
 use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::metrics::relative_rmse_mae;
+use crepuscular_dev::reference::point_light_inscatter;
 use crepuscular_dev::render::render_depth;
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::read_texels;
@@ -163,63 +163,9 @@ fn gpu_inscatter(
     (s.chunks_exact(4).map(|c| c[0]).collect(), plan)
 }
 
-/// The exact in-scattering, and what it would be without shadows (the same rays, unoccluded:
-/// the analytic airlight), so the tests can tell how much of the image the shadows are.
+/// The exact in-scattering of `scene`, and its unshadowed airlight.
 fn reference(scene: &Scene) -> (Vec<f32>, Vec<f32>) {
-    let triangles = scene
-        .meshes
-        .iter()
-        .flat_map(|(m, t)| m.world_triangles(t))
-        .collect();
-    let s = VolumetricScene {
-        camera: scene.camera,
-        light: scene.light,
-        medium: Medium { beta: scene.beta },
-        triangles,
-    };
-    let options = ReferenceOptions {
-        rel_tol: 1e-6,
-        threads: 0,
-    };
-    let img = render_inscatter(&s, SIZE.0, SIZE.1, &options).unwrap();
-    let mut unshadowed = Vec::new();
-    for j in 0..SIZE.1 {
-        for i in 0..SIZE.0 {
-            let (o, d, _) = scene.camera.ray(i, j, SIZE.0, SIZE.1);
-            let to_light = scene.light.position - o;
-            let l_dir = to_light.normalize();
-            let gamma = f64::from(d.cross(l_dir).length()).atan2(f64::from(d.dot(l_dir)));
-            let t = f64::from(img.ray_length[(j * SIZE.0 + i) as usize]);
-            let l = airlight(
-                f64::from(scene.beta),
-                f64::from(to_light.length()),
-                t,
-                gamma,
-            );
-            unshadowed.push((f64::from(scene.light.intensity.x) * l) as f32);
-        }
-    }
-    (img.inscatter.iter().map(|v| v.x).collect(), unshadowed)
-}
-
-/// (relative RMSE, relative mean absolute error): RMSE and MAE over the image divided by the
-/// reference's mean.
-fn errors(got: &[f32], want: &[f32]) -> (f64, f64) {
-    let n = want.len() as f64;
-    let mean = want.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let mse = got
-        .iter()
-        .zip(want)
-        .map(|(g, w)| (f64::from(*g) - f64::from(*w)).powi(2))
-        .sum::<f64>()
-        / n;
-    let mae = got
-        .iter()
-        .zip(want)
-        .map(|(g, w)| (f64::from(*g) - f64::from(*w)).abs())
-        .sum::<f64>()
-        / n;
-    (mse.sqrt() / mean, mae / mean)
+    point_light_inscatter(scene.camera, scene.light, scene.beta, &scene.meshes, SIZE)
 }
 
 #[test]
@@ -230,12 +176,12 @@ fn hybrid_and_brute_force_match_the_exact_reference() {
     for scene in scenes() {
         let (truth, unshadowed) = reference(&scene);
         // How much the shadows change the image: the errors must be far below it.
-        let (signal, _) = errors(&unshadowed, &truth);
+        let (signal, _) = relative_rmse_mae(&unshadowed, &truth);
         let (hybrid, plan) = gpu_inscatter(&ctx, &scene, Method::Hybrid { steps: 128 });
         let (brute, _) = gpu_inscatter(&ctx, &scene, Method::BruteForce { steps: 512 });
-        let (h_rmse, h_mae) = errors(&hybrid, &truth);
-        let (b_rmse, b_mae) = errors(&brute, &truth);
-        let (hb_rmse, _) = errors(&hybrid, &brute);
+        let (h_rmse, h_mae) = relative_rmse_mae(&hybrid, &truth);
+        let (b_rmse, b_mae) = relative_rmse_mae(&brute, &truth);
+        let (hb_rmse, _) = relative_rmse_mae(&hybrid, &brute);
         println!(
             "{}: {:22} shadows {signal:.3} | hybrid rel RMSE {h_rmse:.4} MAE {h_mae:.4} | brute rel RMSE {b_rmse:.4} MAE {b_mae:.4} | hybrid vs brute {hb_rmse:.4} | eye in shadow: {}",
             ctx.describe(),
@@ -357,7 +303,7 @@ fn extreme_parameters_stay_finite_and_bounded() {
         );
         let mean = truth.iter().map(|&v| f64::from(v)).sum::<f64>() / truth.len() as f64;
         let (rmse, mae) = if mean > 0.0 {
-            errors(&hybrid, &truth)
+            relative_rmse_mae(&hybrid, &truth)
         } else {
             (0.0, 0.0)
         };
@@ -441,7 +387,7 @@ fn spotlights_match_the_exact_reference() {
             &scene,
             SIZE.0,
             SIZE.1,
-            &ReferenceOptions {
+            &crepuscular::reference::ReferenceOptions {
                 rel_tol: 1e-5,
                 threads: 0,
             },
@@ -475,7 +421,7 @@ fn spotlights_match_the_exact_reference() {
                 img.iter().all(|v| v.is_finite() && *v >= 0.0),
                 "{name}: non-finite"
             );
-            results.push(errors(&img, &truth));
+            results.push(relative_rmse_mae(&img, &truth));
         }
         let lit = truth.iter().filter(|v| **v > 0.0).count();
         println!(
@@ -568,7 +514,7 @@ fn upsampled_scattering_matches_the_reference() {
     ] {
         let img = composite(scale, up);
         assert!(img.iter().all(|v| v.is_finite()), "{name}");
-        let (rmse, mae) = errors(&img, &truth);
+        let (rmse, mae) = relative_rmse_mae(&img, &truth);
         println!(
             "{}: upsample {name:15} rel RMSE {rmse:.4} MAE {mae:.4}",
             ctx.describe()

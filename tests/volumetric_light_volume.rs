@@ -4,15 +4,15 @@
 //! shadow), the eye inside a shadow, and an untextured spotlight; its shader against its CPU
 //! twin (`cpu::light_volume`); and the plan of `Method::Auto`.
 
-use crepuscular::airlight::airlight;
 use crepuscular::gpu::GpuContext;
-use crepuscular::reference::{ReferenceOptions, VolumetricScene, render_inscatter};
 use crepuscular::scene::{Camera, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, ScatteringKind, Stage, StepPlacement, Upsample,
     VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, cpu,
 };
 use crepuscular_dev::fog::pass_frame;
+use crepuscular_dev::metrics::relative_rmse_mae;
+use crepuscular_dev::reference::point_light_inscatter;
 use crepuscular_dev::render::render_depth;
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
@@ -178,55 +178,9 @@ fn run(
     (pass, s.chunks_exact(4).map(|c| c[0]).collect(), plan, depth)
 }
 
-/// The exact in-scattering of a point-light scene, and its unshadowed airlight.
+/// The exact in-scattering of `scene`, and its unshadowed airlight.
 fn reference(scene: &Scene) -> (Vec<f32>, Vec<f32>) {
-    let triangles = scene
-        .meshes
-        .iter()
-        .flat_map(|(m, t)| m.world_triangles(t))
-        .collect();
-    let s = VolumetricScene {
-        camera: scene.camera,
-        light: scene.light,
-        medium: Medium { beta: scene.beta },
-        triangles,
-    };
-    let options = ReferenceOptions {
-        rel_tol: 1e-6,
-        threads: 0,
-    };
-    let img = render_inscatter(&s, SIZE.0, SIZE.1, &options).unwrap();
-    let mut unshadowed = Vec::new();
-    for j in 0..SIZE.1 {
-        for i in 0..SIZE.0 {
-            let (o, d, _) = scene.camera.ray(i, j, SIZE.0, SIZE.1);
-            let to_light = scene.light.position - o;
-            let l_dir = to_light.normalize();
-            let gamma = f64::from(d.cross(l_dir).length()).atan2(f64::from(d.dot(l_dir)));
-            let t = f64::from(img.ray_length[(j * SIZE.0 + i) as usize]);
-            let l = airlight(
-                f64::from(scene.beta),
-                f64::from(to_light.length()),
-                t,
-                gamma,
-            );
-            unshadowed.push((f64::from(scene.light.intensity.x) * l) as f32);
-        }
-    }
-    (img.inscatter.iter().map(|v| v.x).collect(), unshadowed)
-}
-
-/// (relative RMSE, relative MAE): over the image, divided by the reference's mean.
-fn errors(got: &[f32], want: &[f32]) -> (f64, f64) {
-    let n = want.len() as f64;
-    let mean = want.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let (mut se, mut ae) = (0.0, 0.0);
-    for (g, w) in got.iter().zip(want) {
-        let e = f64::from(*g) - f64::from(*w);
-        se += e * e;
-        ae += e.abs();
-    }
-    ((se / n).sqrt() / mean, ae / n / mean)
+    point_light_inscatter(scene.camera, scene.light, scene.beta, &scene.meshes, SIZE)
 }
 
 /// Writes `values` (one channel) beside the test's other outputs as a grey PNG, 4× enlarged,
@@ -266,7 +220,7 @@ fn light_volume_matches_the_exact_reference() {
     };
     for scene in scenes() {
         let (truth, unshadowed) = reference(&scene);
-        let (signal, _) = errors(&unshadowed, &truth);
+        let (signal, _) = relative_rmse_mae(&unshadowed, &truth);
         let (_, got, plan, _) = run(&gpu, &scene, scene.light.into(), Method::LightVolume);
         let (_, brute, _, _) = run(
             &gpu,
@@ -274,8 +228,8 @@ fn light_volume_matches_the_exact_reference() {
             scene.light.into(),
             Method::BruteForce { steps: 300 },
         );
-        let (rmse, mae) = errors(&got, &truth);
-        let (b_rmse, _) = errors(&brute, &truth);
+        let (rmse, mae) = relative_rmse_mae(&got, &truth);
+        let (b_rmse, _) = relative_rmse_mae(&brute, &truth);
         let stem = scene.name.replace(' ', "_");
         let wp = white(&truth);
         write_png(&format!("{stem}_light_volume"), &got, wp);
@@ -339,7 +293,7 @@ fn light_volume_spotlight_matches_brute_force() {
     };
     let (_, got, plan, _) = run(&gpu, &scene, light(()), Method::LightVolume);
     let (_, brute, _, _) = run(&gpu, &scene, light(()), Method::BruteForce { steps: 2000 });
-    let (rmse, mae) = errors(&got, &brute);
+    let (rmse, mae) = relative_rmse_mae(&got, &brute);
     write_png("spot_light_volume", &got, white(&brute));
     write_png("spot_brute2000", &brute, white(&brute));
     println!("spotlight: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
@@ -367,7 +321,7 @@ fn light_volume_shader_matches_its_cpu_twin() {
             f_prime: (&f_prime, f_size.0, f_size.1),
             depth: &depth_values,
         });
-        let (rmse, _) = errors(&got, &twin);
+        let (rmse, _) = relative_rmse_mae(&got, &twin);
         let worst = got
             .iter()
             .zip(&twin)
@@ -420,7 +374,7 @@ fn light_volume_shader_matches_its_cpu_twin() {
             scene.name
         );
         let (g, t): (Vec<f32>, Vec<f32>) = close.into_iter().unzip();
-        let (close_rmse, _) = errors(&g, &t);
+        let (close_rmse, _) = relative_rmse_mae(&g, &t);
         println!("  {outliers} pixels differ; rel RMSE of the rest {close_rmse:.2e}");
         assert!(
             close_rmse <= 1e-4,

@@ -92,3 +92,17 @@ pub fn format_ms(v: f64) -> String {
         format!("{v:.2}")
     }
 }
+
+/// (relative RMSE, relative mean absolute error) of single-channel `got` against `want`: the
+/// RMSE and the MAE over the image, each divided by the reference's mean.
+pub fn relative_rmse_mae(got: &[f32], want: &[f32]) -> (f64, f64) {
+    let n = want.len() as f64;
+    let mean = want.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let (mut se, mut ae) = (0.0, 0.0);
+    for (g, w) in got.iter().zip(want) {
+        let e = f64::from(*g) - f64::from(*w);
+        se += e * e;
+        ae += e.abs();
+    }
+    ((se / n).sqrt() / mean, ae / n / mean)
+}

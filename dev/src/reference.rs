@@ -436,3 +436,50 @@ pub fn env_reference(
     .expect("reference");
     (img.radiance, img.hit)
 }
+
+/// The exact in-scattering (red channel) of a point-light fog scene at `size`
+/// (`crepuscular::reference::render_inscatter`, relative tolerance 1e-6), and what it would be
+/// without shadows (the same rays, unoccluded: the analytic airlight), so a test can tell how
+/// much of the image the shadows are.
+pub fn point_light_inscatter(
+    camera: crepuscular::scene::Camera,
+    light: crepuscular::scene::PointLight,
+    beta: f32,
+    meshes: &[(crepuscular::scene::Mesh, glam::Mat4)],
+    size: (u32, u32),
+) -> (Vec<f32>, Vec<f32>) {
+    use crepuscular::reference::{ReferenceOptions, VolumetricScene, render_inscatter};
+    let triangles = meshes
+        .iter()
+        .flat_map(|(m, t)| m.world_triangles(t))
+        .collect();
+    let s = VolumetricScene {
+        camera,
+        light,
+        medium: crepuscular::scene::Medium { beta },
+        triangles,
+    };
+    let options = ReferenceOptions {
+        rel_tol: 1e-6,
+        threads: 0,
+    };
+    let img = render_inscatter(&s, size.0, size.1, &options).expect("a valid scene");
+    let mut unshadowed = Vec::new();
+    for j in 0..size.1 {
+        for i in 0..size.0 {
+            let (o, d, _) = camera.ray(i, j, size.0, size.1);
+            let to_light = light.position - o;
+            let l_dir = to_light.normalize();
+            let gamma = f64::from(d.cross(l_dir).length()).atan2(f64::from(d.dot(l_dir)));
+            let t = f64::from(img.ray_length[(j * size.0 + i) as usize]);
+            let l = crepuscular::airlight::airlight(
+                f64::from(beta),
+                f64::from(to_light.length()),
+                t,
+                gamma,
+            );
+            unshadowed.push((f64::from(light.intensity.x) * l) as f32);
+        }
+    }
+    (img.inscatter.iter().map(|v| v.x).collect(), unshadowed)
+}
