@@ -54,7 +54,7 @@ mod uniforms;
 pub use crate::plan::Decision;
 pub use mesh::{EnvMesh, EnvVertex};
 pub use pass::EnvShadowPass;
-pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
+pub use plan::{CasterPlan, EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
 use crate::Error;
 use crate::scene::{Camera, Material};

@@ -368,9 +368,14 @@ impl EnvShadowPass {
         rebind |= self
             .frame
             .write(device, queue, &packed.models, &packed.directions);
-        rebind |= self
-            .shadow_maps
-            .prepare(device, queue, n.max(1), map_size, &packed.fits);
+        rebind |= self.shadow_maps.prepare(
+            device,
+            queue,
+            n.max(1),
+            map_size,
+            &packed.fits,
+            !decided.shadow_work.bake_static.is_empty(),
+        );
         rebind |= self.visibility.prepare(
             device,
             queue,
@@ -437,6 +442,7 @@ impl EnvShadowPass {
                 .visibility
                 .iter()
                 .enumerate()
+                .filter(|(k, _)| decided.rerun[*k])
                 .map(|(k, job)| {
                     let facts = &self.mesh_facts[job.mesh];
                     VisibilityDispatch {
@@ -464,13 +470,18 @@ impl EnvShadowPass {
             })
             .collect();
         let shadow = if decided.run_shadow_maps {
-            ShadowDraws {
-                layers: decided.plan.directions,
-                casters: decided
-                    .casters
+            let work = &decided.shadow_work;
+            let draws = |casters: &[usize]| -> Vec<(usize, u32)> {
+                casters
                     .iter()
                     .map(|&i| (frame.instances[i].mesh.0 as usize, i as u32))
-                    .collect(),
+                    .collect()
+            };
+            ShadowDraws {
+                layers: decided.plan.directions,
+                bake: draws(&work.bake_static),
+                copy_static: work.copy_static,
+                casters: draws(&work.draw),
             }
         } else {
             ShadowDraws::default()
@@ -486,6 +497,17 @@ impl EnvShadowPass {
             draws,
         });
         Ok(decided.plan)
+    }
+
+    /// Forgets what earlier frames left for reuse: the next [`prepare`](Self::prepare) renders
+    /// every shadow map and computes every receiver's visibility again, as on a first frame
+    /// (the environment's directions and lighting table are kept). Call it after a prepared
+    /// frame was not recorded or submitted, or to time a frame that runs every stage.
+    pub fn invalidate(&mut self) {
+        self.cache = PlanCache {
+            generation: self.cache.generation,
+            ..PlanCache::default()
+        };
     }
 
     /// Rebuilds every stage's bind groups over the current buffers and targets.

@@ -6,151 +6,14 @@
 use super::cpu::{self, SampledDirection};
 use super::{Decision, EnvFrame, EnvMethod, EnvShadowConfig};
 use crate::scene::Material;
-use glam::{Mat4, Vec3};
-use std::fmt;
+use glam::Vec3;
 
-/// A stage of the environment-light pass, in recording order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum EnvStage {
-    /// N directions drawn from the map (CPU, at `set_environment`).
-    Directions,
-    /// The SH table of lighting × clamped cosine over world normals (CPU, uploaded).
-    LightingTable,
-    /// N orthographic shadow maps of the casters.
-    ShadowMaps,
-    /// Per-vertex SH visibility of the receivers (compute).
-    Visibility,
-    /// Drawing Lambert receivers (SH diffuse).
-    Diffuse,
-    /// Drawing Phong and GGX receivers (SH diffuse plus filtered importance sampling).
-    Glossy,
-    /// Drawing every receiver with all N shadow maps per pixel ([`super::EnvMethod::BruteForce`]).
-    BruteForce,
-}
+mod moved;
+mod types;
 
-impl EnvStage {
-    /// Every stage, in recording order.
-    pub const ALL: [EnvStage; 7] = [
-        EnvStage::Directions,
-        EnvStage::LightingTable,
-        EnvStage::ShadowMaps,
-        EnvStage::Visibility,
-        EnvStage::Diffuse,
-        EnvStage::Glossy,
-        EnvStage::BruteForce,
-    ];
-}
-
-/// One stage's decision and the reason for it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StagePlan {
-    /// The stage.
-    pub stage: EnvStage,
-    /// Run, reuse or skip.
-    pub decision: Decision,
-    /// Why, in words a user can act on.
-    pub reason: String,
-}
-
-/// The visibility decision for one receiving instance.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ObjectPlan {
-    /// Index into the frame's instances.
-    pub instance: usize,
-    /// Run: its SH visibility is computed this frame; Reuse: last frame's is valid; Skip: no
-    /// caster can reach it (or the method needs none): V ≡ 1.
-    pub visibility: Decision,
-    /// Why.
-    pub reason: String,
-}
-
-/// What `prepare` decided for a frame. Plain data: print it, or assert it in tests.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EnvShadowPlan {
-    /// One entry per [`EnvStage`], in recording order.
-    pub stages: Vec<StagePlan>,
-    /// One entry per receiving instance.
-    pub objects: Vec<ObjectPlan>,
-    /// The number of shadow maps (directions) in use: 0 for a black map.
-    pub directions: u32,
-    /// SH bands of the visibility.
-    pub bands: u32,
-}
-
-impl EnvShadowPlan {
-    /// The decision for `stage`.
-    pub fn decision(&self, stage: EnvStage) -> Decision {
-        self.stages
-            .iter()
-            .find(|s| s.stage == stage)
-            .map_or(Decision::Skip, |s| s.decision)
-    }
-
-    /// Whether `stage` records GPU work this frame.
-    pub fn runs(&self, stage: EnvStage) -> bool {
-        self.decision(stage) == Decision::Run
-    }
-
-    /// The visibility decision of instance `instance` (Skip if it is not a receiver).
-    pub fn object(&self, instance: usize) -> Decision {
-        self.objects
-            .iter()
-            .find(|o| o.instance == instance)
-            .map_or(Decision::Skip, |o| o.visibility)
-    }
-
-    pub(crate) fn new(directions: u32, bands: u32) -> EnvShadowPlan {
-        EnvShadowPlan {
-            stages: EnvStage::ALL
-                .iter()
-                .map(|&stage| StagePlan {
-                    stage,
-                    decision: Decision::Skip,
-                    reason: String::new(),
-                })
-                .collect(),
-            objects: Vec::new(),
-            directions,
-            bands,
-        }
-    }
-
-    pub(crate) fn set(&mut self, stage: EnvStage, decision: Decision, reason: impl Into<String>) {
-        if let Some(s) = self.stages.iter_mut().find(|s| s.stage == stage) {
-            s.decision = decision;
-            s.reason = reason.into();
-        }
-    }
-}
-
-impl fmt::Display for EnvShadowPlan {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "environment plan: {} directions, {} SH bands",
-            self.directions, self.bands
-        )?;
-        for s in &self.stages {
-            writeln!(
-                f,
-                "  {:<14} {:<6} {}",
-                format!("{:?}", s.stage),
-                format!("{:?}", s.decision),
-                s.reason
-            )?;
-        }
-        for o in &self.objects {
-            writeln!(
-                f,
-                "    object {:<5} {:<6} {}",
-                o.instance,
-                format!("{:?}", o.visibility),
-                o.reason
-            )?;
-        }
-        Ok(())
-    }
-}
+pub(crate) use moved::ShadowWork;
+use moved::{CasterKey, CasterState, MapsKey, ReceiverState, StaticMaps};
+pub use types::{CasterPlan, EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
 /// What [`decide`] knows of one uploaded mesh.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -196,16 +59,24 @@ pub(crate) struct FrameInput<'a> {
 
 /// What the pass remembers of the last prepared frame. A prepared frame is assumed recorded
 /// (and submitted), so these describe what its outputs hold once it has run.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct PlanCache {
     /// The environment generation the last frame saw (0: none yet).
     pub generation: u64,
-    /// What the shadow maps hold: the environment, the map size and the casters (mesh and
-    /// transform bits), or `None` before they first ran.
-    pub shadow_key: Option<Vec<u32>>,
-    /// What the visibility coefficients hold: the shadow key and the receivers that ran
-    /// (index, mesh and transform bits), or `None` before visibility first ran.
-    pub visibility_key: Option<Vec<u32>>,
+    /// What the shadow maps hold: their fits and the casters (mesh and transform bits), or
+    /// `None` before they first ran.
+    pub shadow_key: Option<(MapsKey, Vec<CasterKey>)>,
+    /// What the static maps hold (see [`moved`]), or `None` before they first ran.
+    pub static_maps: Option<StaticMaps>,
+    /// The last prepared frame's casters (`None` before the first): a caster unchanged since
+    /// then joins the static maps when they are rendered again.
+    pub last_casters: Option<Vec<CasterKey>>,
+    /// What the visibility coefficients hold, per receiver, or `None` before visibility
+    /// first ran.
+    pub visibility_key: Option<Vec<ReceiverState>>,
+    /// The most coefficient floats any frame needed (the buffer never shrinks, so a frame
+    /// needing no more keeps every block).
+    pub coefficient_capacity: u64,
 }
 
 /// The fragment shader (and pipeline) that draws one receiver.
@@ -274,15 +145,19 @@ pub(crate) struct FramePlan {
     pub plan: EnvShadowPlan,
     /// The casting instances, in frame order.
     pub casters: Vec<usize>,
-    /// The world bounding-box corners of the casters (what the shadow maps are fitted to).
+    /// The corners of the casters' world bounding box (what the shadow maps are fitted to).
     pub caster_corners: Vec<Vec3>,
     /// Whether the shadow maps are rendered this frame.
     pub run_shadow_maps: bool,
+    /// What they draw: the static maps, the copy, the casters drawn into the maps.
+    pub shadow_work: ShadowWork,
     /// Whether the shadow maps hold casters at all (else V ≡ 1 everywhere).
     pub has_shadows: bool,
     /// The receivers that need visibility, in frame order.
     pub visibility: Vec<VisibilityJob>,
-    /// Whether their visibility is computed this frame (else it is reused).
+    /// Per entry of `visibility`: whether it is computed this frame (else it is kept).
+    pub rerun: Vec<bool>,
+    /// Whether any visibility is computed this frame.
     pub run_visibility: bool,
     /// The floats of coefficients the receivers in `visibility` need.
     pub coefficient_floats: u64,
@@ -373,30 +248,40 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         );
     }
 
-    // The shadow maps.
-    let mut shadow_key = vec![generation as u32, (generation >> 32) as u32, size, n];
-    for &i in &casters {
-        shadow_key.push(frame.instances[i].mesh.0);
-        shadow_key.extend(transform_bits(&frame.instances[i].transform));
-    }
+    // The shadow maps, fitted to the casters' world bounding box.
+    let (bound_corners, bound) = moved::fit_bound(&caster_corners);
+    let maps = MapsKey {
+        generation,
+        size,
+        directions: n,
+        bound,
+    };
+    let caster_keys: Vec<CasterKey> = casters
+        .iter()
+        .map(|&i| CasterKey::of(i, &frame.instances[i]))
+        .collect();
+    let caster_states: Vec<CasterState> = casters
+        .iter()
+        .zip(&caster_keys)
+        .map(|(&i, &key)| CasterState {
+            key,
+            center: spheres[i].0,
+            radius: spheres[i].1,
+        })
+        .collect();
     let has_shadows = n > 0 && !casters.is_empty();
-    let run_shadow_maps = if n == 0 {
+    let (shadow_work, shadow_key, static_maps) = if n == 0 {
         plan.set(Stage::ShadowMaps, Skip, "the map is black");
-        false
+        let keep = (cache.shadow_key.clone(), cache.static_maps.clone());
+        (ShadowWork::default(), keep.0, keep.1)
     } else if casters.is_empty() {
         plan.set(Stage::ShadowMaps, Skip, "no instance casts: V ≡ 1");
-        false
-    } else if cache.shadow_key.as_ref() == Some(&shadow_key) {
-        plan.set(Stage::ShadowMaps, Reuse, "casters and map unchanged");
-        false
+        let keep = (cache.shadow_key.clone(), cache.static_maps.clone());
+        (ShadowWork::default(), keep.0, keep.1)
     } else {
-        plan.set(
-            Stage::ShadowMaps,
-            Run,
-            format!("{n} maps of {size}² from {} casters", casters.len()),
-        );
-        true
+        moved::decide_shadows(&mut plan, &caster_keys, maps, cache)
     };
+    let run_shadow_maps = shadow_work.runs();
 
     // Which receivers need visibility.
     let mut needs = Vec::new();
@@ -452,16 +337,12 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         });
     }
 
-    // Their coefficients, one block after the other.
-    let mut visibility_key = shadow_key.clone();
-    visibility_key.push(u32::MAX);
+    // Their coefficients, one block after the other; a block is kept when no changed caster
+    // can reach its receiver.
     let mut visibility = Vec::new();
     let mut total = 0u64;
     for &i in &needs {
         let inst = &frame.instances[i];
-        visibility_key.push(i as u32);
-        visibility_key.push(inst.mesh.0);
-        visibility_key.extend(transform_bits(&inst.transform));
         visibility.push(VisibilityJob {
             instance: i,
             mesh: inst.mesh.0 as usize,
@@ -469,8 +350,53 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         });
         total += u64::from(mesh(i).visibility_points()) * u64::from(b2);
     }
-    let vis_valid = !run_shadow_maps && cache.visibility_key.as_ref() == Some(&visibility_key);
-    let run_visibility = !needs.is_empty() && !vis_valid;
+    let grows = total > cache.coefficient_capacity;
+    let mut rerun = Vec::new();
+    let mut receivers = Vec::new();
+    for job in &visibility {
+        let i = job.instance;
+        let now = ReceiverState {
+            instance: i,
+            mesh: frame.instances[i].mesh.0,
+            transform: moved::transform_bits(&frame.instances[i].transform),
+            offset: job.offset,
+            maps,
+            casters: caster_states.clone(),
+        };
+        let held = cache
+            .visibility_key
+            .as_ref()
+            .and_then(|held| held.iter().find(|r| r.instance == i));
+        let kept =
+            moved::keeps_visibility(held, &now, (spheres[i].0, spheres[i].1), directions, grows);
+        let o = plan
+            .objects
+            .iter_mut()
+            .find(|o| o.instance == i)
+            .expect("every receiver has an object plan");
+        match kept {
+            Ok((held, why)) => {
+                o.visibility = Reuse;
+                o.reason = format!("{why} ({})", o.reason);
+                receivers.push(held.clone());
+                rerun.push(false);
+            }
+            Err(why) => {
+                o.reason = format!("{}; computed: {why}", o.reason);
+                receivers.push(now);
+                rerun.push(true);
+            }
+        }
+    }
+    let run_visibility = rerun.contains(&true);
+    let points = |run: bool| -> u64 {
+        visibility
+            .iter()
+            .zip(&rerun)
+            .filter(|(_, r)| **r == run)
+            .map(|(j, _)| u64::from(input.meshes[j.mesh].visibility_points()))
+            .sum()
+    };
     if needs.is_empty() {
         plan.set(
             Stage::Visibility,
@@ -481,26 +407,22 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
                 "no receiver needs visibility"
             },
         );
-    } else if vis_valid {
+    } else if !run_visibility {
         plan.set(
             Stage::Visibility,
             Reuse,
-            "shadow maps and receivers unchanged",
+            "shadow maps and receivers unchanged (or out of reach of what changed)",
         );
-        for o in &mut plan.objects {
-            if o.visibility == Run {
-                o.visibility = Reuse;
-                o.reason = "unchanged since the last frame".into();
-            }
-        }
     } else {
+        let ran = rerun.iter().filter(|r| **r).count();
         plan.set(
             Stage::Visibility,
             Run,
             format!(
-                "{} receivers, {} vertices",
+                "{ran} of {} receivers, {} of {} points (the others are out of reach of what changed)",
                 needs.len(),
-                total / u64::from(b2)
+                points(true),
+                points(true) + points(false)
             ),
         );
     }
@@ -586,35 +508,35 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
 
     let next = PlanCache {
         generation,
-        shadow_key: if run_shadow_maps {
-            Some(shadow_key)
+        shadow_key,
+        static_maps,
+        last_casters: if n > 0 {
+            Some(caster_keys)
         } else {
-            cache.shadow_key.clone()
+            cache.last_casters.clone()
         },
-        visibility_key: if run_visibility {
-            Some(visibility_key)
-        } else {
+        visibility_key: if needs.is_empty() {
             cache.visibility_key.clone()
+        } else {
+            Some(receivers)
         },
+        coefficient_capacity: cache.coefficient_capacity.max(total),
     };
     FramePlan {
         plan,
         casters,
-        caster_corners,
+        caster_corners: bound_corners.to_vec(),
         run_shadow_maps,
+        shadow_work,
         has_shadows,
         visibility,
+        rerun,
         run_visibility,
         coefficient_floats: total,
         draws,
         sun,
         next,
     }
-}
-
-/// A transform's sixteen floats, bit for bit (a key: any change, however small, is a change).
-fn transform_bits(t: &Mat4) -> [u32; 16] {
-    t.to_cols_array().map(f32::to_bits)
 }
 
 #[cfg(test)]

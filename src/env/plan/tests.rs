@@ -3,6 +3,7 @@
 use super::*;
 use crate::env::{EnvInstance, EnvMeshId};
 use crate::scene::Camera;
+use glam::Mat4;
 
 /// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
 const MESHES: [MeshFacts; 3] = [
@@ -299,4 +300,80 @@ fn reason(plan: &EnvShadowPlan, stage: EnvStage) -> &str {
         .iter()
         .find(|s| s.stage == stage)
         .map_or("", |s| s.reason.as_str())
+}
+
+#[test]
+fn a_moving_caster_is_drawn_over_the_static_maps_and_only_receivers_it_reaches_rerun() {
+    use Decision::{Reuse, Run, Skip};
+    // A casting ground (atlas), a convex box on it and a non-convex one further off.
+    let mut instances = [
+        instance(2, Vec3::ZERO, lambert()),
+        instance(0, Vec3::new(0.0, 1.0, 0.0), lambert()),
+        instance(1, Vec3::new(4.0, 0.5, 0.0), lambert()),
+    ];
+    let dirs = directions();
+    let sh = EnvMethod::ShVisibility;
+    let first = decide_with(&frame(&instances, sh), &dirs, 1, &PlanCache::default());
+    assert!(first.plan.runs(EnvStage::ShadowMaps));
+    assert_eq!(first.plan.static_maps, Skip, "{}", first.plan);
+    assert_eq!(first.shadow_work.draw, [0, 1, 2]);
+    assert!(first.shadow_work.bake_static.is_empty() && !first.shadow_work.copy_static);
+    for i in 0..3 {
+        assert_eq!(first.plan.caster(i), Run);
+        assert_eq!(first.plan.object(i), Run, "{}", first.plan);
+    }
+
+    // The box moves: the static maps are made of the two others, the box is drawn over them;
+    // the ground (in its shadow) and the box (moved) rerun, the far box keeps its visibility.
+    instances[1].transform = Mat4::from_translation(Vec3::new(0.1, 1.0, 0.0));
+    let second = decide_with(&frame(&instances, sh), &dirs, 1, &first.next);
+    assert_eq!(second.plan.static_maps, Run, "{}", second.plan);
+    assert_eq!(second.shadow_work.bake_static, [0, 2]);
+    assert!(second.shadow_work.copy_static);
+    assert_eq!(second.shadow_work.draw, [1]);
+    assert!(second.plan.casters[1].reason.contains("moving"));
+    assert_eq!(second.plan.object(0), Run);
+    assert_eq!(second.plan.object(1), Run);
+    assert_eq!(second.plan.object(2), Reuse, "{}", second.plan);
+    assert_eq!(second.rerun, [true, true, false]);
+    assert!(second.plan.objects[2].reason.contains("no changed caster"));
+
+    // It moves again: the static maps are kept and copied, only the box is drawn.
+    instances[1].transform = Mat4::from_translation(Vec3::new(0.2, 1.0, 0.0));
+    let third = decide_with(&frame(&instances, sh), &dirs, 1, &second.next);
+    assert_eq!(third.plan.static_maps, Reuse, "{}", third.plan);
+    assert!(third.shadow_work.bake_static.is_empty() && third.shadow_work.copy_static);
+    assert_eq!(third.shadow_work.draw, [1]);
+    assert_eq!(
+        (0..3).map(|i| third.plan.caster(i)).collect::<Vec<_>>(),
+        [Reuse, Run, Reuse]
+    );
+    assert_eq!(third.rerun, [true, true, false]);
+    // The same offsets as before: the kept block is where it was.
+    assert_eq!(third.visibility, second.visibility);
+
+    // It stops: nothing runs.
+    let still = decide_with(&frame(&instances, sh), &dirs, 1, &third.next);
+    assert_eq!(still.plan.decision(EnvStage::ShadowMaps), Reuse);
+    assert_eq!(still.plan.decision(EnvStage::Visibility), Reuse);
+    assert!(!still.run_shadow_maps && !still.run_visibility);
+
+    // The far box moves: the static maps are made again, the stopped box now among them.
+    instances[2].transform = Mat4::from_translation(Vec3::new(4.0, 0.6, 0.0));
+    let other = decide_with(&frame(&instances, sh), &dirs, 1, &still.next);
+    assert_eq!(other.shadow_work.bake_static, [0, 1]);
+    assert_eq!(other.shadow_work.draw, [2]);
+    // The ground is reached by the far box's shadow; the first box is not.
+    assert_eq!(other.rerun, [true, false, true], "{}", other.plan);
+
+    // Leaving the casters' bounding box changes every fit: everything reruns.
+    instances[2].transform = Mat4::from_translation(Vec3::new(4.0, 9.0, 0.0));
+    let out = decide_with(&frame(&instances, sh), &dirs, 1, &other.next);
+    assert_eq!(out.plan.static_maps, Run);
+    assert!(
+        reason(&out.plan, EnvStage::ShadowMaps).contains("fit changed"),
+        "{}",
+        out.plan
+    );
+    assert_eq!(out.rerun, [true, true, true]);
 }

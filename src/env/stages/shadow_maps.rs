@@ -1,7 +1,9 @@
 //! Stage 2, the shadow maps (`shaders/env/shadow.wgsl`): one orthographic depth map per
-//! direction, fitted to the casters ([`crate::env::cpu::fit_shadow_map`]), each a layer of one
-//! `Depth32Float` array that visibility and brute force sample. Owns the array, the per-layer
-//! uniforms, the bind group and the pipeline.
+//! direction, fitted to the casters' bounding box ([`crate::env::cpu::fit_shadow_map`]), each a
+//! layer of one `Depth32Float` array that visibility and brute force sample. The casters that
+//! did not move are kept in a second, static array; a frame with moving casters copies it into
+//! the maps and draws only the moving ones over it (the plan's `ShadowWork`). Owns both arrays,
+//! the per-layer uniforms, the bind group and the pipeline.
 
 use super::{
     FrameBuffers, GpuMesh, Grow, PipelineCache, PipelineKey, VERTEX_ATTRIBUTES, dynamic_binding,
@@ -39,7 +41,11 @@ struct Maps {
 pub(crate) struct ShadowDraws {
     /// The maps to render (0: the stage does not run).
     pub layers: u32,
-    /// The casters.
+    /// Drawn into the static array first (cleared; scopes "shadow static k").
+    pub bake: Vec<(usize, u32)>,
+    /// Whether the static array is then copied into the maps.
+    pub copy_static: bool,
+    /// Drawn into the maps (over the copy, else into cleared maps; scopes "shadow k").
     pub casters: Vec<(usize, u32)>,
 }
 
@@ -47,6 +53,8 @@ pub(crate) struct ShadowMapsStage {
     layout: wgpu::BindGroupLayout,
     layers: Grow,
     maps: Option<Maps>,
+    /// The static casters' maps (made when a frame first needs them).
+    static_maps: Option<Maps>,
     group: Option<wgpu::BindGroup>,
     pipelines: PipelineCache<ShadowMapKey, wgpu::RenderPipeline>,
 }
@@ -70,13 +78,15 @@ impl ShadowMapsStage {
                 STRIDE * 64,
             ),
             maps: None,
+            static_maps: None,
             group: None,
             pipelines: PipelineCache::new(),
         }
     }
 
-    /// Makes an array of `layers` maps of `size`² and uploads one [`LayerUniform`] per fit;
-    /// true if the array or the uniform buffer was replaced (bind groups must be rebuilt).
+    /// Makes an array of `layers` maps of `size`² (and the static array of the same shape when
+    /// `with_static`) and uploads one [`LayerUniform`] per fit; true if the array or the
+    /// uniform buffer was replaced (bind groups must be rebuilt).
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -84,15 +94,19 @@ impl ShadowMapsStage {
         layers: u32,
         size: u32,
         fits: &[ShadowFit],
+        with_static: bool,
     ) -> bool {
         let mut replaced = false;
-        if !self
-            .maps
-            .as_ref()
-            .is_some_and(|m| m.layers == layers && m.size == size)
-        {
-            self.maps = Some(Maps::new(device, layers, size));
+        let fits_shape = |m: &Option<Maps>| {
+            m.as_ref()
+                .is_some_and(|m| m.layers == layers && m.size == size)
+        };
+        if !fits_shape(&self.maps) {
+            self.maps = Some(Maps::new(device, "env shadow maps", layers, size));
             replaced = true;
+        }
+        if with_static && !fits_shape(&self.static_maps) {
+            self.static_maps = Some(Maps::new(device, "env static shadow maps", layers, size));
         }
         replaced |= self.layers.ensure(device, u64::from(layers) * STRIDE);
         for (k, f) in fits.iter().enumerate() {
@@ -144,7 +158,8 @@ impl ShadowMapsStage {
         self.pipelines.keys().map(|k| k.name())
     }
 
-    /// Records one depth pass per map (timer scopes "shadow k").
+    /// Records the static maps' passes (timer scopes "shadow static k"), the copy, then one
+    /// depth pass per map (timer scopes "shadow k").
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -163,38 +178,75 @@ impl ShadowMapsStage {
             .pipelines
             .get(&key)
             .ok_or_else(|| missing("shadow pipeline"))?;
-        for k in 0..draws.layers {
-            let name = format!("shadow {k}");
-            let ts = timer.as_mut().and_then(|t| t.render_pass(&name));
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("env shadow map"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &maps.layer_views[k as usize],
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
+        let layer_passes = |encoder: &mut wgpu::CommandEncoder,
+                            timer: &mut Option<&mut GpuTimer>,
+                            target: &Maps,
+                            scope: &str,
+                            load: wgpu::LoadOp<f32>,
+                            casters: &[(usize, u32)]| {
+            for k in 0..draws.layers {
+                let name = format!("{scope} {k}");
+                let ts = timer.as_mut().and_then(|t| t.render_pass(&name));
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("env shadow map"),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &target.layer_views[k as usize],
+                        depth_ops: Some(wgpu::Operations {
+                            load,
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
                     }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: ts,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &[(u64::from(k) * STRIDE) as u32]);
-            for &(mesh, instance) in &draws.casters {
-                meshes[mesh].draw(&mut pass, instance);
+                    timestamp_writes: ts,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, group, &[(u64::from(k) * STRIDE) as u32]);
+                for &(mesh, instance) in casters {
+                    meshes[mesh].draw(&mut pass, instance);
+                }
             }
+        };
+        if draws.copy_static {
+            let static_maps = self
+                .static_maps
+                .as_ref()
+                .ok_or_else(|| missing("static shadow maps"))?;
+            if !draws.bake.is_empty() {
+                let clear = wgpu::LoadOp::Clear(1.0);
+                layer_passes(
+                    encoder,
+                    timer,
+                    static_maps,
+                    "shadow static",
+                    clear,
+                    &draws.bake,
+                );
+            }
+            encoder.copy_texture_to_texture(
+                static_maps.texture.as_image_copy(),
+                maps.texture.as_image_copy(),
+                maps.texture.size(),
+            );
+        }
+        if !draws.casters.is_empty() {
+            let load = if draws.copy_static {
+                wgpu::LoadOp::Load
+            } else {
+                wgpu::LoadOp::Clear(1.0)
+            };
+            layer_passes(encoder, timer, maps, "shadow", load, &draws.casters);
         }
         Ok(())
     }
 }
 
 impl Maps {
-    fn new(device: &wgpu::Device, layers: u32, size: u32) -> Maps {
+    fn new(device: &wgpu::Device, label: &str, layers: u32, size: u32) -> Maps {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("env shadow maps"),
+            label: Some(label),
             size: wgpu::Extent3d {
                 width: size,
                 height: size,
@@ -206,7 +258,8 @@ impl Maps {
             format: wgpu::TextureFormat::Depth32Float,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         let layer_views = (0..layers)

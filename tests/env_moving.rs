@@ -1,0 +1,137 @@
+//! Paying for what moved (issue 12): with one box moving and everything else still, the pass
+//! keeps the static casters' depth, draws only the moving box over a copy of it, and keeps the
+//! visibility of the receivers the box cannot reach; the frame must be what a pass that starts
+//! from scratch renders, shadow map for shadow map and pixel for pixel.
+
+use crepuscular::env::*;
+use crepuscular::envmap::EnvironmentMap;
+use crepuscular::gpu::GpuContext;
+use crepuscular_dev::env::{LoadedEnv, default_config, load_scene, render_frame, to_world};
+use crepuscular_dev::scenes::env as scenes;
+use glam::{Mat4, Vec3};
+
+fn sky() -> EnvironmentMap {
+    EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0)
+}
+
+fn config() -> EnvShadowConfig {
+    EnvShadowConfig {
+        directions: 16,
+        shadow_map_size: 128,
+        ..default_config()
+    }
+}
+
+fn loaded(ctx: &GpuContext, scene: &crepuscular_dev::scenes::env::EnvSceneDesc) -> LoadedEnv {
+    let mut l = load_scene(ctx, &config(), scene).expect("load");
+    l.pass
+        .set_environment(&ctx.device, &ctx.queue, &sky(), to_world())
+        .unwrap();
+    l
+}
+
+/// The box (instance 1) moved by `dx` along x.
+fn moved(base: Mat4, dx: f32) -> Mat4 {
+    Mat4::from_translation(Vec3::new(dx, 0.0, 0.0)) * base
+}
+
+#[test]
+fn one_box_moving_renders_what_a_fresh_pass_renders() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = scenes::boxes(24);
+    let size = (64, 64);
+    for method in [EnvMethod::SunAndSky, EnvMethod::BruteForce] {
+        let mut a = loaded(&ctx, &scene);
+        let base = a.instances[1].transform;
+        let mut plans = Vec::new();
+        let mut pixels = Vec::new();
+        for dx in [0.0, 0.15, 0.3] {
+            a.instances[1].transform = moved(base, dx);
+            let (plan, px) = render_frame(&ctx, &mut a, &scene, method, size);
+            plans.push(plan);
+            pixels = px;
+        }
+        let last = &plans[2];
+        println!("{method:?}, third frame:\n{last}");
+        // First frame: every caster drawn; second: the static maps made of the three still
+        // objects; third: they are kept and only the box is drawn.
+        assert_eq!(plans[0].static_maps, Decision::Skip);
+        assert_eq!(plans[1].static_maps, Decision::Run, "{}", plans[1]);
+        assert_eq!(last.static_maps, Decision::Reuse);
+        assert_eq!(last.decision(EnvStage::ShadowMaps), Decision::Run);
+        assert_eq!(
+            (0..4).map(|i| last.caster(i)).collect::<Vec<_>>(),
+            [
+                Decision::Reuse,
+                Decision::Run,
+                Decision::Reuse,
+                Decision::Reuse
+            ]
+        );
+        if method == EnvMethod::SunAndSky {
+            // The ground under the box and the box itself are computed again.
+            assert_eq!(last.object(0), Decision::Run);
+            assert_eq!(last.object(1), Decision::Run);
+        }
+
+        // A pass that sees only the last frame.
+        let mut b = loaded(&ctx, &scene);
+        b.instances[1].transform = moved(base, 0.3);
+        let (fresh_plan, fresh) = render_frame(&ctx, &mut b, &scene, method, size);
+        assert_eq!(fresh_plan.static_maps, Decision::Skip);
+        assert_eq!(a.pass.shadow_fits(), b.pass.shadow_fits());
+        let maps_a = ctx
+            .read_texture_f32(a.pass.shadow_map_texture().unwrap())
+            .unwrap();
+        let maps_b = ctx
+            .read_texture_f32(b.pass.shadow_map_texture().unwrap())
+            .unwrap();
+        let differing = maps_a.iter().zip(&maps_b).filter(|(x, y)| x != y).count();
+        assert_eq!(differing, 0, "{method:?}: shadow-map texels differ");
+        let worst = pixels
+            .iter()
+            .zip(&fresh)
+            .map(|(p, q)| (*p - *q).abs().max_element())
+            .fold(0.0f32, f32::max);
+        println!("{method:?}: largest pixel difference to a fresh pass {worst:e}");
+        assert!(worst <= 1e-6, "{method:?}: {worst}");
+
+        // The box moved back to where the first frame had it is the first image again, with
+        // the moving box's old shadow gone from the ground.
+        let mut moved_back = a;
+        moved_back.instances[1].transform = base;
+        let (_, back) = render_frame(&ctx, &mut moved_back, &scene, method, size);
+        let mut c = loaded(&ctx, &scene);
+        let (_, first) = render_frame(&ctx, &mut c, &scene, method, size);
+        let worst = back
+            .iter()
+            .zip(&first)
+            .map(|(p, q)| (*p - *q).abs().max_element())
+            .fold(0.0f32, f32::max);
+        assert!(worst <= 1e-6, "{method:?}, moved back: {worst}");
+    }
+}
+
+#[test]
+fn invalidate_runs_every_stage_again() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = scenes::boxes(12);
+    let mut a = loaded(&ctx, &scene);
+    let size = (16, 16);
+    let (first, _) = render_frame(&ctx, &mut a, &scene, EnvMethod::SunAndSky, size);
+    let (again, _) = render_frame(&ctx, &mut a, &scene, EnvMethod::SunAndSky, size);
+    assert_eq!(again.decision(EnvStage::ShadowMaps), Decision::Reuse);
+    assert_eq!(again.decision(EnvStage::Visibility), Decision::Reuse);
+    a.pass.invalidate();
+    let (after, _) = render_frame(&ctx, &mut a, &scene, EnvMethod::SunAndSky, size);
+    assert_eq!(after.decision(EnvStage::ShadowMaps), Decision::Run);
+    assert_eq!(after.decision(EnvStage::Visibility), Decision::Run);
+    assert_eq!(after.casters, first.casters);
+    assert_eq!(after.objects, first.objects);
+    // The environment is kept: its directions and table are not made again.
+    assert_eq!(after.decision(EnvStage::LightingTable), Decision::Reuse);
+}
