@@ -27,9 +27,17 @@
 //! - **Time**: one untimed frame (which also gives the image), then `--frames` timed frames
 //!   with `record_timed` and a `GpuTimer`. Before every timed frame one box's transform
 //!   alternates between the identity and a translation by 10⁻⁶ along x (a moved caster, far
-//!   below a shadow-map texel), so `prepare` sees changed casters and the plan runs the shadow
-//!   maps and the visibility every frame (the bench checks the plan says `Run`): these are the
-//!   times of a scene whose objects move. *Shadow maps* is the sum of the N "shadow k" scopes;
+//!   below a shadow-map texel) and `EnvShadowPass::invalidate` forgets every kept output, so
+//!   the plan runs the shadow maps and the visibility of every object every frame (the bench
+//!   checks the plan says `Run`): the *every-stage* frame.
+//! - **One box moving** (the default method, 4 bands, every N; method column `sun moving`):
+//!   no `invalidate`; before every timed frame the box alternates between its place and a
+//!   translation by 0.05 along x, everything else still, so the pass keeps the static
+//!   casters' maps (the bench checks the plan says `Reuse` for them and `Run` for the box),
+//!   copies them and draws the box over them, and keeps the visibility of the receivers the
+//!   box cannot reach. Its image (and error) is a further frame with the box moved back to
+//!   its place, still through the kept maps. The copy has no timestamp scope: only *wall*
+//!   counts it. *Shadow maps* is the sum of the N "shadow k" scopes;
 //!   *visibility* and *shade* are their scopes. *Wall* is the wall clock from `queue.submit`
 //!   until the device is idle: on a CPU adapter (lavapipe) the timestamps can miss work, so
 //!   both are given. Medians over the timed frames. `prepare`'s CPU time and
@@ -52,8 +60,8 @@ use crepuscular::env::{Decision, EnvMethod, EnvStage};
 use crepuscular::gpu::{GpuContext, GpuTimer};
 use crepuscular_dev::args::{self, Args, Opt};
 use crepuscular_dev::env::{
-    COLOR_FORMAT, EnvSetup, env_config, env_errors, env_targets, load_env, read_env_radiance,
-    render_env_frame, write_env_assets, write_env_json,
+    COLOR_FORMAT, EnvFrameResult, EnvSetup, env_config, env_errors, env_targets, load_env,
+    read_env_radiance, render_env_frame, write_env_assets, write_env_json,
 };
 use crepuscular_dev::env_bench::{
     BANDS, DIRECTIONS, Measured, Measurements, RunInfo, SceneReport, report, tables,
@@ -115,6 +123,8 @@ const OPTS: &[Opt] = &[
 const NUDGE: f32 = 1e-6;
 /// The instance nudged (a box in both scenes; 0 is the ground plane).
 const NUDGED: usize = 1;
+/// How far the moving box of the one-box-moving rows moves along x between frames.
+const MOVE: f32 = 0.05;
 
 fn main() {
     let args = Args::parse(
@@ -273,26 +283,28 @@ fn bench_scene(
     )?;
     write_env_json(out, &format!("{name}_reference"), &setup, size.0, size.1)?;
 
-    let mut configs: Vec<(EnvMethod, u32, u32)> = Vec::new();
+    let mut configs: Vec<(EnvMethod, u32, u32, bool)> = Vec::new();
     for &n in DIRECTIONS.iter().filter(|&&n| !quick || n == 8 || n == 64) {
-        configs.push((EnvMethod::SunAndSky, n, 4));
-        configs.push((EnvMethod::ShVisibility, n, 4));
-        configs.push((EnvMethod::BruteForce, n, 4));
+        configs.push((EnvMethod::SunAndSky, n, 4, false));
+        configs.push((EnvMethod::SunAndSky, n, 4, true));
+        configs.push((EnvMethod::ShVisibility, n, 4, false));
+        configs.push((EnvMethod::BruteForce, n, 4, false));
     }
     for &b in BANDS.iter().filter(|&&b| !quick || b == 2) {
         if b != 4 {
-            configs.push((EnvMethod::ShVisibility, 64, b));
+            configs.push((EnvMethod::ShVisibility, 64, b, false));
         }
     }
     let targets = env_targets(ctx, size, COLOR_FORMAT);
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 300);
     let mut rows = Vec::new();
-    for (method, n, bands) in configs {
+    for (method, n, bands, moving) in configs {
         let stem = match method {
             EnvMethod::SunAndSky => format!("{name}_sun_n{n}_b{bands}"),
             EnvMethod::ShVisibility => format!("{name}_sh_n{n}_b{bands}"),
             EnvMethod::BruteForce => format!("{name}_bf_n{n}"),
         };
+        let stem = if moving { stem + "_moving" } else { stem };
         let config = env_config(n, bands);
         let mut loaded = load_env(ctx, &config, &setup)?;
         let base = loaded.instances[NUDGED].transform;
@@ -301,6 +313,38 @@ fn bench_scene(
         let first = render_env_frame(ctx, &mut loaded, camera, method, &targets, None)?;
         let rgb = read_env_radiance(ctx, &targets);
         let errors = env_errors(&rgb, &reference, &hit);
+        if moving {
+            let row = bench_moving(
+                ctx,
+                &mut loaded,
+                camera,
+                method,
+                &targets,
+                &mut timer,
+                frames,
+            )?;
+            let rgb = read_env_radiance(ctx, &targets);
+            write_exr(
+                &out.join(format!("{stem}_radiance.exr")),
+                size.0,
+                size.1,
+                &rgb,
+            )?;
+            write_env_json(out, &stem, &setup, size.0, size.1)?;
+            let row = Measured {
+                method,
+                directions: n,
+                bands,
+                moving,
+                stem,
+                set_environment_ms: loaded.set_environment_ms,
+                errors: env_errors(&rgb, &reference, &hit),
+                ..row
+            };
+            print_row(&row);
+            rows.push(row);
+            continue;
+        }
         write_exr(
             &out.join(format!("{stem}_radiance.exr")),
             size.0,
@@ -325,6 +369,7 @@ fn bench_scene(
             let dx = if k % 2 == 0 { NUDGE } else { 0.0 };
             loaded.instances[NUDGED].transform =
                 Mat4::from_translation(Vec3::new(dx, 0.0, 0.0)) * base;
+            loaded.pass.invalidate();
             let f = render_env_frame(ctx, &mut loaded, camera, method, &targets, Some(&mut timer))?;
             let must_run: &[EnvStage] = match method {
                 EnvMethod::SunAndSky | EnvMethod::ShVisibility => {
@@ -340,17 +385,10 @@ fn bench_scene(
                     ));
                 }
             }
-            let sum = |pred: &dyn Fn(&str) -> bool| -> f64 {
-                f.scopes
-                    .iter()
-                    .filter(|s| pred(&s.name))
-                    .map(|s| s.ms)
-                    .sum::<f64>()
-                    + 0.0
-            };
-            shadow.push(sum(&|s| s.starts_with("shadow ")));
-            vis.push(sum(&|s| s == "visibility"));
-            shade.push(sum(&|s| s == "shade"));
+            let (s, v, h) = stage_sums(&f);
+            shadow.push(s);
+            vis.push(v);
+            shade.push(h);
             wall.push(f.wall_ms);
             prep.push(f.prepare_ms);
         }
@@ -358,6 +396,7 @@ fn bench_scene(
             method,
             directions: n,
             bands,
+            moving,
             stem,
             shadow_ms: median(&shadow),
             visibility_ms: median(&vis),
@@ -367,16 +406,7 @@ fn bench_scene(
             set_environment_ms: loaded.set_environment_ms,
             errors,
         };
-        println!(
-            "  {:<18} shadow {:8.2} ms  visibility {:7.2} ms  shade {:8.2} ms  wall {:8.1} ms  rel RMSE {:.4}  p99 {:.4}",
-            row.stem,
-            row.shadow_ms,
-            row.visibility_ms,
-            row.shade_ms,
-            row.wall_ms,
-            row.errors.rel_rmse,
-            row.errors.p99_abs
-        );
+        print_row(&row);
         rows.push(row);
     }
     Ok(SceneReport {
@@ -387,5 +417,100 @@ fn bench_scene(
         reference_s,
         reference_cached: cached,
         rows,
+    })
+}
+
+fn print_row(row: &Measured) {
+    println!(
+        "  {:<25} shadow {:8.2} ms  visibility {:7.2} ms  shade {:8.2} ms  wall {:8.1} ms  rel RMSE {:.4}  p99 {:.4}",
+        row.stem,
+        row.shadow_ms,
+        row.visibility_ms,
+        row.shade_ms,
+        row.wall_ms,
+        row.errors.rel_rmse,
+        row.errors.p99_abs
+    );
+}
+
+/// The sums of a frame's "shadow …" scopes (static maps and maps), its "visibility" and its
+/// "shade" scopes, ms.
+fn stage_sums(f: &EnvFrameResult) -> (f64, f64, f64) {
+    let sum = |pred: &dyn Fn(&str) -> bool| -> f64 {
+        f.scopes
+            .iter()
+            .filter(|s| pred(&s.name))
+            .map(|s| s.ms)
+            .sum::<f64>()
+            + 0.0
+    };
+    (
+        sum(&|s| s.starts_with("shadow ")),
+        sum(&|s| s == "visibility"),
+        sum(&|s| s == "shade"),
+    )
+}
+
+/// The one-box-moving row's times (its method, N, bands, stem and errors are the caller's to
+/// fill in): one untimed frame with the box moved (the static maps are made), `frames` timed
+/// frames with the box alternating between its place and a move of [`MOVE`] (the plan must
+/// keep the static maps and draw the box), then an untimed frame with the box back in its place
+/// (the image the caller reads back).
+fn bench_moving(
+    ctx: &GpuContext,
+    loaded: &mut crepuscular_dev::env::LoadedEnv,
+    camera: crepuscular::scene::Camera,
+    method: EnvMethod,
+    targets: &crepuscular_dev::env::EnvTargetSet,
+    timer: &mut GpuTimer,
+    frames: usize,
+) -> Result<Measured, String> {
+    let base = loaded.instances[NUDGED].transform;
+    let place = |loaded: &mut crepuscular_dev::env::LoadedEnv, k: usize| {
+        let dx = if k % 2 == 0 { MOVE } else { 0.0 };
+        loaded.instances[NUDGED].transform = Mat4::from_translation(Vec3::new(dx, 0.0, 0.0)) * base;
+    };
+    place(loaded, 0);
+    render_env_frame(ctx, loaded, camera, method, targets, None)?;
+    let (mut shadow, mut vis, mut shade, mut wall, mut prep) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for k in 1..=frames {
+        place(loaded, k);
+        let f = render_env_frame(ctx, loaded, camera, method, targets, Some(&mut *timer))?;
+        if f.plan.static_maps != Decision::Reuse || f.plan.caster(NUDGED) != Decision::Run {
+            return Err(format!(
+                "one box moving: timed frame {k} did not keep the static maps:\n{}",
+                f.plan
+            ));
+        }
+        if k == 1 {
+            print!("{}", f.plan);
+        }
+        let (s, v, h) = stage_sums(&f);
+        shadow.push(s);
+        vis.push(v);
+        shade.push(h);
+        wall.push(f.wall_ms);
+        prep.push(f.prepare_ms);
+    }
+    loaded.instances[NUDGED].transform = base;
+    render_env_frame(ctx, loaded, camera, method, targets, None)?;
+    Ok(Measured {
+        method,
+        directions: 0,
+        bands: 0,
+        moving: true,
+        stem: String::new(),
+        shadow_ms: median(&shadow),
+        visibility_ms: median(&vis),
+        shade_ms: median(&shade),
+        wall_ms: median(&wall),
+        prepare_ms: median(&prep),
+        set_environment_ms: 0.0,
+        errors: crepuscular_dev::env::EnvErrors {
+            rel_rmse: f64::NAN,
+            p99_abs: f64::NAN,
+            mean_ref: f64::NAN,
+        },
     })
 }

@@ -135,3 +135,103 @@ fn invalidate_runs_every_stage_again() {
     // The environment is kept: its directions and table are not made again.
     assert_eq!(after.decision(EnvStage::LightingTable), Decision::Reuse);
 }
+
+#[test]
+fn only_the_points_a_moved_box_can_shadow_are_computed_again() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = scenes::boxes(24);
+    let size = (16, 16);
+    let method = EnvMethod::ShVisibility;
+    let mut a = loaded(&ctx, &scene);
+    let base = a.instances[1].transform;
+    render_frame(&ctx, &mut a, &scene, method, size);
+    a.instances[1].transform = moved(base, 0.15);
+    render_frame(&ctx, &mut a, &scene, method, size);
+    // Mark the ground's block (instance 0, the first receiver: offset 0) as never computed.
+    let ground = scene.objects[0].mesh.vertices();
+    let b2 = (config().bands * config().bands) as usize;
+    let nan = vec![f32::NAN; ground.len() * b2];
+    ctx.queue
+        .write_buffer(a.pass.coefficients_buffer(), 0, bytemuck::cast_slice(&nan));
+    a.instances[1].transform = moved(base, 0.3);
+    let (plan, _) = render_frame(&ctx, &mut a, &scene, method, size);
+    assert_eq!(plan.object(0), Decision::Run);
+    assert!(plan.objects[0].reason.contains("at the points"), "{plan}");
+    let coeffs: Vec<f32> = ctx.read_buffer(a.pass.coefficients_buffer()).unwrap();
+
+    // The twin: the box's spheres before and after this frame's move.
+    let bounds = scene.objects[1].mesh.bounds();
+    let spheres: Vec<(Vec3, f32)> = [0.15, 0.3]
+        .map(|dx| {
+            let (c, r, _) = cpu::bounding_sphere(bounds, &moved(base, dx));
+            (c, r)
+        })
+        .to_vec();
+    let dirs = a.pass.directions().to_vec();
+    let texels: Vec<f32> = a.pass.shadow_fits().iter().map(|f| f.texel).collect();
+    let (mut computed, mut mismatched) = (0, 0);
+    for (k, v) in ground.iter().enumerate() {
+        let gpu = !coeffs[k * b2].is_nan();
+        let twin = cpu::point_reached(
+            Vec3::from(v.position),
+            Vec3::from(v.normal),
+            &dirs,
+            &texels,
+            &spheres,
+        );
+        computed += usize::from(gpu);
+        mismatched += usize::from(gpu != twin);
+    }
+    println!(
+        "ground: {computed} of {} vertices computed again, {mismatched} differ from the twin",
+        ground.len()
+    );
+    assert!(mismatched <= ground.len() / 200, "{mismatched}");
+    assert!(
+        computed > 0 && computed < ground.len() * 2 / 3,
+        "{computed}"
+    );
+}
+
+#[test]
+fn the_reach_test_is_conservative_and_ignores_casters_behind_the_point() {
+    let dirs = [cpu::SampledDirection {
+        dir: Vec3::Y,
+        pdf: 1.0,
+        radiance: Vec3::ONE,
+        weight: 1.0,
+    }];
+    let texel = [0.01];
+    let sphere = [(Vec3::new(0.0, 2.0, 0.0), 0.5)];
+    let up = Vec3::Y;
+    // Under the sphere: reached; beside it by more than its radius and 4 texels: not.
+    assert!(cpu::point_reached(Vec3::ZERO, up, &dirs, &texel, &sphere));
+    assert!(cpu::point_reached(
+        Vec3::new(0.53, 0.0, 0.0),
+        up,
+        &dirs,
+        &texel,
+        &sphere
+    ));
+    assert!(!cpu::point_reached(
+        Vec3::new(0.56, 0.0, 0.0),
+        up,
+        &dirs,
+        &texel,
+        &sphere
+    ));
+    // Above it (the caster is behind the point): not reached.
+    assert!(!cpu::point_reached(
+        Vec3::new(0.0, 3.0, 0.0),
+        up,
+        &dirs,
+        &texel,
+        &sphere
+    ));
+    // A normal facing away from the direction: it is never tested.
+    assert!(!cpu::point_reached(Vec3::ZERO, -up, &dirs, &texel, &sphere));
+    // No changed caster: every point is computed.
+    assert!(cpu::point_reached(Vec3::ZERO, -up, &dirs, &texel, &[]));
+}

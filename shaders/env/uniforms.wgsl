@@ -55,6 +55,11 @@ struct VisParams {
     table_size: vec2<u32>,
     // The sun cluster's mean direction ω̄ (world; any unit vector without a sun).
     sun_mean: vec3<f32>,
+    // 0: every point is computed; else only the points that one of the first `changed_count`
+    // spheres of `changed` can shadow (casters that changed since the coefficients were made:
+    // centre xyz, radius w), the others keep theirs.
+    changed_count: u32,
+    changed: array<vec4<f32>, 8>,
 }
 
 // What every draw of a frame shares (uniform). Rust: FrameUniform.

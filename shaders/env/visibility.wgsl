@@ -6,7 +6,9 @@
 // 2×2 PCF test of map k, then the ringing window per band. With the coefficients it stores the
 // point's diffuse irradiance clamp(Σ v_i·T_i(n), 0, E_unshadowed(n)) from the lighting table
 // and V_SH(ω̄) = clamp(Σ v_i·y_i(ω̄), 0, 1) at the sun's mean direction (CPU twin:
-// env::cpu::stored_irradiance), so that shading costs the same at every band count.
+// env::cpu::stored_irradiance), so that shading costs the same at every band count. When
+// only some casters changed since the coefficients were made (params.changed_count > 0), a
+// point none of their spheres can shadow keeps what it holds (CPU twin: env::cpu::point_reached).
 
 //!include "env/common.wgsl"
 
@@ -58,6 +60,35 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
     return v;
 }
 
+// A changed caster's texels reach a point's shadow test in map k if its sphere comes within
+// this many texels of the ray from the biased point towards ω_k (the normal and light offsets,
+// the 2×2 PCF footprint and the rasterised edge).
+const REACH_TEXELS: f32 = 4.0;
+
+// Whether one of the changed casters (params.changed) can change a shadow test of the point
+// p with normal n: true as well when every point is computed.
+fn reached(p: vec3<f32>, n: vec3<f32>) -> bool {
+    if params.changed_count == 0u {
+        return true;
+    }
+    for (var k = 0u; k < params.direction_count; k++) {
+        let d = dirs[k];
+        let w = d.dir;
+        if dot(n, w) <= 0.0 {
+            continue;
+        }
+        let q = biased_point(p, n, w, d.texel);
+        for (var j = 0u; j < params.changed_count; j++) {
+            let s = params.changed[j];
+            let t = max(dot(s.xyz - q, w), 0.0);
+            if length(q + t * w - s.xyz) <= s.w + REACH_TEXELS * d.texel {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>) {
     var v = v_in;
     let count = BANDS * BANDS;
@@ -91,6 +122,9 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
     let b = vi * 8u;
     let p = (m.model * vec4<f32>(vertices[b], vertices[b + 1u], vertices[b + 2u], 1.0)).xyz;
     let n = normalize(m.normal * vec3<f32>(vertices[b + 3u], vertices[b + 4u], vertices[b + 5u]));
+    if !reached(p, n) {
+        return;
+    }
     store(vi, visibility_at(p, n), n);
 }
 
@@ -128,5 +162,8 @@ fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let p = textureLoad(atlas_position, best, 0).xyz;
     let n = normalize(textureLoad(atlas_normal, best, 0).xyz);
+    if !reached(p, n) {
+        return;
+    }
     store(id.x, visibility_at(p, n), n);
 }

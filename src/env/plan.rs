@@ -157,6 +157,9 @@ pub(crate) struct FramePlan {
     pub visibility: Vec<VisibilityJob>,
     /// Per entry of `visibility`: whether it is computed this frame (else it is kept).
     pub rerun: Vec<bool>,
+    /// Per entry of `visibility`: when it is computed only where changed casters reach, their
+    /// bounding spheres (centre, radius); empty: every point (or it is kept).
+    pub rerun_where: Vec<Vec<(Vec3, f32)>>,
     /// Whether any visibility is computed this frame.
     pub run_visibility: bool,
     /// The floats of coefficients the receivers in `visibility` need.
@@ -352,6 +355,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     }
     let grows = total > cache.coefficient_capacity;
     let mut rerun = Vec::new();
+    let mut rerun_where = Vec::new();
     let mut receivers = Vec::new();
     for job in &visibility {
         let i = job.instance;
@@ -380,15 +384,23 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
                 o.reason = format!("{why} ({})", o.reason);
                 receivers.push(held.clone());
                 rerun.push(false);
+                rerun_where.push(Vec::new());
             }
-            Err(why) => {
+            Err(what) => {
+                let (spheres, why) = match what {
+                    moved::Recompute::All(why) => (Vec::new(), why),
+                    moved::Recompute::Where(spheres, why) => (spheres, why),
+                };
                 o.reason = format!("{}; computed: {why}", o.reason);
                 receivers.push(now);
                 rerun.push(true);
+                rerun_where.push(spheres);
+                continue;
             }
         }
     }
     let run_visibility = rerun.contains(&true);
+    let partly = rerun_where.iter().filter(|w| !w.is_empty()).count();
     let points = |run: bool| -> u64 {
         visibility
             .iter()
@@ -419,7 +431,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             Stage::Visibility,
             Run,
             format!(
-                "{ran} of {} receivers, {} of {} points (the others are out of reach of what changed)",
+                "{ran} of {} receivers ({partly} of them only at the points a changed caster reaches), at most {} of {} points",
                 needs.len(),
                 points(true),
                 points(true) + points(false)
@@ -531,6 +543,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         has_shadows,
         visibility,
         rerun,
+        rerun_where,
         run_visibility,
         coefficient_floats: total,
         draws,

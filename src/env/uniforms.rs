@@ -6,7 +6,7 @@ use super::cpu::{self, SampledDirection, ShadowFit};
 use super::plan::{FramePlan, MeshFacts};
 use super::{EnvFrame, EnvShadowConfig};
 use crate::scene::{Camera, Material};
-use glam::{Mat3, Mat4};
+use glam::{Mat3, Mat4, Vec3};
 
 /// Dynamic-offset stride of the per-layer, per-dispatch and per-draw uniforms (the WebGPU
 /// `minUniformBufferOffsetAlignment` default).
@@ -109,9 +109,16 @@ pub(crate) struct VisParams {
     pub table_size: [u32; 2],
     /// ω̄, the sun cluster's mean direction (world; +y without a sun).
     pub sun_mean: [f32; 3],
-    /// WGSL's implicit padding of the struct to 16 bytes.
-    pub _padding_end: u32,
+    /// 0: every point is computed; else only the points the first `changed_count` spheres of
+    /// `changed` can shadow ([`cpu::point_reached`]).
+    pub changed_count: u32,
+    /// The changed casters' bounding spheres: centre xyz, radius w.
+    pub changed: [[f32; 4]; MAX_CHANGED],
 }
+
+/// The most changed casters a visibility dispatch can test per point (more: every point is
+/// computed).
+pub(crate) const MAX_CHANGED: usize = 8;
 
 impl VisParams {
     /// The dispatch of `instance`, whose mesh has `vertex_count` vertices and an atlas of
@@ -139,7 +146,25 @@ impl VisParams {
             _padding: 0,
             table_size: [0, 0],
             sun_mean: [0.0, 1.0, 0.0],
-            _padding_end: 0,
+            changed_count: 0,
+            changed: [[0.0; 4]; MAX_CHANGED],
+        }
+    }
+
+    /// The same dispatch computing only the points that `spheres` (centre, radius; at most
+    /// [`MAX_CHANGED`], else every point) can shadow; empty: every point.
+    pub fn only_where(self, spheres: &[(Vec3, f32)]) -> VisParams {
+        if spheres.len() > MAX_CHANGED {
+            return self;
+        }
+        let mut changed = [[0.0f32; 4]; MAX_CHANGED];
+        for (slot, (c, r)) in changed.iter_mut().zip(spheres) {
+            *slot = [c.x, c.y, c.z, *r];
+        }
+        VisParams {
+            changed_count: spheres.len() as u32,
+            changed,
+            ..self
         }
     }
 
@@ -340,7 +365,8 @@ pub(crate) fn pack(
         visibility: plan
             .visibility
             .iter()
-            .map(|job| {
+            .zip(&plan.rerun_where)
+            .map(|(job, spheres)| {
                 let mesh = &meshes[job.mesh];
                 VisParams::new(
                     job.instance as u32,
@@ -354,6 +380,7 @@ pub(crate) fn pack(
                     config.lighting_table_size,
                     plan.sun.as_ref().map_or(glam::Vec3::Y, |s| s.mean),
                 )
+                .only_where(spheres)
             })
             .collect(),
         draws: plan
@@ -395,7 +422,7 @@ fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
 const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
-const _: () = assert!(std::mem::size_of::<VisParams>() == 80);
+const _: () = assert!(std::mem::size_of::<VisParams>() == 208);
 const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
 
@@ -458,7 +485,9 @@ mod tests {
                 window,
                 atlas_size,
                 table_size,
-                sun_mean
+                sun_mean,
+                changed_count,
+                changed
             ]
         );
         check!(

@@ -26,6 +26,10 @@ pub struct Measured {
     pub directions: u32,
     /// The SH bands (the configuration's, unused by brute force).
     pub bands: u32,
+    /// False: every timed frame runs every stage (`EnvShadowPass::invalidate` before each);
+    /// true: one box moves before each timed frame and everything else is still, so the pass
+    /// keeps the static casters' maps and the visibility the box cannot reach.
+    pub moving: bool,
     /// The file stem of its images.
     pub stem: String,
     /// The N shadow maps' timestamps, ms (median over the timed frames).
@@ -71,10 +75,26 @@ pub struct SceneReport {
 }
 
 impl SceneReport {
-    /// The row of `method` with `directions` (and, for SH, `bands`).
+    /// The every-stage row of `method` with `directions` (and, for SH, `bands`).
     pub fn get(&self, method: EnvMethod, directions: u32, bands: u32) -> Option<&Measured> {
+        self.find(method, directions, bands, false)
+    }
+
+    /// The one-box-moving row of `method` with `directions` and `bands`.
+    pub fn get_moving(&self, method: EnvMethod, directions: u32, bands: u32) -> Option<&Measured> {
+        self.find(method, directions, bands, true)
+    }
+
+    fn find(
+        &self,
+        method: EnvMethod,
+        directions: u32,
+        bands: u32,
+        moving: bool,
+    ) -> Option<&Measured> {
         self.rows.iter().find(|r| {
             r.method == method
+                && r.moving == moving
                 && r.directions == directions
                 && (method == EnvMethod::BruteForce || r.bands == bands)
         })

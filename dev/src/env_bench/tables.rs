@@ -21,11 +21,17 @@ pub const SCENES_FILE: &str = "env_bench_scenes.csv";
 /// The run's table's file.
 pub const RUN_FILE: &str = "env_bench_run.csv";
 
-fn method_name(m: EnvMethod) -> &'static str {
-    match m {
+/// The `method` column: the method's name, and " moving" for a one-box-moving row.
+fn method_name(m: EnvMethod, moving: bool) -> String {
+    let name = match m {
         EnvMethod::SunAndSky => "sun",
         EnvMethod::ShVisibility => "sh",
         EnvMethod::BruteForce => "brute",
+    };
+    if moving {
+        format!("{name} moving")
+    } else {
+        name.to_string()
     }
 }
 
@@ -69,7 +75,7 @@ pub fn write(dir: &Path, m: &Measurements) -> Result<(), String> {
         for r in &s.rows {
             rows.push(vec![
                 s.name.clone(),
-                method_name(r.method).into(),
+                method_name(r.method, r.moving),
                 r.directions.to_string(),
                 r.bands.to_string(),
                 r.stem.clone(),
@@ -101,8 +107,14 @@ pub fn write(dir: &Path, m: &Measurements) -> Result<(), String> {
 }
 
 fn read_row(r: &Row) -> Result<Measured, String> {
+    let column = r.get("method")?;
+    let (name, moving) = match column.strip_suffix(" moving") {
+        Some(name) => (name, true),
+        None => (column, false),
+    };
     Ok(Measured {
-        method: match r.get("method")? {
+        moving,
+        method: match name {
             "sun" => EnvMethod::SunAndSky,
             "sh" => EnvMethod::ShVisibility,
             "brute" => EnvMethod::BruteForce,
@@ -161,7 +173,8 @@ pub fn read(dir: &Path) -> Result<Measurements, String> {
 }
 
 /// One line per point of a curve, for `examples/report.rs`: scene, curve ("SH N sweep",
-/// "SH bands sweep (N = 64)", "brute force N sweep"), param (N or bands), time per frame
+/// "SH bands sweep (N = 64)", "brute force N sweep", "sun + SH N sweep" and "sun + SH N
+/// sweep, one box moving"), param (N or bands), time per frame
 /// (wall-clock on a CPU adapter, whose timestamps miss work; else the stages' timestamps), the
 /// relative RMSE, the p99 absolute error, the image and the reference EXR in `out`. The row
 /// N = 64, 4 bands belongs to both SH curves.
@@ -189,7 +202,9 @@ pub fn curves_table(m: &Measurements, out: &Path) -> Table {
             match row.method {
                 EnvMethod::BruteForce => curves.push(("brute force N sweep", row.directions)),
                 EnvMethod::SunAndSky => {
-                    if row.bands == 4 {
+                    if row.bands == 4 && row.moving {
+                        curves.push(("sun + SH N sweep, one box moving", row.directions));
+                    } else if row.bands == 4 {
                         curves.push(("sun + SH N sweep", row.directions));
                     }
                 }

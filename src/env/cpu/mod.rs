@@ -9,7 +9,7 @@
 //! | shared functions | `env/common.wgsl` | [`common`]: [`sh_basis_f32`], [`shadow_lit`], [`biased_point`] |
 //! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`bounding_sphere`], [`caster_reaches`] |
 //! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
-//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`] |
+//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`], [`point_reached`] |
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
 //! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_brute_force`] |
@@ -40,4 +40,6 @@ pub use shade::{
 };
 pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
 pub use sun::{SunCluster, SunLight, find_sun, sun_term};
-pub use visibility::{atlas_source, stored_irradiance, texel_visibility, vertex_visibility};
+pub use visibility::{
+    atlas_source, point_reached, stored_irradiance, texel_visibility, vertex_visibility,
+};

@@ -1,5 +1,6 @@
 //! CPU twin of `shaders/env/visibility.wgsl`: the windowed SH visibility of one point,
-//! v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above its horizon.
+//! v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over the directions above its horizon, and which points
+//! a frame in which only some casters changed computes again ([`point_reached`]).
 
 use super::common::{biased_point, sh_basis_f32};
 use super::directions::SampledDirection;
@@ -40,6 +41,39 @@ pub fn vertex_visibility(
         }
     }
     v
+}
+
+/// How near (in texels of map k) a changed caster's bounding sphere must come to the ray from
+/// a point's biased position towards ω_k to reach its shadow test (WGSL `REACH_TEXELS`): the
+/// normal (1.5) and light (1) offsets, the 2×2 PCF footprint and the rasterised edge.
+pub const REACH_TEXELS: f32 = 4.0;
+
+/// Whether a caster that changed (bounding sphere centre, radius in `changed`) can change a
+/// shadow test of the point `p` with unit normal `n` (WGSL `reached`): some direction above
+/// its horizon whose ray {q + t·ω_k, t ≥ 0} from the biased point q passes within the sphere's
+/// radius plus [`REACH_TEXELS`] texels. A caster behind the point (t < 0) cannot: the depth
+/// test keeps the nearer depth, and the point is shadowed only by what lies between it and
+/// the light. `changed` empty: every point is computed (true).
+pub fn point_reached(
+    p: Vec3,
+    n: Vec3,
+    directions: &[SampledDirection],
+    texels: &[f32],
+    changed: &[(Vec3, f32)],
+) -> bool {
+    if changed.is_empty() {
+        return true;
+    }
+    directions.iter().zip(texels).any(|(d, &texel)| {
+        if n.dot(d.dir) <= 0.0 {
+            return false;
+        }
+        let q = biased_point(p, n, d.dir, texel);
+        changed.iter().any(|&(c, r)| {
+            let t = (c - q).dot(d.dir).max(0.0);
+            (q + t * d.dir - c).length() <= r + REACH_TEXELS * texel
+        })
+    })
 }
 
 /// The atlas texel whose point `visibility_texel` uses for texel (x, y) of a `size`² atlas

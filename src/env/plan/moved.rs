@@ -257,29 +257,41 @@ pub(crate) fn decide_shadows(
     (work, Some(full), Some(s))
 }
 
-/// Whether receiver `now` (bounding sphere `sphere`) keeps the coefficients `held`: `Ok((held, reason))`
-/// to keep them, `Err(reason)` to compute them again. They are kept when they were computed at
-/// the same place and offset, from maps of the same fit, and no caster that changed since (one
-/// gone, moved or new, in its old and its new place) can shadow it in a sampled direction
-/// ([`cpu::caster_reaches`]).
+/// What a receiver's visibility does this frame.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Recompute {
+    /// Every point, and why.
+    All(String),
+    /// Only the points these changed casters' spheres (centre, radius) can shadow
+    /// ([`cpu::point_reached`]); the others keep their coefficients. And why.
+    Where(Vec<(Vec3, f32)>, String),
+}
+
+/// Whether receiver `now` (bounding sphere `sphere`) keeps the coefficients `held`:
+/// `Ok((held, reason))` to keep them, `Err(what)` to compute them again. They are kept when
+/// they were computed at the same place and offset, from maps of the same fit, and no caster
+/// that changed since (one gone, moved or new, in its old and its new place) can shadow it in a
+/// sampled direction ([`cpu::caster_reaches`]); when some can, only the points they can reach
+/// are computed ([`Recompute::Where`], at most `uniforms::MAX_CHANGED` spheres).
 pub(crate) fn keeps_visibility<'a>(
     held: Option<&'a ReceiverState>,
     now: &ReceiverState,
     sphere: (Vec3, f32),
     directions: &[SampledDirection],
     buffer_grows: bool,
-) -> Result<(&'a ReceiverState, &'static str), String> {
+) -> Result<(&'a ReceiverState, &'static str), Recompute> {
+    let all = |why: &str| Err(Recompute::All(why.to_string()));
     let Some(held) = held else {
-        return Err("first computed".into());
+        return all("first computed");
     };
     if buffer_grows {
-        return Err("the coefficient buffer grows".into());
+        return all("the coefficient buffer grows");
     }
     if (held.mesh, held.transform, held.offset) != (now.mesh, now.transform, now.offset) {
-        return Err("it moved (or its coefficients moved)".into());
+        return all("it moved (or its coefficients moved)");
     }
     if held.maps != now.maps {
-        return Err("the maps' fit changed".into());
+        return all("the maps' fit changed");
     }
     let changed = held
         .casters
@@ -291,18 +303,27 @@ pub(crate) fn keeps_visibility<'a>(
                 .filter(|c| !held.casters.iter().any(|d| d.key == c.key)),
         );
     let mut reaching = Vec::new();
+    let mut spheres = Vec::new();
     for c in changed {
         let reaches = directions
             .iter()
             .any(|d| cpu::caster_reaches(sphere, (c.center, c.radius), d.dir));
-        if reaches && !reaching.contains(&c.key.instance) {
-            reaching.push(c.key.instance);
+        if reaches {
+            spheres.push((c.center, c.radius));
+            if !reaching.contains(&c.key.instance) {
+                reaching.push(c.key.instance);
+            }
         }
     }
     if reaching.is_empty() {
         Ok((held, "no changed caster can reach it: kept"))
+    } else if spheres.len() > crate::env::uniforms::MAX_CHANGED {
+        all("more changed casters reach it than a dispatch tests per point")
     } else {
-        Err(format!("changed caster(s) {reaching:?} can shadow it"))
+        Err(Recompute::Where(
+            spheres,
+            format!("changed caster(s) {reaching:?} can shadow it, at the points they reach"),
+        ))
     }
 }
 
