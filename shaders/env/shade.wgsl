@@ -5,7 +5,10 @@
 // fs_lambert: albedo/π·clamp(Σ v_i T_i(n), 0, E_unshadowed(n)), T from the lighting table.
 // fs_phong / fs_ggx: the same diffuse term plus filtered importance sampling of the lobe:
 //   M samples, each looked up at mip level l = max(½·log₂(Ω_s/Ω_p) + 1, 0) and attenuated by
-//   clamp(V_SH(ω), 0, 1).
+//   clamp(V_SH(ω), 0, 1) (fu.lobe_visibility = 0, the paper's), or all by one lobe-convolved
+//   visibility V̄ = clamp(Σ_l a_l(s)·Σ_m v_lm·y_lm(r), 0, 1) about the lobe's axis r, a_l(s)
+//   the band-l factor of a normalised cos^s lobe (fu.lobe_visibility = 1; CPU twin:
+//   env::cpu::lobe_visibility).
 // fs_brute: the N directions as shadow-mapped directional lights, evaluated per pixel.
 // sun_term (EnvMethod::SunAndSky, when fu.sun_count > 0; CPU twin: env::cpu::sun_term): the
 //   map's sun shadowed per pixel, Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), added to the SH
@@ -174,6 +177,47 @@ fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
     return clamp(sh_dot(v, w), 0.0, 1.0);
 }
 
+// a_l(s) = (s + 1)·∫₀¹ t^s·P_l(t) dt, the band-l factor of the normalised lobe
+// (s + 1)/(2π)·cos^s about its axis (a_0 = 1), from P_l's coefficients and
+// ∫₀¹ t^(s+k) dt = 1/(s + k + 1) (CPU twin: env::cpu::lobe_bands).
+fn lobe_band(l: u32, s: f32) -> f32 {
+    let j1 = (s + 1.0) / (s + 2.0);
+    let j2 = (s + 1.0) / (s + 3.0);
+    let j3 = (s + 1.0) / (s + 4.0);
+    let j4 = (s + 1.0) / (s + 5.0);
+    let j5 = (s + 1.0) / (s + 6.0);
+    switch l {
+        case 0u: { return 1.0; }
+        case 1u: { return j1; }
+        case 2u: { return (3.0 * j2 - 1.0) / 2.0; }
+        case 3u: { return (5.0 * j3 - 3.0 * j1) / 2.0; }
+        case 4u: { return (35.0 * j4 - 30.0 * j2 + 3.0) / 8.0; }
+        default: { return (63.0 * j5 - 70.0 * j3 + 15.0 * j1) / 8.0; }
+    }
+}
+
+// V̄ = clamp(Σ_l a_l(s)·Σ_m v_lm·y_lm(axis), 0, 1): the SH visibility convolved with the
+// normalised cos^s lobe about `axis` (the convolution is diagonal per band), once per pixel.
+fn lobe_visibility(v: ptr<function, array<f32, 36>>, axis: vec3<f32>, s: f32) -> f32 {
+    var c: array<f32, 36>;
+    for (var l = 0u; l < BANDS; l++) {
+        let a = lobe_band(l, s);
+        for (var i = l * l; i < (l + 1u) * (l + 1u); i++) {
+            c[i] = (*v)[i] * a;
+        }
+    }
+    return clamp(sh_dot(&c, axis), 0.0, 1.0);
+}
+
+// The visibility of glossy sample wi: V_SH(wi), or the pixel's lobe-convolved `lobe` (≥ 0)
+// when fu.lobe_visibility is set.
+fn sample_visibility(v: ptr<function, array<f32, 36>>, wi: vec3<f32>, lobe: f32) -> f32 {
+    if fu.lobe_visibility != 0u {
+        return lobe;
+    }
+    return visibility_in(v, wi);
+}
+
 // The 2×2 PCF test of map k for world point p with unit normal n (1 without casters).
 fn lit_by(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let d = dirs[k];
@@ -305,6 +349,10 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let r = 2.0 * cos_o * n - wo;
     let frame = orthonormal(r);
     let m = fu.glossy_samples;
+    var lobe = 1.0;
+    if fu.lobe_visibility != 0u {
+        lobe = lobe_visibility(&v, r, exponent);
+    }
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
         let xi = lobe_point(i, m);
@@ -318,7 +366,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         }
         let pdf = (exponent + 1.0) / (2.0 * ENV_PI) * pow(cos_a, exponent);
         let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
-        sum += env_lookup(wi, pdf) * (weight * visibility_in(&v, wi));
+        sum += env_lookup(wi, pdf) * (weight * sample_visibility(&v, wi, lobe));
     }
     let e = diffuse_irradiance(in, n);
     return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
@@ -337,6 +385,10 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
     let f0 = draw.specular.xyz;
     let frame = orthonormal(n);
     let m = fu.glossy_samples;
+    var lobe = 1.0;
+    if fu.lobe_visibility != 0u {
+        lobe = lobe_visibility(&v, 2.0 * cos_o * n - wo, ggx_lobe_exponent(a2));
+    }
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
         let xi = lobe_point(i, m);
@@ -358,11 +410,18 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         let vis = 0.5 / (cos_i * sqrt(cos_o * cos_o * (1.0 - a2) + a2)
             + cos_o * sqrt(cos_i * cos_i * (1.0 - a2) + a2));
         let weight = fresnel * (4.0 * vis * cos_i * oh / cos_h);
-        sum += env_lookup(wi, pdf) * weight * visibility_in(&v, wi);
+        sum += env_lookup(wi, pdf) * weight * sample_visibility(&v, wi, lobe);
     }
     let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
     let e = diffuse_irradiance(in, n);
     return finish(s.albedo / ENV_PI * (vec3<f32>(1.0) - f_view) * e + sum / f32(m));
+}
+
+// The exponent s of the cos^s lobe about the mirror direction that stands for a GGX lobe of
+// α² = a2: the Phong NDF of Walter et al. (s_h = 2/α² − 2) about the half vector, whose
+// angles double about the mirror direction (s = s_h/4), ≥ 0.
+fn ggx_lobe_exponent(a2: f32) -> f32 {
+    return max(0.5 / a2 - 0.5, 0.0);
 }
 
 // Material::brdf in f32 (zero unless both cosines are positive).

@@ -86,6 +86,9 @@ struct FrameUniform {
     sun_count: u32,
     // The sun cluster's mean direction ω̄ (world).
     sun_mean: vec3<f32>,
+    // 1: glossy lobes take one lobe-convolved visibility per pixel (EnvMethod::SunAndSky);
+    // 0: V_SH at every sample (the paper's, EnvMethod::ShVisibility).
+    lobe_visibility: u32,
     // The representatives: R_r in xyz, the index of its direction (and map) in w.
     sun: array<vec4<f32>, 8>,
 }

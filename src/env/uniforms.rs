@@ -205,8 +205,9 @@ pub(crate) struct FrameUniform {
     pub sun_count: u32,
     /// ω̄, the sun cluster's mean direction (world).
     pub sun_mean: [f32; 3],
-    /// WGSL's padding of `sun_mean` to 16 bytes.
-    pub _padding: u32,
+    /// 1: glossy lobes take one lobe-convolved visibility per pixel
+    /// ([`cpu::lobe_visibility`]); 0: V_SH at every sample (the paper's).
+    pub lobe_visibility: u32,
     /// The sun's representatives: R_r in xyz, the index of its direction in w.
     pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
 }
@@ -233,6 +234,7 @@ impl FrameUniform {
         direction_count: u32,
         has_shadows: bool,
         sun: Option<&cpu::SunCluster>,
+        lobe_visibility: bool,
     ) -> FrameUniform {
         let mut lights = [[0.0f32; 4]; cpu::sun::SUN_LIGHTS];
         let mut sun_count = 0;
@@ -257,7 +259,7 @@ impl FrameUniform {
             has_shadows: u32::from(has_shadows),
             sun_count,
             sun_mean,
-            _padding: 0,
+            lobe_visibility: u32::from(lobe_visibility),
             sun: lights,
         }
     }
@@ -403,6 +405,7 @@ pub(crate) fn pack(
             n,
             plan.has_shadows,
             plan.sun.as_ref(),
+            frame.method == super::EnvMethod::SunAndSky,
         ),
         fits,
     }
@@ -505,6 +508,7 @@ mod tests {
                 has_shadows,
                 sun_count,
                 sun_mean,
+                lobe_visibility,
                 sun
             ]
         );

@@ -12,7 +12,7 @@
 //! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`], [`point_reached`] |
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
-//! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_brute_force`] |
+//! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_with`], [`lobe_visibility`], [`shade_brute_force`] |
 //! | the sun ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) | `env/shade.wgsl`'s `sun_term` | [`sun`]: [`find_sun`] (CPU only, per frame), [`sun_term`] |
 
 pub mod atlas;
@@ -36,7 +36,8 @@ pub use lighting::{
     texel_direction,
 };
 pub use shade::{
-    ShadeInputs, lobe_point, shade, shade_brute_force, shadowed_irradiance, visibility_in,
+    ShadeInputs, ggx_lobe_exponent, lobe_bands, lobe_point, lobe_visibility, shade,
+    shade_brute_force, shade_with, shadowed_irradiance, visibility_in,
 };
 pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
 pub use sun::{SunCluster, SunLight, find_sun, sun_term};

@@ -1,5 +1,6 @@
 //! CPU twin of `shaders/env/shade.wgsl`: SH diffuse (Σ v_i·T_i(n), clamped), filtered
-//! importance sampling of the Phong and GGX lobes weighted by the SH visibility, and the
+//! importance sampling of the Phong and GGX lobes weighted by the SH visibility (at every
+//! sample, or once per pixel convolved with the lobe: [`lobe_visibility`]), and the
 //! brute-force baseline (`fs_brute`).
 
 use super::common::sh_basis_f32;
@@ -56,14 +57,62 @@ pub fn visibility_in(v: &[f32], bands: usize, dir: Vec3) -> f32 {
         .clamp(0.0, 1.0)
 }
 
+/// a_l(s) = (s + 1)·∫₀¹ t^s·P_l(t) dt for l < `bands` (at most 6): the band factors of the
+/// normalised lobe (s + 1)/(2π)·cos^s about its axis, so that the lobe's convolution with an
+/// SH expansion is Σ_l a_l·Σ_m v_lm·y_lm(axis) (a_0 = 1; a_1 = (s+1)/(s+2); a_2 = s/(s+3)).
+/// WGSL `lobe_band`, written the same way.
+pub fn lobe_bands(bands: usize, s: f32) -> Vec<f32> {
+    let j = |k: f32| (s + 1.0) / (s + 1.0 + k);
+    let all = [
+        1.0,
+        j(1.0),
+        (3.0 * j(2.0) - 1.0) / 2.0,
+        (5.0 * j(3.0) - 3.0 * j(1.0)) / 2.0,
+        (35.0 * j(4.0) - 30.0 * j(2.0) + 3.0) / 8.0,
+        (63.0 * j(5.0) - 70.0 * j(3.0) + 15.0 * j(1.0)) / 8.0,
+    ];
+    all[..bands.min(6)].to_vec()
+}
+
+/// V̄ = clamp(Σ_l a_l(s)·Σ_m v_lm·y_lm(axis), 0, 1): the SH visibility `v` convolved with the
+/// normalised cos^s lobe about `axis` ([`lobe_bands`]), what [`shade_with`] weighs every
+/// glossy sample by when asked for one visibility per pixel.
+pub fn lobe_visibility(v: &[f32], axis: Vec3, s: f32) -> f32 {
+    let bands = (v.len() as f64).sqrt() as usize;
+    let a = lobe_bands(bands, s);
+    let y = sh_basis_f32(bands, axis);
+    let mut sum = 0.0f32;
+    for l in 0..bands {
+        for i in l * l..(l + 1) * (l + 1) {
+            sum += v[i] * a[l] * y[i];
+        }
+    }
+    sum.clamp(0.0, 1.0)
+}
+
+/// The cos^s exponent about the mirror direction that stands for a GGX lobe of α² = `a2`
+/// (WGSL `ggx_lobe_exponent`): Walter et al.'s Phong NDF s_h = 2/α² − 2 about the half vector,
+/// whose angles double about the mirror direction, s = s_h/4 (≥ 0).
+pub fn ggx_lobe_exponent(a2: f32) -> f32 {
+    (0.5 / a2 - 0.5).max(0.0)
+}
+
 fn frame(n: Vec3) -> (Vec3, Vec3) {
     let t = n.any_orthonormal_vector();
     (t, n.cross(t))
 }
 
 /// The shading of `shaders/env/shade.wgsl` (SH visibility): SH diffuse plus, for Phong and GGX,
-/// the filtered-importance-sampled lobe attenuated by the SH visibility.
+/// the filtered-importance-sampled lobe attenuated by the SH visibility at every sample (the
+/// paper's, [`EnvMethod::ShVisibility`](crate::env::EnvMethod::ShVisibility)).
 pub fn shade(inp: &ShadeInputs<'_>) -> Vec3 {
+    shade_with(inp, false)
+}
+
+/// [`shade`], with `lobe_visibility`: every glossy sample weighted by the pixel's one
+/// lobe-convolved visibility ([`lobe_visibility`]; the default method's glossy shading) instead
+/// of V_SH at the sample.
+pub fn shade_with(inp: &ShadeInputs<'_>, lobe_visibility: bool) -> Vec3 {
     let bands = (inp.visibility.len() as f64).sqrt() as usize;
     let e = shadowed_irradiance(inp.visibility, inp.lighting);
     let (n, wo) = (inp.n, inp.wo);
@@ -82,6 +131,8 @@ pub fn shade(inp: &ShadeInputs<'_>) -> Vec3 {
         } => {
             let r = 2.0 * cos_o * n - wo;
             let (t, b) = frame(r);
+            let lobe = lobe_visibility.then(|| self::lobe_visibility(inp.visibility, r, exponent));
+            let v_at = |wi: Vec3| lobe.unwrap_or_else(|| visibility_in(inp.visibility, bands, wi));
             let mut sum = Vec3::ZERO;
             for i in 0..m {
                 let xi = lobe_point(i, m);
@@ -95,7 +146,7 @@ pub fn shade(inp: &ShadeInputs<'_>) -> Vec3 {
                 }
                 let pdf = (exponent + 1.0) / (2.0 * PI) * cos_a.powf(exponent);
                 let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
-                sum += lookup(wi, pdf) * (weight * visibility_in(inp.visibility, bands, wi));
+                sum += lookup(wi, pdf) * (weight * v_at(wi));
             }
             albedo / PI * e + specular * sum / m as f32
         }
@@ -107,6 +158,11 @@ pub fn shade(inp: &ShadeInputs<'_>) -> Vec3 {
             let alpha = roughness * roughness;
             let a2 = alpha * alpha;
             let (t, b) = frame(n);
+            let lobe = lobe_visibility.then(|| {
+                let r = 2.0 * cos_o * n - wo;
+                self::lobe_visibility(inp.visibility, r, ggx_lobe_exponent(a2))
+            });
+            let v_at = |wi: Vec3| lobe.unwrap_or_else(|| visibility_in(inp.visibility, bands, wi));
             let mut sum = Vec3::ZERO;
             for i in 0..m {
                 let xi = lobe_point(i, m);
@@ -129,7 +185,7 @@ pub fn shade(inp: &ShadeInputs<'_>) -> Vec3 {
                     / (cos_i * (cos_o * cos_o * (1.0 - a2) + a2).sqrt()
                         + cos_o * (cos_i * cos_i * (1.0 - a2) + a2).sqrt());
                 let weight = fresnel * (4.0 * vis * cos_i * oh / cos_h);
-                sum += lookup(wi, pdf) * weight * visibility_in(inp.visibility, bands, wi);
+                sum += lookup(wi, pdf) * weight * v_at(wi);
             }
             let f_view = f0 + (Vec3::ONE - f0) * (1.0 - cos_o).powi(5);
             albedo / PI * (Vec3::ONE - f_view) * e + sum / m as f32
