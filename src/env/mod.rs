@@ -37,7 +37,9 @@
 //!
 //! # Layout
 //! `pass.rs` ([`EnvShadowPass`]: `new`, `prepare` = validate → decide → pack → stages, `record`);
-//! `plan.rs` (the plan types and the pure `decide`); `uniforms.rs` (the Pod structs that
+//! `plan.rs` (the pure `decide`; `plan/types.rs` the plan types, `plan/moved.rs` what a moving
+//! caster costs: the static maps and the receivers it reaches); `recording.rs` (what `record`
+//! encodes, built by `prepare`); `uniforms.rs` (the Pod structs that
 //! mirror `shaders/env/uniforms.wgsl`, with their packing); `stages/` (shadow maps, atlas,
 //! visibility, shade: one file per stage, each with its targets, pipelines and encode);
 //! `environment.rs` (the map upload); [`cpu`] (one CPU twin per shader, independent of the
@@ -48,6 +50,7 @@ mod environment;
 mod mesh;
 mod pass;
 mod plan;
+mod recording;
 mod stages;
 mod uniforms;
 

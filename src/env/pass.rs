@@ -7,14 +7,13 @@
 use super::cpu::{self, SampledDirection, ShadowFit};
 use super::environment::EnvironmentStore;
 use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache};
+use super::recording::Recording;
 use super::stages::atlas::AtlasStage;
-use super::stages::shade::{FrameBindings, MaterialTextures, ShadeDraw, ShadeKey, ShadeStage};
-use super::stages::shadow_maps::{ShadowDraws, ShadowMapKey, ShadowMapsStage};
-use super::stages::visibility::{
-    VisibilityDispatch, VisibilityEntry, VisibilityKey, VisibilityStage,
-};
+use super::stages::shade::{FrameBindings, MaterialTextures, ShadeKey, ShadeStage};
+use super::stages::shadow_maps::{ShadowMapKey, ShadowMapsStage};
+use super::stages::visibility::{VisibilityEntry, VisibilityKey, VisibilityStage};
 use super::stages::{FrameBuffers, GpuMesh};
-use super::uniforms::{self, STRIDE};
+use super::uniforms;
 use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
@@ -22,18 +21,6 @@ use crate::gpu::targets::check_target;
 use crate::scene::EnvironmentMap;
 use crate::scene::LightTexture;
 use glam::Mat3;
-
-/// What `record` encodes for the prepared frame: plain data, decided by `prepare`.
-struct Recording {
-    plan: EnvShadowPlan,
-    /// The size of the caller's targets.
-    size: (u32, u32),
-    shadow_key: ShadowMapKey,
-    shadow: ShadowDraws,
-    /// Empty when visibility is reused or skipped.
-    visibility: Vec<VisibilityDispatch>,
-    draws: Vec<ShadeDraw>,
-}
 
 /// Dynamic shadows for image-based lighting (see the [module docs](super)).
 ///
@@ -437,65 +424,17 @@ impl EnvShadowPass {
         }
 
         // What `record` encodes.
-        let visibility = if decided.run_visibility {
-            decided
-                .visibility
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| decided.rerun[*k])
-                .map(|(k, job)| {
-                    let facts = &self.mesh_facts[job.mesh];
-                    VisibilityDispatch {
-                        mesh: job.mesh,
-                        params_offset: (k as u64 * STRIDE) as u32,
-                        invocations: facts.visibility_points(),
-                        atlas_instance: (facts.atlas > 0).then_some(job.instance),
-                    }
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let draws = decided
-            .draws
-            .iter()
-            .zip(&materials)
-            .enumerate()
-            .map(|(k, (d, textures))| ShadeDraw {
-                mesh: d.mesh,
-                instance: d.instance as u32,
-                offset: (k as u64 * STRIDE) as u32,
-                key: ShadeKey::new(d.shader, &self.config),
-                textures: *textures,
-            })
-            .collect();
-        let shadow = if decided.run_shadow_maps {
-            let work = &decided.shadow_work;
-            let draws = |casters: &[usize]| -> Vec<(usize, u32)> {
-                casters
-                    .iter()
-                    .map(|&i| (frame.instances[i].mesh.0 as usize, i as u32))
-                    .collect()
-            };
-            ShadowDraws {
-                layers: decided.plan.directions,
-                bake: draws(&work.bake_static),
-                copy_static: work.copy_static,
-                casters: draws(&work.draw),
-            }
-        } else {
-            ShadowDraws::default()
-        };
+        let recording = Recording::new(
+            &decided,
+            frame,
+            &self.mesh_facts,
+            &self.config,
+            &materials,
+            shadow_key,
+        );
         self.cache = decided.next;
         self.last_fits = packed.fits;
-        self.prepared = Some(Recording {
-            plan: decided.plan.clone(),
-            size: frame.size,
-            shadow_key,
-            shadow,
-            visibility,
-            draws,
-        });
+        self.prepared = Some(recording);
         Ok(decided.plan)
     }
 
