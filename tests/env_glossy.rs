@@ -93,7 +93,7 @@ fn glossy_lobes_with_one_visibility_per_pixel_match_the_ground_truth() {
         return;
     };
     let env = EnvironmentMap::studio(128, 64, 20.0);
-    let size = (48, 48);
+    let size = (96, 96);
     let scenes = [
         ("robot", scenes::robot(8)),
         (
@@ -126,6 +126,20 @@ fn glossy_lobes_with_one_visibility_per_pixel_match_the_ground_truth() {
         let e_paper = relative_rmse(&paper, &truth, &hit);
         let e_lobe = relative_rmse(&lobe, &truth, &hit);
         let differ = paper.iter().zip(&lobe).filter(|(a, b)| a != b).count();
+        if name == "robot" {
+            // For docs/env_shadows.md: the three images side by side.
+            let mut side = Vec::new();
+            for j in 0..size.1 as usize {
+                for img in [&truth, &paper, &lobe] {
+                    let row = &img[j * size.0 as usize..(j + 1) * size.0 as usize];
+                    side.extend(row.iter().flat_map(|c| c.to_array()));
+                }
+            }
+            let path =
+                std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("env_glossy_robot.png");
+            crepuscular_dev::image_io::write_png_tonemapped(&path, 3 * size.0, size.1, &side, 1.0)
+                .unwrap();
+        }
         println!(
             "{name}: relative RMSE per-sample V_SH {e_paper:.4}, lobe-convolved {e_lobe:.4} ({differ} pixels differ)"
         );

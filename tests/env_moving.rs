@@ -172,8 +172,14 @@ fn only_the_points_a_moved_box_can_shadow_are_computed_again() {
     let dirs = a.pass.directions().to_vec();
     let texels: Vec<f32> = a.pass.shadow_fits().iter().map(|f| f.texel).collect();
     let (mut computed, mut mismatched) = (0, 0);
+    let mut mask = Vec::new();
     for (k, v) in ground.iter().enumerate() {
         let gpu = !coeffs[k * b2].is_nan();
+        mask.extend(if gpu {
+            [1.0, 0.6, 0.2]
+        } else {
+            [0.15, 0.15, 0.2]
+        });
         let twin = cpu::point_reached(
             Vec3::from(v.position),
             Vec3::from(v.normal),
@@ -188,6 +194,19 @@ fn only_the_points_a_moved_box_can_shadow_are_computed_again() {
         "ground: {computed} of {} vertices computed again, {mismatched} differ from the twin",
         ground.len()
     );
+    // For docs/env_shadows.md: the ground's vertices (25², as stored), orange where computed.
+    let side = (ground.len() as f64).sqrt() as usize;
+    let scale = 8;
+    let big: Vec<f32> = (0..side * scale * side * scale)
+        .flat_map(|k| {
+            let (x, y) = ((k % (side * scale)) / scale, k / (side * scale) / scale);
+            let v = 3 * (y * side + x);
+            [mask[v], mask[v + 1], mask[v + 2]]
+        })
+        .collect();
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("env_moving_reach.png");
+    let px = (side * scale) as u32;
+    crepuscular_dev::image_io::write_png_tonemapped(&path, px, px, &big, 1.0).unwrap();
     assert!(mismatched <= ground.len() / 200, "{mismatched}");
     assert!(
         computed > 0 && computed < ground.len() * 2 / 3,
