@@ -467,7 +467,7 @@ fn bench_moving(
 ) -> Result<Measured, String> {
     let base = loaded.instances[NUDGED].transform;
     let place = |loaded: &mut crepuscular_dev::env::LoadedEnv, k: usize| {
-        let dx = if k % 2 == 0 { MOVE } else { 0.0 };
+        let dx = if k.is_multiple_of(2) { MOVE } else { 0.0 };
         loaded.instances[NUDGED].transform = Mat4::from_translation(Vec3::new(dx, 0.0, 0.0)) * base;
     };
     place(loaded, 0);

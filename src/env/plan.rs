@@ -12,7 +12,7 @@ mod moved;
 mod types;
 
 pub(crate) use moved::ShadowWork;
-use moved::{CasterKey, CasterState, MapsKey, ReceiverState, StaticMaps};
+use moved::{CasterKey, CasterState, MapsContent, MapsKey, ReceiverState, StaticMaps};
 pub use types::{CasterPlan, EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
 /// What [`decide`] knows of one uploaded mesh.
@@ -65,7 +65,7 @@ pub(crate) struct PlanCache {
     pub generation: u64,
     /// What the shadow maps hold: their fits and the casters (mesh and transform bits), or
     /// `None` before they first ran.
-    pub shadow_key: Option<(MapsKey, Vec<CasterKey>)>,
+    pub shadow_key: Option<MapsContent>,
     /// What the static maps hold (see [`moved`]), or `None` before they first ran.
     pub static_maps: Option<StaticMaps>,
     /// The last prepared frame's casters (`None` before the first): a caster unchanged since

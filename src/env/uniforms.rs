@@ -206,7 +206,8 @@ pub(crate) struct FrameUniform {
     /// ω̄, the sun cluster's mean direction (world).
     pub sun_mean: [f32; 3],
     /// 1: glossy lobes take one lobe-convolved visibility per pixel
-    /// ([`cpu::lobe_visibility`]); 0: V_SH at every sample (the paper's).
+    /// ([`cpu::lobe_visibility`]; `pack` sets it for the default method); 0 (what `new`
+    /// gives): V_SH at every sample (the paper's).
     pub lobe_visibility: u32,
     /// The sun's representatives: R_r in xyz, the index of its direction in w.
     pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
@@ -234,7 +235,6 @@ impl FrameUniform {
         direction_count: u32,
         has_shadows: bool,
         sun: Option<&cpu::SunCluster>,
-        lobe_visibility: bool,
     ) -> FrameUniform {
         let mut lights = [[0.0f32; 4]; cpu::sun::SUN_LIGHTS];
         let mut sun_count = 0;
@@ -259,7 +259,7 @@ impl FrameUniform {
             has_shadows: u32::from(has_shadows),
             sun_count,
             sun_mean,
-            lobe_visibility: u32::from(lobe_visibility),
+            lobe_visibility: 0,
             sun: lights,
         }
     }
@@ -397,16 +397,18 @@ pub(crate) fn pack(
                 )
             })
             .collect(),
-        frame: FrameUniform::new(
-            &frame.camera,
-            frame.size,
-            map,
-            config,
-            n,
-            plan.has_shadows,
-            plan.sun.as_ref(),
-            frame.method == super::EnvMethod::SunAndSky,
-        ),
+        frame: FrameUniform {
+            lobe_visibility: u32::from(frame.method == super::EnvMethod::SunAndSky),
+            ..FrameUniform::new(
+                &frame.camera,
+                frame.size,
+                map,
+                config,
+                n,
+                plan.has_shadows,
+                plan.sun.as_ref(),
+            )
+        },
         fits,
     }
 }

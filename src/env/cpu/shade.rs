@@ -82,9 +82,9 @@ pub fn lobe_visibility(v: &[f32], axis: Vec3, s: f32) -> f32 {
     let a = lobe_bands(bands, s);
     let y = sh_basis_f32(bands, axis);
     let mut sum = 0.0f32;
-    for l in 0..bands {
+    for (l, al) in a.iter().enumerate() {
         for i in l * l..(l + 1) * (l + 1) {
-            sum += v[i] * a[l] * y[i];
+            sum += v[i] * al * y[i];
         }
     }
     sum.clamp(0.0, 1.0)

@@ -62,6 +62,9 @@ pub(crate) struct MapsKey {
     pub bound: [u32; 6],
 }
 
+/// What a map array holds: its fits and its casters.
+pub(crate) type MapsContent = (MapsKey, Vec<CasterKey>);
+
 /// What the static maps hold.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct StaticMaps {
@@ -117,11 +120,7 @@ pub(crate) fn decide_shadows(
     casters: &[CasterKey],
     maps: MapsKey,
     cache: &PlanCache,
-) -> (
-    ShadowWork,
-    Option<(MapsKey, Vec<CasterKey>)>,
-    Option<StaticMaps>,
-) {
+) -> (ShadowWork, Option<MapsContent>, Option<StaticMaps>) {
     use Decision::{Reuse, Run, Skip};
     let n = maps.directions;
     let size = maps.size;
