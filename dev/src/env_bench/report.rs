@@ -1,6 +1,7 @@
 //! The environment bench's Markdown report, made from its measurements alone (what
 //! [`super::tables`] reads back) and the prose of `dev/templates/env_bench.md`: the run, then
-//! per scene the N sweep, the band sweep and the rows at equal error.
+//! per scene the N sweep, the default method (every stage and one box moving), the band sweep
+//! and the rows at equal error.
 
 use super::{BANDS, DIRECTIONS, Measured, Measurements, SceneReport};
 use crate::fill;
@@ -91,6 +92,30 @@ pub fn markdown(m: &Measurements) -> String {
                 ms(b.timestamps_ms()),
                 b.errors.rel_rmse,
                 b.errors.p99_abs,
+                b.wall_ms / a.wall_ms
+            );
+        }
+        let _ = writeln!(s, "\n{}", T.text("default"));
+        for &n in &DIRECTIONS {
+            let (Some(a), Some(b)) = (
+                r.get(EnvMethod::SunAndSky, n, 4),
+                r.get_moving(EnvMethod::SunAndSky, n, 4),
+            ) else {
+                continue;
+            };
+            let _ = writeln!(
+                s,
+                "| {n} | {} / {} / {} | {} | {:.4} | {:.4} | {} / {} / {} | {} | ×{:.2} |",
+                ms(a.shadow_ms),
+                ms(a.visibility_ms),
+                ms(a.shade_ms),
+                ms(a.wall_ms),
+                a.errors.rel_rmse,
+                a.errors.p99_abs,
+                ms(b.shadow_ms),
+                ms(b.visibility_ms),
+                ms(b.shade_ms),
+                ms(b.wall_ms),
                 b.wall_ms / a.wall_ms
             );
         }
