@@ -298,6 +298,16 @@ fn bench_scene(
     let targets = env_targets(ctx, size, COLOR_FORMAT);
     let mut timer = GpuTimer::new(&ctx.device, &ctx.queue, 300);
     let mut rows = Vec::new();
+    // A row's image (EXR) and scene file.
+    let write_files = |stem: &str, rgb: &[f32]| -> Result<(), String> {
+        write_exr(
+            &out.join(format!("{stem}_radiance.exr")),
+            size.0,
+            size.1,
+            rgb,
+        )?;
+        write_env_json(out, stem, &setup, size.0, size.1).map(|_| ())
+    };
     for (method, n, bands, moving) in configs {
         let stem = match method {
             EnvMethod::SunAndSky => format!("{name}_sun_n{n}_b{bands}"),
@@ -324,13 +334,7 @@ fn bench_scene(
                 frames,
             )?;
             let rgb = read_env_radiance(ctx, &targets);
-            write_exr(
-                &out.join(format!("{stem}_radiance.exr")),
-                size.0,
-                size.1,
-                &rgb,
-            )?;
-            write_env_json(out, &stem, &setup, size.0, size.1)?;
+            write_files(&stem, &rgb)?;
             let row = Measured {
                 method,
                 directions: n,
@@ -345,13 +349,7 @@ fn bench_scene(
             rows.push(row);
             continue;
         }
-        write_exr(
-            &out.join(format!("{stem}_radiance.exr")),
-            size.0,
-            size.1,
-            &rgb,
-        )?;
-        write_env_json(out, &stem, &setup, size.0, size.1)?;
+        write_files(&stem, &rgb)?;
         if n == 64 && bands == 4 {
             write_png_tonemapped(
                 &out.join(format!("{stem}.png")),
