@@ -316,7 +316,7 @@ impl Bench<'_> {
             },
         };
         VolumetricFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             light,
             medium: scene.medium,
             occluders,

@@ -613,7 +613,7 @@ fn degenerate_maps_give_finite_pixels_and_bad_input_is_an_error() {
                 &ctx.device,
                 &ctx.queue,
                 &EnvFrame {
-                    camera,
+                    camera: camera.into(),
                     ..frame(&loaded.instances, (8, 8))
                 }
             )
@@ -651,7 +651,7 @@ fn frame_of(
     size: (u32, u32),
 ) -> EnvFrame<'_> {
     EnvFrame {
-        camera,
+        camera: camera.into(),
         instances,
         method: EnvMethod::ShVisibility,
         size,
@@ -906,7 +906,7 @@ fn rgba16float_and_depth24plus_targets_render_without_validation_errors() {
     );
     for method in [EnvMethod::ShVisibility, EnvMethod::BruteForce] {
         let frame = EnvFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             instances: &loaded.instances,
             method,
             size,
@@ -972,7 +972,7 @@ fn visibility_beyond_the_storage_limit_is_an_error() {
         )
         .unwrap();
     let frame = EnvFrame {
-        camera: scene.camera,
+        camera: scene.camera.into(),
         instances: &loaded.instances,
         method: EnvMethod::ShVisibility,
         size: (8, 8),

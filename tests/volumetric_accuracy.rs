@@ -149,7 +149,7 @@ fn gpu_inscatter(
     };
     let (mut pass, occluders, _, depth) = pass_for(ctx, &config, &scene.meshes, &scene.camera);
     let frame = VolumetricFrame {
-        camera: scene.camera,
+        camera: scene.camera.into(),
         light: scene.light.into(),
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
@@ -400,7 +400,7 @@ fn spotlights_match_the_exact_reference() {
             Method::BruteForce { steps: 600 },
         ] {
             let frame = VolumetricFrame {
-                camera,
+                camera: camera.into(),
                 light: Light::Spot {
                     light,
                     texture: textured.then_some(&view),
@@ -467,7 +467,7 @@ fn upsampled_scattering_matches_the_reference() {
     let (mut pass, occluders, _, depth) = pass_for(&ctx, &config, &scene.meshes, &scene.camera);
     let mut composite = |scale: Scale, upsample: Upsample| {
         let frame = VolumetricFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             light: scene.light.into(),
             medium: Medium { beta: scene.beta },
             occluders: &occluders,

@@ -61,7 +61,7 @@ fn frame<'a>(
     upsample: Upsample,
 ) -> VolumetricFrame<'a> {
     VolumetricFrame {
-        camera: f.camera,
+        camera: f.camera.into(),
         light: light().into(),
         medium: Medium { beta: 0.05 },
         occluders: &f.occluders,
@@ -491,10 +491,14 @@ fn bad_input_is_an_error_not_a_panic() {
     fr.method = Method::Hybrid { steps: 0 };
     frames.push(fr);
     let mut fr = base;
-    fr.camera.near = 0.0;
+    let mut camera = f.camera;
+    camera.near = 0.0;
+    fr.camera = camera.into();
     frames.push(fr);
     let mut fr = base;
-    fr.camera.target = fr.camera.eye;
+    let mut camera = f.camera;
+    camera.target = camera.eye;
+    fr.camera = camera.into();
     frames.push(fr);
     let mut fr = base;
     fr.upsample = Upsample::Bilateral {

@@ -44,7 +44,7 @@ fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
         .collect();
     let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), SIZE);
     let frame = VolumetricFrame {
-        camera: scene.camera,
+        camera: scene.camera.into(),
         light: scene.light.into(),
         medium: scene.medium,
         occluders: &occluders,

@@ -164,7 +164,7 @@ fn run(
     }
     let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
     let frame = VolumetricFrame {
-        camera: scene.camera,
+        camera: scene.camera.into(),
         light,
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
@@ -420,7 +420,7 @@ fn auto_picks_the_light_volume_for_untextured_lights() {
             transform: Mat4::IDENTITY,
         }];
         let mut frame = VolumetricFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             light: scene.light.into(),
             medium: Medium { beta: scene.beta },
             occluders: &occluders,

@@ -33,6 +33,44 @@ fn save_png(path: &Path, (w, h): (u32, u32), rgb8: Vec<u8>) {
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
 }
 
+/// The per-pixel FLIP error's mean, 99th percentile and maximum.
+#[derive(Clone, Copy, Debug)]
+pub struct FlipStats {
+    /// The mean.
+    pub mean: f32,
+    /// The 99th percentile.
+    pub p99: f32,
+    /// The largest pixel.
+    pub max: f32,
+}
+
+/// The FLIP error map of `actual` against `reference` (both RGB8 of `size`) and its
+/// statistics.
+fn flip_error(
+    reference: &[u8],
+    actual: &[u8],
+    (w, h): (u32, u32),
+) -> (nv_flip::FlipImageFloat, FlipStats) {
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(w, h, reference),
+        nv_flip::FlipImageRgb8::with_data(w, h, actual),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mut pool = nv_flip::FlipPool::from_image(&error);
+    let stats = FlipStats {
+        mean: pool.mean(),
+        p99: pool.get_percentile(0.99, false),
+        max: pool.max_value(),
+    };
+    (error, stats)
+}
+
+/// The FLIP statistics of `actual` against `reference`, both RGB8 of `size`: two renders
+/// compared in memory (no reference file).
+pub fn flip_stats(reference: &[u8], actual: &[u8], size: (u32, u32)) -> FlipStats {
+    flip_error(reference, actual, size).1
+}
+
 /// Compares `actual` (RGB8, `size`) with the reference `name` of test binary `test`, whose
 /// `CARGO_TARGET_TMPDIR` is `tmp`; blesses instead under `CREPUSCULAR_BLESS`. Panics (after
 /// writing the images into `tmp/TEST/`) above `limit`.
@@ -61,18 +99,7 @@ pub fn compare(
         })
         .to_rgb8();
     assert_eq!(reference.dimensions(), size, "{}: size", path.display());
-    let (w, h) = size;
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw()),
-        nv_flip::FlipImageRgb8::with_data(w, h, &actual),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    let mut pool = nv_flip::FlipPool::from_image(&error);
-    let (mean, p99, max) = (
-        pool.mean(),
-        pool.get_percentile(0.99, false),
-        pool.max_value(),
-    );
+    let (error, FlipStats { mean, p99, max }) = flip_error(reference.as_raw(), &actual, size);
     println!(
         "{name}: FLIP mean {mean:.5} (≤ {}), p99 {p99:.5} (≤ {}), max {max:.5}{note}",
         limit.mean, limit.p99

@@ -157,7 +157,7 @@ pub fn render_fog(
             None => Light::Point(scene.light),
         };
         let frame = VolumetricFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             light,
             medium: scene.medium,
             occluders: &occluders,

@@ -5,7 +5,9 @@
 //! [`SceneRenderer`] follows the library's pattern: `new` builds the pipeline and uploads the
 //! triangles once, [`SceneRenderer::prepare`] writes the per-frame uniform, and
 //! [`SceneRenderer::record`] only encodes into the caller's encoder. [`render_depth`] is the
-//! tests' depth-only frame of bare triangles.
+//! tests' depth-only frame of bare triangles; [`render_depth_as`] the same as an engine would
+//! have it: any [`CameraMatrices`] (standard or reverse-Z, jittered, off-axis) and a sample
+//! count (4: a multisampled depth buffer).
 //!
 //! The shading is the pass's light, unshadowed: Lambert with albedo ρ lit by the point light
 //! through the medium, L = ρ/π · I · max(0, n·l) · e^(−β·d)/d² (d the distance to the light),
@@ -17,10 +19,12 @@
 //! composite's job. The sky is black.
 
 use crate::scenes::{SceneDesc, Shape};
-use crate::targets::{DEPTH_FORMAT, depth_target};
-use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture};
-use crepuscular::scene::{Camera, LightTexture, Medium, PointLight, SpotLight};
-use glam::Vec3;
+use crate::targets::{DEPTH_FORMAT, depth_target, depth_target_samples};
+use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture, depth_compare};
+use crepuscular::scene::{
+    Camera, CameraMatrices, DepthConvention, LightTexture, Medium, PointLight, SpotLight,
+};
+use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt as _;
 
 /// `SceneUniforms` in [`SHADER`].
@@ -121,6 +125,8 @@ pub struct SceneRenderer {
     group: wgpu::BindGroup,
     vertices: wgpu::Buffer,
     vertex_count: u32,
+    /// The depth test and clear value.
+    depth: DepthConvention,
 }
 
 impl SceneRenderer {
@@ -145,19 +151,36 @@ impl SceneRenderer {
         }
         let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
         let texture = scene.spot.as_ref().map_or(&white, |s| &s.texture);
-        Self::build(ctx, &data, Some((color_format, texture)))
+        Self::build(
+            ctx,
+            &data,
+            Some((color_format, texture)),
+            DepthConvention::Standard,
+            1,
+        )
     }
 
     /// A depth-only render of world-space triangles (no colour target, no shading), as the
     /// tests' depth buffer: [`SceneRenderer::prepare_depth`], then
     /// [`SceneRenderer::record`] with no colour.
     pub fn depth_only(ctx: &GpuContext, triangles: &[[Vec3; 3]]) -> Self {
+        Self::depth_only_as(ctx, triangles, DepthConvention::Standard, 1)
+    }
+
+    /// [`SceneRenderer::depth_only`] with depth convention `depth` (its compare and clear) into
+    /// a depth target of `samples` samples per pixel.
+    pub fn depth_only_as(
+        ctx: &GpuContext,
+        triangles: &[[Vec3; 3]],
+        depth: DepthConvention,
+        samples: u32,
+    ) -> Self {
         let data: Vec<SceneVertex> = triangles
             .iter()
             .flatten()
             .map(|p| [p.x, p.y, p.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             .collect();
-        Self::build(ctx, &data, None)
+        Self::build(ctx, &data, None, depth, samples)
     }
 
     /// The pipeline, buffers and bind group of `vertices`, shaded into `color` (its format and
@@ -166,6 +189,8 @@ impl SceneRenderer {
         ctx: &GpuContext,
         vertices: &[SceneVertex],
         color: Option<(wgpu::TextureFormat, &LightTexture)>,
+        depth: DepthConvention,
+        samples: u32,
     ) -> Self {
         let device = &ctx.device;
         let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -203,11 +228,14 @@ impl SceneRenderer {
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                depth_compare: Some(depth_compare(depth)),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
             fragment: targets.as_ref().map(|targets| wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs_scene"),
@@ -245,6 +273,7 @@ impl SceneRenderer {
             group,
             vertices: vertex_buffer,
             vertex_count: vertices.len() as u32,
+            depth,
         }
     }
 
@@ -280,14 +309,19 @@ impl SceneRenderer {
 
     /// Writes the frame's camera for a `size` target: all a depth-only render reads.
     pub fn prepare_depth(&self, queue: &wgpu::Queue, camera: &Camera, size: (u32, u32)) {
+        self.prepare_depth_view_proj(queue, Mat4::from_cols_array(&view_proj(camera, size)));
+    }
+
+    /// Writes world → clip `view_proj`: all a depth-only render reads.
+    pub fn prepare_depth_view_proj(&self, queue: &wgpu::Queue, view_proj: Mat4) {
         let u = SceneUniforms {
-            view_proj: view_proj(camera, size),
+            view_proj: view_proj.to_cols_array(),
             ..bytemuck::Zeroable::zeroed()
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
     }
 
-    /// Records the scene into `depth` (cleared to 1) and `color` (cleared to black; `None` for
+    /// Records the scene into `depth` (cleared to its far value: 1, or 0 for reverse-Z) and `color` (cleared to black; `None` for
     /// a depth-only render), timed as the scope `scene` when a timer is given.
     pub fn record(
         &self,
@@ -316,7 +350,7 @@ impl SceneRenderer {
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: depth,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: wgpu::LoadOp::Clear(self.depth.far_value()),
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,
@@ -356,6 +390,30 @@ pub fn render_depth(
     let renderer = SceneRenderer::depth_only(ctx, triangles);
     renderer.prepare_depth(&ctx.queue, camera, size);
     let depth = depth_target(ctx, size);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    renderer.record(
+        &mut encoder,
+        &depth.create_view(&Default::default()),
+        None,
+        None,
+    );
+    ctx.queue.submit([encoder.finish()]);
+    depth
+}
+
+/// [`render_depth`] as an engine has it: world-space `triangles` seen by `camera` (its depth
+/// convention's compare and clear) into a new depth target of `size` with `samples` samples
+/// per pixel ([`depth_target_samples`]), submitted.
+pub fn render_depth_as(
+    ctx: &GpuContext,
+    camera: &CameraMatrices,
+    triangles: &[[Vec3; 3]],
+    size: (u32, u32),
+    samples: u32,
+) -> wgpu::Texture {
+    let renderer = SceneRenderer::depth_only_as(ctx, triangles, camera.depth_convention(), samples);
+    renderer.prepare_depth_view_proj(&ctx.queue, camera.view_proj());
+    let depth = depth_target_samples(ctx, size, samples);
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     renderer.record(
         &mut encoder,

@@ -119,6 +119,28 @@ pub fn depth_target(ctx: &GpuContext, size: (u32, u32)) -> wgpu::Texture {
     )
 }
 
+/// [`depth_target`] with `samples` samples per pixel (`RENDER_ATTACHMENT | TEXTURE_BINDING`,
+/// and `COPY_SRC` when single-sampled).
+pub fn depth_target_samples(ctx: &GpuContext, size: (u32, u32), samples: u32) -> wgpu::Texture {
+    if samples == 1 {
+        return depth_target(ctx, size);
+    }
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("scene depth (multisampled)"),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    })
+}
+
 /// Records a clear of a colour target to `value` into `encoder`.
 pub fn record_clear(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView, value: [f64; 4]) {
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -7,16 +7,18 @@ struct VolumetricUniforms {
     // The eye (camera position); the camera's near plane (view depth).
     eye: vec3<f32>,
     near: f32,
-    // The light's position (a spotlight's apex); the camera's far plane (view depth).
+    // The light's position (a spotlight's apex); the view depth at which rays that hit nothing
+    // end (the far plane, or the caller's distance for an infinite projection).
     light: vec3<f32>,
     far: f32,
     // The light's radiant intensity; the medium's coefficient beta.
     intensity: vec3<f32>,
     beta: f32,
-    // Camera right · tan(fov_y/2) · aspect; the full-resolution width.
+    // Camera right / A (the projection's focal length: tan(fov_y/2) · aspect when symmetric);
+    // the full-resolution width.
     right: vec3<f32>,
     width: f32,
-    // Camera up · tan(fov_y/2); the full-resolution height.
+    // Camera up / B (tan(fov_y/2) when symmetric); the full-resolution height.
     up: vec3<f32>,
     height: f32,
     // Camera forward (unit); the scattering scale s (1, 2 or 4).
@@ -56,7 +58,12 @@ struct VolumetricUniforms {
     lit_steps: u32,
     shadow_filter: u32,
     vsm_bleed_reduction: f32,
-    _pad: f32,
+    // The slope of 1 / view depth per unit depth value: negative for standard depth (0 at
+    // near), positive for reverse-Z (1 at near). Then the projection's off-axis offset and
+    // jitter (C, D) in NDC.
+    inv_depth_slope: f32,
+    ndc_offset: vec2<f32>,
+    _pad: vec2<f32>,
 }
 
 // The six faces of the light's cube shadow map: world → clip of each face (reverse-Z, infinite).
@@ -65,19 +72,23 @@ struct ShadowFaces {
 }
 
 // The unit ray through the continuous full-resolution pixel position `px` (pixel centres at
-// +0.5; j = 0 the top row), and the factor by which its length exceeds its view depth.
+// +0.5; j = 0 the top row), and the factor by which its length exceeds its view depth. The
+// line the inverse view-projection unprojects NDC (x, y) to: forward + (x + C)·right +
+// (y + D)·up per unit view depth (CameraMatrices::ray_direction).
 fn camera_ray(u: VolumetricUniforms, px: vec2<f32>) -> vec4<f32> {
-    let sx = 2.0 * px.x / u.width - 1.0;
-    let sy = 1.0 - 2.0 * px.y / u.height;
+    let sx = 2.0 * px.x / u.width - 1.0 + u.ndc_offset.x;
+    let sy = 1.0 - 2.0 * px.y / u.height + u.ndc_offset.y;
     let d = u.forward + sx * u.right + sy * u.up;
     let len = length(d);
     return vec4<f32>(d / len, len);
 }
 
-// View depth from a depth-buffer value written with the camera's projection
-// (Camera::projection: depth 0 at near, 1 at far).
+// View depth from a depth-buffer value written with the camera's projection. For every
+// accepted projection (standard or reverse-Z, finite or infinite far) 1 / view depth is linear
+// in the depth value: 1/near at the near value (0 standard, 1 reverse-Z: the slope's sign says
+// which), and 0 at an infinite far plane. Clamped to `far`, where rays that hit nothing end.
 fn view_depth_from_depth(u: VolumetricUniforms, depth: f32) -> f32 {
-    let near = u.near;
-    let far = u.far;
-    return near * far / (far - depth * (far - near));
+    let near_value = select(0.0, 1.0, u.inv_depth_slope > 0.0);
+    let inv = 1.0 / u.near + u.inv_depth_slope * (depth - near_value);
+    return select(1.0 / inv, u.far, inv <= 1.0 / u.far);
 }

@@ -57,7 +57,7 @@ pub use pass::EnvShadowPass;
 pub use plan::{EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};
 
 use crate::Error;
-use crate::scene::{Camera, Material};
+use crate::scene::{FrameCamera, Material};
 use glam::Mat4;
 
 /// A mesh uploaded with [`EnvShadowPass::insert_mesh`].
@@ -277,8 +277,12 @@ pub struct EnvInstance {
 /// Everything one frame needs.
 #[derive(Clone, Copy, Debug)]
 pub struct EnvFrame<'a> {
-    /// The camera; the pass renders with `camera.projection(width/height) · camera.view()`.
-    pub camera: Camera,
+    /// The camera: a look-at [`Camera`](crate::scene::Camera) (`camera.into()`: rendered with
+    /// `camera.projection(width/height) · camera.view()`, standard depth), or an engine's
+    /// [`CameraMatrices`](crate::scene::CameraMatrices). The pass draws into the caller's depth
+    /// with its depth convention: compare `Less` and clear to 1 for standard depth, `Greater`
+    /// and 0 for reverse-Z.
+    pub camera: FrameCamera,
     /// The objects.
     pub instances: &'a [EnvInstance],
     /// SH visibility (the paper) or the brute-force baseline.

@@ -19,8 +19,8 @@ use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextur
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::targets::check_target;
-use crate::scene::EnvironmentMap;
 use crate::scene::LightTexture;
+use crate::scene::{DepthConvention, EnvironmentMap};
 use glam::Mat3;
 
 /// What `record` encodes for the prepared frame: plain data, decided by `prepare`.
@@ -33,6 +33,8 @@ struct Recording {
     /// Empty when visibility is reused or skipped.
     visibility: Vec<VisibilityDispatch>,
     draws: Vec<ShadeDraw>,
+    /// The caller's depth convention (the shading pass's depth clear).
+    depth: DepthConvention,
 }
 
 /// Dynamic shadows for image-based lighting (see the [module docs](super)).
@@ -250,7 +252,6 @@ impl EnvShadowPass {
     }
 
     fn validate(&self, device: &wgpu::Device, frame: &EnvFrame<'_>) -> Result<(), Error> {
-        frame.camera.validate()?;
         let max = device.limits().max_texture_dimension_2d;
         let (w, h) = frame.size;
         if w == 0 || h == 0 || w > max || h > max {
@@ -258,6 +259,7 @@ impl EnvShadowPass {
                 "target {w}×{h}: each side must be in 1..={max}"
             )));
         }
+        frame.camera.matrices(w as f32 / h as f32)?;
         for (i, inst) in frame.instances.iter().enumerate() {
             if inst.mesh.0 as usize >= self.meshes.len() {
                 return Err(invalid(
@@ -424,8 +426,10 @@ impl EnvShadowPass {
             self.shadow_maps.ensure_pipeline(device, shadow_key)?;
         }
         for d in &decided.draws {
-            self.shade
-                .ensure_pipeline(device, ShadeKey::new(d.shader, &self.config))?;
+            self.shade.ensure_pipeline(
+                device,
+                ShadeKey::new(d.shader, &self.config, frame.camera.depth_convention()),
+            )?;
         }
         if rebind {
             self.rebind(device);
@@ -459,7 +463,7 @@ impl EnvShadowPass {
                 mesh: d.mesh,
                 instance: d.instance as u32,
                 offset: (k as u64 * STRIDE) as u32,
-                key: ShadeKey::new(d.shader, &self.config),
+                key: ShadeKey::new(d.shader, &self.config, frame.camera.depth_convention()),
                 textures: *textures,
             })
             .collect();
@@ -484,6 +488,7 @@ impl EnvShadowPass {
             shadow,
             visibility,
             draws,
+            depth: frame.camera.depth_convention(),
         });
         Ok(decided.plan)
     }
@@ -583,8 +588,14 @@ impl EnvShadowPass {
             &self.meshes,
             |i| self.atlas.texel_group(i),
         )?;
-        self.shade
-            .encode(encoder, &mut timer, targets, &r.draws, &self.meshes)
+        self.shade.encode(
+            encoder,
+            &mut timer,
+            targets,
+            &r.draws,
+            &self.meshes,
+            r.depth,
+        )
     }
 
     /// The UV-atlas targets (world position with w = 1 where covered, world normal;

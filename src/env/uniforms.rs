@@ -5,7 +5,7 @@
 use super::cpu::{self, SampledDirection, ShadowFit};
 use super::plan::{FramePlan, MeshFacts};
 use super::{EnvFrame, EnvShadowConfig};
-use crate::scene::{Camera, Material};
+use crate::scene::{FrameCamera, Material};
 use glam::{Mat3, Mat4};
 
 /// Dynamic-offset stride of the per-layer, per-dispatch and per-draw uniforms (the WebGPU
@@ -201,7 +201,7 @@ impl FrameUniform {
     /// The frame seen by `camera` into targets of `size`, lit by `map` through `direction_count`
     /// directions.
     pub fn new(
-        camera: &Camera,
+        camera: &FrameCamera,
         size: (u32, u32),
         map: &MapInfo,
         config: &EnvShadowConfig,
@@ -219,10 +219,10 @@ impl FrameUniform {
             }
             sun_mean = s.mean.into();
         }
-        let aspect = size.0 as f32 / size.1 as f32;
+        let camera = camera.resolved(size.0 as f32 / size.1 as f32);
         FrameUniform {
-            view_proj: (camera.projection(aspect) * camera.view()).to_cols_array(),
-            eye: camera.eye.into(),
+            view_proj: camera.view_proj().to_cols_array(),
+            eye: camera.eye().into(),
             glossy_samples: config.glossy_samples,
             env_size: [map.size.0 as f32, map.size.1 as f32],
             max_level: (map.levels - 1) as f32,

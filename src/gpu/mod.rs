@@ -23,6 +23,7 @@ pub use shaders::{
     SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
 };
 pub use tables::{create_f_table_texture, create_light_texture};
+pub use targets::depth_compare;
 pub use timing::{GpuTimer, ScopeTiming};
 
 /// A bind group whose entries are `resources` at bindings 0, 1, 2, … (the passes' helper).

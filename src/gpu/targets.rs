@@ -1,6 +1,17 @@
-//! Checks on caller-owned target views, shared by both passes' `record`.
+//! Checks on caller-owned target views, shared by both passes' `record`, and the depth test
+//! of a caller's depth convention.
 
 use crate::Error;
+use crate::scene::DepthConvention;
+
+/// The depth test that keeps the nearer surface under `depth`: `Less` for standard depth,
+/// `Greater` for reverse-Z.
+pub fn depth_compare(depth: DepthConvention) -> wgpu::CompareFunction {
+    match depth {
+        DepthConvention::Standard => wgpu::CompareFunction::Less,
+        DepthConvention::Reverse => wgpu::CompareFunction::Greater,
+    }
+}
 
 /// Checks that the texture behind a caller's view has the configured `format`, the `usage` the
 /// pass needs, the `size` the frame was prepared for, and one sample. `name` is the field of

@@ -2,6 +2,8 @@
 //! tests, one kind of thing per file:
 //!
 //! - `camera.rs`: [`Camera`], the pinhole camera and the pixel → ray convention.
+//! - `camera_matrices.rs`: [`CameraMatrices`], an engine's view and projection (standard or
+//!   reverse-Z depth, [`DepthConvention`]), and [`FrameCamera`], the camera a frame names.
 //! - `lights.rs`: [`PointLight`], [`SpotLight`] and the fog they shine through, [`Medium`].
 //! - `mesh.rs`: [`Mesh`], indexed triangles in model space, and the scenes' shapes.
 //! - `material.rs`: [`Material`], the BRDFs of image-based lighting.
@@ -13,6 +15,7 @@
 //! Pure mathematics and file I/O: nothing here knows about wgpu.
 
 mod camera;
+mod camera_matrices;
 mod environment;
 mod image;
 mod lights;
@@ -20,6 +23,7 @@ mod material;
 mod mesh;
 
 pub use camera::Camera;
+pub use camera_matrices::{CameraMatrices, DepthConvention, FrameCamera};
 pub use environment::EnvironmentMap;
 pub use image::LightTexture;
 pub use lights::{Medium, PointLight, SpotLight};

@@ -4,7 +4,7 @@
 //! spotlight's frustum misses the view. No wgpu.
 
 use super::VolumetricFrame;
-use crate::scene::{Camera, SpotLight};
+use crate::scene::{CameraMatrices, FrameCamera, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
 
 /// The shadow map's "nothing here" distance: what a texel holds when no occluder covers it.
@@ -26,6 +26,8 @@ const CUBE_FACES: [(Vec3, Vec3); 6] = [
 pub(crate) struct FrameGeometry {
     /// Width / height of the caller's targets.
     pub aspect: f32,
+    /// The frame's camera at that aspect (already checked by `validate_frame`).
+    pub camera: CameraMatrices,
     /// [`max_ray_stretch`]: ray length per unit view depth at the view's corners.
     pub stretch: f32,
     /// The longest eye ray: far × stretch.
@@ -41,16 +43,17 @@ pub(crate) struct FrameGeometry {
 impl FrameGeometry {
     /// The geometry of `frame` (whose size must be non-zero).
     pub fn of(frame: &VolumetricFrame<'_>) -> FrameGeometry {
-        let cam = &frame.camera;
         let (w, h) = frame.size;
         let scale = frame.scale.factor();
         let aspect = w as f32 / h as f32;
-        let stretch = max_ray_stretch(cam, aspect);
+        let cam = frame.camera.resolved(aspect);
+        let stretch = cam.max_ray_stretch();
         FrameGeometry {
             aspect,
+            camera: cam,
             stretch,
-            x_max: cam.far * stretch,
-            d_light: (frame.light.position() - cam.eye).length(),
+            x_max: cam.far() * stretch,
+            d_light: (frame.light.position() - cam.eye()).length(),
             scale,
             coarse: (w.div_ceil(scale), h.div_ceil(scale)),
         }
@@ -68,12 +71,6 @@ impl FrameGeometry {
     pub fn shadow_near(&self) -> f32 {
         1e-5 * (self.d_light + self.x_max)
     }
-}
-
-/// Length of the corner ray's direction per unit view depth: ray lengths never exceed far × it.
-pub(crate) fn max_ray_stretch(camera: &Camera, aspect: f32) -> f32 {
-    let t = (0.5 * camera.fov_y_deg.to_radians()).tan();
-    (1.0 + t * t * (1.0 + aspect * aspect)).sqrt()
 }
 
 /// World → clip of cube face `k` around `light`: 90° reverse-Z infinite perspective.
@@ -101,11 +98,12 @@ pub(crate) fn spot_view_proj(light: &SpotLight, near: f32) -> Mat4 {
     proj * view
 }
 
-/// The camera's world → clip at the scattering resolution, for the shadow-volume passes:
-/// infinite reverse-Z perspective (depth = near / view depth), shifted so that coarse texel
-/// (i, j) samples exactly the full-resolution pixel centre (i·s + s/2 + ½, j·s + s/2 + ½).
+/// The camera's world → clip at the scattering resolution, for the shadow-volume passes: the
+/// camera's own x and y rows (so off-axis and jittered projections hold) with infinite
+/// reverse-Z depth (depth = near / view depth), shifted so that coarse texel (i, j) samples
+/// exactly the full-resolution pixel centre (i·s + s/2 + ½, j·s + s/2 + ½).
 pub(crate) fn volume_view_proj(
-    camera: &Camera,
+    camera: &FrameCamera,
     full: (u32, u32),
     coarse: (u32, u32),
     s: u32,
@@ -124,32 +122,40 @@ pub(crate) fn volume_view_proj(
         Vec4::Z,
         Vec4::new(bx, by, 0.0, 1.0),
     );
-    let proj = glam::camera::rh::proj::directx::perspective_infinite_reverse(
-        camera.fov_y_deg.to_radians(),
-        w / h,
-        camera.near,
+    let cam = camera.resolved(w / h);
+    let p = cam.projection();
+    // Rows: x and y as the camera's; z = near (depth = near / view depth); w = view depth.
+    let (r0, r1) = (p.row(0), p.row(1));
+    let proj = Mat4::from_cols(
+        Vec4::new(r0.x, r1.x, 0.0, 0.0),
+        Vec4::new(r0.y, r1.y, 0.0, 0.0),
+        Vec4::new(r0.z, r1.z, 0.0, -1.0),
+        Vec4::new(r0.w, r1.w, cam.near(), 0.0),
     );
-    shift * proj * camera.view()
+    shift * proj * cam.view()
 }
 
 /// Whether a spotlight's frustum (truncated at `range`) certainly misses the camera's view
 /// frustum: some face plane of one polytope has every corner of the other outside it
 /// (conservative: "false" may still miss).
-pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, range: f32) -> bool {
+pub(crate) fn spot_misses_view(
+    light: &SpotLight,
+    cam: &FrameCamera,
+    aspect: f32,
+    range: f32,
+) -> bool {
     let (r, u, f) = light.basis();
     let t = light.tan_half_fov();
     let mut spot_pts = vec![light.position];
     for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
         spot_pts.push(light.position + range * (f + t * sx * r + t * sy * u));
     }
-    let (cr, cu, cf) = cam.basis();
-    let ty = (0.5 * cam.fov_y_deg.to_radians()).tan();
-    let tx = ty * aspect;
+    let cam = cam.resolved(aspect);
+    let (eye, cf) = (cam.eye(), cam.basis().2);
+    let corners = cam.corner_directions();
     let mut cam_pts = Vec::new();
-    for d in [cam.near, cam.far] {
-        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            cam_pts.push(cam.eye + d * (cf + tx * sx * cr + ty * sy * cu));
-        }
+    for d in [cam.near(), cam.far()] {
+        cam_pts.extend(corners.iter().map(|c| eye + d * *c));
     }
     // Inward planes through an apex: n·(p − apex) ≥ 0 inside.
     let separated = |apex: Vec3, normals: &[Vec3], pts: &[Vec3]| {
@@ -158,10 +164,18 @@ pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, ran
             .any(|n| pts.iter().all(|p| n.dot(*p - apex) < 0.0))
     };
     let spot_normals = [t * f - r, t * f + r, t * f - u, t * f + u];
-    let cam_normals = [tx * cf - cr, tx * cf + cr, ty * cf - cu, ty * cf + cu, cf];
-    let beyond_far = spot_pts.iter().all(|p| cf.dot(*p - cam.eye) > cam.far);
+    // The view's side planes through the eye and two adjacent corner rays, each normal turned
+    // towards the frustum's centre ray (an off-axis frustum need not contain `cf`), and its
+    // near plane.
+    let centre: Vec3 = corners.iter().copied().sum();
+    let mut cam_normals: Vec<Vec3> = (0..4)
+        .map(|k| corners[(k + 1) % 4].cross(corners[k]))
+        .map(|n| if n.dot(centre) < 0.0 { -n } else { n })
+        .collect();
+    cam_normals.push(cf);
+    let beyond_far = spot_pts.iter().all(|p| cf.dot(*p - eye) > cam.far());
     separated(light.position, &spot_normals, &cam_pts)
-        || separated(cam.eye, &cam_normals, &spot_pts)
+        || separated(eye, &cam_normals, &spot_pts)
         || beyond_far
 }
 

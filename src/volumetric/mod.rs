@@ -57,7 +57,7 @@ pub use pass::VolumetricShadowPass;
 pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 pub use uniforms::{ShadowFaces, VolumetricUniforms};
 
-use crate::scene::{Camera, Medium, PointLight, SpotLight};
+use crate::scene::{FrameCamera, Medium, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
 
 /// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]).
@@ -332,8 +332,13 @@ impl From<PointLight> for Light<'_> {
 /// Everything a frame of the pass depends on.
 #[derive(Clone, Copy, Debug)]
 pub struct VolumetricFrame<'a> {
-    /// The camera the caller's depth buffer was rendered with.
-    pub camera: Camera,
+    /// The camera the caller's depth buffer was rendered with: a look-at [`Camera`]
+    /// (`camera.into()`, standard depth) or an engine's matrices
+    /// ([`CameraMatrices`](crate::scene::CameraMatrices), standard or reverse-Z, finite or
+    /// infinite far, off-axis, jittered). The depth buffer is read through its depth convention.
+    ///
+    /// [`Camera`]: crate::scene::Camera
+    pub camera: FrameCamera,
     /// The light.
     pub light: Light<'a>,
     /// The medium.

@@ -560,7 +560,7 @@ fn nothing_to_scatter(
     let intensity = frame.light.intensity();
     let (_, _, forward) = cam.basis();
     let half_diag = (geometry.stretch.recip()).acos();
-    let to_light = (frame.light.position() - cam.eye).normalize_or_zero();
+    let to_light = (frame.light.position() - cam.eye()).normalize_or_zero();
     let gamma_min = (forward.dot(to_light).clamp(-1.0, 1.0).acos() - half_diag).max(0.0);
     let bound = f64::from(intensity.max_element())
         * crate::airlight::airlight(
@@ -605,7 +605,7 @@ fn eye_in_shadow(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> bool 
             .mesh
             .world_triangles(&o.transform)
     });
-    segment_blocked(frame.camera.eye, frame.light.position(), triangles)
+    segment_blocked(frame.camera.eye(), frame.light.position(), triangles)
 }
 
 #[cfg(test)]

@@ -96,17 +96,20 @@ pub struct VolumetricUniforms {
     pub near: f32,
     /// The light's position (a spotlight's apex).
     pub light: [f32; 3],
-    /// The camera's far plane (view depth).
+    /// The view depth at which rays that hit nothing end (the far plane, or the caller's
+    /// distance for an infinite projection); view depths are clamped to it.
     pub far: f32,
     /// The light's radiant intensity.
     pub intensity: [f32; 3],
     /// The medium's scattering and extinction coefficient β.
     pub beta: f32,
-    /// The camera's right axis times tan(fov_y/2)·aspect.
+    /// The camera's right axis divided by the projection's focal length A (tan(fov_y/2)·aspect
+    /// for a symmetric frustum).
     pub right: [f32; 3],
     /// The full-resolution width, in pixels.
     pub width: f32,
-    /// The camera's up axis times tan(fov_y/2).
+    /// The camera's up axis divided by the projection's focal length B (tan(fov_y/2) for a
+    /// symmetric frustum).
     pub up: [f32; 3],
     /// The full-resolution height, in pixels.
     pub height: f32,
@@ -160,8 +163,14 @@ pub struct VolumetricUniforms {
     pub shadow_filter: u32,
     /// The variance shadow map's light-bleeding reduction k.
     pub vsm_bleed_reduction: f32,
+    /// The slope of 1/view depth per unit depth value (`CameraMatrices::inverse_depth_slope`):
+    /// negative for standard depth, positive for reverse-Z.
+    pub inv_depth_slope: f32,
+    /// The projection's off-axis offset and jitter (C, D), in NDC: the ray through NDC (x, y)
+    /// is `forward + (x + C)·right + (y + D)·up`.
+    pub ndc_offset: [f32; 2],
     /// Padding to the WGSL struct's 16-byte multiple.
-    pub _pad: f32,
+    pub _pad: [f32; 2],
 }
 
 /// How far in front of the caller's surface, relative to its view depth, a shadow-volume
@@ -180,10 +189,10 @@ impl VolumetricUniforms {
         geometry: &FrameGeometry,
         spec: Specialisation,
     ) -> VolumetricUniforms {
-        let cam = &frame.camera;
+        let cam = &geometry.camera;
         let (w, h) = frame.size;
         let (right, up, forward) = cam.basis();
-        let tan_half = (0.5 * cam.fov_y_deg.to_radians()).tan();
+        let (offset, focal) = cam.ndc_offset_and_focal();
         let (depth_threshold, bilateral_depth_sigma, bilateral_spatial_sigma) = match frame.upsample
         {
             Upsample::DepthThreshold { relative } => (relative, 0.0, 0.0),
@@ -197,15 +206,15 @@ impl VolumetricUniforms {
             ShadowFilter::Vsm { bleed_reduction } => bleed_reduction,
         };
         let mut u = VolumetricUniforms {
-            eye: cam.eye.to_array(),
-            near: cam.near,
+            eye: cam.eye().to_array(),
+            near: cam.near(),
             light: frame.light.position().to_array(),
-            far: cam.far,
+            far: cam.far(),
             intensity: frame.light.intensity().to_array(),
             beta: frame.medium.beta,
-            right: (right * tan_half * geometry.aspect).to_array(),
+            right: (right / focal.x).to_array(),
             width: w as f32,
-            up: (up * tan_half).to_array(),
+            up: (up / focal.y).to_array(),
             height: h as f32,
             forward: forward.to_array(),
             scale: geometry.scale as f32,
@@ -222,6 +231,8 @@ impl VolumetricUniforms {
             light_kind: spec.light as u32,
             shadow_filter: spec.filter as u32,
             vsm_bleed_reduction,
+            inv_depth_slope: cam.inverse_depth_slope(),
+            ndc_offset: offset.to_array(),
             ..Default::default()
         };
         if let Light::Spot {
@@ -380,7 +391,7 @@ mod tests {
                 depth_threshold, bilateral_depth_sigma, bilateral_spatial_sigma, vsm_range,
                 scattering_size, shadow_map_size, light_kind, spot_right, seed_planes, spot_up,
                 sin_fov, spot_forward, tan_half_fov, lit_steps, shadow_filter,
-                vsm_bleed_reduction, _pad),
+                vsm_bleed_reduction, inv_depth_slope, ndc_offset, _pad),
         );
         assert_eq!(span as usize, size_of::<VolumetricUniforms>());
         let span = check(

@@ -87,7 +87,6 @@ pub(crate) fn validate_frame(
     frame: &VolumetricFrame<'_>,
     mesh_count: usize,
 ) -> Result<(), Error> {
-    frame.camera.validate()?;
     let (w, h) = frame.size;
     let max_2d = device.limits().max_texture_dimension_2d;
     if w == 0 || h == 0 || w > max_2d || h > max_2d {
@@ -95,6 +94,7 @@ pub(crate) fn validate_frame(
             "frame size {w}×{h} must be within 1..={max_2d}"
         )));
     }
+    frame.camera.matrices(w as f32 / h as f32)?;
     let (position, intensity) = (frame.light.position(), frame.light.intensity());
     if !position.is_finite() {
         return Err(invalid("light.position", "must be finite"));

@@ -22,7 +22,7 @@ use crepuscular::env::{
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming};
 use crepuscular::reference::EnvScene;
-use crepuscular::scene::Camera;
+use crepuscular::scene::FrameCamera;
 use glam::{Mat3, Vec3};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -220,14 +220,14 @@ pub struct EnvFrameResult {
 pub fn render_env_frame(
     ctx: &GpuContext,
     loaded: &mut LoadedEnv,
-    camera: Camera,
+    camera: impl Into<FrameCamera>,
     method: EnvMethod,
     targets: &EnvTargetSet,
     timer: Option<&mut GpuTimer>,
 ) -> Result<EnvFrameResult, String> {
     let size = (targets.color.width(), targets.color.height());
     let frame = EnvFrame {
-        camera,
+        camera: camera.into(),
         instances: &loaded.instances,
         method,
         size,

@@ -287,7 +287,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         },
     };
     let frame = VolumetricFrame {
-        camera: v.camera,
+        camera: v.camera.into(),
         light,
         medium: Medium { beta: v.beta },
         occluders: &occluders,

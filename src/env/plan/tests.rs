@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::env::{EnvInstance, EnvMeshId};
-use crate::scene::Camera;
+use crate::scene::{Camera, FrameCamera};
 
 /// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
 const MESHES: [MeshFacts; 3] = [
@@ -44,14 +44,14 @@ fn lambert() -> Material {
 
 fn frame(instances: &[EnvInstance], method: EnvMethod) -> EnvFrame<'_> {
     EnvFrame {
-        camera: Camera {
+        camera: FrameCamera::LookAt(Camera {
             eye: Vec3::new(0.0, 2.0, 6.0),
             target: Vec3::ZERO,
             up: Vec3::Y,
             fov_y_deg: 45.0,
             near: 0.1,
             far: 100.0,
-        },
+        }),
         instances,
         method,
         size: (16, 16),

@@ -12,7 +12,9 @@ use crate::Error;
 use crate::env::plan::ShadeShader;
 use crate::env::uniforms::{DrawUniform, FrameUniform, STRIDE};
 use crate::env::{EnvShadowConfig, EnvTargets, EnvTextureId};
+use crate::gpu::targets::depth_compare;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module, f32_to_f16};
+use crate::scene::DepthConvention;
 use std::collections::HashMap;
 
 /// A shading pipeline: its fragment entry point and what it is specialised for.
@@ -26,16 +28,19 @@ pub(crate) struct ShadeKey {
     pub color_format: wgpu::TextureFormat,
     /// The caller's depth format.
     pub depth_format: wgpu::TextureFormat,
+    /// The caller's depth convention: the depth compare (`Less` or `Greater`).
+    pub depth: DepthConvention,
 }
 
 impl ShadeKey {
     /// The pipeline of `shader` for the pass configured by `config`.
-    pub fn new(shader: ShadeShader, config: &EnvShadowConfig) -> ShadeKey {
+    pub fn new(shader: ShadeShader, config: &EnvShadowConfig, depth: DepthConvention) -> ShadeKey {
         ShadeKey {
             shader,
             bands: config.bands,
             color_format: config.color_format,
             depth_format: config.depth_format,
+            depth,
         }
     }
 }
@@ -304,6 +309,7 @@ impl ShadeStage {
         targets: &EnvTargets<'_>,
         draws: &[ShadeDraw],
         meshes: &[GpuMesh],
+        depth: DepthConvention,
     ) -> Result<(), Error> {
         let frame_group = self
             .frame_group
@@ -311,7 +317,10 @@ impl ShadeStage {
             .ok_or_else(|| missing("frame group"))?;
         let ts = timer.as_mut().and_then(|t| t.render_pass("shade"));
         let (color_load, depth_load) = match targets.clear {
-            Some(c) => (wgpu::LoadOp::Clear(c), wgpu::LoadOp::Clear(1.0)),
+            Some(c) => (
+                wgpu::LoadOp::Clear(c),
+                wgpu::LoadOp::Clear(depth.far_value()),
+            ),
             None => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -392,7 +401,7 @@ fn build(
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: key.depth_format,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                depth_compare: Some(depth_compare(key.depth)),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),

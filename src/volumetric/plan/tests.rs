@@ -18,7 +18,7 @@ fn camera() -> Camera {
 
 fn frame<'a>(occluders: &'a [Occluder], light: Vec3, method: Method) -> VolumetricFrame<'a> {
     VolumetricFrame {
-        camera: camera(),
+        camera: camera().into(),
         light: Light::Point(PointLight {
             position: light,
             intensity: Vec3::splat(40.0),

@@ -11,7 +11,7 @@ use super::{
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
-use crate::scene::Camera;
+use crate::scene::FrameCamera;
 use crate::volumetric::geometry::volume_view_proj;
 use crate::volumetric::uniforms::VolumeUniform;
 use crate::volumetric::volumes::VolumeGeometry;
@@ -119,7 +119,7 @@ impl VolumesStage {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        camera: &Camera,
+        camera: &FrameCamera,
         (full, scale, coarse): ((u32, u32), u32, (u32, u32)),
         geometry: Option<&VolumeGeometry>,
     ) -> Result<u32, Error> {
