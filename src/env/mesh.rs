@@ -100,6 +100,19 @@ impl EnvMesh {
         })
     }
 
+    /// One degenerate triangle at the origin: what a removed mesh's slot holds on the GPU.
+    pub(crate) fn placeholder() -> EnvMesh {
+        let v = EnvVertex {
+            normal: [0.0, 1.0, 0.0],
+            ..Default::default()
+        };
+        EnvMesh {
+            vertices: vec![v; 3],
+            indices: vec![0, 1, 2],
+            convex: true,
+        }
+    }
+
     /// The vertices.
     pub fn vertices(&self) -> &[EnvVertex] {
         &self.vertices

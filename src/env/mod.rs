@@ -60,9 +60,11 @@ use crate::Error;
 use crate::scene::{FrameCamera, Material};
 use glam::Mat4;
 
-/// A mesh uploaded with [`EnvShadowPass::insert_mesh`].
+/// A mesh uploaded with [`EnvShadowPass::insert_mesh`]: its slot and the slot's generation.
+/// Once the mesh is removed ([`EnvShadowPass::remove_mesh`]) the id is stale, and using it is
+/// an error, even after a new mesh reuses the slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct EnvMeshId(pub(crate) u32);
+pub struct EnvMeshId(pub(crate) u32, pub(crate) u32);
 
 /// A material texture uploaded with [`EnvShadowPass::insert_texture`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -15,10 +15,13 @@ use super::stages::visibility::{
 };
 use super::stages::{FrameBuffers, GpuMesh};
 use super::uniforms::{self, STRIDE};
-use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
+use super::{EnvFrame, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
+use crate::gpu::slots::Slots;
 use crate::gpu::targets::check_target;
+
+mod meshes;
 use crate::scene::LightTexture;
 use crate::scene::{DepthConvention, EnvironmentMap};
 use glam::Mat3;
@@ -45,6 +48,10 @@ struct Recording {
 pub struct EnvShadowPass {
     config: EnvShadowConfig,
     meshes: Vec<GpuMesh>,
+    /// Which mesh slots are live, and their generations.
+    slots: Slots,
+    /// The buffers removed mesh slots share (made at the first removal).
+    removed_mesh: Option<GpuMesh>,
     /// What the plan knows of each mesh, by id.
     mesh_facts: Vec<MeshFacts>,
     textures: Vec<wgpu::TextureView>,
@@ -78,6 +85,8 @@ impl EnvShadowPass {
         Ok(EnvShadowPass {
             config: config.clone(),
             meshes: Vec::new(),
+            slots: Slots::default(),
+            removed_mesh: None,
             mesh_facts: Vec::new(),
             textures: Vec::new(),
             environment: EnvironmentStore::new(device, config),
@@ -95,71 +104,6 @@ impl EnvShadowPass {
     /// The configuration.
     pub fn config(&self) -> &EnvShadowConfig {
         &self.config
-    }
-
-    /// Uploads a mesh (vertex buffer, index buffer, and the storage view the visibility pass
-    /// reads).
-    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &EnvMesh) -> EnvMeshId {
-        self.insert(device, mesh, 0)
-    }
-
-    fn insert(&mut self, device: &wgpu::Device, mesh: &EnvMesh, atlas: u32) -> EnvMeshId {
-        use wgpu::util::DeviceExt;
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("env mesh vertices"),
-            contents: bytemuck::cast_slice(mesh.vertices()),
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("env mesh indices"),
-            contents: bytemuck::cast_slice(mesh.indices()),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let group = self.visibility.mesh_group(device, &vertices);
-        self.meshes.push(GpuMesh {
-            vertices,
-            indices,
-            index_count: mesh.indices().len() as u32,
-            group,
-        });
-        self.mesh_facts.push(MeshFacts {
-            bounds: mesh.bounds(),
-            convex: mesh.is_convex(),
-            vertex_count: mesh.vertices().len() as u32,
-            atlas,
-        });
-        EnvMeshId(self.meshes.len() as u32 - 1)
-    }
-
-    /// Uploads a receiver whose visibility is computed **per texel** of a `size`² UV atlas (the
-    /// paper's alternative to per-vertex visibility) instead of per vertex: its UVs must lie in
-    /// \[0, 1\]² and must not overlap (each surface point its own texel). Shading looks the
-    /// coefficients up bilinearly at the pixel's UV, so shadows no longer need dense vertices.
-    ///
-    /// Errors: `size` outside 4..=4096 or the device's texture limit, or a UV outside \[0, 1\].
-    pub fn insert_mesh_with_atlas(
-        &mut self,
-        device: &wgpu::Device,
-        mesh: &EnvMesh,
-        size: u32,
-    ) -> Result<EnvMeshId, Error> {
-        if !(4..=4096).contains(&size) || size > device.limits().max_texture_dimension_2d {
-            return Err(invalid(
-                "size",
-                format!("the atlas side must be in 4..=4096, got {size}"),
-            ));
-        }
-        if let Some(v) = mesh
-            .vertices()
-            .iter()
-            .find(|v| !v.uv.iter().all(|c| (0.0..=1.0).contains(c)))
-        {
-            return Err(invalid(
-                "mesh",
-                format!("atlas UVs must lie in [0, 1]², got {:?}", v.uv),
-            ));
-        }
-        Ok(self.insert(device, mesh, size))
     }
 
     /// Uploads a material texture (linear RGB, as `Rgba16Float`; see [`super::EnvMaterial`]).
@@ -261,12 +205,7 @@ impl EnvShadowPass {
         }
         frame.camera.matrices(w as f32 / h as f32)?;
         for (i, inst) in frame.instances.iter().enumerate() {
-            if inst.mesh.0 as usize >= self.meshes.len() {
-                return Err(invalid(
-                    "instances",
-                    format!("instance {i}: unknown mesh {:?}", inst.mesh),
-                ));
-            }
+            self.slots.check("instances", inst.mesh.0, inst.mesh.1)?;
             let det = Mat3::from_mat4(inst.transform).determinant();
             if !(inst.transform.is_finite() && det.is_finite() && det.abs() > 1e-12) {
                 return Err(invalid(

@@ -7,12 +7,15 @@
 //!   `//!include "common/x.wgsl"` mechanism and naga validation.
 //! - [`timing`]: [`GpuTimer`], timestamp queries around named passes, for benchmarks.
 //! - [`tables`]: the CPU tables (Sun's F, spotlight textures) as GPU textures.
+//! - `slots.rs`: mesh ids with generations (removed ids go stale, slots are reused);
+//!   `targets.rs`: the target checks and [`depth_compare`].
 //!
 //! The pure-math modules never use this one.
 
 pub(crate) mod cache;
 pub mod context;
 pub mod shaders;
+pub(crate) mod slots;
 pub mod tables;
 pub(crate) mod targets;
 pub mod timing;

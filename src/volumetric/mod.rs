@@ -60,9 +60,12 @@ pub use uniforms::{ShadowFaces, VolumetricUniforms};
 use crate::scene::{FrameCamera, Medium, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
 
-/// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]).
+/// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]):
+/// its slot and the slot's generation. Once the mesh is removed
+/// ([`VolumetricShadowPass::remove_mesh`]) the id is stale, and using it is an error, even
+/// after a new mesh reuses the slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct MeshId(pub(crate) u32);
+pub struct MeshId(pub(crate) u32, pub(crate) u32);
 
 /// How the scattering integral along each eye ray is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]

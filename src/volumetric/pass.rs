@@ -13,12 +13,14 @@ use super::stages::shadow_map::{ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
 use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniforms};
 use super::validate::{validate_config, validate_frame};
-use super::volumes::{EdgeAdjacency, VolumeGeometry};
-use super::{Decision, Light, MeshId, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::volumes::VolumeGeometry;
+use super::{Decision, Light, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
 use crate::Error;
 use crate::gpu::GpuTimer;
+use crate::gpu::slots::Slots;
 use crate::gpu::targets::check_target;
-use crate::scene::Mesh;
+
+mod meshes;
 
 /// What `record` replays: the plan of the last `prepare` and each stage's share of it.
 struct Prepared {
@@ -43,8 +45,11 @@ pub struct VolumetricShadowPass {
     /// Kept to make the record-time bind groups that hold the caller's views.
     device: wgpu::Device,
     config: VolumetricShadowConfig,
-    /// The CPU side of each inserted mesh, indexed by [`MeshId`].
+    /// The CPU side of each inserted mesh, indexed by its [`MeshId`]'s slot (a removed mesh's
+    /// slot holds a one-triangle placeholder until it is reused).
     casters: Vec<ShadowCaster>,
+    /// Which slots are live, and their generations.
+    slots: Slots,
     /// The [`VolumetricUniforms`] every stage reads.
     uniforms: wgpu::Buffer,
     shadow_map: ShadowMapStage,
@@ -77,6 +82,7 @@ impl VolumetricShadowPass {
             device: device.clone(),
             config: *config,
             casters: Vec::new(),
+            slots: Slots::default(),
             shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
             volumes: VolumesStage::new(device),
             f_prime: FPrimeStage::new(device, config.f_prime_size),
@@ -96,17 +102,6 @@ impl VolumetricShadowPass {
         &self.config
     }
 
-    /// Uploads a shadow-casting mesh and builds its edge adjacency (once per mesh).
-    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &Mesh) -> MeshId {
-        let id = self.shadow_map.insert_mesh(device, mesh);
-        self.casters.push(ShadowCaster {
-            adjacency: EdgeAdjacency::new(mesh),
-            mesh: mesh.clone(),
-        });
-        debug_assert_eq!(id.0 as usize + 1, self.casters.len());
-        id
-    }
-
     /// Validates the frame, decides and returns the [`VolumetricPlan`], and uploads and builds
     /// what the plan needs. Nothing is recorded or submitted.
     ///
@@ -120,7 +115,7 @@ impl VolumetricShadowPass {
         frame: &VolumetricFrame<'_>,
     ) -> Result<VolumetricPlan, Error> {
         self.prepared = None;
-        validate_frame(device, frame, self.casters.len())?;
+        validate_frame(device, frame, &self.slots)?;
         let blendable = device
             .features()
             .contains(wgpu::Features::FLOAT32_BLENDABLE);

@@ -5,6 +5,7 @@
 use super::geometry::FrameGeometry;
 use super::{Light, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
 use crate::Error;
+use crate::gpu::slots::Slots;
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
     Error::InvalidArgument {
@@ -80,12 +81,12 @@ pub(crate) fn validate_config(
 }
 
 /// Checks a frame: camera, size (against `device`'s limits), light, medium, method,
-/// upsampling, occluders (each mesh one of the pass's `mesh_count`), and that the scene's extent
+/// upsampling, occluders (each mesh live in `meshes`, each transform finite), and that the scene's extent
 /// stays representable in f32.
 pub(crate) fn validate_frame(
     device: &wgpu::Device,
     frame: &VolumetricFrame<'_>,
-    mesh_count: usize,
+    meshes: &Slots,
 ) -> Result<(), Error> {
     let (w, h) = frame.size;
     let max_2d = device.limits().max_texture_dimension_2d;
@@ -176,12 +177,7 @@ pub(crate) fn validate_frame(
         _ => {}
     }
     for o in frame.occluders {
-        if o.mesh.0 as usize >= mesh_count {
-            return Err(invalid(
-                "occluders",
-                format!("{:?} was not inserted into this pass", o.mesh),
-            ));
-        }
+        meshes.check("occluders", o.mesh.0, o.mesh.1)?;
         if !o.transform.is_finite() {
             return Err(invalid("occluders", "every transform must be finite"));
         }

@@ -28,7 +28,7 @@ const MESHES: [MeshFacts; 3] = [
 
 fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
     EnvInstance {
-        mesh: EnvMeshId(mesh),
+        mesh: EnvMeshId(mesh, 0),
         transform: Mat4::from_translation(at),
         material: material.into(),
         casts: true,

@@ -46,7 +46,7 @@ fn sphere() -> Vec<ShadowCaster> {
 fn the_cache_of_one_frame_is_what_the_next_reuses() {
     let casters = sphere();
     let occluders = [Occluder {
-        mesh: MeshId(0),
+        mesh: MeshId(0, 0),
         transform: Mat4::IDENTITY,
     }];
     let config = VolumetricShadowConfig::default();
@@ -77,7 +77,7 @@ fn the_cache_of_one_frame_is_what_the_next_reuses() {
 fn frames_without_scattering_leave_the_cache_alone() {
     let casters = sphere();
     let occluders = [Occluder {
-        mesh: MeshId(0),
+        mesh: MeshId(0, 0),
         transform: Mat4::IDENTITY,
     }];
     let config = VolumetricShadowConfig::default();
@@ -110,7 +110,7 @@ fn frames_without_scattering_leave_the_cache_alone() {
 fn the_plan_says_which_method_runs_and_why() {
     let casters = sphere();
     let occluders = [Occluder {
-        mesh: MeshId(0),
+        mesh: MeshId(0, 0),
         transform: Mat4::IDENTITY,
     }];
     let config = VolumetricShadowConfig {

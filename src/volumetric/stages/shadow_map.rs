@@ -56,7 +56,8 @@ pub(crate) struct ShadowMapStage {
     moments_layout: wgpu::BindGroupLayout,
     /// How the march reads the shadow map (group 1 of `march.wgsl`).
     pub read_layout: wgpu::BindGroupLayout,
-    meshes: Vec<MeshBuffers>,
+    /// Indexed by the [`MeshId`]'s slot; `None` once removed.
+    meshes: Vec<Option<MeshBuffers>>,
     faces: wgpu::Buffer,
     face_uniforms: wgpu::Buffer,
     /// The model matrices, their capacity, and the draw group that binds them.
@@ -133,25 +134,68 @@ impl ShadowMapStage {
         }
     }
 
-    /// Uploads an occluder mesh; its [`MeshId`] is its index.
-    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &Mesh) -> MeshId {
+    /// Rewrites slot `slot`'s buffers with `mesh` in place when their sizes match (a deformed
+    /// mesh of fixed topology allocates nothing). Returns whether it did.
+    pub fn rewrite_mesh(&mut self, queue: &wgpu::Queue, slot: usize, mesh: &Mesh) -> bool {
         let positions: Vec<[f32; 3]> = mesh.positions().iter().map(|p| p.to_array()).collect();
+        let (vertex_bytes, index_bytes): (&[u8], &[u8]) = (
+            bytemuck::cast_slice(&positions),
+            bytemuck::cast_slice(mesh.indices()),
+        );
+        let Some(Some(m)) = self.meshes.get(slot) else {
+            return false;
+        };
+        if m.vertices.size() != vertex_bytes.len() as u64
+            || m.indices.size() != index_bytes.len() as u64
+        {
+            return false;
+        }
+        queue.write_buffer(&m.vertices, 0, vertex_bytes);
+        queue.write_buffer(&m.indices, 0, index_bytes);
+        true
+    }
+
+    /// Uploads `mesh` into new buffers at slot `slot` (the slot of its [`MeshId`]; one past
+    /// the last slot appends), dropping the slot's old ones.
+    pub fn put_mesh(&mut self, device: &wgpu::Device, slot: usize, mesh: &Mesh) {
+        let positions: Vec<[f32; 3]> = mesh.positions().iter().map(|p| p.to_array()).collect();
+        let (vertex_bytes, index_bytes): (&[u8], &[u8]) = (
+            bytemuck::cast_slice(&positions),
+            bytemuck::cast_slice(mesh.indices()),
+        );
+        let usage = wgpu::BufferUsages::COPY_DST;
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("volumetric mesh vertices"),
-            contents: bytemuck::cast_slice(&positions),
-            usage: wgpu::BufferUsages::VERTEX,
+            contents: vertex_bytes,
+            usage: wgpu::BufferUsages::VERTEX | usage,
         });
         let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("volumetric mesh indices"),
-            contents: bytemuck::cast_slice(mesh.indices()),
-            usage: wgpu::BufferUsages::INDEX,
+            contents: index_bytes,
+            usage: wgpu::BufferUsages::INDEX | usage,
         });
-        self.meshes.push(MeshBuffers {
+        let buffers = Some(MeshBuffers {
             vertices,
             indices,
             index_count: mesh.indices().len() as u32,
         });
-        MeshId(self.meshes.len() as u32 - 1)
+        if slot == self.meshes.len() {
+            self.meshes.push(buffers);
+        } else {
+            self.meshes[slot] = buffers;
+        }
+    }
+
+    /// Drops the buffers of slot `slot` (its mesh was removed).
+    pub fn free_mesh(&mut self, slot: usize) {
+        if let Some(m) = self.meshes.get_mut(slot) {
+            *m = None;
+        }
+    }
+
+    /// The number of meshes whose buffers are alive (two buffers each).
+    pub fn mesh_buffer_count(&self) -> usize {
+        self.meshes.iter().flatten().count()
     }
 
     /// Makes the targets and pipelines a frame with a shadow map needs (`moments`: the VSM
@@ -401,7 +445,7 @@ impl ShadowMapStage {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, group, &[k * FACE_STRIDE as u32]);
             for &(mesh, instance) in &draws.draws {
-                let m = &self.meshes[mesh.0 as usize];
+                let m = self.meshes[mesh.0 as usize].as_ref().ok_or_else(missing)?;
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.index_count, 0, instance..instance + 1);
