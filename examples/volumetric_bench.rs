@@ -249,7 +249,7 @@ impl Bench<'_> {
                 depth: &depth,
                 color: &color,
             },
-            Some(&mut self.timer),
+            &mut self.timer,
         )
         .expect("record");
         self.timer.resolve(&mut encoder);

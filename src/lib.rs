@@ -126,6 +126,10 @@ pub mod volumetric;
 
 pub use error::Error;
 pub use plan::Decision;
+/// The `wgpu-profiler` the passes' `record_profiled` takes (feature `wgpu-profiler`), so that
+/// an engine names the same version.
+#[cfg(feature = "wgpu-profiler")]
+pub use wgpu_profiler;
 
 // The two passes, their configurations, frames, targets and plans at the crate root; the
 // module paths (`crepuscular::volumetric::VolumetricShadowPass`, …) stay as they are.

@@ -20,6 +20,7 @@ use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
 use crate::gpu::targets::check_target;
+use crate::gpu::timing::StageScopes;
 
 mod meshes;
 use crate::scene::LightTexture;
@@ -487,18 +488,35 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, None)
+        self.record_inner(encoder, targets, None, &mut ())
     }
 
     /// [`record`](Self::record) with timestamp queries around each pass: scopes
-    /// "shadow k" (one per map), "visibility" and "shade".
+    /// "shadow k" (one per map), "visibility" and "shade". The same signature as
+    /// [`VolumetricShadowPass::record_timed`](crate::VolumetricShadowPass::record_timed).
     pub fn record_timed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, Some(timer))
+        self.record_inner(encoder, targets, Some(timer), &mut ())
+    }
+
+    /// [`record`](Self::record), with one `wgpu-profiler` scope per stage (`ShadowMaps`,
+    /// `Atlas`, `Visibility`, `Shade`) opened on the encoder; the same signature as
+    /// [`VolumetricShadowPass::record_profiled`](crate::VolumetricShadowPass::record_profiled).
+    #[cfg(feature = "wgpu-profiler")]
+    pub fn record_profiled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &EnvTargets<'_>,
+        profiler: &wgpu_profiler::GpuProfiler,
+    ) -> Result<(), Error> {
+        let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
+        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        scopes.close(encoder);
+        r
     }
 
     fn record_inner(
@@ -506,19 +524,25 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
         mut timer: Option<&mut GpuTimer>,
+        scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
         let r = self
             .prepared
             .as_ref()
             .ok_or_else(|| invalid("record", "call prepare first"))?;
         self.check_targets(targets, r.size)?;
+        scopes.begin(encoder, "ShadowMaps");
         self.shadow_maps
             .encode(encoder, &mut timer, r.shadow_key, &r.shadow, &self.meshes)?;
+        scopes.end(encoder);
+        scopes.begin(encoder, "Atlas");
         for d in &r.visibility {
             if let Some(instance) = d.atlas_instance {
                 self.atlas.encode(encoder, &self.meshes[d.mesh], instance)?;
             }
         }
+        scopes.end(encoder);
+        scopes.begin(encoder, "Visibility");
         self.visibility.encode(
             encoder,
             &mut timer,
@@ -527,14 +551,18 @@ impl EnvShadowPass {
             &self.meshes,
             |i| self.atlas.texel_group(i),
         )?;
-        self.shade.encode(
+        scopes.end(encoder);
+        scopes.begin(encoder, "Shade");
+        let shaded = self.shade.encode(
             encoder,
             &mut timer,
             targets,
             &r.draws,
             &self.meshes,
             r.depth,
-        )
+        );
+        scopes.end(encoder);
+        shaded
     }
 
     /// The UV-atlas targets (world position with w = 1 where covered, world normal;

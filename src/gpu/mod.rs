@@ -7,6 +7,7 @@
 //!   `//!include "common/x.wgsl"` mechanism and naga validation.
 //! - [`timing`]: [`GpuTimer`], timestamp queries around named passes, for benchmarks.
 //! - [`tables`]: the CPU tables (Sun's F, spotlight textures) as GPU textures.
+//! - `profiler.rs` (feature `wgpu-profiler`): one wgpu-profiler scope per recorded stage.
 //! - `slots.rs`: mesh ids with generations (removed ids go stale, slots are reused);
 //!   `targets.rs`: the target checks and [`depth_compare`].
 //!
@@ -14,6 +15,8 @@
 
 pub(crate) mod cache;
 pub mod context;
+#[cfg(feature = "wgpu-profiler")]
+pub(crate) mod profiler;
 pub mod shaders;
 pub(crate) mod slots;
 pub mod tables;

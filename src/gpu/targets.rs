@@ -23,6 +23,18 @@ pub(crate) fn check_target(
     usage: wgpu::TextureUsages,
     size: (u32, u32),
 ) -> Result<(), Error> {
+    check_target_samples(name, texture, format, usage, size, 1)
+}
+
+/// [`check_target`] for a target of `samples` samples per pixel.
+pub(crate) fn check_target_samples(
+    name: &'static str,
+    texture: &wgpu::Texture,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    size: (u32, u32),
+    samples: u32,
+) -> Result<(), Error> {
     let invalid = |reason: String| Error::InvalidArgument { name, reason };
     if texture.format() != format {
         return Err(invalid(format!(
@@ -45,8 +57,15 @@ pub(crate) fn check_target(
             size.1
         )));
     }
-    if texture.sample_count() != 1 {
-        return Err(invalid("multisampled targets are not supported".into()));
+    if texture.sample_count() != samples {
+        return Err(invalid(if samples == 1 {
+            "multisampled targets are not supported".into()
+        } else {
+            format!(
+                "{} sample(s) per pixel, but the pass was configured for {samples}",
+                texture.sample_count()
+            )
+        }));
     }
     Ok(())
 }

@@ -179,3 +179,18 @@ impl GpuTimer {
             .collect())
     }
 }
+
+/// Where a pass's `record` marks the beginning and end of each stage it encodes: nowhere
+/// (`()`, for `record` and `record_timed`, whose [`GpuTimer`] times each pass from inside the
+/// stages), or `wgpu-profiler` scopes (`record_profiled`, behind the `wgpu-profiler` feature).
+pub(crate) trait StageScopes {
+    /// Stage `stage` begins.
+    fn begin(&mut self, encoder: &mut wgpu::CommandEncoder, stage: &'static str);
+    /// The stage last begun ends.
+    fn end(&mut self, encoder: &mut wgpu::CommandEncoder);
+}
+
+impl StageScopes for () {
+    fn begin(&mut self, _: &mut wgpu::CommandEncoder, _: &'static str) {}
+    fn end(&mut self, _: &mut wgpu::CommandEncoder) {}
+}

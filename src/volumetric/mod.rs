@@ -221,9 +221,14 @@ pub struct VolumetricShadowConfig {
     /// Format of the caller's HDR colour target: `Rgba16Float`, or `Rgba32Float` where the
     /// device supports `FLOAT32_BLENDABLE`.
     pub color_format: wgpu::TextureFormat,
-    /// Format of the caller's depth buffer: `Depth32Float` or `Depth24Plus`, written with
-    /// [`Camera::projection`] and created with `TEXTURE_BINDING`.
+    /// Format of the caller's depth buffer: `Depth32Float` or `Depth24Plus`, written with the
+    /// frame's camera (its depth convention) and created with `TEXTURE_BINDING`.
     pub depth_format: wgpu::TextureFormat,
+    /// Samples per pixel of the caller's depth buffer: 1, or 4 for a multisampled one, which
+    /// the pass reads at **sample 0** (copied into a single-sample target first, one
+    /// full-screen draw; at a silhouette that is one of the surfaces the pixel covers, never
+    /// a blend of two).
+    pub depth_samples: u32,
     /// Size of each face of the light's cube shadow map (16..=4096).
     pub shadow_map_size: u32,
     /// F′ table size: (γ samples, distance samples), each 2..=4096.
@@ -242,6 +247,7 @@ impl Default for VolumetricShadowConfig {
         VolumetricShadowConfig {
             color_format: wgpu::TextureFormat::Rgba16Float,
             depth_format: wgpu::TextureFormat::Depth32Float,
+            depth_samples: 1,
             shadow_map_size: 512,
             f_prime_size: (256, 512),
             shadow_bias: 0.004,

@@ -6,6 +6,7 @@ use super::plan::{
     FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, decide,
 };
 use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
+use super::stages::depth_sample::DepthSampleStage;
 use super::stages::f_prime::FPrimeStage;
 use super::stages::light_volume::{LightVolumeBindings, LightVolumeStage};
 use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
@@ -18,7 +19,8 @@ use super::{Decision, Light, VolumetricFrame, VolumetricShadowConfig, Volumetric
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
-use crate::gpu::targets::check_target;
+use crate::gpu::targets::{check_target, check_target_samples};
+use crate::gpu::timing::StageScopes;
 
 mod meshes;
 
@@ -52,6 +54,7 @@ pub struct VolumetricShadowPass {
     slots: Slots,
     /// The [`VolumetricUniforms`] every stage reads.
     uniforms: wgpu::Buffer,
+    depth_sample: DepthSampleStage,
     shadow_map: ShadowMapStage,
     volumes: VolumesStage,
     f_prime: FPrimeStage,
@@ -83,6 +86,7 @@ impl VolumetricShadowPass {
             config: *config,
             casters: Vec::new(),
             slots: Slots::default(),
+            depth_sample: DepthSampleStage::new(device),
             shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
             volumes: VolumesStage::new(device),
             f_prime: FPrimeStage::new(device, config.f_prime_size),
@@ -160,6 +164,9 @@ impl VolumetricShadowPass {
         spec: Specialisation,
     ) -> Result<Prepared, Error> {
         let (plan, g) = (&decided.plan, &decided.geometry);
+        if self.config.depth_samples > 1 && !plan.records_nothing() {
+            self.depth_sample.prepare(device, frame.size)?;
+        }
         let composite = decided.composite.map(|mode| CompositeKey {
             mode,
             format: self.config.color_format,
@@ -239,17 +246,47 @@ impl VolumetricShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &VolumetricTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_timed(encoder, targets, None)
+        self.record_inner(encoder, targets, None, &mut ())
     }
 
-    /// [`record`](Self::record), with each stage's GPU time measured into `timer` (scopes named
+    /// [`record`](Self::record), with each pass's GPU time measured into `timer` (scopes named
     /// after the stages: `shadow_map`, `volume_near`, `volume_far`, `f_prime`,
-    /// `light_volume_build`, `light_volume`, `scattering`, `composite`).
+    /// `light_volume_build`, `light_volume`, `scattering`, `composite`). The same signature as
+    /// [`EnvShadowPass::record_timed`](crate::env::EnvShadowPass::record_timed).
     pub fn record_timed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &VolumetricTargets<'_>,
+        timer: &mut GpuTimer,
+    ) -> Result<(), Error> {
+        self.record_inner(encoder, targets, Some(timer), &mut ())
+    }
+
+    /// [`record`](Self::record), with one `wgpu-profiler` scope per stage that runs, named as
+    /// the stages of the plan (`ShadowMap`, `Moments`, `ShadowVolumes`, `FPrimeTable`,
+    /// `LightVolume`, `Scattering`, `Composite`), opened on the encoder (timed where the device
+    /// has `TIMESTAMP_QUERY_INSIDE_ENCODERS`, as wgpu-profiler decides). The engine resolves and
+    /// reads its profiler as usual. The same signature as
+    /// [`EnvShadowPass::record_profiled`](crate::env::EnvShadowPass::record_profiled).
+    #[cfg(feature = "wgpu-profiler")]
+    pub fn record_profiled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &VolumetricTargets<'_>,
+        profiler: &wgpu_profiler::GpuProfiler,
+    ) -> Result<(), Error> {
+        let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
+        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        scopes.close(encoder);
+        r
+    }
+
+    fn record_inner(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &VolumetricTargets<'_>,
         mut timer: Option<&mut GpuTimer>,
+        scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
         let prepared = self
             .prepared
@@ -264,68 +301,98 @@ impl VolumetricShadowPass {
         }
         self.check_targets(targets, prepared.full)?;
         let missing = super::stages::missing;
+        // A multisampled depth is read at sample 0, through a single-sample copy.
+        let depth = if self.config.depth_samples > 1 {
+            scopes.begin(encoder, "DepthSample");
+            let copy = self.depth_sample.encode(
+                &self.device,
+                encoder,
+                targets.depth,
+                timer.as_deref_mut(),
+            )?;
+            scopes.end(encoder);
+            copy
+        } else {
+            targets.depth
+        };
         if plan.runs(Stage::ShadowMap) {
+            scopes.begin(encoder, "ShadowMap");
             self.shadow_map
                 .encode(encoder, &prepared.shadow, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::Moments) {
+            scopes.begin(encoder, "Moments");
             self.shadow_map
                 .encode_moments(encoder, prepared.shadow.faces, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::ShadowVolumes) {
+            scopes.begin(encoder, "ShadowVolumes");
             self.volumes.encode(
                 &self.device,
                 encoder,
-                (&self.uniforms, targets.depth),
+                (&self.uniforms, depth),
                 prepared.volume_vertices,
                 timer.as_deref_mut(),
             )?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::FPrimeTable) {
+            scopes.begin(encoder, "FPrimeTable");
             self.f_prime.encode(encoder, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::LightVolume) || plan.scattering == ScatteringKind::LightVolume {
             let inputs = LightVolumeBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 f_prime: self.f_prime.view().ok_or_else(missing)?,
                 shadow_map: self.shadow_map.read_group().ok_or_else(missing)?,
                 scattering: self.march.view().ok_or_else(missing)?,
             };
             if plan.runs(Stage::LightVolume) {
+                scopes.begin(encoder, "LightVolume");
                 self.light_volume
                     .encode(&self.device, encoder, &inputs, timer.as_deref_mut())?;
+                scopes.end(encoder);
             }
             if plan.runs(Stage::Scattering) {
+                scopes.begin(encoder, "Scattering");
                 self.light_volume.encode_resolve(
                     &self.device,
                     encoder,
                     &inputs,
                     timer.as_deref_mut(),
                 )?;
+                scopes.end(encoder);
             }
         }
         if let Some(key) = prepared.march {
             let inputs = MarchBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 f_prime: self.f_prime.view().ok_or_else(missing)?,
                 shadow_map: self.shadow_map.read_group(),
                 volumes: self.volumes.read_group(),
                 light_texture: prepared.light_texture.as_ref(),
             };
+            scopes.begin(encoder, "Scattering");
             self.march
                 .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if let Some(key) = prepared.composite {
             let inputs = CompositeBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 scattering: self.march.view().ok_or_else(missing)?,
                 color: targets.color,
             };
+            scopes.begin(encoder, "Composite");
             self.composite
                 .encode(&self.device, encoder, key, &inputs, timer)?;
+            scopes.end(encoder);
         }
         Ok(())
     }
@@ -335,12 +402,13 @@ impl VolumetricShadowPass {
         targets: &VolumetricTargets<'_>,
         full: (u32, u32),
     ) -> Result<(), Error> {
-        check_target(
+        check_target_samples(
             "targets.depth",
             targets.depth.texture(),
             self.config.depth_format,
             wgpu::TextureUsages::TEXTURE_BINDING,
             full,
+            self.config.depth_samples,
         )?;
         check_target(
             "targets.color",
@@ -393,6 +461,12 @@ impl VolumetricShadowPass {
     /// The cube-face matrices of the last `prepare` that used a shadow map (for the CPU twins).
     pub fn shadow_faces(&self) -> Option<ShadowFaces> {
         self.shadow_map.last_faces()
+    }
+
+    /// The single-sample copy of a multisampled depth's sample 0 (`Depth32Float`, with
+    /// `COPY_SRC`), once a frame with `config.depth_samples` > 1 was prepared.
+    pub fn depth_sample_texture(&self) -> Option<&wgpu::Texture> {
+        self.depth_sample.texture()
     }
 
     /// The coarse scattering texture (Rgba32Float: rgb in-scattering, a ray length), with

@@ -46,6 +46,12 @@ pub(crate) fn validate_config(
             ),
         ));
     }
+    if !matches!(config.depth_samples, 1 | 4) {
+        return Err(invalid(
+            "config.depth_samples",
+            format!("must be 1 or 4, got {}", config.depth_samples),
+        ));
+    }
     let max_2d = device.limits().max_texture_dimension_2d;
     if !(16..=4096.min(max_2d)).contains(&config.shadow_map_size) {
         return Err(invalid(

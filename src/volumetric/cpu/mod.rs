@@ -14,6 +14,7 @@
 //! | `volumetric/light_volume.wgsl` | [`light_volume::scatter`] (and [`light_volume::light_volume_triangles`]) |
 //! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
 //! | `volumetric/composite.wgsl` | [`composite()`] |
+//! | `volumetric/depth_sample.wgsl` | [`depth_sample_zero`] |
 //!
 //! Rasterisation has no line-for-line twin: [`shadow_map_texel`] and [`volume_depths`] ray-cast
 //! the same sample points exactly (`raycast.rs`), so they agree with the GPU everywhere but on
@@ -21,6 +22,7 @@
 
 mod common;
 mod composite;
+mod depth_sample;
 mod f_prime;
 pub mod light_volume;
 mod march;
@@ -30,6 +32,7 @@ mod shadow_volume;
 mod vsm;
 
 pub use composite::{CompositeMode, composite};
+pub use depth_sample::depth_sample_zero;
 pub use f_prime::f_prime_table;
 pub use march::{MarchInputs, TexelsRgba, cube_face, f_prime_lookup, march};
 pub use shadow_cube::shadow_map_texel;

@@ -6,6 +6,7 @@
 //! are `crate::gpu::cache`'s, shared with the environment pass).
 
 pub(crate) mod composite;
+pub(crate) mod depth_sample;
 pub(crate) mod f_prime;
 pub(crate) mod light_volume;
 pub(crate) mod march;
