@@ -44,7 +44,7 @@
 //! 5. **Prepare** each frame, and read the plan (which stages run, are reused or skipped, and
 //!    why; per object, whether its visibility is computed):
 //!    ```ignore
-//!    let frame = EnvFrame { camera, instances: &instances, method: EnvMethod::ShVisibility,
+//!    let frame = EnvFrame { camera: camera.into(), instances: &instances, method: EnvMethod::ShVisibility,
 //!                           size: (width, height) };
 //!    let plan = pass.prepare(&device, &queue, &frame)?;
 //!    println!("{plan}");

@@ -36,7 +36,7 @@
 //! //    and HDR colour (RENDER_ATTACHMENT);
 //! // 2. describe the frame and let the pass decide what it needs;
 //! let frame = VolumetricFrame {
-//!     camera, light: Light::Point(light), medium: Medium { beta: 0.05 }, occluders: &occluders,
+//!     camera: camera.into(), light: Light::Point(light), medium: Medium { beta: 0.05 }, occluders: &occluders,
 //!     method: Method::Hybrid { steps: 50 }, scale: Scale::Half,
 //!     upsample: Upsample::default(), size: (width, height),
 //! };

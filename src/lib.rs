@@ -27,7 +27,7 @@
 //! let camera = Camera { eye: Vec3::new(0.0, 2.0, 8.0), target: Vec3::Y, up: Vec3::Y,
 //!                       fov_y_deg: 45.0, near: 0.1, far: 100.0 };
 //! let plan = pass.prepare(device, queue, &VolumetricFrame {
-//!     camera,
+//!     camera: camera.into(), // or an engine's CameraMatrices (docs/engine.md)
 //!     light: PointLight { position: Vec3::new(2.0, 5.0, 1.0), intensity: Vec3::splat(40.0) }.into(),
 //!     medium: Medium { beta: 0.05 },
 //!     occluders: &occluders,
@@ -90,7 +90,7 @@
 //! let camera = Camera { eye: Vec3::new(3.0, 3.0, 4.0), target: Vec3::ZERO, up: Vec3::Y,
 //!                       fov_y_deg: 40.0, near: 0.1, far: 50.0 };
 //! let plan = pass.prepare(device, queue, &EnvFrame {
-//!     camera, instances: &instances, method: EnvMethod::ShVisibility, size: (1280, 720),
+//!     camera: camera.into(), instances: &instances, method: EnvMethod::ShVisibility, size: (1280, 720),
 //! })?;
 //! println!("{plan}"); // a static scene reuses its shadow maps and visibility next frame
 //! let mut encoder = device.create_command_encoder(&Default::default());
@@ -98,6 +98,9 @@
 //! queue.submit([encoder.finish()]);
 //! # Ok(()) }
 //! ```
+//!
+//! In an engine (its own camera matrices, reverse-Z or multisampled depth, meshes it updates,
+//! wgpu-profiler): [`engine`], also `docs/engine.md`.
 //!
 //! Modules: [`airlight`], [`sampling`], [`sh`] and [`scene`] (camera, lights and medium,
 //! meshes, materials, images and environment maps; [`envmap`] is kept as a path to the last)
@@ -111,6 +114,8 @@
 //! input gives an [`Error`], never a panic, a NaN or a wgpu validation error.
 #![warn(missing_docs)]
 pub mod airlight;
+#[doc = include_str!("../docs/engine.md")]
+pub mod engine {}
 pub mod env;
 pub mod envmap;
 pub mod error;
