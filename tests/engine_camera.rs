@@ -8,8 +8,7 @@ use crepuscular::env::EnvMethod;
 use crepuscular::gpu::GpuContext;
 use crepuscular::scene::{Camera, CameraMatrices, DepthConvention, FrameCamera};
 use crepuscular::volumetric::{
-    Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricShadowConfig,
-    VolumetricShadowPass,
+    Method, Scale, Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass,
 };
 use crepuscular_dev::env::{
     boxes_setup, env_config, env_targets, load_env, read_env_radiance, render_env_frame,
@@ -17,7 +16,7 @@ use crepuscular_dev::env::{
 use crepuscular_dev::flip::flip_stats;
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::image_io::{rgba_to_rgb, tone_map_srgb8};
-use crepuscular_dev::render::render_depth_as;
+use crepuscular_dev::render::{insert_occluders, render_depth_as};
 use crepuscular_dev::scenes::sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
 use glam::camera::rh::proj::directx as proj;
@@ -74,14 +73,7 @@ fn fog(ctx: &GpuContext, camera: &CameraMatrices, method: Method, scale: Scale) 
     let scene = sphere_scene();
     let mut pass =
         VolumetricShadowPass::new(&ctx.device, &VolumetricShadowConfig::default()).unwrap();
-    let occluders: Vec<Occluder> = scene
-        .occluders
-        .iter()
-        .map(|o| Occluder {
-            mesh: pass.insert_mesh(&ctx.device, &o.mesh),
-            transform: o.transform,
-        })
-        .collect();
+    let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
     let depth = render_depth_as(ctx, camera, &scene.world_triangles(), SIZE, 1);
     let frame = VolumetricFrame {
         camera: (*camera).into(),

@@ -7,10 +7,10 @@ use crepuscular::Error;
 use crepuscular::env::EnvMethod;
 use crepuscular::gpu::GpuContext;
 use crepuscular::scene::{CameraMatrices, DepthConvention};
-use crepuscular::volumetric::{Method, Occluder, Scale, Upsample, VolumetricFrame};
+use crepuscular::volumetric::{Method, Scale, Upsample, VolumetricFrame};
 use crepuscular::{EnvTargets, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets};
 use crepuscular_dev::env::{boxes_setup, env_config, load_env};
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::render::{insert_occluders, render_depth};
 use crepuscular_dev::scenes::sphere_scene;
 use crepuscular_dev::targets::{color_target, depth_target_samples};
 use glam::Mat4;
@@ -73,14 +73,7 @@ fn mismatched_targets_are_errors() {
             ..Default::default()
         };
         let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-        let occluders: Vec<Occluder> = scene
-            .occluders
-            .iter()
-            .map(|o| Occluder {
-                mesh: pass.insert_mesh(&ctx.device, &o.mesh),
-                transform: o.transform,
-            })
-            .collect();
+        let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
         let frame = VolumetricFrame {
             camera: scene.camera.into(),
             light: scene.light.into(),

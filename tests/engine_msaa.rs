@@ -15,7 +15,7 @@ use crepuscular::volumetric::{
 use crepuscular_dev::flip::flip_stats;
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::image_io::{rgba_to_rgb, tone_map_srgb8};
-use crepuscular_dev::render::render_depth_as;
+use crepuscular_dev::render::{insert_occluders, render_depth_as};
 use crepuscular_dev::scenes::{SceneDesc, sphere_scene};
 use crepuscular_dev::targets::{depth_target_samples, read_texels};
 use glam::Vec2;
@@ -54,14 +54,7 @@ fn pass_for(
         ..Default::default()
     };
     let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-    let occluders = scene
-        .occluders
-        .iter()
-        .map(|o| Occluder {
-            mesh: pass.insert_mesh(&ctx.device, &o.mesh),
-            transform: o.transform,
-        })
-        .collect();
+    let occluders = insert_occluders(&mut pass, &ctx.device, scene);
     (pass, occluders)
 }
 

@@ -4,10 +4,12 @@
 
 use crepuscular::env::EnvMethod;
 use crepuscular::gpu::{GpuContext, GpuTimer};
-use crepuscular::volumetric::{Method, Occluder, Scale, Upsample, VolumetricFrame};
+use crepuscular::volumetric::{Method, Scale, Upsample, VolumetricFrame};
 use crepuscular::{EnvTargets, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets};
-use crepuscular_dev::env::{boxes_setup, env_config, env_targets, load_env};
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::env::{
+    EnvTargetSet, LoadedEnv, boxes_setup, env_config, env_targets, load_env,
+};
+use crepuscular_dev::render::{insert_occluders, render_depth};
 use crepuscular_dev::scenes::sphere_scene;
 use crepuscular_dev::targets::{color_target, wait_idle};
 
@@ -18,14 +20,7 @@ fn fog(ctx: &GpuContext) -> (VolumetricShadowPass, wgpu::Texture, wgpu::Texture)
     let scene = sphere_scene();
     let mut pass =
         VolumetricShadowPass::new(&ctx.device, &VolumetricShadowConfig::default()).unwrap();
-    let occluders: Vec<Occluder> = scene
-        .occluders
-        .iter()
-        .map(|o| Occluder {
-            mesh: pass.insert_mesh(&ctx.device, &o.mesh),
-            transform: o.transform,
-        })
-        .collect();
+    let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
         light: scene.light.into(),
@@ -42,6 +37,24 @@ fn fog(ctx: &GpuContext) -> (VolumetricShadowPass, wgpu::Texture, wgpu::Texture)
     (pass, depth, color)
 }
 
+/// A prepared env pass over the boxes and its targets.
+fn env(ctx: &GpuContext) -> (LoadedEnv, EnvTargetSet) {
+    let setup = boxes_setup(None);
+    let mut loaded = load_env(ctx, &env_config(16, 2), &setup).unwrap();
+    let frame = crepuscular::EnvFrame {
+        camera: setup.scene.camera.into(),
+        instances: &loaded.instances,
+        method: EnvMethod::default(),
+        size: SIZE,
+    };
+    loaded
+        .pass
+        .prepare(&ctx.device, &ctx.queue, &frame)
+        .unwrap();
+    let targets = env_targets(ctx, SIZE, loaded.pass.config().color_format);
+    (loaded, targets)
+}
+
 #[test]
 fn both_passes_time_their_stages_through_one_signature() {
     let Some(ctx) = GpuContext::for_tests() else {
@@ -53,19 +66,7 @@ fn both_passes_time_their_stages_through_one_signature() {
         depth.create_view(&Default::default()),
         color.create_view(&Default::default()),
     );
-    let setup = boxes_setup(None);
-    let mut loaded = load_env(&ctx, &env_config(16, 2), &setup).unwrap();
-    let frame = crepuscular::EnvFrame {
-        camera: setup.scene.camera.into(),
-        instances: &loaded.instances,
-        method: EnvMethod::default(),
-        size: SIZE,
-    };
-    loaded
-        .pass
-        .prepare(&ctx.device, &ctx.queue, &frame)
-        .unwrap();
-    let t = env_targets(&ctx, SIZE, loaded.pass.config().color_format);
+    let (loaded, t) = env(&ctx);
     let (ecv, edv) = (
         t.color.create_view(&Default::default()),
         t.depth.create_view(&Default::default()),
@@ -131,19 +132,7 @@ fn record_profiled_puts_one_scope_per_stage_into_the_engines_profiler() {
         depth.create_view(&Default::default()),
         color.create_view(&Default::default()),
     );
-    let setup = boxes_setup(None);
-    let mut loaded = load_env(&ctx, &env_config(16, 2), &setup).unwrap();
-    let frame = crepuscular::EnvFrame {
-        camera: setup.scene.camera.into(),
-        instances: &loaded.instances,
-        method: EnvMethod::default(),
-        size: SIZE,
-    };
-    loaded
-        .pass
-        .prepare(&ctx.device, &ctx.queue, &frame)
-        .unwrap();
-    let t = env_targets(&ctx, SIZE, loaded.pass.config().color_format);
+    let (loaded, t) = env(&ctx);
     let (ecv, edv) = (
         t.color.create_view(&Default::default()),
         t.depth.create_view(&Default::default()),

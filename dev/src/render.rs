@@ -19,11 +19,12 @@
 //! composite's job. The sky is black.
 
 use crate::scenes::{SceneDesc, Shape};
-use crate::targets::{DEPTH_FORMAT, depth_target, depth_target_samples};
+use crate::targets::{DEPTH_FORMAT, depth_target_samples};
 use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture, depth_compare};
 use crepuscular::scene::{
     Camera, CameraMatrices, DepthConvention, LightTexture, Medium, PointLight, SpotLight,
 };
+use crepuscular::volumetric::{Occluder, VolumetricShadowPass};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt as _;
 
@@ -387,18 +388,15 @@ pub fn render_depth(
     triangles: &[[Vec3; 3]],
     size: (u32, u32),
 ) -> wgpu::Texture {
-    let renderer = SceneRenderer::depth_only(ctx, triangles);
-    renderer.prepare_depth(&ctx.queue, camera, size);
-    let depth = depth_target(ctx, size);
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    renderer.record(
-        &mut encoder,
-        &depth.create_view(&Default::default()),
-        None,
-        None,
-    );
-    ctx.queue.submit([encoder.finish()]);
-    depth
+    let view_proj = Mat4::from_cols_array(&view_proj(camera, size));
+    depth_render(
+        ctx,
+        view_proj,
+        DepthConvention::Standard,
+        triangles,
+        size,
+        1,
+    )
 }
 
 /// [`render_depth`] as an engine has it: world-space `triangles` seen by `camera` (its depth
@@ -411,16 +409,53 @@ pub fn render_depth_as(
     size: (u32, u32),
     samples: u32,
 ) -> wgpu::Texture {
-    let renderer = SceneRenderer::depth_only_as(ctx, triangles, camera.depth_convention(), samples);
-    renderer.prepare_depth_view_proj(&ctx.queue, camera.view_proj());
-    let depth = depth_target_samples(ctx, size, samples);
+    depth_render(
+        ctx,
+        camera.view_proj(),
+        camera.depth_convention(),
+        triangles,
+        size,
+        samples,
+    )
+}
+
+/// `triangles` through `view_proj` with `depth`'s compare and clear into a new depth target of
+/// `size` and `samples` samples per pixel, submitted.
+fn depth_render(
+    ctx: &GpuContext,
+    view_proj: Mat4,
+    depth: DepthConvention,
+    triangles: &[[Vec3; 3]],
+    size: (u32, u32),
+    samples: u32,
+) -> wgpu::Texture {
+    let renderer = SceneRenderer::depth_only_as(ctx, triangles, depth, samples);
+    renderer.prepare_depth_view_proj(&ctx.queue, view_proj);
+    let target = depth_target_samples(ctx, size, samples);
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     renderer.record(
         &mut encoder,
-        &depth.create_view(&Default::default()),
+        &target.create_view(&Default::default()),
         None,
         None,
     );
     ctx.queue.submit([encoder.finish()]);
-    depth
+    target
+}
+
+/// The occluders of `scene` inserted into `pass` (each mesh once, at its transform): what a
+/// fog test does before its first frame.
+pub fn insert_occluders(
+    pass: &mut VolumetricShadowPass,
+    device: &wgpu::Device,
+    scene: &SceneDesc,
+) -> Vec<Occluder> {
+    scene
+        .occluders
+        .iter()
+        .map(|o| Occluder {
+            mesh: pass.insert_mesh(device, &o.mesh),
+            transform: o.transform,
+        })
+        .collect()
 }

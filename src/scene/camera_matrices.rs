@@ -154,10 +154,10 @@ impl CameraMatrices {
         let p = projection * (1.0 / k);
         let (r0, r1, r2) = (p.row(0), p.row(1), p.row(2));
         let zero = |x: f32| x.abs() <= TOLERANCE * p.row(0).abs().max_element().max(1.0);
-        if !(r0.x > 0.0 && r1.y > 0.0)
-            || !(zero(r0.y) && zero(r0.w) && zero(r1.x) && zero(r1.w))
-            || !(zero(r2.x) && zero(r2.y))
-        {
+        let focal_lengths_positive = r0.x > 0.0 && r1.y > 0.0;
+        let pinhole_xy = zero(r0.y) && zero(r0.w) && zero(r1.x) && zero(r1.w);
+        let depth_of_z_only = zero(r2.x) && zero(r2.y);
+        if !(focal_lengths_positive && pinhole_xy && depth_of_z_only) {
             return Err(invalid(
                 "the projection must be a pinhole perspective: positive focal lengths, no \
                  shear, no translation in x or y, depth independent of x and y",
