@@ -139,7 +139,7 @@ fn record_profiled_puts_one_scope_per_stage_into_the_engines_profiler() {
     );
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     {
-        // Under the engine's own scope, as a frame graph would nest it.
+        // Recorded while the engine's own scope is open (the stage scopes are its siblings).
         let mut scope = profiler.scope("frame", &mut encoder);
         fog.record_profiled(
             &mut scope,

@@ -1,6 +1,7 @@
 //! `wgpu-profiler` scopes around each stage a pass records (the `wgpu-profiler` feature): the
 //! engine's own [`GpuProfiler`] gets one query per stage, opened and closed on the engine's
-//! encoder, nested under whatever scope the engine has open. Timed where the device has
+//! encoder, at the top level of the profiler's tree (wgpu-profiler nests queries only through
+//! its own `Scope`s, which the pass is not handed). Timed where the device has
 //! `TIMESTAMP_QUERY_INSIDE_ENCODERS` (wgpu-profiler's rule); on other devices the scopes still
 //! appear, untimed.
 
