@@ -36,7 +36,7 @@
 //! //    and HDR colour (RENDER_ATTACHMENT);
 //! // 2. describe the frame and let the pass decide what it needs;
 //! let frame = VolumetricFrame {
-//!     camera, light: Light::Point(light), medium: Medium { beta: 0.05 }, occluders: &occluders,
+//!     camera: camera.into(), light: Light::Point(light), medium: Medium { beta: 0.05 }, occluders: &occluders,
 //!     method: Method::Hybrid { steps: 50 }, scale: Scale::Half,
 //!     upsample: Upsample::default(), size: (width, height),
 //! };
@@ -249,7 +249,7 @@ impl Bench<'_> {
                 depth: &depth,
                 color: &color,
             },
-            Some(&mut self.timer),
+            &mut self.timer,
         )
         .expect("record");
         self.timer.resolve(&mut encoder);
@@ -316,7 +316,7 @@ impl Bench<'_> {
             },
         };
         VolumetricFrame {
-            camera: scene.camera,
+            camera: scene.camera.into(),
             light,
             medium: scene.medium,
             occluders,

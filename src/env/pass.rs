@@ -14,12 +14,16 @@ use super::stages::shadow_maps::{ShadowMapKey, ShadowMapsStage};
 use super::stages::visibility::{VisibilityEntry, VisibilityKey, VisibilityStage};
 use super::stages::{FrameBuffers, GpuMesh};
 use super::uniforms;
-use super::{EnvFrame, EnvMesh, EnvMeshId, EnvShadowConfig, EnvTargets, EnvTextureId};
+use super::{EnvFrame, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
+use crate::gpu::slots::Slots;
 use crate::gpu::targets::check_target;
-use crate::scene::EnvironmentMap;
+use crate::gpu::timing::StageScopes;
+
+mod meshes;
 use crate::scene::LightTexture;
+use crate::scene::EnvironmentMap;
 use glam::Mat3;
 
 /// Dynamic shadows for image-based lighting (see the [module docs](super)).
@@ -30,6 +34,10 @@ use glam::Mat3;
 pub struct EnvShadowPass {
     config: EnvShadowConfig,
     meshes: Vec<GpuMesh>,
+    /// Which mesh slots are live, and their generations.
+    slots: Slots,
+    /// The buffers removed mesh slots share (made at the first removal).
+    removed_mesh: Option<GpuMesh>,
     /// What the plan knows of each mesh, by id.
     mesh_facts: Vec<MeshFacts>,
     textures: Vec<wgpu::TextureView>,
@@ -63,6 +71,8 @@ impl EnvShadowPass {
         Ok(EnvShadowPass {
             config: config.clone(),
             meshes: Vec::new(),
+            slots: Slots::default(),
+            removed_mesh: None,
             mesh_facts: Vec::new(),
             textures: Vec::new(),
             environment: EnvironmentStore::new(device, config),
@@ -80,71 +90,6 @@ impl EnvShadowPass {
     /// The configuration.
     pub fn config(&self) -> &EnvShadowConfig {
         &self.config
-    }
-
-    /// Uploads a mesh (vertex buffer, index buffer, and the storage view the visibility pass
-    /// reads).
-    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &EnvMesh) -> EnvMeshId {
-        self.insert(device, mesh, 0)
-    }
-
-    fn insert(&mut self, device: &wgpu::Device, mesh: &EnvMesh, atlas: u32) -> EnvMeshId {
-        use wgpu::util::DeviceExt;
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("env mesh vertices"),
-            contents: bytemuck::cast_slice(mesh.vertices()),
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("env mesh indices"),
-            contents: bytemuck::cast_slice(mesh.indices()),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let group = self.visibility.mesh_group(device, &vertices);
-        self.meshes.push(GpuMesh {
-            vertices,
-            indices,
-            index_count: mesh.indices().len() as u32,
-            group,
-        });
-        self.mesh_facts.push(MeshFacts {
-            bounds: mesh.bounds(),
-            convex: mesh.is_convex(),
-            vertex_count: mesh.vertices().len() as u32,
-            atlas,
-        });
-        EnvMeshId(self.meshes.len() as u32 - 1)
-    }
-
-    /// Uploads a receiver whose visibility is computed **per texel** of a `size`² UV atlas (the
-    /// paper's alternative to per-vertex visibility) instead of per vertex: its UVs must lie in
-    /// \[0, 1\]² and must not overlap (each surface point its own texel). Shading looks the
-    /// coefficients up bilinearly at the pixel's UV, so shadows no longer need dense vertices.
-    ///
-    /// Errors: `size` outside 4..=4096 or the device's texture limit, or a UV outside \[0, 1\].
-    pub fn insert_mesh_with_atlas(
-        &mut self,
-        device: &wgpu::Device,
-        mesh: &EnvMesh,
-        size: u32,
-    ) -> Result<EnvMeshId, Error> {
-        if !(4..=4096).contains(&size) || size > device.limits().max_texture_dimension_2d {
-            return Err(invalid(
-                "size",
-                format!("the atlas side must be in 4..=4096, got {size}"),
-            ));
-        }
-        if let Some(v) = mesh
-            .vertices()
-            .iter()
-            .find(|v| !v.uv.iter().all(|c| (0.0..=1.0).contains(c)))
-        {
-            return Err(invalid(
-                "mesh",
-                format!("atlas UVs must lie in [0, 1]², got {:?}", v.uv),
-            ));
-        }
-        Ok(self.insert(device, mesh, size))
     }
 
     /// Uploads a material texture (linear RGB, as `Rgba16Float`; see [`super::EnvMaterial`]).
@@ -237,7 +182,6 @@ impl EnvShadowPass {
     }
 
     fn validate(&self, device: &wgpu::Device, frame: &EnvFrame<'_>) -> Result<(), Error> {
-        frame.camera.validate()?;
         let max = device.limits().max_texture_dimension_2d;
         let (w, h) = frame.size;
         if w == 0 || h == 0 || w > max || h > max {
@@ -245,13 +189,9 @@ impl EnvShadowPass {
                 "target {w}×{h}: each side must be in 1..={max}"
             )));
         }
+        frame.camera.matrices(w as f32 / h as f32)?;
         for (i, inst) in frame.instances.iter().enumerate() {
-            if inst.mesh.0 as usize >= self.meshes.len() {
-                return Err(invalid(
-                    "instances",
-                    format!("instance {i}: unknown mesh {:?}", inst.mesh),
-                ));
-            }
+            self.slots.check("instances", inst.mesh.0, inst.mesh.1)?;
             let det = Mat3::from_mat4(inst.transform).determinant();
             if !(inst.transform.is_finite() && det.is_finite() && det.abs() > 1e-12) {
                 return Err(invalid(
@@ -416,8 +356,10 @@ impl EnvShadowPass {
             self.shadow_maps.ensure_pipeline(device, shadow_key)?;
         }
         for d in &decided.draws {
-            self.shade
-                .ensure_pipeline(device, ShadeKey::new(d.shader, &self.config))?;
+            self.shade.ensure_pipeline(
+                device,
+                ShadeKey::new(d.shader, &self.config, frame.camera.depth_convention()),
+            )?;
         }
         if rebind {
             self.rebind(device);
@@ -504,18 +446,35 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, None)
+        self.record_inner(encoder, targets, None, &mut ())
     }
 
     /// [`record`](Self::record) with timestamp queries around each pass: scopes
-    /// "shadow k" (one per map), "visibility" and "shade".
+    /// "shadow k" (one per map), "visibility" and "shade". The same signature as
+    /// [`VolumetricShadowPass::record_timed`](crate::VolumetricShadowPass::record_timed).
     pub fn record_timed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, Some(timer))
+        self.record_inner(encoder, targets, Some(timer), &mut ())
+    }
+
+    /// [`record`](Self::record), with one `wgpu-profiler` scope per stage (`ShadowMaps`,
+    /// `Atlas`, `Visibility`, `Shade`) opened on the encoder; the same signature as
+    /// [`VolumetricShadowPass::record_profiled`](crate::VolumetricShadowPass::record_profiled).
+    #[cfg(feature = "wgpu-profiler")]
+    pub fn record_profiled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &EnvTargets<'_>,
+        profiler: &wgpu_profiler::GpuProfiler,
+    ) -> Result<(), Error> {
+        let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
+        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        scopes.close(encoder);
+        r
     }
 
     fn record_inner(
@@ -523,19 +482,25 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
         mut timer: Option<&mut GpuTimer>,
+        scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
         let r = self
             .prepared
             .as_ref()
             .ok_or_else(|| invalid("record", "call prepare first"))?;
         self.check_targets(targets, r.size)?;
+        scopes.begin(encoder, "ShadowMaps");
         self.shadow_maps
             .encode(encoder, &mut timer, r.shadow_key, &r.shadow, &self.meshes)?;
+        scopes.end(encoder);
+        scopes.begin(encoder, "Atlas");
         for d in &r.visibility {
             if let Some(instance) = d.atlas_instance {
                 self.atlas.encode(encoder, &self.meshes[d.mesh], instance)?;
             }
         }
+        scopes.end(encoder);
+        scopes.begin(encoder, "Visibility");
         self.visibility.encode(
             encoder,
             &mut timer,
@@ -544,8 +509,18 @@ impl EnvShadowPass {
             &self.meshes,
             |i| self.atlas.texel_group(i),
         )?;
-        self.shade
-            .encode(encoder, &mut timer, targets, &r.draws, &self.meshes)
+        scopes.end(encoder);
+        scopes.begin(encoder, "Shade");
+        let shaded = self.shade.encode(
+            encoder,
+            &mut timer,
+            targets,
+            &r.draws,
+            &self.meshes,
+            r.depth,
+        );
+        scopes.end(encoder);
+        shaded
     }
 
     /// The UV-atlas targets (world position with w = 1 where covered, world normal;

@@ -9,6 +9,7 @@ use super::stages::shade::{MaterialTextures, ShadeDraw, ShadeKey};
 use super::stages::shadow_maps::{ShadowDraws, ShadowMapKey};
 use super::stages::visibility::VisibilityDispatch;
 use super::uniforms::STRIDE;
+use crate::scene::DepthConvention;
 
 /// What `record` encodes for the prepared frame: plain data, decided by `prepare`.
 pub(crate) struct Recording {
@@ -20,6 +21,8 @@ pub(crate) struct Recording {
     /// Only the receivers whose visibility runs (empty when it is kept or skipped).
     pub visibility: Vec<VisibilityDispatch>,
     pub draws: Vec<ShadeDraw>,
+    /// The caller's depth convention (the shading pass's depth clear).
+    pub depth: DepthConvention,
 }
 
 impl Recording {
@@ -61,7 +64,7 @@ impl Recording {
                 mesh: d.mesh,
                 instance: d.instance as u32,
                 offset: (k as u64 * STRIDE) as u32,
-                key: ShadeKey::new(d.shader, config),
+                key: ShadeKey::new(d.shader, config, frame.camera.depth_convention()),
                 textures: *textures,
             })
             .collect();
@@ -89,6 +92,7 @@ impl Recording {
             shadow,
             visibility,
             draws,
+            depth: frame.camera.depth_convention(),
         }
     }
 }

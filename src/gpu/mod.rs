@@ -7,12 +7,18 @@
 //!   `//!include "common/x.wgsl"` mechanism and naga validation.
 //! - [`timing`]: [`GpuTimer`], timestamp queries around named passes, for benchmarks.
 //! - [`tables`]: the CPU tables (Sun's F, spotlight textures) as GPU textures.
+//! - `profiler.rs` (feature `wgpu-profiler`): one wgpu-profiler scope per recorded stage.
+//! - `slots.rs`: mesh ids with generations (removed ids go stale, slots are reused);
+//!   `targets.rs`: the target checks and [`depth_compare`].
 //!
 //! The pure-math modules never use this one.
 
 pub(crate) mod cache;
 pub mod context;
+#[cfg(feature = "wgpu-profiler")]
+pub(crate) mod profiler;
 pub mod shaders;
+pub(crate) mod slots;
 pub mod tables;
 pub(crate) mod targets;
 pub mod timing;
@@ -23,6 +29,7 @@ pub use shaders::{
     SHADERS, create_shader_module, expand_includes, raw_shader_source, shader_source, validate_wgsl,
 };
 pub use tables::{create_f_table_texture, create_light_texture};
+pub use targets::depth_compare;
 pub use timing::{GpuTimer, ScopeTiming};
 
 /// A bind group whose entries are `resources` at bindings 0, 1, 2, … (the passes' helper).

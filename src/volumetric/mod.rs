@@ -57,12 +57,15 @@ pub use pass::VolumetricShadowPass;
 pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 pub use uniforms::{ShadowFaces, VolumetricUniforms};
 
-use crate::scene::{Camera, Medium, PointLight, SpotLight};
+use crate::scene::{FrameCamera, Medium, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
 
-/// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]).
+/// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]):
+/// its slot and the slot's generation. Once the mesh is removed
+/// ([`VolumetricShadowPass::remove_mesh`]) the id is stale, and using it is an error, even
+/// after a new mesh reuses the slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct MeshId(pub(crate) u32);
+pub struct MeshId(pub(crate) u32, pub(crate) u32);
 
 /// How the scattering integral along each eye ray is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,9 +221,14 @@ pub struct VolumetricShadowConfig {
     /// Format of the caller's HDR colour target: `Rgba16Float`, or `Rgba32Float` where the
     /// device supports `FLOAT32_BLENDABLE`.
     pub color_format: wgpu::TextureFormat,
-    /// Format of the caller's depth buffer: `Depth32Float` or `Depth24Plus`, written with
-    /// [`Camera::projection`] and created with `TEXTURE_BINDING`.
+    /// Format of the caller's depth buffer: `Depth32Float` or `Depth24Plus`, written with the
+    /// frame's camera (its depth convention) and created with `TEXTURE_BINDING`.
     pub depth_format: wgpu::TextureFormat,
+    /// Samples per pixel of the caller's depth buffer: 1, or 4 for a multisampled one, which
+    /// the pass reads at **sample 0** (copied into a single-sample target first, one
+    /// full-screen draw; at a silhouette that is one of the surfaces the pixel covers, never
+    /// a blend of two).
+    pub depth_samples: u32,
     /// Size of each face of the light's cube shadow map (16..=4096).
     pub shadow_map_size: u32,
     /// F′ table size: (γ samples, distance samples), each 2..=4096.
@@ -239,6 +247,7 @@ impl Default for VolumetricShadowConfig {
         VolumetricShadowConfig {
             color_format: wgpu::TextureFormat::Rgba16Float,
             depth_format: wgpu::TextureFormat::Depth32Float,
+            depth_samples: 1,
             shadow_map_size: 512,
             f_prime_size: (256, 512),
             shadow_bias: 0.004,
@@ -332,8 +341,13 @@ impl From<PointLight> for Light<'_> {
 /// Everything a frame of the pass depends on.
 #[derive(Clone, Copy, Debug)]
 pub struct VolumetricFrame<'a> {
-    /// The camera the caller's depth buffer was rendered with.
-    pub camera: Camera,
+    /// The camera the caller's depth buffer was rendered with: a look-at [`Camera`]
+    /// (`camera.into()`, standard depth) or an engine's matrices
+    /// ([`CameraMatrices`](crate::scene::CameraMatrices), standard or reverse-Z, finite or
+    /// infinite far, off-axis, jittered). The depth buffer is read through its depth convention.
+    ///
+    /// [`Camera`]: crate::scene::Camera
+    pub camera: FrameCamera,
     /// The light.
     pub light: Light<'a>,
     /// The medium.

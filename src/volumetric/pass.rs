@@ -6,6 +6,7 @@ use super::plan::{
     FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, decide,
 };
 use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
+use super::stages::depth_sample::DepthSampleStage;
 use super::stages::f_prime::FPrimeStage;
 use super::stages::light_volume::{LightVolumeBindings, LightVolumeStage};
 use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
@@ -13,12 +14,15 @@ use super::stages::shadow_map::{ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
 use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniforms};
 use super::validate::{validate_config, validate_frame};
-use super::volumes::{EdgeAdjacency, VolumeGeometry};
-use super::{Decision, Light, MeshId, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::volumes::VolumeGeometry;
+use super::{Decision, Light, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
 use crate::Error;
 use crate::gpu::GpuTimer;
-use crate::gpu::targets::check_target;
-use crate::scene::Mesh;
+use crate::gpu::slots::Slots;
+use crate::gpu::targets::{check_target, check_target_samples};
+use crate::gpu::timing::StageScopes;
+
+mod meshes;
 
 /// What `record` replays: the plan of the last `prepare` and each stage's share of it.
 struct Prepared {
@@ -43,10 +47,14 @@ pub struct VolumetricShadowPass {
     /// Kept to make the record-time bind groups that hold the caller's views.
     device: wgpu::Device,
     config: VolumetricShadowConfig,
-    /// The CPU side of each inserted mesh, indexed by [`MeshId`].
+    /// The CPU side of each inserted mesh, indexed by its [`MeshId`]'s slot (a removed mesh's
+    /// slot holds a one-triangle placeholder until it is reused).
     casters: Vec<ShadowCaster>,
+    /// Which slots are live, and their generations.
+    slots: Slots,
     /// The [`VolumetricUniforms`] every stage reads.
     uniforms: wgpu::Buffer,
+    depth_sample: DepthSampleStage,
     shadow_map: ShadowMapStage,
     volumes: VolumesStage,
     f_prime: FPrimeStage,
@@ -77,6 +85,8 @@ impl VolumetricShadowPass {
             device: device.clone(),
             config: *config,
             casters: Vec::new(),
+            slots: Slots::default(),
+            depth_sample: DepthSampleStage::new(device),
             shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
             volumes: VolumesStage::new(device),
             f_prime: FPrimeStage::new(device, config.f_prime_size),
@@ -96,17 +106,6 @@ impl VolumetricShadowPass {
         &self.config
     }
 
-    /// Uploads a shadow-casting mesh and builds its edge adjacency (once per mesh).
-    pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &Mesh) -> MeshId {
-        let id = self.shadow_map.insert_mesh(device, mesh);
-        self.casters.push(ShadowCaster {
-            adjacency: EdgeAdjacency::new(mesh),
-            mesh: mesh.clone(),
-        });
-        debug_assert_eq!(id.0 as usize + 1, self.casters.len());
-        id
-    }
-
     /// Validates the frame, decides and returns the [`VolumetricPlan`], and uploads and builds
     /// what the plan needs. Nothing is recorded or submitted.
     ///
@@ -120,7 +119,7 @@ impl VolumetricShadowPass {
         frame: &VolumetricFrame<'_>,
     ) -> Result<VolumetricPlan, Error> {
         self.prepared = None;
-        validate_frame(device, frame, self.casters.len())?;
+        validate_frame(device, frame, &self.slots)?;
         let blendable = device
             .features()
             .contains(wgpu::Features::FLOAT32_BLENDABLE);
@@ -165,6 +164,9 @@ impl VolumetricShadowPass {
         spec: Specialisation,
     ) -> Result<Prepared, Error> {
         let (plan, g) = (&decided.plan, &decided.geometry);
+        if self.config.depth_samples > 1 && !plan.records_nothing() {
+            self.depth_sample.prepare(device, frame.size)?;
+        }
         let composite = decided.composite.map(|mode| CompositeKey {
             mode,
             format: self.config.color_format,
@@ -244,17 +246,47 @@ impl VolumetricShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &VolumetricTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_timed(encoder, targets, None)
+        self.record_inner(encoder, targets, None, &mut ())
     }
 
-    /// [`record`](Self::record), with each stage's GPU time measured into `timer` (scopes named
+    /// [`record`](Self::record), with each pass's GPU time measured into `timer` (scopes named
     /// after the stages: `shadow_map`, `volume_near`, `volume_far`, `f_prime`,
-    /// `light_volume_build`, `light_volume`, `scattering`, `composite`).
+    /// `light_volume_build`, `light_volume`, `scattering`, `composite`). The same signature as
+    /// [`EnvShadowPass::record_timed`](crate::env::EnvShadowPass::record_timed).
     pub fn record_timed(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         targets: &VolumetricTargets<'_>,
+        timer: &mut GpuTimer,
+    ) -> Result<(), Error> {
+        self.record_inner(encoder, targets, Some(timer), &mut ())
+    }
+
+    /// [`record`](Self::record), with one `wgpu-profiler` scope per stage that runs, named as
+    /// the stages of the plan (`ShadowMap`, `Moments`, `ShadowVolumes`, `FPrimeTable`,
+    /// `LightVolume`, `Scattering`, `Composite`), opened on the encoder (timed where the device
+    /// has `TIMESTAMP_QUERY_INSIDE_ENCODERS`, as wgpu-profiler decides). The engine resolves and
+    /// reads its profiler as usual. The same signature as
+    /// [`EnvShadowPass::record_profiled`](crate::env::EnvShadowPass::record_profiled).
+    #[cfg(feature = "wgpu-profiler")]
+    pub fn record_profiled(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &VolumetricTargets<'_>,
+        profiler: &wgpu_profiler::GpuProfiler,
+    ) -> Result<(), Error> {
+        let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
+        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        scopes.close(encoder);
+        r
+    }
+
+    fn record_inner(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &VolumetricTargets<'_>,
         mut timer: Option<&mut GpuTimer>,
+        scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
         let prepared = self
             .prepared
@@ -269,68 +301,98 @@ impl VolumetricShadowPass {
         }
         self.check_targets(targets, prepared.full)?;
         let missing = super::stages::missing;
+        // A multisampled depth is read at sample 0, through a single-sample copy.
+        let depth = if self.config.depth_samples > 1 {
+            scopes.begin(encoder, "DepthSample");
+            let copy = self.depth_sample.encode(
+                &self.device,
+                encoder,
+                targets.depth,
+                timer.as_deref_mut(),
+            )?;
+            scopes.end(encoder);
+            copy
+        } else {
+            targets.depth
+        };
         if plan.runs(Stage::ShadowMap) {
+            scopes.begin(encoder, "ShadowMap");
             self.shadow_map
                 .encode(encoder, &prepared.shadow, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::Moments) {
+            scopes.begin(encoder, "Moments");
             self.shadow_map
                 .encode_moments(encoder, prepared.shadow.faces, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::ShadowVolumes) {
+            scopes.begin(encoder, "ShadowVolumes");
             self.volumes.encode(
                 &self.device,
                 encoder,
-                (&self.uniforms, targets.depth),
+                (&self.uniforms, depth),
                 prepared.volume_vertices,
                 timer.as_deref_mut(),
             )?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::FPrimeTable) {
+            scopes.begin(encoder, "FPrimeTable");
             self.f_prime.encode(encoder, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if plan.runs(Stage::LightVolume) || plan.scattering == ScatteringKind::LightVolume {
             let inputs = LightVolumeBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 f_prime: self.f_prime.view().ok_or_else(missing)?,
                 shadow_map: self.shadow_map.read_group().ok_or_else(missing)?,
                 scattering: self.march.view().ok_or_else(missing)?,
             };
             if plan.runs(Stage::LightVolume) {
+                scopes.begin(encoder, "LightVolume");
                 self.light_volume
                     .encode(&self.device, encoder, &inputs, timer.as_deref_mut())?;
+                scopes.end(encoder);
             }
             if plan.runs(Stage::Scattering) {
+                scopes.begin(encoder, "Scattering");
                 self.light_volume.encode_resolve(
                     &self.device,
                     encoder,
                     &inputs,
                     timer.as_deref_mut(),
                 )?;
+                scopes.end(encoder);
             }
         }
         if let Some(key) = prepared.march {
             let inputs = MarchBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 f_prime: self.f_prime.view().ok_or_else(missing)?,
                 shadow_map: self.shadow_map.read_group(),
                 volumes: self.volumes.read_group(),
                 light_texture: prepared.light_texture.as_ref(),
             };
+            scopes.begin(encoder, "Scattering");
             self.march
                 .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
+            scopes.end(encoder);
         }
         if let Some(key) = prepared.composite {
             let inputs = CompositeBindings {
                 uniforms: &self.uniforms,
-                depth: targets.depth,
+                depth,
                 scattering: self.march.view().ok_or_else(missing)?,
                 color: targets.color,
             };
+            scopes.begin(encoder, "Composite");
             self.composite
                 .encode(&self.device, encoder, key, &inputs, timer)?;
+            scopes.end(encoder);
         }
         Ok(())
     }
@@ -340,12 +402,13 @@ impl VolumetricShadowPass {
         targets: &VolumetricTargets<'_>,
         full: (u32, u32),
     ) -> Result<(), Error> {
-        check_target(
+        check_target_samples(
             "targets.depth",
             targets.depth.texture(),
             self.config.depth_format,
             wgpu::TextureUsages::TEXTURE_BINDING,
             full,
+            self.config.depth_samples,
         )?;
         check_target(
             "targets.color",
@@ -398,6 +461,12 @@ impl VolumetricShadowPass {
     /// The cube-face matrices of the last `prepare` that used a shadow map (for the CPU twins).
     pub fn shadow_faces(&self) -> Option<ShadowFaces> {
         self.shadow_map.last_faces()
+    }
+
+    /// The single-sample copy of a multisampled depth's sample 0 (`Depth32Float`, with
+    /// `COPY_SRC`), once a frame with `config.depth_samples` > 1 was prepared.
+    pub fn depth_sample_texture(&self) -> Option<&wgpu::Texture> {
+        self.depth_sample.texture()
     }
 
     /// The coarse scattering texture (Rgba32Float: rgb in-scattering, a ray length), with

@@ -5,6 +5,7 @@
 use super::geometry::FrameGeometry;
 use super::{Light, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
 use crate::Error;
+use crate::gpu::slots::Slots;
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
     Error::InvalidArgument {
@@ -45,6 +46,12 @@ pub(crate) fn validate_config(
             ),
         ));
     }
+    if !matches!(config.depth_samples, 1 | 4) {
+        return Err(invalid(
+            "config.depth_samples",
+            format!("must be 1 or 4, got {}", config.depth_samples),
+        ));
+    }
     let max_2d = device.limits().max_texture_dimension_2d;
     if !(16..=4096.min(max_2d)).contains(&config.shadow_map_size) {
         return Err(invalid(
@@ -80,14 +87,13 @@ pub(crate) fn validate_config(
 }
 
 /// Checks a frame: camera, size (against `device`'s limits), light, medium, method,
-/// upsampling, occluders (each mesh one of the pass's `mesh_count`), and that the scene's extent
+/// upsampling, occluders (each mesh live in `meshes`, each transform finite), and that the scene's extent
 /// stays representable in f32.
 pub(crate) fn validate_frame(
     device: &wgpu::Device,
     frame: &VolumetricFrame<'_>,
-    mesh_count: usize,
+    meshes: &Slots,
 ) -> Result<(), Error> {
-    frame.camera.validate()?;
     let (w, h) = frame.size;
     let max_2d = device.limits().max_texture_dimension_2d;
     if w == 0 || h == 0 || w > max_2d || h > max_2d {
@@ -95,6 +101,7 @@ pub(crate) fn validate_frame(
             "frame size {w}×{h} must be within 1..={max_2d}"
         )));
     }
+    frame.camera.matrices(w as f32 / h as f32)?;
     let (position, intensity) = (frame.light.position(), frame.light.intensity());
     if !position.is_finite() {
         return Err(invalid("light.position", "must be finite"));
@@ -176,12 +183,7 @@ pub(crate) fn validate_frame(
         _ => {}
     }
     for o in frame.occluders {
-        if o.mesh.0 as usize >= mesh_count {
-            return Err(invalid(
-                "occluders",
-                format!("{:?} was not inserted into this pass", o.mesh),
-            ));
-        }
+        meshes.check("occluders", o.mesh.0, o.mesh.1)?;
         if !o.transform.is_finite() {
             return Err(invalid("occluders", "every transform must be finite"));
         }

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::env::{EnvInstance, EnvMeshId};
-use crate::scene::Camera;
+use crate::scene::{Camera, FrameCamera};
 use glam::Mat4;
 
 /// A unit box (convex) and a non-convex mesh, per vertex, and one with an atlas.
@@ -29,7 +29,7 @@ const MESHES: [MeshFacts; 3] = [
 
 fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
     EnvInstance {
-        mesh: EnvMeshId(mesh),
+        mesh: EnvMeshId(mesh, 0),
         transform: Mat4::from_translation(at),
         material: material.into(),
         casts: true,
@@ -45,14 +45,14 @@ fn lambert() -> Material {
 
 fn frame(instances: &[EnvInstance], method: EnvMethod) -> EnvFrame<'_> {
     EnvFrame {
-        camera: Camera {
+        camera: FrameCamera::LookAt(Camera {
             eye: Vec3::new(0.0, 2.0, 6.0),
             target: Vec3::ZERO,
             up: Vec3::Y,
             fov_y_deg: 45.0,
             near: 0.1,
             far: 100.0,
-        },
+        }),
         instances,
         method,
         size: (16, 16),
