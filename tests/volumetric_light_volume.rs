@@ -16,7 +16,7 @@ use crepuscular_dev::reference::point_light_inscatter;
 use crepuscular_dev::render::render_depth;
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
 const SIZE: (u32, u32) = (96, 64);
 
@@ -320,6 +320,7 @@ fn light_volume_shader_matches_its_cpu_twin() {
             shadow_map: &shadow,
             f_prime: (&f_prime, f_size.0, f_size.1),
             depth: &depth_values,
+            view_proj: None,
         });
         let (rmse, _) = relative_rmse_mae(&got, &twin);
         let worst = got
@@ -381,6 +382,76 @@ fn light_volume_shader_matches_its_cpu_twin() {
             "{}: GPU vs twin rel RMSE {close_rmse}",
             scene.name
         );
+    }
+}
+
+/// The tile pass (`light_volume_tiles.wgsl`) against its twin (`cpu::light_volume_tiles`) on
+/// the GPU's own vertices: the same coarse and culled tiles, the same draws and fans; and
+/// coarse tiles do cut the triangles drawn (the sphere scene's ground and open sky).
+#[test]
+fn light_volume_tiles_match_their_cpu_twin() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    let ctx = &gpu.ctx;
+    for scene in scenes() {
+        let (pass, _, _, _) = run(&gpu, &scene, scene.light.into(), Method::LightVolume);
+        let ([vertices, flags, draws, indices], view_proj) = pass.light_volume_buffers().unwrap();
+        let vertices: Vec<Vec4> = ctx
+            .read_buffer::<[f32; 4]>(vertices)
+            .unwrap()
+            .into_iter()
+            .map(Vec4::from_array)
+            .collect();
+        let flags: Vec<u32> = ctx.read_buffer(flags).unwrap();
+        let draws: Vec<[u32; 5]> = ctx.read_buffer(draws).unwrap();
+        let indices: Vec<u32> = ctx.read_buffer(indices).unwrap();
+        let u = pass.uniforms();
+        let tiles = cpu::light_volume_tiles::TileInputs {
+            radius: u.vsm_range,
+            grid: u.shadow_map_size,
+            faces: 6,
+            tan_half: 1.0,
+            view_proj: Some(Mat4::from_cols_array(&view_proj)),
+        };
+        let twin_flags = cpu::light_volume_tiles::classify(&tiles, &vertices);
+        let (mut twin_indices, _) =
+            cpu::light_volume_tiles::initial_indices(tiles.grid, tiles.faces);
+        let twin_draws = cpu::light_volume_tiles::emit(&tiles, &twin_flags, &mut twin_indices);
+        let differ = flags
+            .iter()
+            .zip(&twin_flags)
+            .filter(|(a, b)| a != b)
+            .count();
+        let coarse = flags.iter().filter(|f| **f & 1 != 0).count();
+        let visible = flags.iter().filter(|f| **f & 2 != 0).count();
+        let drawn: u32 = draws.iter().map(|d| d[0] / 3).sum();
+        let full = 6 * 2 * (u.shadow_map_size + 1).pow(2);
+        println!(
+            "{:22} {} tiles: {coarse} coarse, {visible} visible, {differ} differ from the twin; {drawn} triangles drawn of {full}",
+            scene.name,
+            flags.len()
+        );
+        // A vertex within f32 rounding of the planarity tolerance may be judged either way.
+        assert!(
+            differ * 1000 <= flags.len(),
+            "{}: {differ} tiles differ",
+            scene.name
+        );
+        for (k, (d, t)) in draws.iter().zip(&twin_draws).enumerate() {
+            if flags[k] != twin_flags[k] {
+                continue;
+            }
+            assert_eq!(d, t, "{}: tile {k}", scene.name);
+            let (first, count) = (d[2] as usize, d[0] as usize);
+            assert_eq!(
+                indices[first..first + count],
+                twin_indices[first..first + count]
+            );
+        }
+        if scene.name == "sphere over a plane" {
+            assert!(drawn * 4 < full, "{drawn} of {full} triangles drawn");
+        }
     }
 }
 

@@ -27,19 +27,7 @@
 //!include "common/constants.wgsl"
 //!include "volumetric/common.wgsl"
 //!include "airlight.wgsl"
-
-// Mirrors `LightVolumeParams` in src/volumetric/stages/light_volume.rs.
-struct LightVolumeParams {
-    // World → clip at the scattering resolution (`volume_view_proj` in geometry.rs).
-    view_proj: mat4x4<f32>,
-    // The distance unoccluded directions are displaced to (the frame's ray extent).
-    radius: f32,
-    // The shadow map's face size N (N + 2 vertices per face side).
-    grid: u32,
-    // 6 (point light) or 1 (spotlight).
-    faces: u32,
-    _pad: f32,
-}
+//!include "volumetric/light_volume_params.wgsl"
 
 @group(0) @binding(0) var<uniform> u: VolumetricUniforms;
 @group(0) @binding(1) var scene_depth: texture_depth_2d;
@@ -53,22 +41,37 @@ struct LightVolumeParams {
 
 // ---- the mesh -------------------------------------------------------------------------------
 
-// Face directions and up vectors of the cube shadow map (CUBE_FACES in geometry.rs).
-const CUBE_DIR = array<vec3<f32>, 6>(
-    vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(-1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0),
-    vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, -1.0),
-);
-const CUBE_UP = array<vec3<f32>, 6>(
-    vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0),
-    vec3<f32>(0.0, 0.0, -1.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, -1.0, 0.0),
-);
+// The right, up and forward axes of cube face k, as its look-to view matrix has them (s = f × up,
+// u = s × f, with the face directions and up vectors of CUBE_FACES in geometry.rs): axis
+// vectors, exact. A switch, not a constant array: an array indexed per invocation costs a
+// local copy on lavapipe, and the face is uniform across a workgroup.
+struct Axes {
+    right: vec3<f32>,
+    up: vec3<f32>,
+    forward: vec3<f32>,
+}
 
-// The face's right, up and forward axes, as its look-to view matrix has them (s = f × up,
-// u = s × f): axis vectors, exact.
-fn face_axes(k: u32) -> array<vec3<f32>, 3> {
-    let f = CUBE_DIR[k];
-    let s = cross(f, CUBE_UP[k]);
-    return array<vec3<f32>, 3>(s, cross(s, f), f);
+fn face_axes(k: u32) -> Axes {
+    switch k {
+        case 0u: {
+            return Axes(vec3<f32>(0.0, 0.0, -1.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(1.0, 0.0, 0.0));
+        }
+        case 1u: {
+            return Axes(vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(-1.0, 0.0, 0.0));
+        }
+        case 2u: {
+            return Axes(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 1.0, 0.0));
+        }
+        case 3u: {
+            return Axes(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 0.0, -1.0), vec3<f32>(0.0, -1.0, 0.0));
+        }
+        case 4u: {
+            return Axes(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+        }
+        default: {
+            return Axes(vec3<f32>(-1.0, 0.0, 0.0), vec3<f32>(0.0, -1.0, 0.0), vec3<f32>(0.0, 0.0, -1.0));
+        }
+    }
 }
 
 // Which cube face sees the direction v from the light (march.wgsl's cube_face, same ties).
@@ -84,12 +87,14 @@ fn cube_face(v: vec3<f32>) -> u32 {
 }
 
 // The distance of the texel of face `layer` that holds face coordinates (x, y) ∈ [−1, 1]²
-// (x right, y up; the edges clamp to the edge texels), or `radius` where nothing is.
+// (x right, y up; the edges clamp to the edge texels), or `far_radius` where nothing is within
+// `radius`.
 fn texel_distance(x: f32, y: f32, layer: u32) -> f32 {
     let n = f32(params.grid);
     let last = vec2<i32>(i32(params.grid) - 1);
     let texel = clamp(vec2<i32>(floor(vec2<f32>(x + 1.0, 1.0 - y) * 0.5 * n)), vec2<i32>(0), last);
-    return min(textureLoad(shadow_map, texel, i32(layer), 0).r, params.radius);
+    let d = textureLoad(shadow_map, texel, i32(layer), 0).r;
+    return select(d, params.far_radius, d >= params.radius);
 }
 
 // The grid coordinate of vertex k ∈ [0, N + 1]: −1, the texel centres (2k − 1 − N)/N, +1;
@@ -104,21 +109,31 @@ fn grid_coord(k: u32) -> f32 {
     return f32(2 * i32(k) - 1 - i32(params.grid)) / f32(params.grid);
 }
 
-// Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v).
-fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec3<f32> {
+// Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v) (xyz), and
+// d(v) (w, which the tile pass reads).
+fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec4<f32> {
     let a = grid_coord(i);
     let b = -grid_coord(j);
     if params.faces == 1u {
         let t = u.tan_half_fov;
         let v = u.spot_forward + t * (a * u.spot_right + b * u.spot_up);
-        return u.light + normalize(v) * texel_distance(a, b, 0u);
+        let d = texel_distance(a, b, 0u);
+        return vec4<f32>(u.light + normalize(v) * d, d);
     }
     let axes = face_axes(face);
-    let v = axes[2] + a * axes[0] + b * axes[1];
-    // The texel found again on v's own face: the same from every face that shares v.
+    let v = axes.forward + a * axes.right + b * axes.up;
+    if i > 0u && j > 0u && i <= params.grid && j <= params.grid {
+        // Inside the face: v's own face is this one, and dot(v, right) = a, dot(v, up) = b
+        // exactly (axis vectors), so this is the general case below, without its lookups.
+        let d = texel_distance(a, b, face);
+        return vec4<f32>(u.light + normalize(v) * d, d);
+    }
+    // On the face's edge: the texel found again on v's own face, the same from every face that
+    // shares v.
     let home = cube_face(v);
     let h = face_axes(home);
-    return u.light + normalize(v) * texel_distance(dot(v, h[0]), dot(v, h[1]), home);
+    let d = texel_distance(dot(v, h.right), dot(v, h.up), home);
+    return vec4<f32>(u.light + normalize(v) * d, d);
 }
 
 @compute @workgroup_size(8, 8)
@@ -128,10 +143,10 @@ fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let index = (id.z * side + id.y) * side + id.x;
-    vertices[index] = vec4<f32>(light_volume_vertex(id.z, id.x, id.y), 1.0);
+    vertices[index] = light_volume_vertex(id.z, id.x, id.y);
     if params.faces == 1u && index == 0u {
         // The apex, where the frustum's sides meet.
-        vertices[side * side] = vec4<f32>(u.light, 1.0);
+        vertices[side * side] = vec4<f32>(u.light, 0.0);
     }
 }
 

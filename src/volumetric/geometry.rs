@@ -165,6 +165,123 @@ pub(crate) fn spot_misses_view(light: &SpotLight, cam: &Camera, aspect: f32, ran
         || beyond_far
 }
 
+/// Quads per side of a light-volume tile ([`LightVolumeTiles`]).
+pub(crate) const LIGHT_VOLUME_TILE: u32 = 16;
+
+/// How far a coarse tile's vertices may lie off the plane through three of its corners, as a
+/// fraction of their distance from the light, for the tile to be drawn as one fan
+/// (`light_volume_tiles.wgsl`): far below the shadow map's own resolution, and above the f32
+/// rounding of the distances a planar occluder leaves in it.
+pub const LIGHT_VOLUME_PLANAR_TOL: f32 = 1e-4;
+
+/// How the light volume's face grids are cut into tiles (`light_volume_params.wgsl`'s
+/// `tile_start`): along each side of a face of N + 1 quads, a one-quad strip at each edge (the
+/// half-texel ring), and between them tiles of [`LIGHT_VOLUME_TILE`] quads, the last one
+/// shorter. A tile whose vertices are all far (nothing in the way) or all on one plane is drawn
+/// as a fan from an interior vertex through its boundary vertices; an edge between two such
+/// tiles keeps only its two corners. The strips are never coarse, so no coarse tile touches a
+/// face's edge and the seams between faces stay those of the full grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LightVolumeTiles {
+    /// The shadow map's face size N.
+    pub grid: u32,
+    /// Tiles per face side.
+    pub tiles: u32,
+}
+
+impl LightVolumeTiles {
+    /// The tiling of faces of a shadow map of `grid`² texels.
+    pub fn new(grid: u32) -> LightVolumeTiles {
+        LightVolumeTiles {
+            grid,
+            tiles: (grid.saturating_sub(1)).div_ceil(LIGHT_VOLUME_TILE) + 2,
+        }
+    }
+
+    /// The first quad (= vertex) index of tile `k` along a side; `k = tiles` gives N + 1.
+    pub fn start(&self, k: u32) -> u32 {
+        if k == 0 {
+            0
+        } else if k >= self.tiles {
+            self.grid + 1
+        } else {
+            (1 + (k - 1) * LIGHT_VOLUME_TILE).min(self.grid)
+        }
+    }
+
+    /// Whether tile (x, y) may be drawn coarse: not a strip, and at least two quads each way.
+    pub fn may_be_coarse(&self, x: u32, y: u32) -> bool {
+        let inner = |k: u32| k > 0 && k + 1 < self.tiles && self.start(k + 1) - self.start(k) >= 2;
+        inner(x) && inner(y)
+    }
+
+    /// Indices per tile slot of the fine region (6 per quad of a full tile).
+    pub const fn fine_slot() -> u32 {
+        6 * LIGHT_VOLUME_TILE * LIGHT_VOLUME_TILE
+    }
+
+    /// Indices per tile slot of the fan region (3 per boundary vertex of a full tile).
+    pub const fn fan_slot() -> u32 {
+        12 * LIGHT_VOLUME_TILE
+    }
+
+    /// Where the fan region starts in the index buffer: after one fine slot per tile of a face.
+    pub fn fan_base(&self) -> u32 {
+        self.tiles * self.tiles * Self::fine_slot()
+    }
+
+    /// Where a spotlight's frustum sides start: after the fans of `faces` faces.
+    pub fn sides_base(&self, faces: u32) -> u32 {
+        self.fan_base() + faces * self.tiles * self.tiles * Self::fan_slot()
+    }
+
+    /// How far the far vertices (directions where nothing is in the way) are pushed, for a
+    /// face spanning `tan_half` (1 for a cube face) and displacement `radius`: so far that the
+    /// flat triangles of a coarse far tile stay beyond `radius`. A tile's vertices lie within
+    /// √2·T·2/N·max(1, tan_half) radians of each other, so its triangles lie beyond
+    /// r·cos of that; `None`: the tiles are too wide for that bound (no tile is coarse).
+    pub fn far_radius(&self, radius: f32, tan_half: f32) -> Option<f32> {
+        let spread = std::f32::consts::SQRT_2 * 2.0 * LIGHT_VOLUME_TILE as f32
+            / self.grid.max(1) as f32
+            * tan_half.max(1.0);
+        (spread <= 1.0).then(|| radius / spread.cos())
+    }
+}
+
+/// The light volume's index buffer for faces of `grid`² texels ([`LightVolumeTiles`]): each
+/// tile's fine triangles in a slot of [`LightVolumeTiles::fine_slot`] indices (face-relative:
+/// a face's draws add `face·(N + 2)²` as base vertex), zeros for the fan region the tile pass
+/// writes (`faces` faces), then a spotlight's frustum sides as [`light_volume_indices`] gives
+/// them. Quads are wound as there.
+pub(crate) fn light_volume_tile_indices(grid: u32, faces: u32) -> Vec<u32> {
+    let tiles = LightVolumeTiles::new(grid);
+    let side = grid + 2;
+    let mut out = vec![0u32; tiles.sides_base(faces) as usize];
+    for ty in 0..tiles.tiles {
+        for tx in 0..tiles.tiles {
+            let mut at = ((ty * tiles.tiles + tx) * LightVolumeTiles::fine_slot()) as usize;
+            for j in tiles.start(ty)..tiles.start(ty + 1) {
+                for i in tiles.start(tx)..tiles.start(tx + 1) {
+                    let c = |i: u32, j: u32| j * side + i;
+                    let q = [
+                        c(i, j),
+                        c(i + 1, j),
+                        c(i, j + 1),
+                        c(i + 1, j),
+                        c(i + 1, j + 1),
+                        c(i, j + 1),
+                    ];
+                    out[at..at + 6].copy_from_slice(&q);
+                    at += 6;
+                }
+            }
+        }
+    }
+    let (all, face) = light_volume_indices(grid + 1);
+    out.extend_from_slice(&all[face as usize..]);
+    out
+}
+
 /// The light volume's fixed index list for faces of `grid`² quads (`grid` = N + 1 for a shadow
 /// map of N² texels: a vertex at each texel centre and a ring on the face's edges) ([`Method::LightVolume`]
 /// (super::Method::LightVolume), `light_volume.wgsl`), and how many of its indices are one

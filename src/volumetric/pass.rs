@@ -57,6 +57,9 @@ pub struct VolumetricShadowPass {
     cache: PlanCache,
     prepared: Option<Prepared>,
     last_uniforms: VolumetricUniforms,
+    /// How many frames have rendered the shadow map (the light volume is built again when this
+    /// moved since its last build).
+    shadow_generation: u64,
     last_volume: VolumeGeometry,
 }
 
@@ -87,6 +90,7 @@ impl VolumetricShadowPass {
             cache: PlanCache::default(),
             prepared: None,
             last_uniforms: VolumetricUniforms::default(),
+            shadow_generation: 0,
             last_volume: VolumeGeometry::default(),
         })
     }
@@ -198,6 +202,9 @@ impl VolumetricShadowPass {
         } else {
             ShadowDraws::default()
         };
+        if plan.decision(Stage::ShadowMap) == Decision::Run {
+            self.shadow_generation += 1;
+        }
         if plan.runs(Stage::LightVolume) {
             self.light_volume.prepare(
                 device,
@@ -205,7 +212,7 @@ impl VolumetricShadowPass {
                 frame,
                 decided,
                 self.config.shadow_map_size,
-                &self.shadow_map.read_layout,
+                (&self.shadow_map.read_layout, self.shadow_generation),
             )?;
         }
         let volume_vertices = if plan.runs(Stage::ShadowVolumes) {
@@ -415,6 +422,14 @@ impl VolumetricShadowPass {
     /// only), `COPY_SRC`.
     pub fn moments_texture(&self) -> Option<&wgpu::Texture> {
         self.shadow_map.moments_texture()
+    }
+
+    /// The light volume's buffers after a frame with [`Method::LightVolume`](super::Method::LightVolume)
+    /// (for its CPU twins, all `COPY_SRC`): the vertices (xyz, and the distance from the light
+    /// in w), the tile flags, the tile draws (five words each) and the index buffer; and the
+    /// view's world → clip the tiles were culled against (column-major).
+    pub fn light_volume_buffers(&self) -> Option<([&wgpu::Buffer; 4], [f32; 16])> {
+        self.light_volume.buffers()
     }
 
     /// The cube shadow map (R32Float, six layers, distance to the nearest occluder), `COPY_SRC`.

@@ -424,7 +424,7 @@ pub(crate) fn decide(
                     Stage::LightVolume,
                     Decision::Run,
                     auto(format!(
-                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances, ±F′ at every crossing", q = n + 1
+                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances (built again when the shadow map or the ray extent changed), tiles outside the view culled and far or planar 16² tiles drawn as fans, ±F′ at every crossing", q = n + 1
                     )),
                 );
                 plan.set(

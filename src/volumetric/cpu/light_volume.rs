@@ -1,14 +1,14 @@
 //! Twin of `shaders/volumetric/light_volume.wgsl`: the light volume built on the CPU from the
-//! same shadow map, vertex for vertex as `build_light_volume` builds it, then ray-cast (in
-//! place of the rasteriser) per coarse texel, each crossing adding ±F′(γ, min(t, t_surface)) as
+//! same shadow map, vertex for vertex as `build_light_volume` builds it, tiled as the tile pass
+//! draws it ([`super::light_volume_tiles`]), then ray-cast (in place of the rasteriser) per coarse texel, each crossing adding ±F′(γ, min(t, t_surface)) as
 //! `fs_light_volume` does, and resolved as `resolve_light_volume` does. Crossings nearer than
 //! the camera's near plane are left out, as the GPU clips them.
 
 use super::common::{camera_ray, view_depth_from_depth};
+use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
 use crate::airlight::AIRLIGHT_F32_MIN_SIN;
-use crate::volumetric::geometry::light_volume_indices;
 use crate::volumetric::uniforms::VolumetricUniforms;
-use glam::{Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::f32::consts::PI;
 
 /// The inputs of the light-volume stage, as the GPU sees them.
@@ -24,6 +24,24 @@ pub struct LightVolumeInputs<'a> {
     pub f_prime: (&'a [f32], u32, u32),
     /// The caller's depth buffer at full resolution, row-major.
     pub depth: &'a [f32],
+    /// The view's world → clip, for culling tiles outside it as the tile pass does; `None`:
+    /// every tile is kept (the result is the same: a culled tile is hit by no ray).
+    pub view_proj: Option<Mat4>,
+}
+
+impl LightVolumeInputs<'_> {
+    /// What the tile pass reads.
+    pub fn tile_inputs(&self) -> TileInputs {
+        let u = self.uniforms;
+        let faces = if u.light_kind == 0 { 6 } else { 1 };
+        TileInputs {
+            radius: u.vsm_range,
+            grid: u.shadow_map_size,
+            faces,
+            tan_half: if faces == 1 { u.tan_half_fov } else { 1.0 },
+            view_proj: self.view_proj,
+        }
+    }
 }
 
 /// Face directions and up vectors of the cube shadow map (`CUBE_DIR`, `CUBE_UP`).
@@ -43,7 +61,8 @@ fn face_axes(k: usize) -> [Vec3; 3] {
     [s, s.cross(f), f]
 }
 
-/// `texel_distance`: the texel of face `layer` holding face coordinates (x, y).
+/// `texel_distance`: the texel of face `layer` holding face coordinates (x, y), or
+/// `far_radius` where nothing is within the radius.
 fn texel_distance(inp: &LightVolumeInputs<'_>, x: f32, y: f32, layer: usize) -> f32 {
     let u = inp.uniforms;
     let n = u.shadow_map_size as f32;
@@ -51,7 +70,12 @@ fn texel_distance(inp: &LightVolumeInputs<'_>, x: f32, y: f32, layer: usize) -> 
     let tx = (((x + 1.0) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
     let ty = (((1.0 - y) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
     let nn = u.shadow_map_size as usize;
-    inp.shadow_map[(layer * nn + ty) * nn + tx].min(u.vsm_range)
+    let d = inp.shadow_map[(layer * nn + ty) * nn + tx];
+    if d >= u.vsm_range {
+        inp.tile_inputs().far_radius().0
+    } else {
+        d
+    }
 }
 
 /// `grid_coord`: −1, (2k − 1 − N)/N, +1.
@@ -65,8 +89,8 @@ fn grid_coord(k: u32, n: u32) -> f32 {
     (2 * k as i32 - 1 - n as i32) as f32 / n as f32
 }
 
-/// `light_volume_vertex`: vertex (i, j) of face `face`.
-fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) -> Vec3 {
+/// `light_volume_vertex`: vertex (i, j) of face `face`, and its distance in w.
+fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) -> Vec4 {
     let u = inp.uniforms;
     let n = u.shadow_map_size;
     let (a, b) = (grid_coord(i, n), -grid_coord(j, n));
@@ -75,22 +99,22 @@ fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) 
         let t = u.tan_half_fov;
         let v = Vec3::from_array(u.spot_forward)
             + t * (a * Vec3::from_array(u.spot_right) + b * Vec3::from_array(u.spot_up));
-        return light + v.normalize() * texel_distance(inp, a, b, 0);
+        let d = texel_distance(inp, a, b, 0);
+        return (light + v.normalize() * d).extend(d);
     }
     let axes = face_axes(face);
     let v = axes[2] + a * axes[0] + b * axes[1];
     let home = super::cube_face(v);
     let h = face_axes(home);
-    light + v.normalize() * texel_distance(inp, v.dot(h[0]), v.dot(h[1]), home)
+    let d = texel_distance(inp, v.dot(h[0]), v.dot(h[1]), home);
+    (light + v.normalize() * d).extend(d)
 }
 
-/// The light volume's triangles in world space, each wound counter-clockwise seen from outside
-/// (away from the light): what `build_light_volume` and the index list give the rasteriser.
-pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
+/// What `build_light_volume` writes: each face's (N + 2)² vertices, then a spotlight's apex.
+pub fn light_volume_vertices(inp: &LightVolumeInputs<'_>) -> Vec<Vec4> {
     let u = inp.uniforms;
-    let n = u.shadow_map_size;
-    let faces: u32 = if u.light_kind == 0 { 6 } else { 1 };
-    let side = n + 2;
+    let faces = inp.tile_inputs().faces;
+    let side = u.shadow_map_size + 2;
     let mut verts = Vec::with_capacity((faces * side * side + 1) as usize);
     for face in 0..faces {
         for j in 0..side {
@@ -99,25 +123,31 @@ pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
             }
         }
     }
-    verts.push(Vec3::from_array(u.light));
-    let (indices, face_len) = light_volume_indices(n + 1);
+    verts.push(Vec3::from_array(u.light).extend(0.0));
+    verts
+}
+
+/// The light volume's triangles in world space, each wound counter-clockwise seen from outside
+/// (away from the light): what `build_light_volume` and the index list give the rasteriser.
+pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
+    let verts = light_volume_vertices(inp);
+    let tiles = inp.tile_inputs();
+    let flags = classify(&tiles, &verts);
+    let (mut indices, sides) = initial_indices(tiles.grid, tiles.faces);
+    let draws = emit(&tiles, &flags, &mut indices);
     let mut out = Vec::new();
-    let tri = |base: u32, t: &[u32]| {
-        [
-            verts[(base + t[0]) as usize],
-            verts[(base + t[1]) as usize],
-            verts[(base + t[2]) as usize],
-        ]
-    };
-    if faces == 1 {
-        out.extend(indices.chunks_exact(3).map(|t| tri(0, t)));
-    } else {
-        for face in 0..faces {
-            out.extend(
-                indices[..face_len as usize]
-                    .chunks_exact(3)
-                    .map(|t| tri(face * side * side, t)),
-            );
+    let tri = |base: u32, t: [u32; 3]| t.map(|k| verts[(base + k) as usize].truncate());
+    for [count, _, first, base, _] in draws {
+        for t in indices[first as usize..(first + count) as usize]
+            .as_chunks::<3>()
+            .0
+        {
+            out.push(tri(base, *t));
+        }
+    }
+    if tiles.faces == 1 {
+        for t in indices[sides as usize..].as_chunks::<3>().0 {
+            out.push(tri(0, *t));
         }
     }
     out
@@ -304,6 +334,7 @@ mod tests {
             shadow_map: &shadow,
             f_prime: (&[], 2, 2),
             depth: &[],
+            view_proj: None,
         };
         let tris = light_volume_triangles(&inp);
         assert_eq!(tris.len(), (6 * 2 * (n + 1) * (n + 1)) as usize);
@@ -350,6 +381,7 @@ mod tests {
             shadow_map: &shadow,
             f_prime: (&[], 2, 2),
             depth: &[],
+            view_proj: None,
         };
         let tris = light_volume_triangles(&inp);
         let key = |p: Vec3| p.to_array().map(f32::to_bits);
@@ -366,6 +398,79 @@ mod tests {
         }
         // Outward: the signed volume (divergence theorem) is positive.
         let volume: f32 = tris.iter().map(|t| t[0].dot(t[1].cross(t[2])) / 6.0).sum();
+        assert!(volume > 0.0, "signed volume {volume}");
+    }
+
+    /// With a ground plane under the light and an occluder's step in it, most tiles of a
+    /// 64² cube are drawn coarse (far or planar), and the mesh stays closed and watertight,
+    /// with every edge split the same way from both sides.
+    #[test]
+    fn coarse_tiles_keep_the_volume_closed() {
+        let n = 64u32;
+        let light = Vec3::new(0.3, 2.0, -0.2);
+        let mut shadow = Vec::new();
+        for k in 0..6 {
+            let axes = face_axes(k);
+            for ty in 0..n {
+                for tx in 0..n {
+                    let x = (tx as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+                    let y = 1.0 - (ty as f32 + 0.5) / n as f32 * 2.0;
+                    let v = (axes[2] + x * axes[0] + y * axes[1]).normalize();
+                    // The ground y = 0; a box's top at y = 1 where the ray meets it first.
+                    let mut d = if v.y < 0.0 { -light.y / v.y } else { 3.0e38 };
+                    let top = (1.0 - light.y) / v.y;
+                    let p = light + v * top;
+                    if v.y < 0.0 && p.x.abs() < 0.4 && p.z.abs() < 0.3 {
+                        d = top;
+                    }
+                    shadow.push(d);
+                }
+            }
+        }
+        let u = VolumetricUniforms {
+            light: light.to_array(),
+            shadow_map_size: n,
+            light_kind: 0,
+            vsm_range: 60.0,
+            ..Default::default()
+        };
+        let inp = LightVolumeInputs {
+            uniforms: &u,
+            shadow_map: &shadow,
+            f_prime: (&[], 2, 2),
+            depth: &[],
+            view_proj: None,
+        };
+        let flags = classify(&inp.tile_inputs(), &light_volume_vertices(&inp));
+        let coarse = flags.iter().filter(|f| **f & 1 != 0).count();
+        let tris = light_volume_triangles(&inp);
+        let fine = (6 * 2 * (n + 1) * (n + 1)) as usize;
+        println!(
+            "{coarse} of {} tiles coarse, {} triangles (full grid {fine})",
+            flags.len(),
+            tris.len()
+        );
+        assert!(coarse * 4 >= flags.len(), "{coarse} coarse tiles");
+        assert!(tris.len() * 2 < fine, "{} triangles", tris.len());
+        let key = |p: Vec3| p.to_array().map(f32::to_bits);
+        let mut edges = std::collections::HashMap::new();
+        for t in &tris {
+            for k in 0..3 {
+                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+                *edges.entry((a, b)).or_insert(0i32) += 1;
+            }
+        }
+        for (&(a, b), &count) in &edges {
+            if a == b {
+                continue;
+            }
+            let back = edges.get(&(b, a)).copied().unwrap_or(0);
+            assert_eq!(count, back, "edge {a:?} → {b:?}");
+        }
+        let volume: f32 = tris
+            .iter()
+            .map(|t| (t[0] - light).dot((t[1] - light).cross(t[2] - light)) / 6.0)
+            .sum();
         assert!(volume > 0.0, "signed volume {volume}");
     }
 }

@@ -12,6 +12,7 @@
 //! | `volumetric/vsm.wgsl` | [`moments`] |
 //! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
 //! | `volumetric/light_volume.wgsl` | [`light_volume::scatter`] (and [`light_volume::light_volume_triangles`]) |
+//! | `volumetric/light_volume_tiles.wgsl` | [`light_volume_tiles::classify`], [`light_volume_tiles::emit`] |
 //! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
 //! | `volumetric/composite.wgsl` | [`composite()`] |
 //!
@@ -23,6 +24,7 @@ mod common;
 mod composite;
 mod f_prime;
 pub mod light_volume;
+pub mod light_volume_tiles;
 mod march;
 mod raycast;
 mod shadow_cube;

@@ -1,15 +1,19 @@
 //! Stage 4′ of [`Method::LightVolume`](crate::volumetric::Method::LightVolume)
-//! (`shaders/volumetric/light_volume.wgsl`): the light volume displaced from the shadow map by
-//! a compute pass into a vertex buffer, rasterised with no culling into an additive R32Float
-//! target of signed F′ sums at the scattering resolution, and resolved into the scattering
-//! texture the composite reads. Owns the mesh (vertex and fixed index buffers), the sum target,
-//! the three pipelines and their layouts.
+//! (`shaders/volumetric/light_volume.wgsl`, `light_volume_tiles.wgsl`): the light volume
+//! displaced from the shadow map by a compute pass into a vertex buffer, its tiles classified
+//! (coarse where far or planar, culled outside the view) into one indexed-indirect draw each,
+//! rasterised with no culling into an additive R32Float target of signed F′ sums at the
+//! scattering resolution, and resolved into the scattering texture the composite reads. Owns
+//! the mesh (vertex, index, tile-flag and draw buffers), the sum target, the five pipelines and
+//! their layouts.
 
 use super::{D2, UNFILTERED, missing, pipeline_layout, tex_entry, texture_2d};
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::volumetric::VolumetricFrame;
-use crate::volumetric::geometry::{light_volume_indices, volume_view_proj};
+use crate::volumetric::geometry::{
+    LightVolumeTiles, light_volume_indices, light_volume_tile_indices, volume_view_proj,
+};
 use crate::volumetric::plan::FramePlan;
 use crate::volumetric::uniforms::LightKind;
 
@@ -20,14 +24,43 @@ pub(crate) struct LightVolumeParams {
     /// World → clip at the scattering resolution
     /// ([`volume_view_proj`](crate::volumetric::geometry::volume_view_proj)).
     pub view_proj: [f32; 16],
-    /// Where unoccluded directions are displaced to: the frame's ray extent.
+    /// Beyond everything the view reaches: the frame's ray extent.
     pub radius: f32,
     /// The shadow map's face size N (N + 2 vertices per face side).
     pub grid: u32,
     /// 6 (point light) or 1 (spotlight).
     pub faces: u32,
+    /// Where unoccluded directions are displaced to
+    /// ([`LightVolumeTiles::far_radius`], or `radius` where no tile may be coarse).
+    pub far_radius: f32,
+    /// Tiles per face side.
+    pub tiles: u32,
+    /// 1 where tiles may be drawn coarse.
+    pub coarse: u32,
+    /// The first index of the fan region.
+    pub fan_base: u32,
     /// Padding.
-    pub _pad: f32,
+    pub _pad: u32,
+}
+
+impl LightVolumeParams {
+    /// The parameters of a light volume of `faces` faces of `grid`² texels, displaced to
+    /// `radius`, on a face spanning `tan_half` (1 for a cube face), seen through `view_proj`.
+    pub fn new(view_proj: [f32; 16], radius: f32, grid: u32, faces: u32, tan_half: f32) -> Self {
+        let tiles = LightVolumeTiles::new(grid);
+        let far = tiles.far_radius(radius, tan_half);
+        LightVolumeParams {
+            view_proj,
+            radius,
+            grid,
+            faces,
+            far_radius: far.unwrap_or(radius),
+            tiles: tiles.tiles,
+            coarse: u32::from(far.is_some()),
+            fan_base: tiles.fan_base(),
+            _pad: 0,
+        }
+    }
 }
 
 /// The mesh buffers for one grid size and face count.
@@ -35,11 +68,15 @@ struct MeshBuffers {
     grid: u32,
     faces: u32,
     vertices: wgpu::Buffer,
+    /// Each tile's fine slot, the fan region the tile pass writes, a spotlight's sides.
     indices: wgpu::Buffer,
-    /// Indices of one face's grid (drawn once per cube face, each with its base vertex).
-    face_indices: u32,
-    /// All indices: one face's grid, then the frustum's sides (a spotlight's one draw).
-    all_indices: u32,
+    /// One word per tile: coarse (bit 0), visible (bit 1).
+    flags: wgpu::Buffer,
+    /// One indexed-indirect draw per tile.
+    draws: wgpu::Buffer,
+    tiles: LightVolumeTiles,
+    /// The spotlight's frustum sides: first index and count.
+    sides: (u32, u32),
 }
 
 /// The signed-sum target at one scattering resolution.
@@ -67,12 +104,21 @@ pub(crate) struct LightVolumeBindings<'a> {
 /// The light-volume stage (see the module docs).
 pub(crate) struct LightVolumeStage {
     build_layout: wgpu::BindGroupLayout,
+    tiles_layout: wgpu::BindGroupLayout,
     raster_layout: wgpu::BindGroupLayout,
     resolve_layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
+    /// The view's world → clip of the last `prepare` (for the twin of the tile pass).
+    last_view_proj: [f32; 16],
+    /// The shadow-map generation, radius and far radius the mesh was last built for.
+    built_for: Option<(u64, f32, f32)>,
+    /// Whether the next `encode` rebuilds the mesh (decided by `prepare`).
+    rebuild: bool,
     mesh: Option<MeshBuffers>,
     accum: Option<Accum>,
     build: Option<wgpu::ComputePipeline>,
+    classify: Option<wgpu::ComputePipeline>,
+    emit: Option<wgpu::ComputePipeline>,
     raster: Option<wgpu::RenderPipeline>,
     resolve: Option<wgpu::ComputePipeline>,
 }
@@ -121,6 +167,16 @@ impl LightVolumeStage {
                     buffer_entry(6, cs, Storage { read_only: false }),
                 ],
             ),
+            tiles_layout: layout(
+                "volumetric light volume tiles",
+                &[
+                    buffer_entry(0, cs, Uniform),
+                    buffer_entry(1, cs, Storage { read_only: true }),
+                    buffer_entry(2, cs, Storage { read_only: false }),
+                    buffer_entry(3, cs, Storage { read_only: false }),
+                    buffer_entry(4, cs, Storage { read_only: false }),
+                ],
+            ),
             raster_layout: layout(
                 "volumetric light volume raster",
                 &[
@@ -146,9 +202,14 @@ impl LightVolumeStage {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            last_view_proj: [0.0; 16],
+            built_for: None,
+            rebuild: true,
             mesh: None,
             accum: None,
             build: None,
+            classify: None,
+            emit: None,
             raster: None,
             resolve: None,
         }
@@ -156,7 +217,10 @@ impl LightVolumeStage {
 
     /// Builds the pipelines (the build's group 1 laid out as `shadow_map`), the mesh buffers
     /// for `grid`-sized faces and the sum target, and uploads the parameters of `frame` (as
-    /// `decided`).
+    /// `decided`). The mesh is built again only where the shadow map was rendered again since
+    /// (its `shadow_generation` moved), the buffers are new, or the radius moved (the camera or the light did); otherwise the last one is
+    /// reused, and only its tiles are culled again. Like the shadow map's reuse, this assumes
+    /// the frame prepared last was also recorded.
     /// Errors: the device needs `FLOAT32_BLENDABLE`, or the mesh exceeds its buffer limits.
     pub fn prepare(
         &mut self,
@@ -165,7 +229,7 @@ impl LightVolumeStage {
         frame: &VolumetricFrame<'_>,
         decided: &FramePlan,
         grid: u32,
-        shadow_map: &wgpu::BindGroupLayout,
+        (shadow_map, shadow_generation): (&wgpu::BindGroupLayout, u64),
     ) -> Result<(), Error> {
         if !device
             .features()
@@ -183,17 +247,28 @@ impl LightVolumeStage {
             1
         };
         self.ensure_pipelines(device, shadow_map)?;
+        let new_mesh = !self
+            .mesh
+            .as_ref()
+            .is_some_and(|m| m.grid == grid && m.faces == faces);
         self.ensure_mesh(device, queue, grid, faces)?;
         self.ensure_accum(device, frame.size, g.scale, g.coarse);
-        let params = LightVolumeParams {
-            view_proj: volume_view_proj(&frame.camera, frame.size, g.coarse, g.scale)
-                .to_cols_array(),
-            radius: g.ray_extent(),
+        let tan_half = match frame.light {
+            crate::volumetric::Light::Spot { light, .. } => light.tan_half_fov(),
+            crate::volumetric::Light::Point(_) => 1.0,
+        };
+        let params = LightVolumeParams::new(
+            volume_view_proj(&frame.camera, frame.size, g.coarse, g.scale).to_cols_array(),
+            g.ray_extent(),
             grid,
             faces,
-            _pad: 0.0,
-        };
+            tan_half,
+        );
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        self.last_view_proj = params.view_proj;
+        let built = (shadow_generation, params.radius, params.far_radius);
+        self.rebuild = new_mesh || self.built_for != Some(built);
+        self.built_for = Some(built);
         Ok(())
     }
 
@@ -225,6 +300,20 @@ impl LightVolumeStage {
             "resolve_light_volume",
             &[Some(&self.resolve_layout)],
         ));
+        let tiles = create_shader_module(device, "volumetric/light_volume_tiles.wgsl")?;
+        let tile_pipeline = |name: &str| {
+            let layout = pipeline_layout(device, name, &[Some(&self.tiles_layout)]);
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&layout),
+                module: &tiles,
+                entry_point: Some(name),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        self.classify = Some(tile_pipeline("classify_tiles"));
+        self.emit = Some(tile_pipeline("emit_tiles"));
         let layout = pipeline_layout(device, "light_volume", &[Some(&self.raster_layout)]);
         let additive = wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
@@ -293,38 +382,65 @@ impl LightVolumeStage {
         }
         let side = u64::from(grid) + 2;
         let vertex_bytes = (u64::from(faces) * side * side + 1) * 16;
+        let indices = light_volume_tile_indices(grid, faces);
+        let index_bytes = indices.len() as u64 * 4;
         let limits = device.limits();
-        if vertex_bytes > limits.max_storage_buffer_binding_size
-            || vertex_bytes > limits.max_buffer_size
-        {
+        let largest = vertex_bytes.max(index_bytes);
+        if largest > limits.max_storage_buffer_binding_size || largest > limits.max_buffer_size {
             return Err(Error::InvalidArgument {
                 name: "config.shadow_map_size",
                 reason: format!(
-                    "the light volume of {faces} face(s) of {grid}² quads needs a {vertex_bytes}-byte vertex buffer, over the device's limits: use a smaller shadow_map_size"
+                    "the light volume of {faces} face(s) of {grid}² quads needs a {largest}-byte vertex or index buffer, over the device's limits: use a smaller shadow_map_size"
                 ),
             });
         }
-        let (indices, face_indices) = light_volume_indices(grid + 1);
+        let tiles = LightVolumeTiles::new(grid);
+        let sides_base = tiles.sides_base(faces);
+        let (_, face_len) = light_volume_indices(grid + 1);
         let index_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("volumetric light volume indices"),
-            size: (indices.len() * 4) as u64,
-            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+            size: index_bytes,
+            usage: wgpu::BufferUsages::INDEX
+                | wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         queue.write_buffer(&index_buffer, 0, bytemuck::cast_slice(&indices));
+        let tile_count = u64::from(faces * tiles.tiles * tiles.tiles);
         self.mesh = Some(MeshBuffers {
             grid,
             faces,
             vertices: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("volumetric light volume vertices"),
                 size: vertex_bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
             indices: index_buffer,
-            face_indices,
-            all_indices: indices.len() as u32,
+            flags: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric light volume tile flags"),
+                size: tile_count * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            draws: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric light volume tile draws"),
+                size: tile_count * 20,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::INDIRECT
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            tiles,
+            sides: (sides_base, indices.len() as u32 - sides_base),
         });
+        debug_assert_eq!(
+            indices.len() as u32 - sides_base,
+            light_volume_indices(grid + 1).0.len() as u32 - face_len
+        );
         Ok(())
     }
 
@@ -358,8 +474,9 @@ impl LightVolumeStage {
         });
     }
 
-    /// Builds the mesh from the shadow map and rasterises the signed sums (timer scopes
-    /// `light_volume_build` and `light_volume`).
+    /// Builds the mesh from the shadow map where `prepare` said so, culls and tiles it, and
+    /// rasterises the signed sums (timer scopes `light_volume_build`, `light_volume_tiles`
+    /// and `light_volume`).
     pub fn encode(
         &self,
         device: &wgpu::Device,
@@ -380,7 +497,7 @@ impl LightVolumeStage {
                 (6, mesh.vertices.as_entire_binding()),
             ]),
         });
-        {
+        if self.rebuild {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("light_volume_build"),
                 timestamp_writes: timer
@@ -391,6 +508,33 @@ impl LightVolumeStage {
             pass.set_bind_group(0, &build_group, &[]);
             pass.set_bind_group(1, inputs.shadow_map, &[]);
             let n = (mesh.grid + 2).div_ceil(8);
+            pass.dispatch_workgroups(n, n, mesh.faces);
+        }
+        let classify = self.classify.as_ref().ok_or_else(missing)?;
+        let emit = self.emit.as_ref().ok_or_else(missing)?;
+        let tiles_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("volumetric light volume tiles"),
+            layout: &self.tiles_layout,
+            entries: &entries(&[
+                (0, self.params.as_entire_binding()),
+                (1, mesh.vertices.as_entire_binding()),
+                (2, mesh.flags.as_entire_binding()),
+                (3, mesh.indices.as_entire_binding()),
+                (4, mesh.draws.as_entire_binding()),
+            ]),
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("light_volume_tiles"),
+                timestamp_writes: timer
+                    .as_deref_mut()
+                    .and_then(|t| t.compute_pass("light_volume_tiles")),
+            });
+            pass.set_bind_group(0, &tiles_group, &[]);
+            let n = mesh.tiles.tiles.div_ceil(8);
+            pass.set_pipeline(classify);
+            pass.dispatch_workgroups(n, n, mesh.faces);
+            pass.set_pipeline(emit);
             pass.dispatch_workgroups(n, n, mesh.faces);
         }
         let raster_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -423,13 +567,11 @@ impl LightVolumeStage {
         pass.set_bind_group(0, &raster_group, &[]);
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let draws = mesh.faces * mesh.tiles.tiles * mesh.tiles.tiles;
+        pass.multi_draw_indexed_indirect(&mesh.draws, 0, draws);
         if mesh.faces == 1 {
-            pass.draw_indexed(0..mesh.all_indices, 0, 0..1);
-        } else {
-            let side = (mesh.grid + 2) as i32;
-            for face in 0..mesh.faces as i32 {
-                pass.draw_indexed(0..mesh.face_indices, face * side * side, 0..1);
-            }
+            let (first, count) = mesh.sides;
+            pass.draw_indexed(first..first + count, 0, 0..1);
         }
         Ok(())
     }
@@ -465,12 +607,29 @@ impl LightVolumeStage {
         Ok(())
     }
 
+    /// The mesh's vertex, tile-flag, tile-draw and index buffers, and the view's world → clip of
+    /// the last `prepare`, once built.
+    pub fn buffers(&self) -> Option<([&wgpu::Buffer; 4], [f32; 16])> {
+        self.mesh.as_ref().map(|m| {
+            (
+                [&m.vertices, &m.flags, &m.draws, &m.indices],
+                self.last_view_proj,
+            )
+        })
+    }
+
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
         let built = self.build.is_some();
-        ["build_light_volume", "light_volume", "resolve_light_volume"]
-            .into_iter()
-            .filter(move |_| built)
-            .map(str::to_string)
+        [
+            "build_light_volume",
+            "classify_tiles",
+            "emit_tiles",
+            "light_volume",
+            "resolve_light_volume",
+        ]
+        .into_iter()
+        .filter(move |_| built)
+        .map(str::to_string)
     }
 }
