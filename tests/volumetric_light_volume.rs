@@ -414,17 +414,18 @@ fn light_volume_tiles_match_their_cpu_twin() {
             tan_half: 1.0,
             view_proj: Some(Mat4::from_cols_array(&view_proj)),
         };
-        let twin_flags = cpu::light_volume_tiles::classify(&tiles, &vertices);
+        let (twin_flags, bounds) = cpu::light_volume_tiles::classify(&tiles, &vertices);
         let (mut twin_indices, _) =
             cpu::light_volume_tiles::initial_indices(tiles.grid, tiles.faces);
-        let twin_draws = cpu::light_volume_tiles::emit(&tiles, &twin_flags, &mut twin_indices);
+        let twin_draws =
+            cpu::light_volume_tiles::emit(&tiles, &twin_flags, &bounds, &mut twin_indices);
         let differ = flags
             .iter()
             .zip(&twin_flags)
             .filter(|(a, b)| a != b)
             .count();
         let coarse = flags.iter().filter(|f| **f & 1 != 0).count();
-        let visible = flags.iter().filter(|f| **f & 2 != 0).count();
+        let visible = draws.iter().filter(|d| d[0] > 0).count();
         let drawn: u32 = draws.iter().map(|d| d[0] / 3).sum();
         let full = 6 * 2 * (u.shadow_map_size + 1).pow(2);
         println!(

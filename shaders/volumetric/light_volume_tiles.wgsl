@@ -2,11 +2,12 @@
 // of the light-volume mesh are drawn, and how, so that the raster meets only the triangles that
 // matter. Each face grid of (N + 1)² quads is cut into tiles (`tile_start`: a one-quad strip at
 // each face edge, 16 × 16 quads between them).
-//   classify_tiles  per tile: coarse (bit 0) where every vertex is far (nothing within
-//                   `radius`) or all lie on one plane (within LIGHT_VOLUME_PLANAR_TOL of their
-//                   distance), the tile is no strip and at least 2 × 2 quads; visible (bit 1)
-//                   unless every vertex lies outside one and the same clip plane of the view.
-//   emit_tiles      per tile, one indexed-indirect draw: nothing where the tile is not visible;
+//   classify_tiles  per tile, when the mesh was built again: coarse (bit 0) where every vertex
+//                   is far (nothing within `radius`) or all lie on one plane (within
+//                   LIGHT_VOLUME_PLANAR_TOL of their distance), the tile is no strip and at
+//                   least 2 × 2 quads; and the tile's bounding box.
+//   emit_tiles      per tile, every frame, one indexed-indirect draw: nothing where the tile is
+//                   not visible (every corner of its box outside one and the same clip plane);
 //                   a fine tile draws its fixed slot of the index buffer (two triangles per
 //                   quad); a coarse tile writes a fan from an interior vertex through its
 //                   boundary, where an edge shared with another coarse tile keeps only its two
@@ -31,6 +32,8 @@ const PLANAR_TOL: f32 = 1e-4;
 @group(0) @binding(3) var<storage, read_write> indices: array<u32>;
 // Five words per tile: index count, instance count, first index, base vertex, first instance.
 @group(0) @binding(4) var<storage, read_write> draws: array<u32>;
+// Two words per tile: the bounding box's low and high corners (w unused).
+@group(0) @binding(5) var<storage, read_write> bounds: array<vec4<f32>>;
 
 struct Tile {
     x0: u32,
@@ -85,18 +88,33 @@ fn classify_tiles(@builtin(global_invocation_id) id: vec3<u32>) {
     let nh = n / max(len, 1e-30);
     var far = true;
     var planar = len > 0.0;
-    var out_all = 63u;
+    var lo = p00.xyz;
+    var hi = p00.xyz;
     for (var j = t.y0; j <= t.y1; j++) {
         for (var i = t.x0; i <= t.x1; i++) {
             let p = vertices[t.base + j * side + i];
             far = far && p.w >= params.radius;
             planar = planar && abs(dot(nh, p.xyz - p00.xyz)) <= PLANAR_TOL * p.w;
-            out_all &= outside(params.view_proj * vec4<f32>(p.xyz, 1.0));
+            lo = min(lo, p.xyz);
+            hi = max(hi, p.xyz);
         }
     }
     let coarse = params.coarse == 1u && may_be_coarse(id.x) && may_be_coarse(id.y)
         && (far || planar);
-    flags[t.index] = select(0u, 1u, coarse) | select(0u, 2u, out_all == 0u);
+    flags[t.index] = select(0u, 1u, coarse);
+    bounds[2u * t.index] = vec4<f32>(lo, 0.0);
+    bounds[2u * t.index + 1u] = vec4<f32>(hi, 0.0);
+}
+
+// Whether some point of the box [lo, hi] may be inside the view: not all eight corners
+// outside one and the same clip plane.
+fn box_visible(lo: vec3<f32>, hi: vec3<f32>) -> bool {
+    var out_all = 63u;
+    for (var k = 0u; k < 8u; k++) {
+        let p = select(lo, hi, vec3<bool>((k & 1u) != 0u, (k & 2u) != 0u, (k & 4u) != 0u));
+        out_all &= outside(params.view_proj * vec4<f32>(p, 1.0));
+    }
+    return out_all == 0u;
 }
 
 fn is_coarse(x: u32, y: u32, face: u32) -> bool {
@@ -133,11 +151,10 @@ fn emit_tiles(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let t = tile_of(id);
-    let f = flags[t.index];
     var count = 0u;
     var first = 0u;
-    if (f & 2u) != 0u {
-        if (f & 1u) != 0u {
+    if box_visible(bounds[2u * t.index].xyz, bounds[2u * t.index + 1u].xyz) {
+        if is_coarse(id.x, id.y, id.z) {
             // Coarse tiles are inside the face, so all four neighbours exist.
             let side = params.grid + 2u;
             let slot = 12u * LIGHT_VOLUME_TILE;

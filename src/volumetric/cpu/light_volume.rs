@@ -132,9 +132,9 @@ pub fn light_volume_vertices(inp: &LightVolumeInputs<'_>) -> Vec<Vec4> {
 pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
     let verts = light_volume_vertices(inp);
     let tiles = inp.tile_inputs();
-    let flags = classify(&tiles, &verts);
+    let (flags, bounds) = classify(&tiles, &verts);
     let (mut indices, sides) = initial_indices(tiles.grid, tiles.faces);
-    let draws = emit(&tiles, &flags, &mut indices);
+    let draws = emit(&tiles, &flags, &bounds, &mut indices);
     let mut out = Vec::new();
     let tri = |base: u32, t: [u32; 3]| t.map(|k| verts[(base + k) as usize].truncate());
     for [count, _, first, base, _] in draws {
@@ -441,7 +441,7 @@ mod tests {
             depth: &[],
             view_proj: None,
         };
-        let flags = classify(&inp.tile_inputs(), &light_volume_vertices(&inp));
+        let (flags, _) = classify(&inp.tile_inputs(), &light_volume_vertices(&inp));
         let coarse = flags.iter().filter(|f| **f & 1 != 0).count();
         let tris = light_volume_triangles(&inp);
         let fine = (6 * 2 * (n + 1) * (n + 1)) as usize;

@@ -1,10 +1,11 @@
 //! Twin of `shaders/volumetric/light_volume_tiles.wgsl`: which tiles of the light-volume mesh
-//! are drawn and how (`classify_tiles`: coarse where far or planar, visible unless outside one
-//! clip plane; `emit_tiles`: one indexed-indirect draw per tile, a fan for a coarse tile), line
+//! are drawn and how (`classify_tiles`: coarse where far or planar, and each tile's bounding
+//! box; `emit_tiles`: one indexed-indirect draw per tile, none where the box is outside one clip
+//! plane, a fan for a coarse tile), line
 //! for line, on the vertices `build_light_volume` wrote (xyz and the distance in w).
 
 use crate::volumetric::geometry::{LIGHT_VOLUME_PLANAR_TOL, LightVolumeTiles};
-use glam::{Mat4, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 /// What the tile pass reads besides the vertices (`LightVolumeParams`).
 #[derive(Clone, Copy, Debug)]
@@ -82,14 +83,15 @@ fn outside(c: Vec4) -> u32 {
         | u32::from(c.z < 0.0) << 5
 }
 
-/// `classify_tiles`: one word per tile, face-major then row-major: bit 0 coarse, bit 1
-/// visible.
-pub fn classify(inp: &TileInputs, vertices: &[Vec4]) -> Vec<u32> {
+/// `classify_tiles`: one word per tile, face-major then row-major (bit 0: coarse), and each
+/// tile's bounding box (low and high corners).
+pub fn classify(inp: &TileInputs, vertices: &[Vec4]) -> (Vec<u32>, Vec<[Vec3; 2]>) {
     let t = inp.tiles();
     let m = t.tiles;
     let side = inp.grid + 2;
     let coarse_ok = inp.far_radius().1;
     let mut flags = vec![0u32; (inp.faces * m * m) as usize];
+    let mut bounds = vec![[Vec3::ZERO; 2]; flags.len()];
     for face in 0..inp.faces {
         for y in 0..m {
             for x in 0..m {
@@ -103,7 +105,7 @@ pub fn classify(inp: &TileInputs, vertices: &[Vec4]) -> Vec<u32> {
                 let nh = n / len.max(1e-30);
                 let mut far = true;
                 let mut planar = len > 0.0;
-                let mut out_all = 63u32;
+                let (mut lo, mut hi) = (p00.truncate(), p00.truncate());
                 for j in tile.y0..=tile.y1 {
                     for i in tile.x0..=tile.x1 {
                         let p = at(i, j);
@@ -111,24 +113,41 @@ pub fn classify(inp: &TileInputs, vertices: &[Vec4]) -> Vec<u32> {
                         planar = planar
                             && nh.dot(p.truncate() - p00.truncate()).abs()
                                 <= LIGHT_VOLUME_PLANAR_TOL * p.w;
-                        if let Some(vp) = inp.view_proj {
-                            out_all &= outside(vp * p.truncate().extend(1.0));
-                        } else {
-                            out_all = 0;
-                        }
+                        lo = lo.min(p.truncate());
+                        hi = hi.max(p.truncate());
                     }
                 }
                 let coarse = coarse_ok && t.may_be_coarse(x, y) && (far || planar);
-                flags[tile.index as usize] = u32::from(coarse) | u32::from(out_all == 0) << 1;
+                flags[tile.index as usize] = u32::from(coarse);
+                bounds[tile.index as usize] = [lo, hi];
             }
         }
     }
-    flags
+    (flags, bounds)
+}
+
+/// `box_visible`: not all eight corners of the box outside one and the same clip plane
+/// (always, without a view).
+fn box_visible(view_proj: Option<Mat4>, [lo, hi]: [Vec3; 2]) -> bool {
+    let Some(vp) = view_proj else {
+        return true;
+    };
+    let mut out_all = 63u32;
+    for k in 0..8u32 {
+        let p = Vec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
+        out_all &= outside(vp * p.extend(1.0));
+    }
+    out_all == 0
 }
 
 /// `emit_tiles`: one indexed-indirect draw per tile ([index count, instance count, first
 /// index, base vertex, first instance]), writing the coarse tiles' fans into `indices`.
-pub fn emit(inp: &TileInputs, flags: &[u32], indices: &mut [u32]) -> Vec<[u32; 5]> {
+pub fn emit(
+    inp: &TileInputs,
+    flags: &[u32],
+    bounds: &[[Vec3; 2]],
+    indices: &mut [u32],
+) -> Vec<[u32; 5]> {
     let t = inp.tiles();
     let m = t.tiles;
     let side = inp.grid + 2;
@@ -139,10 +158,9 @@ pub fn emit(inp: &TileInputs, flags: &[u32], indices: &mut [u32]) -> Vec<[u32; 5
         for y in 0..m {
             for x in 0..m {
                 let tile = tile_of(inp, x, y, face);
-                let f = flags[tile.index as usize];
                 let (mut count, mut first) = (0u32, 0u32);
-                if f & 2 != 0 {
-                    if f & 1 != 0 {
+                if box_visible(inp.view_proj, bounds[tile.index as usize]) {
+                    if is_coarse(x, y, face) {
                         first = t.fan_base() + tile.index * LightVolumeTiles::fan_slot();
                         let centre = (tile.y0 + (tile.y1 - tile.y0) / 2) * side
                             + tile.x0

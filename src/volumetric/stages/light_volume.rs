@@ -74,6 +74,8 @@ struct MeshBuffers {
     flags: wgpu::Buffer,
     /// One indexed-indirect draw per tile.
     draws: wgpu::Buffer,
+    /// Each tile's bounding box (two vec4 each).
+    bounds: wgpu::Buffer,
     tiles: LightVolumeTiles,
     /// The spotlight's frustum sides: first index and count.
     sides: (u32, u32),
@@ -175,6 +177,7 @@ impl LightVolumeStage {
                     buffer_entry(2, cs, Storage { read_only: false }),
                     buffer_entry(3, cs, Storage { read_only: false }),
                     buffer_entry(4, cs, Storage { read_only: false }),
+                    buffer_entry(5, cs, Storage { read_only: false }),
                 ],
             ),
             raster_layout: layout(
@@ -434,6 +437,12 @@ impl LightVolumeStage {
                     | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
+            bounds: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric light volume tile bounds"),
+                size: tile_count * 32,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }),
             tiles,
             sides: (sides_base, indices.len() as u32 - sides_base),
         });
@@ -521,6 +530,7 @@ impl LightVolumeStage {
                 (2, mesh.flags.as_entire_binding()),
                 (3, mesh.indices.as_entire_binding()),
                 (4, mesh.draws.as_entire_binding()),
+                (5, mesh.bounds.as_entire_binding()),
             ]),
         });
         {
@@ -532,8 +542,10 @@ impl LightVolumeStage {
             });
             pass.set_bind_group(0, &tiles_group, &[]);
             let n = mesh.tiles.tiles.div_ceil(8);
-            pass.set_pipeline(classify);
-            pass.dispatch_workgroups(n, n, mesh.faces);
+            if self.rebuild {
+                pass.set_pipeline(classify);
+                pass.dispatch_workgroups(n, n, mesh.faces);
+            }
             pass.set_pipeline(emit);
             pass.dispatch_workgroups(n, n, mesh.faces);
         }
