@@ -307,6 +307,29 @@ fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
 mod tests {
     use super::*;
 
+    /// Every directed edge of `tris` (but degenerate ones) has its reverse as often, at
+    /// bit-identical positions: the mesh is closed and watertight.
+    fn assert_closed(tris: &[[Vec3; 3]]) {
+        let key = |p: Vec3| p.to_array().map(f32::to_bits);
+        let mut edges = std::collections::HashMap::new();
+        for t in tris {
+            for k in 0..3 {
+                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+                *edges.entry((a, b)).or_insert(0i32) += 1;
+            }
+        }
+        for (&(a, b), &count) in &edges {
+            if a == b {
+                continue;
+            }
+            let back = edges.get(&(b, a)).copied().unwrap_or(0);
+            assert_eq!(
+                count, back,
+                "edge {a:?} → {b:?}: {count} one way, {back} back"
+            );
+        }
+    }
+
     /// Every edge of the point light's volume is shared by exactly two triangles, in opposite
     /// directions, at bit-identical positions: the mesh is closed and watertight (the seams of
     /// the cube faces included), for a shadow map with occluders on every face and seam.
@@ -338,24 +361,7 @@ mod tests {
         };
         let tris = light_volume_triangles(&inp);
         assert_eq!(tris.len(), (6 * 2 * (n + 1) * (n + 1)) as usize);
-        let key = |p: Vec3| p.to_array().map(f32::to_bits);
-        let mut edges = std::collections::HashMap::new();
-        for t in &tris {
-            for k in 0..3 {
-                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
-                *edges.entry((a, b)).or_insert(0i32) += 1;
-            }
-        }
-        for (&(a, b), &count) in &edges {
-            if a == b {
-                continue;
-            }
-            let back = edges.get(&(b, a)).copied().unwrap_or(0);
-            assert_eq!(
-                count, back,
-                "edge {a:?} → {b:?}: {count} one way, {back} back"
-            );
-        }
+        assert_closed(&tris);
     }
 
     /// The spotlight's volume (one face and the frustum's sides) is closed too.
@@ -452,21 +458,7 @@ mod tests {
         );
         assert!(coarse * 4 >= flags.len(), "{coarse} coarse tiles");
         assert!(tris.len() * 2 < fine, "{} triangles", tris.len());
-        let key = |p: Vec3| p.to_array().map(f32::to_bits);
-        let mut edges = std::collections::HashMap::new();
-        for t in &tris {
-            for k in 0..3 {
-                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
-                *edges.entry((a, b)).or_insert(0i32) += 1;
-            }
-        }
-        for (&(a, b), &count) in &edges {
-            if a == b {
-                continue;
-            }
-            let back = edges.get(&(b, a)).copied().unwrap_or(0);
-            assert_eq!(count, back, "edge {a:?} → {b:?}");
-        }
+        assert_closed(&tris);
         let volume: f32 = tris
             .iter()
             .map(|t| (t[0] - light).dot((t[1] - light).cross(t[2] - light)) / 6.0)
