@@ -28,6 +28,7 @@
 //!include "volumetric/common.wgsl"
 //!include "airlight.wgsl"
 //!include "volumetric/light_volume_params.wgsl"
+//!include "volumetric/ray.wgsl"
 
 @group(0) @binding(0) var<uniform> u: VolumetricUniforms;
 @group(0) @binding(1) var scene_depth: texture_depth_2d;
@@ -152,54 +153,6 @@ fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // ---- the signed sums ------------------------------------------------------------------------
 
-struct Ray {
-    t_end: f32,
-    col: u32,
-    col_w: f32,
-    inv_sin: f32,
-}
-
-// The full-resolution pixel a coarse texel stands for (march.wgsl's sample_pixel).
-fn sample_pixel(coarse: vec2<u32>) -> vec2<u32> {
-    let s = u32(u.scale);
-    let full = vec2<u32>(u32(u.width), u32(u.height));
-    return min(coarse * s + vec2<u32>(s / 2u), full - vec2<u32>(1u));
-}
-
-// The coarse texel's ray: its surface distance and its F′ column (march.wgsl's setup_ray).
-fn setup_ray(coarse: vec2<u32>) -> Ray {
-    let pix = sample_pixel(coarse);
-    let r = camera_ray(u, vec2<f32>(pix) + vec2<f32>(0.5));
-    var ray: Ray;
-    let depth = textureLoad(scene_depth, pix, 0);
-    ray.t_end = view_depth_from_depth(u, depth) * r.w;
-    let to_light = u.light - u.eye;
-    let l = to_light / max(length(to_light), 1e-30);
-    let sin_gamma = length(cross(r.xyz, l));
-    let gamma = atan2(sin_gamma, dot(r.xyz, l));
-    ray.inv_sin = 1.0 / max(sin_gamma, AIRLIGHT_MIN_SIN);
-    let width = textureDimensions(f_prime).x;
-    let fx = clamp(gamma / PI, 0.0, 1.0) * f32(width - 1u);
-    ray.col = min(u32(floor(fx)), width - 2u);
-    ray.col_w = clamp(fx - f32(ray.col), 0.0, 1.0);
-    return ray;
-}
-
-// F′(γ, x), bilinear in the table (march.wgsl's f_prime_at).
-fn f_prime_at(ray: Ray, x: f32) -> f32 {
-    let height = textureDimensions(f_prime).y;
-    let fy = clamp(x / (x + u.light_distance), 0.0, 1.0) * f32(height - 1u);
-    let j0 = min(u32(floor(fy)), height - 2u);
-    let ty = clamp(fy - f32(j0), 0.0, 1.0);
-    let a = textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;
-    let b = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0), 0).r;
-    let c = textureLoad(f_prime, vec2<u32>(ray.col, j0 + 1u), 0).r;
-    let d = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0 + 1u), 0).r;
-    let lo = a + ray.col_w * (b - a);
-    let hi = c + ray.col_w * (d - c);
-    return lo + ty * (hi - lo);
-}
-
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
@@ -217,9 +170,9 @@ fn vs_light_volume(@location(0) position: vec4<f32>) -> VsOut {
 // region there, and leaves it at a back face.
 @fragment
 fn fs_light_volume(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) f32 {
-    let ray = setup_ray(vec2<u32>(in.clip.xy));
+    let ray = texel_ray(u, scene_depth, f_prime, vec2<u32>(in.clip.xy));
     let t = min(length(in.world - u.eye), ray.t_end);
-    let f = f_prime_at(ray, t);
+    let f = f_prime_along(f_prime, u.light_distance, ray, t);
     return select(f, -f, front);
 }
 
@@ -228,7 +181,7 @@ fn resolve_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= u.scattering_size.x || id.y >= u.scattering_size.y {
         return;
     }
-    let ray = setup_ray(id.xy);
+    let ray = texel_ray(u, scene_depth, f_prime, id.xy);
     let scaled = max(textureLoad(accum, id.xy, 0).r, 0.0);
     let radiance = u.intensity * (scaled * ray.inv_sin);
     textureStore(out_scatter, id.xy, vec4<f32>(radiance, ray.t_end));

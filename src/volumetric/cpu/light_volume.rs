@@ -307,6 +307,28 @@ fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
 mod tests {
     use super::*;
 
+    /// A point light's uniforms as the mesh reads them.
+    fn point_uniforms(light: [f32; 3], n: u32, radius: f32) -> VolumetricUniforms {
+        VolumetricUniforms {
+            light,
+            shadow_map_size: n,
+            light_kind: 0,
+            vsm_range: radius,
+            ..Default::default()
+        }
+    }
+
+    /// The inputs that building the mesh reads (no F′ table, no depth, no culling).
+    fn mesh_inputs<'a>(u: &'a VolumetricUniforms, shadow: &'a [f32]) -> LightVolumeInputs<'a> {
+        LightVolumeInputs {
+            uniforms: u,
+            shadow_map: shadow,
+            f_prime: (&[], 2, 2),
+            depth: &[],
+            view_proj: None,
+        }
+    }
+
     /// Every directed edge of `tris` (but degenerate ones) has its reverse as often, at
     /// bit-identical positions: the mesh is closed and watertight.
     fn assert_closed(tris: &[[Vec3; 3]]) {
@@ -345,20 +367,8 @@ mod tests {
                 }
             })
             .collect();
-        let u = VolumetricUniforms {
-            light: [0.3, 1.7, -0.2],
-            shadow_map_size: n,
-            light_kind: 0,
-            vsm_range: 50.0,
-            ..Default::default()
-        };
-        let inp = LightVolumeInputs {
-            uniforms: &u,
-            shadow_map: &shadow,
-            f_prime: (&[], 2, 2),
-            depth: &[],
-            view_proj: None,
-        };
+        let u = point_uniforms([0.3, 1.7, -0.2], n, 50.0);
+        let inp = mesh_inputs(&u, &shadow);
         let tris = light_volume_triangles(&inp);
         assert_eq!(tris.len(), (6 * 2 * (n + 1) * (n + 1)) as usize);
         assert_closed(&tris);
@@ -433,20 +443,8 @@ mod tests {
                 }
             }
         }
-        let u = VolumetricUniforms {
-            light: light.to_array(),
-            shadow_map_size: n,
-            light_kind: 0,
-            vsm_range: 60.0,
-            ..Default::default()
-        };
-        let inp = LightVolumeInputs {
-            uniforms: &u,
-            shadow_map: &shadow,
-            f_prime: (&[], 2, 2),
-            depth: &[],
-            view_proj: None,
-        };
+        let u = point_uniforms(light.to_array(), n, 60.0);
+        let inp = mesh_inputs(&u, &shadow);
         let (flags, _) = classify(&inp.tile_inputs(), &light_volume_vertices(&inp));
         let coarse = flags.iter().filter(|f| **f & 1 != 0).count();
         let tris = light_volume_triangles(&inp);

@@ -13,6 +13,7 @@
 //! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
 //! | `volumetric/light_volume.wgsl` | [`light_volume::scatter`] (and [`light_volume::light_volume_triangles`]) |
 //! | `volumetric/light_volume_tiles.wgsl` | [`light_volume_tiles::classify`], [`light_volume_tiles::emit`] |
+//! | `volumetric/ray.wgsl` | `march.rs`'s `setup_ray` and [`f_prime_lookup`] (shared with `light_volume.rs`) |
 //! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
 //! | `volumetric/composite.wgsl` | [`composite()`] |
 //!
