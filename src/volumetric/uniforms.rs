@@ -9,7 +9,7 @@
 //! its constants ([`Specialisation::constants`]) and the uniforms their `light_kind` and
 //! `shadow_filter` fields, which the CPU twins read in place of the constants.
 
-use super::geometry::{FrameGeometry, cube_face_view_proj, spot_view_proj};
+use super::geometry::{FrameGeometry, LightVolumeTiles, cube_face_view_proj, spot_view_proj};
 use super::{
     Light, ShadowFilter, StepPlacement, Upsample, VolumetricFrame, VolumetricShadowConfig,
 };
@@ -324,6 +324,52 @@ pub(crate) struct VolumeUniform {
     /// World → clip at the scattering resolution
     /// ([`volume_view_proj`](super::geometry::volume_view_proj)).
     pub view_proj: [f32; 16],
+}
+
+/// The light volume's parameters (`LightVolumeParams` in `light_volume_params.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct LightVolumeParams {
+    /// World → clip at the scattering resolution
+    /// ([`volume_view_proj`](crate::volumetric::geometry::volume_view_proj)).
+    pub view_proj: [f32; 16],
+    /// Beyond everything the view reaches: the frame's ray extent.
+    pub radius: f32,
+    /// The shadow map's face size N (N + 2 vertices per face side).
+    pub grid: u32,
+    /// 6 (point light) or 1 (spotlight).
+    pub faces: u32,
+    /// Where unoccluded directions are displaced to
+    /// ([`LightVolumeTiles::far_radius`], or `radius` where no tile may be coarse).
+    pub far_radius: f32,
+    /// Tiles per face side.
+    pub tiles: u32,
+    /// 1 where tiles may be drawn coarse.
+    pub coarse: u32,
+    /// The first index of the fan region.
+    pub fan_base: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+impl LightVolumeParams {
+    /// The parameters of a light volume of `faces` faces of `grid`² texels, displaced to
+    /// `radius`, on a face spanning `tan_half` (1 for a cube face), seen through `view_proj`.
+    pub fn new(view_proj: [f32; 16], radius: f32, grid: u32, faces: u32, tan_half: f32) -> Self {
+        let tiles = LightVolumeTiles::new(grid);
+        let far = tiles.far_radius(radius, tan_half);
+        LightVolumeParams {
+            view_proj,
+            radius,
+            grid,
+            faces,
+            far_radius: far.unwrap_or(radius),
+            tiles: tiles.tiles,
+            coarse: u32::from(far.is_some()),
+            fan_base: tiles.fan_base(),
+            _pad: 0,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -7,7 +7,9 @@
 //! the mesh (vertex, index, tile-flag and draw buffers), the sum target, the five pipelines and
 //! their layouts.
 
-use super::{D2, UNFILTERED, missing, pipeline_layout, tex_entry, texture_2d};
+use super::{
+    D2, UNFILTERED, buffer_entry, entries, missing, pipeline_layout, tex_entry, texture_2d,
+};
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::volumetric::VolumetricFrame;
@@ -15,53 +17,7 @@ use crate::volumetric::geometry::{
     LightVolumeTiles, light_volume_indices, light_volume_tile_indices, volume_view_proj,
 };
 use crate::volumetric::plan::FramePlan;
-use crate::volumetric::uniforms::LightKind;
-
-/// The light volume's parameters (`LightVolumeParams` in `light_volume.wgsl`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct LightVolumeParams {
-    /// World → clip at the scattering resolution
-    /// ([`volume_view_proj`](crate::volumetric::geometry::volume_view_proj)).
-    pub view_proj: [f32; 16],
-    /// Beyond everything the view reaches: the frame's ray extent.
-    pub radius: f32,
-    /// The shadow map's face size N (N + 2 vertices per face side).
-    pub grid: u32,
-    /// 6 (point light) or 1 (spotlight).
-    pub faces: u32,
-    /// Where unoccluded directions are displaced to
-    /// ([`LightVolumeTiles::far_radius`], or `radius` where no tile may be coarse).
-    pub far_radius: f32,
-    /// Tiles per face side.
-    pub tiles: u32,
-    /// 1 where tiles may be drawn coarse.
-    pub coarse: u32,
-    /// The first index of the fan region.
-    pub fan_base: u32,
-    /// Padding.
-    pub _pad: u32,
-}
-
-impl LightVolumeParams {
-    /// The parameters of a light volume of `faces` faces of `grid`² texels, displaced to
-    /// `radius`, on a face spanning `tan_half` (1 for a cube face), seen through `view_proj`.
-    pub fn new(view_proj: [f32; 16], radius: f32, grid: u32, faces: u32, tan_half: f32) -> Self {
-        let tiles = LightVolumeTiles::new(grid);
-        let far = tiles.far_radius(radius, tan_half);
-        LightVolumeParams {
-            view_proj,
-            radius,
-            grid,
-            faces,
-            far_radius: far.unwrap_or(radius),
-            tiles: tiles.tiles,
-            coarse: u32::from(far.is_some()),
-            fan_base: tiles.fan_base(),
-            _pad: 0,
-        }
-    }
-}
+use crate::volumetric::uniforms::{LightKind, LightVolumeParams};
 
 /// The mesh buffers for one grid size and face count.
 struct MeshBuffers {
@@ -123,33 +79,6 @@ pub(crate) struct LightVolumeStage {
     emit: Option<wgpu::ComputePipeline>,
     raster: Option<wgpu::RenderPipeline>,
     resolve: Option<wgpu::ComputePipeline>,
-}
-
-fn buffer_entry(
-    binding: u32,
-    visibility: wgpu::ShaderStages,
-    ty: wgpu::BufferBindingType,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn entries<'a>(resources: &[(u32, wgpu::BindingResource<'a>)]) -> Vec<wgpu::BindGroupEntry<'a>> {
-    resources
-        .iter()
-        .map(|(binding, resource)| wgpu::BindGroupEntry {
-            binding: *binding,
-            resource: resource.clone(),
-        })
-        .collect()
 }
 
 impl LightVolumeStage {

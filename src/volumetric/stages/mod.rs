@@ -144,3 +144,34 @@ pub(crate) fn missing() -> crate::Error {
         reason: "internal resources missing: prepare again".into(),
     }
 }
+
+/// A uniform or storage buffer entry of a bind-group layout.
+pub(crate) fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// Bind-group entries from (binding, resource) pairs.
+pub(crate) fn entries<'a>(
+    resources: &[(u32, wgpu::BindingResource<'a>)],
+) -> Vec<wgpu::BindGroupEntry<'a>> {
+    resources
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: *binding,
+            resource: resource.clone(),
+        })
+        .collect()
+}
