@@ -12,6 +12,8 @@
 //! | `volumetric/vsm.wgsl` | [`moments`] |
 //! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
 //! | `volumetric/light_volume.wgsl` | [`light_volume::scatter`] (and [`light_volume::light_volume_triangles`]) |
+//! | `volumetric/light_volume_tiles.wgsl` | [`light_volume_tiles::classify`], [`light_volume_tiles::emit`] |
+//! | `volumetric/ray.wgsl` | `march.rs`'s `setup_ray` and [`f_prime_lookup`] (shared with `light_volume.rs`) |
 //! | `volumetric/march.wgsl` | [`march()`] (and [`f_prime_lookup`], [`cube_face`]) |
 //! | `volumetric/composite.wgsl` | [`composite()`] |
 //! | `volumetric/depth_sample.wgsl` | [`depth_sample_zero`] |
@@ -25,6 +27,7 @@ mod composite;
 mod depth_sample;
 mod f_prime;
 pub mod light_volume;
+pub mod light_volume_tiles;
 mod march;
 mod raycast;
 mod shadow_cube;
