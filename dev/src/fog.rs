@@ -42,7 +42,7 @@ use crate::scenes::SceneDesc;
 use crate::targets::{
     HDR_FORMAT, cleared_target, color_target, depth_target, read_texels, record_clear, wait_idle,
 };
-use crepuscular::gpu::{GpuContext, create_light_texture};
+use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming, create_light_texture};
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame, VolumetricPlan,
     VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
@@ -98,6 +98,19 @@ pub fn render_fog(
     size: (u32, u32),
     settings: &FogSettings,
 ) -> Result<FogImage, String> {
+    render_fog_timed(ctx, lights, size, settings, None).map(|(image, _)| image)
+}
+
+/// [`render_fog`], with each light's pass (its record over the scene) timed by `timer`: the
+/// scopes of every light, in order (empty without a timer, or on a device without timestamps).
+pub fn render_fog_timed(
+    ctx: &GpuContext,
+    lights: &[SceneDesc],
+    size: (u32, u32),
+    settings: &FogSettings,
+    mut timer: Option<&mut GpuTimer>,
+) -> Result<(FogImage, Vec<ScopeTiming>), String> {
+    let mut scopes = Vec::new();
     let (device, queue) = (&ctx.device, &ctx.queue);
     let n = (size.0 * size.1 * 3) as usize;
     let mut image = FogImage {
@@ -176,14 +189,18 @@ pub fn render_fog(
         // recorded twice: over the scene (T·L_k + S_k) and over black (S_k alone).
         let mut encoder = device.create_command_encoder(&Default::default());
         renderer.record(&mut encoder, &depth_view, Some(&lit_view), None);
-        pass.record(
+        pass.record_timed(
             &mut encoder,
             &VolumetricTargets {
                 depth: &depth_view,
                 color: &lit_view,
             },
+            timer.as_deref_mut(),
         )
         .map_err(|e| e.to_string())?;
+        if let Some(timer) = timer.as_deref() {
+            timer.resolve(&mut encoder);
+        }
         record_clear(&mut encoder, &alone_view, [0.0, 0.0, 0.0, 1.0]);
         pass.record(
             &mut encoder,
@@ -199,6 +216,9 @@ pub fn render_fog(
         queue.submit([encoder.finish()]);
         wait_idle(ctx);
         image.gpu_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        if let Some(timer) = timer.as_deref_mut() {
+            scopes.extend(timer.read(device).map_err(|e| e.to_string())?);
+        }
         let lit_rgb = rgba_to_rgb(&read_texels(ctx, &lit));
         let alone_rgb = rgba_to_rgb(&read_texels(ctx, &alone));
         for (sum, v) in image.color.iter_mut().zip(&lit_rgb) {
@@ -209,7 +229,7 @@ pub fn render_fog(
         }
         image.plans.push(plan);
     }
-    Ok(image)
+    Ok((image, scopes))
 }
 
 /// Writes `DIR/NAME.png` (tone-mapped with the scene's exposure), `DIR/NAME_inscatter.exr`

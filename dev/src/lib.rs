@@ -8,6 +8,8 @@
 //! |---|---|
 //! | [`args`] | a tiny `--flag value` parser with `--help` |
 //! | [`scenes`] | the fog scenes ([`scenes::SceneDesc`]: the sphere, the self-shadowing sculpture, the textured spotlights, a user's OBJ) and their `_scene.json` + OBJ + texture files; [`scenes::env`], the environment-light scenes (boxes, robot) |
+//! | [`scene_file`] | reads the scene files back (`docs/scene_files.md`), renders any of them with any method, and measures it against the exact reference |
+//! | [`viewer`] | the viewer's state, frames and plan text, testable without a window (`examples/viewer.rs` draws them) |
 //! | [`targets`] | the caller's targets: formats, creation, clears, copies and read-back |
 //! | [`render`] | the caller's own scene render (one copy, for examples, tests and the stability sweep): depth and a Lambert-shaded HDR colour |
 //! | [`fog`] | one fog frame from scene to images, one pass per light, the lights combined |
@@ -44,8 +46,10 @@ pub mod reference;
 pub mod reference_quad;
 pub mod render;
 pub mod rng;
+pub mod scene_file;
 pub mod scenes;
 pub mod stability;
 pub mod targets;
 pub mod template;
+pub mod viewer;
 pub mod volumetric_bench;

@@ -12,6 +12,7 @@
 //! ```json
 //! { "width": 512, "height": 512,
 //!   "camera": { "eye": [3.2, 3, 4.6], "target": [0, 0.4, 0], "up": [0, 1, 0], "fov_y_deg": 40, "near": 0.1, "far": 50 },
+//!   "name": "boxes", "exposure": 0.7,
 //!   "environment": { "exr": "boxes_env.exr", "to_world": [1, 0, 0, 0, 0, -1, 0, 1, 0] },
 //!   "objects": [ { "plane":  { "point": [0, 0, 0], "normal": [0, 1, 0], "half_size": 3, "albedo": [0.5, 0.5, 0.5], "obj": "boxes_0.obj" } },
 //!                { "box":    { "center": [-0.7, 0.5, -0.3], "half_extents": [0.5, 0.5, 0.5], "albedo": [0.8, 0.3, 0.25], "obj": "boxes_1.obj" } },
@@ -28,8 +29,8 @@
 //!   block names the analytic shape (`box`: centre and half extents; `sphere`: centre and
 //!   radius; `plane`: a point, the unit normal and `half_size`, the half side of the finite
 //!   square actually rendered) and its `albedo` (linear RGB, the Lambert albedo, or the
-//!   diffuse albedo of a glossy BRDF). `obj` names a Wavefront OBJ (`v`, `vt`, `f a/a b/b c/c`,
-//!   world space) with the exact triangles and UVs both the pass and the ground truth used:
+//!   diffuse albedo of a glossy BRDF). `obj` names a Wavefront OBJ (`v`, `vt`, `vn`,
+//!   `f a/a/a b/b/b c/c/c`, world space) with the exact triangles and UVs both the pass and the ground truth used:
 //!   the sphere is tessellated, so its analytic block is only approximately what was rendered.
 //!   A `mesh` entry (`{ "mesh": { "obj": ..., "transform": [16 floats, column-major] } }`) is
 //!   accepted by the format but no scene here uses one.
@@ -53,7 +54,7 @@ use crate::image_io::{write_exr, write_png_tonemapped};
 use crate::scenes::env::{SceneObject, Shape};
 use crate::scenes::{json_start, vec3};
 use crepuscular::scene::{LightTexture, Material};
-use glam::{Vec2, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -118,6 +119,11 @@ fn albedo_of(m: &Material) -> Vec3 {
 /// The scene file's text for a `width × height` image (see the module docs).
 pub fn env_scene_json(setup: &EnvSetup, width: u32, height: u32) -> String {
     let mut s = json_start(width, height, &setup.scene.camera);
+    let _ = writeln!(
+        s,
+        "  \"name\": \"{}\", \"exposure\": {},",
+        setup.name, setup.exposure
+    );
     let r: Vec<String> = to_world()
         .to_cols_array()
         .iter()
@@ -182,7 +188,8 @@ pub fn env_scene_json(setup: &EnvSetup, width: u32, height: u32) -> String {
     s
 }
 
-/// Writes an object's world-space triangles and UVs as OBJ (`v`, `vt`, `f a/a b/b c/c`).
+/// Writes an object's world-space triangles, UVs and normals as OBJ (`v`, `vt`, `vn`,
+/// `f a/a/a b/b/b c/c/c`): exactly the mesh drawn, which `scene_file` reads back.
 fn write_env_obj(path: &Path, o: &SceneObject) -> Result<(), String> {
     let v = o.mesh.vertices();
     let mut s = format!(
@@ -198,9 +205,14 @@ fn write_env_obj(path: &Path, o: &SceneObject) -> Result<(), String> {
         let uv = Vec2::from(vert.uv);
         let _ = writeln!(s, "vt {} {}", uv.x, uv.y);
     }
+    let normals = Mat3::from_mat4(o.transform).inverse().transpose();
+    for vert in v {
+        let n = (normals * Vec3::from(vert.normal)).normalize();
+        let _ = writeln!(s, "vn {} {} {}", n.x, n.y, n.z);
+    }
     for t in o.mesh.indices().chunks_exact(3) {
         let (a, b, c) = (t[0] + 1, t[1] + 1, t[2] + 1);
-        let _ = writeln!(s, "f {a}/{a} {b}/{b} {c}/{c}");
+        let _ = writeln!(s, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}");
     }
     std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
 }

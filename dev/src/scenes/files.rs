@@ -40,33 +40,44 @@ impl SceneDesc {
     /// pass renders on its own: see `fog::render_fog`).
     pub fn to_json_with_lights(&self, width: u32, height: u32, lights: &[SceneDesc]) -> String {
         let mut s = json_start(width, height, &self.camera);
+        let _ = writeln!(
+            s,
+            "  \"name\": \"{}\", \"exposure\": {},",
+            self.name, self.exposure
+        );
         let _ = writeln!(s, "  \"medium\": {{ \"beta\": {} }},", self.medium.beta);
         let lights: Vec<String> = lights.iter().map(SceneDesc::light_json).collect();
         let _ = writeln!(s, "  \"lights\": [ {} ],", lights.join(",\n              "));
         let entries: Vec<String> = self
             .occluders
             .iter()
-            .map(|o| match &o.shape {
-                Shape::Sphere { center, radius } => format!(
-                    "{{ \"sphere\": {{ \"center\": {}, \"radius\": {radius} }} }}",
-                    vec3(*center)
-                ),
-                Shape::Plane { point, normal } => format!(
-                    "{{ \"plane\":  {{ \"point\": {}, \"normal\": {} }} }}",
-                    vec3(*point),
-                    vec3(*normal)
-                ),
-                Shape::Mesh { obj } => {
-                    let m: Vec<String> = o
-                        .transform
-                        .to_cols_array()
-                        .iter()
-                        .map(|v| format!("{v}"))
-                        .collect();
-                    format!(
-                        "{{ \"mesh\":   {{ \"obj\": \"{obj}\", \"transform\": [{}] }} }}",
-                        m.join(", ")
-                    )
+            .enumerate()
+            .map(|(k, o)| {
+                let albedo = vec3(o.albedo);
+                match &o.shape {
+                    Shape::Sphere { center, radius } => format!(
+                        "{{ \"sphere\": {{ \"center\": {}, \"radius\": {radius}, \"albedo\": {albedo}, \"obj\": \"{}\" }} }}",
+                        vec3(*center),
+                        self.sphere_obj(k)
+                    ),
+                    Shape::Plane { point, normal } => format!(
+                        "{{ \"plane\":  {{ \"point\": {}, \"normal\": {}, \"half_size\": {}, \"albedo\": {albedo} }} }}",
+                        vec3(*point),
+                        vec3(*normal),
+                        quad_half_size(o, *point)
+                    ),
+                    Shape::Mesh { obj } => {
+                        let m: Vec<String> = o
+                            .transform
+                            .to_cols_array()
+                            .iter()
+                            .map(|v| format!("{v}"))
+                            .collect();
+                        format!(
+                            "{{ \"mesh\":   {{ \"obj\": \"{obj}\", \"transform\": [{}], \"albedo\": {albedo} }} }}",
+                            m.join(", ")
+                        )
+                    }
                 }
             })
             .collect();
@@ -78,12 +89,30 @@ impl SceneDesc {
         s
     }
 
-    /// Writes the files `to_json` names into `dir`: the OBJ of every mesh occluder, and a
-    /// spotlight's texture (linear RGB, 32-bit float EXR, so it reads back exactly).
+    /// The OBJ file of occluder `k` when it is a sphere: the triangles actually drawn.
+    fn sphere_obj(&self, k: usize) -> String {
+        format!("{}_sphere_{k}.obj", self.name)
+    }
+
+    /// Writes the files `to_json` names into `dir`: the OBJ of every mesh occluder and of
+    /// every sphere's tessellation, and a spotlight's texture (linear RGB, 32-bit float EXR, so it reads back exactly).
     pub fn write_assets(&self, dir: &Path) -> Result<(), String> {
-        for o in &self.occluders {
-            if let Shape::Mesh { obj } = &o.shape {
-                write_obj(&dir.join(obj), &o.mesh)?;
+        for (k, o) in self.occluders.iter().enumerate() {
+            match &o.shape {
+                Shape::Mesh { obj } => write_obj(&dir.join(obj), &o.mesh)?,
+                // The tessellation actually drawn, in world space.
+                Shape::Sphere { .. } => {
+                    let positions: Vec<Vec3> = o
+                        .mesh
+                        .positions()
+                        .iter()
+                        .map(|&p| o.transform.transform_point3(p))
+                        .collect();
+                    let mesh = Mesh::new(positions, o.mesh.indices().to_vec())
+                        .map_err(|e| e.to_string())?;
+                    write_obj(&dir.join(self.sphere_obj(k)), &mesh)?;
+                }
+                Shape::Plane { .. } => {}
             }
         }
         if let Some(spot) = &self.spot {
@@ -121,6 +150,21 @@ impl SceneDesc {
             .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(path)
     }
+}
+
+/// The half size of a plane occluder's quad (its corners are `half_size·√2` from `point`),
+/// rounded to 6 significant digits so that the ground's 200 reads as 200.
+fn quad_half_size(o: &super::SceneOccluder, point: Vec3) -> f32 {
+    let corner = o
+        .mesh
+        .world_triangles(&o.transform)
+        .iter()
+        .flatten()
+        .map(|p| p.distance(point))
+        .fold(0.0f32, f32::max);
+    let h = f64::from(corner) / std::f64::consts::SQRT_2;
+    let scale = 10f64.powi(5 - h.abs().max(1e-30).log10().floor() as i32);
+    ((h * scale).round() / scale) as f32
 }
 
 /// The scene files' first lines, shared by the fog and the environment scenes: the opening

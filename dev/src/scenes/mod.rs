@@ -14,15 +14,17 @@
 //! ```json
 //! { "width": 512, "height": 512,
 //!   "camera": { "eye": [0, 2, 8], "target": [0, 1, 0], "up": [0, 1, 0], "fov_y_deg": 45, "near": 0.1, "far": 100 },
+//!   "name": "sphere", "exposure": 2,
 //!   "medium": { "beta": 0.05 },
 //!   "lights": [ { "kind": "point", "position": [2, 5, 1], "intensity": [40, 40, 40] } ],
-//!   "occluders": [ { "sphere": { "center": [0, 1, 0], "radius": 1 } },
-//!                  { "plane":  { "point": [0, 0, 0], "normal": [0, 1, 0] } },
-//!                  { "mesh":   { "obj": "sculpture_crowns.obj", "transform": [16 floats, column-major] } } ] }
+//!   "occluders": [ { "sphere": { "center": [0, 1, 0], "radius": 1, "albedo": [0.7, 0.45, 0.3], "obj": "sphere_sphere_0.obj" } },
+//!                  { "plane":  { "point": [0, 0, 0], "normal": [0, 1, 0], "half_size": 200, "albedo": [0.5, 0.5, 0.5] } },
+//!                  { "mesh":   { "obj": "sculpture_crowns.obj", "transform": [16 floats, column-major], "albedo": [0.75, 0.6, 0.35] } } ] }
 //! ```
 //!
-//! and [`SceneDesc::write_assets`] one OBJ (model space, `v` and `f` lines only) per mesh
-//! occluder, next to it, and a spotlight's texture.
+//! and [`SceneDesc::write_assets`] one OBJ (`v` and `f` lines only) per mesh occluder (model
+//! space) and per sphere (the tessellation actually drawn, world space), next to it, and a
+//! spotlight's texture. `crate::scene_file` reads these files back (`docs/scene_files.md`).
 //!
 //! A spotlight (the `spotlights` scenes) is written as
 //!
