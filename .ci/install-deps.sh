@@ -3,7 +3,9 @@
 # - a software Vulkan driver (Mesa's lavapipe) when no Vulkan driver is present, so the GPU
 #   tests and the demo run on a machine without a GPU;
 # - a C++ compiler when there is none (the `nv-flip` dev-dependency builds NVIDIA's FLIP from
-#   C++ source for the image regression tests).
+#   C++ source for the image regression tests);
+# - Xvfb when it is missing (`tests/viewer.rs` opens the viewer's window on an X server of its
+#   own, and fails under CI=true without one).
 # Idempotent: installs nothing that is already there. Needs root (or sudo) and apt-get only
 # when installing.
 set -euo pipefail
@@ -27,6 +29,13 @@ if command -v c++ >/dev/null 2>&1 || command -v g++ >/dev/null 2>&1; then
 else
     echo "install-deps: no C++ compiler found; will install g++ (for nv-flip)."
     packages+=(g++)
+fi
+
+if command -v Xvfb >/dev/null 2>&1; then
+    echo "install-deps: Xvfb present."
+else
+    echo "install-deps: no Xvfb found; will install xvfb (for the viewer's window test)."
+    packages+=(xvfb)
 fi
 
 if ((${#packages[@]} == 0)); then

@@ -74,6 +74,7 @@ pub fn run(options: WindowOptions) -> Result<(), String> {
         times: StageTimes::default(),
         shown: 0,
         compare: false,
+        live: false,
         job: None,
         compared: None,
         message: String::new(),
@@ -114,6 +115,8 @@ struct App {
     times: StageTimes,
     shown: u32,
     compare: bool,
+    /// Render every frame (for the rolling medians), not only after a change.
+    live: bool,
     job: Option<Job>,
     compared: Option<(u64, ErrorImage)>,
     message: String,
@@ -248,6 +251,7 @@ impl App {
                         ui.label(&self.message);
                     }
                     ui.separator();
+                    ui.checkbox(&mut self.live, "render every frame (live times)");
                     ui.label("GPU time per stage (median of the last frames)");
                     for (name, ms, n) in self.times.medians() {
                         ui.monospace(format!("{name:<20} {ms:8.2} ms  ({n})"));
@@ -428,7 +432,7 @@ impl App {
             self.save();
         }
         let gfx = self.gfx.as_ref().ok_or("no window")?;
-        if changed || self.options.frames.is_some() || self.job.is_some() {
+        if changed || self.live || self.options.frames.is_some() || self.job.is_some() {
             gfx.window.request_redraw();
         }
         Ok(())
