@@ -13,7 +13,7 @@
 
 fn main() {
     let argv: Vec<String> = std::env::args().collect();
-    if let Err(e) = crepuscular_dev::viewer::window::viewer_main(&argv) {
+    if let Err(e) = crepuscular_dev::viewer::cli::viewer_main(&argv) {
         eprintln!("viewer: {e}");
         std::process::exit(1);
     }

@@ -505,7 +505,7 @@ impl Bench<'_> {
         }
     }
 
-    /// `STEM.png`, `STEM_inscatter.exr` and `STEM_scene.json`.
+    /// `STEM.png`, `STEM_inscatter.exr`, `STEM_scene.json` and the files it names.
     fn write_outputs(
         &self,
         scene: &SceneDesc,
@@ -527,6 +527,9 @@ impl Bench<'_> {
             h,
             inscatter,
         )?;
+        // The files the scene file names (meshes, spheres' tessellations, a spotlight's
+        // texture), so that it reads back (`scene_file`, `render_scene`).
+        scene.write_assets(self.out)?;
         scene.write_json(self.out, stem, w, h)?;
         Ok(())
     }

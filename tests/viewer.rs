@@ -32,7 +32,7 @@ fn viewer_process() {
     let argv: Vec<String> = std::iter::once("viewer".to_string())
         .chain(args.split(SEPARATOR).map(String::from))
         .collect();
-    if let Err(e) = crepuscular_dev::viewer::window::viewer_main(&argv) {
+    if let Err(e) = crepuscular_dev::viewer::cli::viewer_main(&argv) {
         eprintln!("viewer: {e}");
         std::process::exit(1);
     }
@@ -272,4 +272,27 @@ fn the_fly_camera_and_the_light_drag_move_what_they_should() {
         (aim(&l1) - aim(&l0)).length() < 1e-5,
         "the spotlight lost its aim"
     );
+}
+
+#[test]
+fn a_setting_the_pass_refuses_is_an_error_not_a_panic() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    // The light volume cannot integrate a spotlight's texture per crossing.
+    let mut state = ViewerState::new(paper_scene("spotlights", (32, 24)).unwrap(), (32, 24));
+    assert!(state.apply(Control::FogMethod(FogMethod::LightVolume)));
+    match render_view(&ctx, &state, None) {
+        Ok(_) => panic!("LightVolume under a textured spotlight rendered"),
+        Err(e) => {
+            println!("{e}");
+            assert!(
+                e.to_lowercase().contains("spot") || e.contains("LightVolume"),
+                "{e}"
+            );
+        }
+    }
+    // The same view with the pass's own choice renders.
+    assert!(state.apply(Control::FogMethod(FogMethod::Auto)));
+    render_view(&ctx, &state, None).expect("Auto renders the spotlights");
 }

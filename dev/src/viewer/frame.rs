@@ -55,14 +55,16 @@ pub struct StageTimes {
 }
 
 impl StageTimes {
-    /// Adds one frame's scopes (a stage's several scopes in one frame, as with several lights,
-    /// are summed).
+    /// Adds one frame's scopes. A stage's several scopes in one frame are summed: those of
+    /// several lights, and those named after the stage and a face or direction
+    /// (`shadow_map +x`, `shadow 12`: the first word is the stage).
     pub fn push(&mut self, scopes: &[ScopeTiming]) {
         let mut frame: Vec<(String, f64)> = Vec::new();
         for s in scopes.iter().filter(|s| s.ms.is_finite()) {
-            match frame.iter_mut().find(|(n, _)| *n == s.name) {
+            let stage = s.name.split_whitespace().next().unwrap_or(&s.name);
+            match frame.iter_mut().find(|(n, _)| n == stage) {
                 Some((_, ms)) => *ms += s.ms,
-                None => frame.push((s.name.clone(), s.ms)),
+                None => frame.push((stage.to_string(), s.ms)),
             }
         }
         for (name, ms) in frame {

@@ -1,9 +1,13 @@
 //! The viewer's state, testable without a window: the scene being viewed, the fly camera, the
 //! light, the settings that the panel's sliders change ([`Control`]), and the scene and
 //! options a frame is rendered from. [`frame`] renders a view and times its stages;
-//! [`window`] is the winit + egui window that `examples/viewer.rs` opens.
+//! [`window`] is the winit + egui window that `examples/viewer.rs` opens ([`cli`]: its command
+//! line).
 
+pub mod cli;
 pub mod frame;
+mod panel;
+mod surface;
 pub mod window;
 
 use crate::fog::FogSettings;

@@ -8,12 +8,12 @@
 //! button turns the camera, the right button drags the light.
 
 use super::frame::{StageTimes, ViewFrame, plan_text, render_view};
-use super::{Control, Filter, FogMethod, LightTextureChoice, ViewerState};
+use super::panel::settings_ui;
+use super::surface::{context_for, record_readback, save_readback};
+use super::{Control, ViewerState};
 use crate::image_io::tone_map_srgb8;
-use crate::scene_file::{ErrorImage, SceneFile, reference_error, write_outputs};
-use crepuscular::env::{EnvMethod, ShWindow};
+use crate::scene_file::{ErrorImage, reference_error, write_outputs};
 use crepuscular::gpu::{GpuContext, GpuTimer};
-use crepuscular::volumetric::Scale;
 use glam::Vec3;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -35,6 +35,9 @@ pub struct WindowOptions {
     pub frames: Option<u32>,
     /// Write the window's view, as shown on screen, to this PNG when quitting after `frames`.
     pub screenshot: Option<PathBuf>,
+    /// Start with "compare with reference" on (with `frames`, the frames count once the
+    /// comparison is shown).
+    pub compare: bool,
     /// Write the whole window to this PNG when quitting after `frames`.
     pub window_screenshot: Option<PathBuf>,
     /// Where P writes its files.
@@ -64,6 +67,7 @@ pub fn run(options: WindowOptions) -> Result<(), String> {
         winit::platform::wayland::EventLoopBuilderExtWayland::with_any_thread(&mut builder, true);
     }
     let event_loop = builder.build().map_err(|e| no_display(e.to_string()))?;
+    let compare = options.compare;
     let mut app = App {
         options,
         gfx: None,
@@ -73,8 +77,9 @@ pub fn run(options: WindowOptions) -> Result<(), String> {
         error_texture: None,
         times: StageTimes::default(),
         shown: 0,
-        compare: false,
+        compare,
         live: false,
+        failed: None,
         job: None,
         compared: None,
         message: String::new(),
@@ -117,6 +122,8 @@ struct App {
     compare: bool,
     /// Render every frame (for the rolling medians), not only after a change.
     live: bool,
+    /// The state revision whose render failed (not retried until the state changes).
+    failed: Option<u64>,
     job: Option<Job>,
     compared: Option<(u64, ErrorImage)>,
     message: String,
@@ -139,7 +146,21 @@ impl App {
         {
             return Ok(());
         }
-        let frame = render_view(&gfx.ctx, state, Some(&mut gfx.timer))?;
+        if self.failed == Some(state.revision) {
+            return Ok(());
+        }
+        // A setting the pass refuses (LightVolume under a textured spotlight, say) is shown in
+        // the panel and the last good view kept; only a scripted run (`--frames`) stops.
+        let frame = match render_view(&gfx.ctx, state, Some(&mut gfx.timer)) {
+            Ok(f) => f,
+            Err(e) if self.options.frames.is_none() => {
+                self.message = format!("cannot render this: {e}");
+                self.failed = Some(state.revision);
+                return Ok(());
+            }
+            Err(e) => return Err(e),
+        };
+        self.failed = None;
         self.times.push(&frame.scopes);
         let (w, h) = frame.rendered.size;
         let image = egui::ColorImage::from_rgb([w as usize, h as usize], &frame.srgb);
@@ -161,7 +182,7 @@ impl App {
                 self.job = None;
                 match result {
                     Ok(e) => self.compared = Some((revision, e)),
-                    Err(e) => self.message = format!("reference: {e}"),
+                    Err(e) => self.message = format!("reference failed: {e}"),
                 }
             }
         }
@@ -308,6 +329,9 @@ impl App {
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), String> {
         self.refresh_view()?;
         self.update_compare();
+        if self.options.frames.is_some() && self.message.starts_with("reference failed") {
+            return Err(self.message.clone());
+        }
         let gfx = self.gfx.as_mut().ok_or("no window")?;
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let egui_ctx = gfx.egui.clone();
@@ -365,10 +389,15 @@ impl App {
                 .forget_lifetime();
             gfx.renderer.render(&mut pass, &jobs, &screen);
         }
-        let up_to_date = self
-            .frame
-            .as_ref()
-            .is_some_and(|f| f.revision == self.options.state.revision);
+        // Up to date: the view is the state's, and with the comparison on, so is the error.
+        let up_to_date = self.frame.as_ref().is_some_and(|f| {
+            f.revision == self.options.state.revision
+                && (!self.compare
+                    || self
+                        .error_texture
+                        .as_ref()
+                        .is_some_and(|(r, _, _)| *r == f.revision))
+        });
         if up_to_date {
             self.shown += 1;
         }
@@ -398,22 +427,7 @@ impl App {
         queue.submit(extra.into_iter().chain([encoder.finish()]));
         for ((path, r), buffer) in shots.iter().zip(readbacks) {
             let bytes: Vec<u8> = gfx.ctx.read_buffer(&buffer).map_err(|e| e.to_string())?;
-            let bgra = matches!(
-                gfx.config.format,
-                wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
-            );
-            let (w, h) = (r[2], r[3]);
-            let mut rgb = Vec::with_capacity((w * h * 3) as usize);
-            for row in bytes.chunks_exact(padded_row(w) as usize) {
-                for px in row[..(w * 4) as usize].chunks_exact(4) {
-                    let (red, blue) = if bgra { (px[2], px[0]) } else { (px[0], px[2]) };
-                    rgb.extend([red, px[1], blue]);
-                }
-            }
-            image::RgbImage::from_raw(w, h, rgb)
-                .ok_or("screenshot: bad size")?
-                .save(path)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+            save_readback(path, &bytes, (r[2], r[3]), gfx.config.format)?;
         }
         gfx.window.pre_present_notify();
         gfx.ctx.queue.present(surface_texture);
@@ -515,7 +529,7 @@ impl Gfx {
         }
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&ctx.device, &config);
-        let timer = GpuTimer::new(&ctx.device, &ctx.queue, 64);
+        let timer = GpuTimer::new(&ctx.device, &ctx.queue, 512);
         let egui = egui::Context::default();
         let max_side = ctx.device.limits().max_texture_dimension_2d as usize;
         let egui_state = egui_winit::State::new(
@@ -543,300 +557,4 @@ impl Gfx {
             renderer,
         })
     }
-}
-
-/// A context on an adapter that can present to `surface`: the first whose name contains
-/// `WGPU_ADAPTER_NAME` (case-insensitive) when set, with the features `GpuContext::new`
-/// requests plus `FLOAT32_BLENDABLE` (for `Method::LightVolume`), each where offered.
-async fn context_for(
-    instance: &wgpu::Instance,
-    surface: &wgpu::Surface<'_>,
-) -> Result<GpuContext, String> {
-    let wanted = std::env::var("WGPU_ADAPTER_NAME")
-        .ok()
-        .map(|s| s.to_lowercase());
-    let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
-    let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
-    let adapter = adapters
-        .into_iter()
-        .filter(|a| a.is_surface_supported(surface))
-        .find(|a| {
-            wanted
-                .as_ref()
-                .is_none_or(|w| a.get_info().name.to_lowercase().contains(w))
-        })
-        .ok_or_else(|| {
-            format!(
-                "no adapter that can present to the window{} (adapters: {})",
-                wanted
-                    .as_ref()
-                    .map(|w| format!(" matches WGPU_ADAPTER_NAME={w}"))
-                    .unwrap_or_default(),
-                names.join(", ")
-            )
-        })?;
-    let optional = wgpu::Features::TIMESTAMP_QUERY
-        | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
-        | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES
-        | wgpu::Features::FLOAT32_FILTERABLE
-        | wgpu::Features::FLOAT32_BLENDABLE;
-    let (device, queue) = adapter
-        .request_device(&wgpu::DeviceDescriptor {
-            label: Some("crepuscular viewer"),
-            required_features: adapter.features() & optional,
-            required_limits: adapter.limits(),
-            ..Default::default()
-        })
-        .await
-        .map_err(|e| format!("request_device: {e}"))?;
-    let info = adapter.get_info();
-    eprintln!(
-        "viewer: adapter {} ({:?}, {})",
-        info.name, info.backend, info.driver_info
-    );
-    Ok(GpuContext {
-        adapter,
-        device,
-        queue,
-        info,
-    })
-}
-
-/// Bytes per row of a read-back of `width` 4-byte texels.
-fn padded_row(width: u32) -> u32 {
-    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
-}
-
-/// Records a copy of the rectangle `[x, y, w, h]` of `texture` (4-byte texels) into a new
-/// buffer.
-fn record_readback(
-    device: &wgpu::Device,
-    encoder: &mut wgpu::CommandEncoder,
-    texture: &wgpu::Texture,
-    [x, y, w, h]: [u32; 4],
-) -> wgpu::Buffer {
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("screenshot"),
-        size: u64::from(padded_row(w) * h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d { x, y, z: 0 },
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded_row(w)),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    buffer
-}
-
-/// The panel's settings: one slider or choice per setting of the scene's pass.
-fn settings_ui(ui: &mut egui::Ui, state: &ViewerState, controls: &mut Vec<Control>) {
-    ui.heading(format!(
-        "{} ({}×{})",
-        state.scene.name(),
-        state.size.0,
-        state.size.1
-    ));
-    match &state.scene {
-        SceneFile::Fog { .. } => {
-            let mut m = state.fog_method;
-            egui::ComboBox::from_label("method")
-                .selected_text(format!("{m:?}"))
-                .show_ui(ui, |ui| {
-                    for c in FogMethod::ALL {
-                        ui.selectable_value(&mut m, c, format!("{c:?}"));
-                    }
-                });
-            push_if(controls, m != state.fog_method, Control::FogMethod(m));
-            let mut steps = state.steps;
-            ui.add(egui::Slider::new(&mut steps, 1..=600).text("steps"));
-            push_if(controls, steps != state.steps, Control::Steps(steps));
-            let mut scale = state.scale;
-            ui.horizontal(|ui| {
-                ui.label("scale");
-                for (s, name) in [
-                    (Scale::Full, "full"),
-                    (Scale::Half, "half"),
-                    (Scale::Quarter, "quarter"),
-                ] {
-                    ui.radio_value(&mut scale, s, name);
-                }
-            });
-            push_if(controls, scale != state.scale, Control::Scale(scale));
-            let mut beta = state.beta;
-            ui.add(
-                egui::Slider::new(&mut beta, 0.0..=1.0)
-                    .logarithmic(true)
-                    .text("β"),
-            );
-            push_if(controls, beta != state.beta, Control::Beta(beta));
-            let mut filter = state.filter;
-            ui.horizontal(|ui| {
-                ui.label("filter");
-                ui.radio_value(&mut filter, Filter::DepthThreshold, "depth threshold");
-                ui.radio_value(&mut filter, Filter::Bilateral, "bilateral");
-            });
-            push_if(controls, filter != state.filter, Control::Filter(filter));
-            ui.add_enabled_ui(state.has_spotlight(), |ui| {
-                let mut t = state.light_texture;
-                egui::ComboBox::from_label("light texture")
-                    .selected_text(format!("{t:?}"))
-                    .show_ui(ui, |ui| {
-                        for c in LightTextureChoice::ALL {
-                            ui.selectable_value(&mut t, c, format!("{c:?}"));
-                        }
-                    });
-                push_if(controls, t != state.light_texture, Control::LightTexture(t));
-            });
-            ui.label("right-drag the view: move the light");
-        }
-        SceneFile::Env { .. } => {
-            let o = &state.options;
-            let mut m = o.env_method;
-            egui::ComboBox::from_label("method")
-                .selected_text(format!("{m:?}"))
-                .show_ui(ui, |ui| {
-                    for c in [
-                        EnvMethod::SunAndSky,
-                        EnvMethod::ShVisibility,
-                        EnvMethod::BruteForce,
-                    ] {
-                        ui.selectable_value(&mut m, c, format!("{c:?}"));
-                    }
-                });
-            push_if(controls, m != o.env_method, Control::EnvMethod(m));
-            let c = &o.env_config;
-            let mut n = c.directions;
-            ui.add(egui::Slider::new(&mut n, 1..=256).text("N (directions)"));
-            push_if(controls, n != c.directions, Control::Directions(n));
-            let mut bands = c.bands;
-            ui.add(egui::Slider::new(&mut bands, 2..=6).text("bands"));
-            push_if(controls, bands != c.bands, Control::Bands(bands));
-            let mut w = c.window;
-            ui.horizontal(|ui| {
-                ui.label("window");
-                for (v, name) in [
-                    (ShWindow::None, "none"),
-                    (ShWindow::Hanning, "Hanning"),
-                    (ShWindow::Lanczos, "Lanczos"),
-                ] {
-                    ui.radio_value(&mut w, v, name);
-                }
-            });
-            push_if(controls, w != c.window, Control::Window(w));
-            let mut g = c.glossy_samples;
-            ui.add(egui::Slider::new(&mut g, 1..=64).text("glossy samples"));
-            push_if(controls, g != c.glossy_samples, Control::GlossySamples(g));
-        }
-    }
-    ui.label("W A S D Q E: fly; left-drag the view: look");
-}
-
-fn push_if(controls: &mut Vec<Control>, changed: bool, c: Control) {
-    if changed {
-        controls.push(c);
-    }
-}
-
-/// The viewer's options.
-pub const OPTS: &[crate::args::Opt] = &[
-    crate::args::Opt {
-        name: "--scene",
-        takes_value: true,
-        help: "a scene file (NAME_scene.json) to view",
-    },
-    crate::args::Opt {
-        name: "--paper",
-        takes_value: true,
-        help: "one of the paper's scenes: sphere, sculpture, spotlights, boxes, robot (default sphere)",
-    },
-    crate::args::Opt {
-        name: "--width",
-        takes_value: true,
-        help: "view width (default 480)",
-    },
-    crate::args::Opt {
-        name: "--height",
-        takes_value: true,
-        help: "view height (default 360)",
-    },
-    crate::args::Opt {
-        name: "--frames",
-        takes_value: true,
-        help: "quit after this many frames of an up-to-date view",
-    },
-    crate::args::Opt {
-        name: "--screenshot",
-        takes_value: true,
-        help: "with --frames: write the view as shown in the window to this PNG",
-    },
-    crate::args::Opt {
-        name: "--window-screenshot",
-        takes_value: true,
-        help: "with --frames: write the whole window to this PNG",
-    },
-    crate::args::Opt {
-        name: "--out",
-        takes_value: true,
-        help: "where P writes PNG, EXR and the scene file (default out/viewer)",
-    },
-];
-
-/// The viewer's whole run from its command line (program name first): `Ok(false)` when only
-/// `--help` was asked for.
-pub fn viewer_main(argv: &[String]) -> Result<bool, String> {
-    let Some(args) = crate::args::Args::parse_from(argv, OPTS)? else {
-        println!("{}", crate::args::usage(&argv[0], OPTS));
-        return Ok(false);
-    };
-    let get = |name: &str| args.has(name).then(|| args.value(name, String::new()));
-    let num = |name: &str, default: u32| -> Result<u32, String> {
-        get(name).map_or(Ok(default), |v| {
-            v.parse()
-                .map_err(|_| format!("{name}: not a number: {v:?}"))
-        })
-    };
-    let size = (num("--width", 480)?, num("--height", 360)?);
-    if !(16..=4096).contains(&size.0) || !(16..=4096).contains(&size.1) {
-        return Err(format!(
-            "the view must be 16..=4096 pixels a side, got {}×{}",
-            size.0, size.1
-        ));
-    }
-    let scene = match (get("--scene"), get("--paper")) {
-        (Some(_), Some(_)) => return Err("give --scene or --paper, not both".into()),
-        (Some(file), None) => SceneFile::read(std::path::Path::new(&file))?,
-        (None, paper) => {
-            crate::scene_file::paper_scene(paper.as_deref().unwrap_or("sphere"), size)?
-        }
-    };
-    let frames = get("--frames").map(|_| num("--frames", 1)).transpose()?;
-    let screenshot = get("--screenshot").map(PathBuf::from);
-    if (screenshot.is_some() || args.has("--window-screenshot")) && frames.is_none() {
-        return Err("--screenshot and --window-screenshot need --frames".into());
-    }
-    run(WindowOptions {
-        state: ViewerState::new(scene, size),
-        frames: frames.map(|n| n.max(1)),
-        screenshot,
-        window_screenshot: get("--window-screenshot").map(PathBuf::from),
-        out: PathBuf::from(get("--out").unwrap_or_else(|| "out/viewer".into())),
-    })?;
-    Ok(true)
 }
