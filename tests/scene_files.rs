@@ -339,21 +339,18 @@ fn render_scene_renders_a_file_against_the_reference() {
     assert!(e.is_finite() && e < 0.1, "relative RMSE {e}");
     // The file it wrote reads back.
     SceneFile::read(&dir.join("out/sphere_scene.json")).expect("the written file reads back");
-    // A method of the other pass is a clear error, not a panic.
-    let mut wrong = args.clone();
-    wrong
-        .options
-        .set_method(Method::parse("sun-and-sky", 1).unwrap());
-    wrong.options.env_config.directions = 0;
-    assert!(
-        render_scene(
-            &ctx,
-            &RenderSceneArgs {
-                file: dir.join("nothing.json"),
-                ..wrong
-            },
-            &|_| {}
-        )
-        .is_err()
-    );
+    // A method of the other pass is a clear error, not a silent default.
+    let wrong = RenderSceneArgs {
+        method: Some(Method::parse("sun-and-sky", 1).unwrap()),
+        ..args.clone()
+    };
+    let e = render_scene(&ctx, &wrong, &|_| {}).expect_err("an environment method on fog");
+    println!("{e}");
+    assert!(e.contains("fog scene"), "{e}");
+    // A missing file too.
+    let missing = RenderSceneArgs {
+        file: dir.join("nothing_scene.json"),
+        ..args.clone()
+    };
+    assert!(render_scene(&ctx, &missing, &|_| {}).is_err());
 }

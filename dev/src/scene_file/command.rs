@@ -75,7 +75,9 @@ pub const OPTS: &[Opt] = &[
 pub struct RenderSceneArgs {
     /// The scene file.
     pub file: PathBuf,
-    /// How to render it.
+    /// The method asked for (`None`: the pass's default); it must be the scene's pass's.
+    pub method: Option<Method>,
+    /// How to render it (the method included).
     pub options: RenderOptions,
     /// The output folder.
     pub out: PathBuf,
@@ -109,12 +111,13 @@ impl RenderSceneArgs {
         };
         let mut options = RenderOptions::default();
         let steps = num("--steps")?.unwrap_or(50);
-        if let Some(m) = get("--method") {
-            options.set_method(Method::parse(&m, steps)?);
-        } else if let Some(s) = num("--steps")? {
-            options.set_method(Method::Fog(crepuscular::volumetric::Method::Hybrid {
-                steps: s,
-            }));
+        let method = match get("--method") {
+            Some(m) => Some(Method::parse(&m, steps)?),
+            None => num("--steps")?
+                .map(|steps| Method::Fog(crepuscular::volumetric::Method::Hybrid { steps })),
+        };
+        if let Some(m) = method {
+            options.set_method(m);
         }
         if let Some(s) = get("--scale") {
             options.fog.scale = match s.as_str() {
@@ -144,6 +147,7 @@ impl RenderSceneArgs {
         };
         Ok(Some(RenderSceneArgs {
             file: PathBuf::from(file),
+            method,
             options,
             out: PathBuf::from(args.value("--out", "out/render_scene".to_string())),
             reference: args.flag("--reference"),
@@ -170,6 +174,21 @@ pub fn render_scene(
     progress: &(dyn Fn(f32) + Sync),
 ) -> Result<RenderSceneReport, String> {
     let scene = SceneFile::read(&args.file)?;
+    match (args.method, scene.is_fog()) {
+        (Some(Method::Env(m)), true) => {
+            return Err(format!(
+                "{m:?} is an environment-light method, and {} is a fog scene",
+                args.file.display()
+            ));
+        }
+        (Some(Method::Fog(m)), false) => {
+            return Err(format!(
+                "{m:?} is a fog method, and {} is an environment-light scene",
+                args.file.display()
+            ));
+        }
+        _ => {}
+    }
     let rendered = render(ctx, &scene, &args.options)?;
     let stem = scene.name().to_string();
     let mut written = write_outputs(&args.out, &stem, &scene, &rendered)?;
