@@ -272,6 +272,17 @@ fn the_fly_camera_and_the_light_drag_move_what_they_should() {
         (aim(&l1) - aim(&l0)).length() < 1e-5,
         "the spotlight lost its aim"
     );
+    // The scene choice opens another paper scene with its own camera.
+    let revision = spot.revision;
+    assert!(spot.apply(Control::PaperScene(3)));
+    assert_eq!(spot.scene.name(), "boxes");
+    assert_eq!(spot.camera, spot.scene.camera());
+    assert_eq!(
+        spot.revision,
+        revision + 1,
+        "a stale view must be re-rendered"
+    );
+    assert!(!spot.apply(Control::PaperScene(99)), "no such scene");
 }
 
 #[test]

@@ -137,6 +137,8 @@ pub enum Control {
     /// Moves the first light by (right, up) in the camera's frame, world units; a spotlight
     /// keeps pointing at the same point.
     DragLight(f32, f32),
+    /// Opens the paper's scene `scene_file::PAPER_SCENES[k]` with each pass's defaults.
+    PaperScene(usize),
 }
 
 /// The viewer's state: the scene, the camera and light as moved, and the settings.
@@ -202,6 +204,18 @@ impl ViewerState {
 
     /// Applies one change; returns whether anything changed.
     pub fn apply(&mut self, control: Control) -> bool {
+        if let Control::PaperScene(k) = control {
+            let Some(name) = crate::scene_file::PAPER_SCENES.get(k) else {
+                return false;
+            };
+            let scene = crate::scene_file::paper_scene(name, self.size)
+                .expect("PAPER_SCENES are paper_scene's names");
+            *self = ViewerState {
+                revision: self.revision + 1,
+                ..ViewerState::new(scene, self.size)
+            };
+            return true;
+        }
         let before = format!(
             "{:?}",
             (self.snapshot(), self.camera, self.light_positions())
@@ -236,6 +250,7 @@ impl ViewerState {
                     self.camera.target = self.camera.eye + turned * distance;
                 }
             }
+            Control::PaperScene(_) => {}
             Control::DragLight(dx, dy) => {
                 let (right, up, _) = self.camera_frame();
                 let step = right * dx + up * dy;

@@ -2,7 +2,7 @@
 //! change a [`Control`].
 
 use super::{Control, Filter, FogMethod, LightTextureChoice, ViewerState};
-use crate::scene_file::SceneFile;
+use crate::scene_file::{PAPER_SCENES, SceneFile};
 use crepuscular::env::{EnvMethod, ShWindow};
 use crepuscular::volumetric::Scale;
 
@@ -14,6 +14,30 @@ pub(super) fn settings_ui(ui: &mut egui::Ui, state: &ViewerState, controls: &mut
         state.size.0,
         state.size.1
     ));
+    let current = PAPER_SCENES.iter().position(|n| *n == state.scene.name());
+    let mut picked = current;
+    egui::ComboBox::from_label("scene")
+        .selected_text(picked.map_or("(file)", |k| PAPER_SCENES[k]))
+        .show_ui(ui, |ui| {
+            for (k, name) in PAPER_SCENES.iter().enumerate() {
+                ui.selectable_value(&mut picked, Some(k), *name);
+            }
+        });
+    if let Some(k) = picked.filter(|_| picked != current) {
+        controls.push(Control::PaperScene(k));
+    }
+    let current = PAPER_SCENES.iter().position(|n| *n == state.scene.name());
+    let mut picked = current;
+    egui::ComboBox::from_label("scene")
+        .selected_text(picked.map_or("(file)", |k| PAPER_SCENES[k]))
+        .show_ui(ui, |ui| {
+            for (k, name) in PAPER_SCENES.iter().enumerate() {
+                ui.selectable_value(&mut picked, Some(k), *name);
+            }
+        });
+    if let Some(k) = picked.filter(|_| picked != current) {
+        controls.push(Control::PaperScene(k));
+    }
     match &state.scene {
         SceneFile::Fog { .. } => {
             let mut m = state.fog_method;
