@@ -189,14 +189,14 @@ pub fn render_fog_timed(
         // recorded twice: over the scene (T·L_k + S_k) and over black (S_k alone).
         let mut encoder = device.create_command_encoder(&Default::default());
         renderer.record(&mut encoder, &depth_view, Some(&lit_view), None);
-        pass.record_timed(
-            &mut encoder,
-            &VolumetricTargets {
-                depth: &depth_view,
-                color: &lit_view,
-            },
-            timer.as_deref_mut(),
-        )
+        let lit_targets = VolumetricTargets {
+            depth: &depth_view,
+            color: &lit_view,
+        };
+        match timer.as_deref_mut() {
+            Some(timer) => pass.record_timed(&mut encoder, &lit_targets, timer),
+            None => pass.record(&mut encoder, &lit_targets),
+        }
         .map_err(|e| e.to_string())?;
         if let Some(timer) = timer.as_deref() {
             timer.resolve(&mut encoder);

@@ -22,8 +22,8 @@ use crate::gpu::targets::check_target;
 use crate::gpu::timing::StageScopes;
 
 mod meshes;
-use crate::scene::LightTexture;
 use crate::scene::EnvironmentMap;
+use crate::scene::LightTexture;
 use glam::Mat3;
 
 /// Dynamic shadows for image-based lighting (see the [module docs](super)).
