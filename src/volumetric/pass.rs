@@ -244,6 +244,14 @@ impl VolumetricShadowPass {
         })
     }
 
+    /// Forgets every output kept for reuse (shadow map, moments, F′ table, shadow volumes and the
+    /// light-volume mesh built from the shadow map), so that the next `prepare` plans them to run
+    /// again. Call it when a prepared frame was not recorded and submitted (its plan told the
+    /// next frame to reuse what was never written).
+    pub fn invalidate(&mut self) {
+        self.cache = PlanCache::default();
+    }
+
     /// Records the prepared frame into `encoder`. It never submits.
     ///
     /// Errors: `prepare` was not called (or failed), or the targets' formats, usages or sizes do
