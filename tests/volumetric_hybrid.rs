@@ -254,3 +254,62 @@ fn rays_without_a_crossing_match_brute_force() {
         );
     }
 }
+
+/// Issue 11, leftover: brute force must converge with its steps under the canopy. Its samples
+/// just under the quad, 1 unit from the light where the air is brightest, fell inside the
+/// shadow map's constant bias (0.4% of the distance) and counted as lit: the more steps, the
+/// more of them landed there (rel RMSE 0.45 at 150 steps, 2.19 at 600 on lavapipe before the
+/// fix). The medium's samples are now compared with the occluder's surface reconstructed from
+/// the map. Measured after: 0.160, 0.060, 0.026 at 150, 300, 600 steps, all of it on the rays
+/// that reach the lit air beyond the far edge (the step that straddles the shadow's boundary);
+/// on the rays the reference finds dark the error is below 0.2% of the image's mean.
+#[test]
+fn brute_force_converges_under_the_canopy() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = canopy_scene();
+    let (truth, _) = reference(&scene);
+    let mean = truth.iter().map(|&v| f64::from(v)).sum::<f64>() / truth.len() as f64;
+    let dark: Vec<usize> = all()
+        .filter(|&k| f64::from(truth[k]) < 1e-3 * mean)
+        .collect();
+    let errors: Vec<(f64, f64)> = [150, 300, 600]
+        .map(|steps| {
+            let b = run(&ctx, &scene, Method::BruteForce { steps });
+            assert!(b.inscatter.iter().all(|v| v.is_finite()));
+            // The dark rays' share of the image's RMSE, relative to its mean: the leak.
+            let leak = dark
+                .iter()
+                .map(|&k| (f64::from(b.inscatter[k]) - f64::from(truth[k])).powi(2))
+                .sum::<f64>();
+            let leak = (leak / truth.len() as f64).sqrt() / mean;
+            (rel_rmse(&b.inscatter, &truth, all()), leak)
+        })
+        .to_vec();
+    println!(
+        "{}: canopy ({} of {} texels dark), brute force 150 / 300 / 600: rel RMSE {:.4} / {:.4} / {:.4}, leak on the dark texels {:.5} / {:.5} / {:.5}",
+        ctx.describe(),
+        dark.len(),
+        truth.len(),
+        errors[0].0,
+        errors[1].0,
+        errors[2].0,
+        errors[0].1,
+        errors[1].1,
+        errors[2].1
+    );
+    assert!(dark.len() > truth.len() / 2, "{} dark texels", dark.len());
+    for (steps, (_, leak)) in [150, 300, 600].iter().zip(&errors) {
+        assert!(*leak <= 0.005, "canopy: brute force {steps} leaks {leak}");
+    }
+    assert!(
+        errors[0].0 > errors[1].0 && errors[1].0 > errors[2].0,
+        "canopy: brute force does not converge with its steps: {errors:?}"
+    );
+    assert!(
+        errors[2].0 <= 0.04,
+        "canopy: brute force 600 {}",
+        errors[2].0
+    );
+}

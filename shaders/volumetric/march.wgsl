@@ -93,13 +93,37 @@ fn vsm_visibility(base: vec2<f32>, f: vec2<f32>, face: i32, limit: i32, reach: f
     return clamp((p - k) / (1.0 - k), 0.0, 1.0);
 }
 
-// 1 if the light sees p, 0 if an occluder is in between; bilinear PCF of four comparisons.
+// A planar block's comparison may err by this fraction of the depth (rounding only).
+const PLANE_EPS: f32 = 1e-5;
+// The most a planar block's 1/z may change from one texel to the next, as a fraction of its
+// largest 1/z (a grazing quad 10 units off changes 2%; a silhouette over a background more).
+const PLANE_MAX_STEP: f32 = 0.25;
+
+// 1/z of texel `texel`'s occluder, z its depth along the face's axis (0: nothing there). The
+// map holds the radial distance d = z·√(1 + T²·|ndc|²), T the face's tan(half field of view).
+fn inverse_depth(texel: vec2<i32>, face: i32, res: f32, tan_half: f32) -> f32 {
+    let stored = textureLoad(shadow_map, texel, face, 0).r;
+    let c = (vec2<f32>(texel) + vec2<f32>(0.5)) / res;
+    let ndc = vec2<f32>(c.x * 2.0 - 1.0, 1.0 - c.y * 2.0) * tan_half;
+    return select(0.0, sqrt(1.0 + dot(ndc, ndc)) / stored, stored < 1e30);
+}
+
+// 1 if the light sees p, 0 if an occluder is in between. In the medium the comparison must not
+// lean either way: a constant bias counts a slab of air behind every occluder as lit, which
+// under a large occluder near the light (the canopy) is the brightest air in the scene. So,
+// where the 2×2 texels around p hold one smooth surface (1/z is linear in the face's NDC for a
+// plane, so planar to rounding, and no texel empty or a step apart), p is compared with that
+// surface itself: 1/z interpolated at p, against p's own depth along the face's axis. Elsewhere
+// (a silhouette, a step in depth), bilinear PCF of four comparisons with the constant bias.
 fn light_visibility(p: vec3<f32>) -> f32 {
     let v = p - u.light;
     let dist = length(v);
     var face = 0u;
+    var tan_half = 1.0;
     if LIGHT_KIND == 0u {
         face = cube_face(v);
+    } else {
+        tan_half = u.tan_half_fov;
     }
     let clip = faces.view_proj[face] * vec4<f32>(p, 1.0);
     let ndc = clip.xy / clip.w;
@@ -111,6 +135,25 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     let reach = dist - u.shadow_bias * dist;
     if SHADOW_FILTER == 1u {
         return vsm_visibility(base, f, i32(face), limit, reach);
+    }
+    // The block, moved inside the map at its edges (p then lies up to half a texel outside it,
+    // where the plane is extrapolated).
+    let inner = clamp(vec2<i32>(base), vec2<i32>(0), vec2<i32>(max(limit - 1, 0)));
+    let g = st - vec2<f32>(inner);
+    var w = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
+    for (var k = 0; k < 4; k++) {
+        let texel = min(inner + vec2<i32>(k & 1, k >> 1u), vec2<i32>(limit));
+        w[k] = inverse_depth(texel, i32(face), res, tan_half);
+    }
+    let w_max = max(max(w[0], w[1]), max(w[2], w[3]));
+    let w_min = min(min(w[0], w[1]), min(w[2], w[3]));
+    let step = max(max(abs(w[1] - w[0]), abs(w[3] - w[2])), max(abs(w[2] - w[0]), abs(w[3] - w[1])));
+    let twist = abs(w[0] + w[3] - w[1] - w[2]);
+    if w_min > 0.0 && step <= PLANE_MAX_STEP * w_max && twist <= 1e-3 * w_max {
+        let top = w[0] + g.x * (w[1] - w[0]);
+        let bottom = w[2] + g.x * (w[3] - w[2]);
+        let w_p = top + g.y * (bottom - top);
+        return select(0.0, 1.0, clip.w * w_p <= 1.0 + PLANE_EPS);
     }
     var lit = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
     for (var k = 0; k < 4; k++) {

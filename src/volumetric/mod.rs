@@ -233,7 +233,11 @@ pub struct VolumetricShadowConfig {
     pub shadow_map_size: u32,
     /// F′ table size: (γ samples, distance samples), each 2..=4096.
     pub f_prime_size: (u32, u32),
-    /// Shadow-map comparison bias, as a fraction of the distance to the light (0..0.5).
+    /// Shadow-map comparison bias, as a fraction of the distance to the light (0..0.5). Used
+    /// only where the 2×2 texels around a sample of the air are not one smooth surface
+    /// (silhouettes, steps in depth) and by the variance shadow map; elsewhere the sample is
+    /// compared with the surface reconstructed from the texels, with no bias (see
+    /// docs/volumetric.md, "The shadow-map comparison in the medium").
     pub shadow_bias: f32,
     /// A light whose largest possible contribution to any pixel is at or below this radiance
     /// records no scattering (only attenuation). 0 skips only what underflows to 0.

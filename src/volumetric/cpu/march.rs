@@ -134,6 +134,25 @@ fn vsm_visibility(inp: &MarchInputs<'_>, base: Vec2, f: Vec2, face: usize, reach
     ((p - k) / (1.0 - k)).clamp(0.0, 1.0)
 }
 
+/// A planar block's comparison may err by this fraction of the depth (the WGSL `PLANE_EPS`).
+const PLANE_EPS: f32 = 1e-5;
+/// The most a planar block's 1/z may change per texel, as a fraction of its largest 1/z.
+const PLANE_MAX_STEP: f32 = 0.25;
+
+/// 1/z of a texel's occluder, z its depth along the face's axis (0: nothing there), from the
+/// radial distance `stored` the map holds (the WGSL `inverse_depth`).
+fn inverse_depth(stored: f32, texel: (i32, i32), res: f32, tan_half: f32) -> f32 {
+    let c = (Vec2::new(texel.0 as f32, texel.1 as f32) + Vec2::splat(0.5)) / res;
+    let ndc = Vec2::new(c.x * 2.0 - 1.0, 1.0 - c.y * 2.0) * tan_half;
+    if stored < 1e30 {
+        (1.0 + ndc.dot(ndc)).sqrt() / stored
+    } else {
+        0.0
+    }
+}
+
+/// The light's visibility at p (the WGSL `light_visibility`): against the surface itself
+/// where the 2×2 texels around p hold one smooth surface, else bilinear PCF with the bias.
 fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     let u = inp.uniforms;
     let Some((faces, texels)) = inp.shadow else {
@@ -141,10 +160,10 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     };
     let v = p - Vec3::from_array(u.light);
     let dist = v.length();
-    let face = if u.light_kind == LightKind::Point as u32 {
-        cube_face(v)
+    let (face, tan_half) = if u.light_kind == LightKind::Point as u32 {
+        (cube_face(v), 1.0)
     } else {
-        0
+        (0, u.tan_half_fov)
     };
     let clip = Mat4::from_cols_array(&faces.view_proj[face]) * p.extend(1.0);
     let ndc = Vec2::new(clip.x, clip.y) / clip.w;
@@ -158,12 +177,38 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
         return vsm_visibility(inp, base, f, face, reach);
     }
     let n = u.shadow_map_size as usize;
+    let stored_at = |tx: i32, ty: i32| texels[face * n * n + ty as usize * n + tx as usize];
+    let inner = (
+        (base.x as i32).clamp(0, (limit - 1).max(0)),
+        (base.y as i32).clamp(0, (limit - 1).max(0)),
+    );
+    let g = st - Vec2::new(inner.0 as f32, inner.1 as f32);
+    let mut w = [0.0f32; 4];
+    for (k, wk) in w.iter_mut().enumerate() {
+        let tx = (inner.0 + (k & 1) as i32).min(limit);
+        let ty = (inner.1 + (k >> 1) as i32).min(limit);
+        *wk = inverse_depth(stored_at(tx, ty), (tx, ty), res, tan_half);
+    }
+    let w_max = w[0].max(w[1]).max(w[2].max(w[3]));
+    let w_min = w[0].min(w[1]).min(w[2].min(w[3]));
+    let step = ((w[1] - w[0]).abs().max((w[3] - w[2]).abs()))
+        .max((w[2] - w[0]).abs().max((w[3] - w[1]).abs()));
+    let twist = (w[0] + w[3] - w[1] - w[2]).abs();
+    if w_min > 0.0 && step <= PLANE_MAX_STEP * w_max && twist <= 1e-3 * w_max {
+        let top = w[0] + g.x * (w[1] - w[0]);
+        let bottom = w[2] + g.x * (w[3] - w[2]);
+        let w_p = top + g.y * (bottom - top);
+        return if clip.w * w_p <= 1.0 + PLANE_EPS {
+            1.0
+        } else {
+            0.0
+        };
+    }
     let mut lit = [0.0f32; 4];
     for (k, l) in lit.iter_mut().enumerate() {
-        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit) as usize;
-        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit) as usize;
-        let stored = texels[face * n * n + ty * n + tx];
-        *l = if reach <= stored { 1.0 } else { 0.0 };
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit);
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit);
+        *l = if reach <= stored_at(tx, ty) { 1.0 } else { 0.0 };
     }
     let top = lit[0] + f.x * (lit[1] - lit[0]);
     let bottom = lit[2] + f.x * (lit[3] - lit[2]);
