@@ -511,3 +511,36 @@ fn auto_picks_the_light_volume_for_untextured_lights() {
         assert!(format!("{plan}").contains("FLOAT32_BLENDABLE"));
     }
 }
+
+/// The stability sweep's "light volume: optically thick" leftover: at β = 10 (optical depth
+/// ~80) the in-scattering is ~3e-35, the F′ table's values lie within 2⁷ of f32's smallest
+/// normal and their differences between columns are subnormal. The fragment stage flushed
+/// those (llvmpipe does; compute does not), so each fragment's F′ snapped to one column: the
+/// light volume was 0.5% too bright on average, 2% at worst, whatever the occluders (the
+/// ground alone gave the same), against the hybrid's 0.03%. Measured at 64² before the fix:
+/// rel RMSE 0.0119, with 4× the columns 0.0073; at β = 3 it equalled the hybrid. The fragments
+/// now carry F′ times 2³², undone by the resolve.
+#[test]
+fn light_volume_in_a_dense_medium_matches_the_exact_reference() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    let mut scene = scenes().remove(0);
+    scene.beta = 10.0;
+    let (truth, _) = reference(&scene);
+    let (_, got, _, _) = run(&gpu, &scene, scene.light.into(), Method::LightVolume);
+    let (_, hybrid, _, _) = run(
+        &gpu,
+        &scene,
+        scene.light.into(),
+        Method::Hybrid { steps: 64 },
+    );
+    let (rmse, _) = relative_rmse_mae(&got, &truth);
+    let (h_rmse, _) = relative_rmse_mae(&hybrid, &truth);
+    println!(
+        "{}: β = 10, rel RMSE light volume {rmse:.5}, hybrid 64 {h_rmse:.5}",
+        gpu.ctx.describe()
+    );
+    assert!(got.iter().all(|v| v.is_finite()));
+    assert!(rmse <= 0.002, "β = 10: light volume rel RMSE {rmse}");
+}

@@ -172,7 +172,7 @@ fn vs_light_volume(@location(0) position: vec4<f32>) -> VsOut {
 fn fs_light_volume(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) f32 {
     let ray = texel_ray(u, scene_depth, f_prime, vec2<u32>(in.clip.xy));
     let t = min(length(in.world - u.eye), ray.t_end);
-    let f = f_prime_along(f_prime, u.light_distance, ray, t);
+    let f = f_prime_along(f_prime, u.light_distance, ray, t, F_PRIME_FRAGMENT_SCALE);
     return select(f, -f, front);
 }
 
@@ -182,7 +182,7 @@ fn resolve_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let ray = texel_ray(u, scene_depth, f_prime, id.xy);
-    let scaled = max(textureLoad(accum, id.xy, 0).r, 0.0);
+    let scaled = max(textureLoad(accum, id.xy, 0).r, 0.0) / F_PRIME_FRAGMENT_SCALE;
     let radiance = u.intensity * (scaled * ray.inv_sin);
     textureStore(out_scatter, id.xy, vec4<f32>(radiance, ray.t_end));
 }

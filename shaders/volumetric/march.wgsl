@@ -56,7 +56,7 @@ fn setup_ray(coarse: vec2<u32>) -> Ray {
 }
 
 fn f_prime_at(ray: Ray, x: f32) -> f32 {
-    return f_prime_along(f_prime, u.light_distance, ray, x);
+    return f_prime_along(f_prime, u.light_distance, ray, x, 1.0);
 }
 
 // Which cube face sees the direction v from the light: 0 +x, 1 −x, 2 +y, 3 −y, 4 +z, 5 −z.

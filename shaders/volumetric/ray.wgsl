@@ -54,17 +54,25 @@ fn texel_ray(
     return ray;
 }
 
+// 2³²: what the light volume's signed sums carry F′ in (undone by its resolve, a compute pass).
+const F_PRIME_FRAGMENT_SCALE: f32 = 4294967296.0;
+
 // F′(γ, x): bilinear in the table (loads, not the sampler, so the CPU twin matches), at the
 // row s = x/(x + D), D the eye's distance to the light.
-fn f_prime_along(f_prime: texture_2d<f32>, light_distance: f32, ray: Ray, x: f32) -> f32 {
+// `scale` (a power of two: exact) multiplies the table's values before they are interpolated:
+// the light volume's fragment shader passes F_PRIME_FRAGMENT_SCALE, because in a dense medium
+// (β·D ≳ 80) the values lie within 2⁷ of f32's smallest normal, their differences between
+// columns are subnormal, and a fragment shader may flush those to zero (llvmpipe does), which
+// snaps F′ to one column.
+fn f_prime_along(f_prime: texture_2d<f32>, light_distance: f32, ray: Ray, x: f32, scale: f32) -> f32 {
     let height = textureDimensions(f_prime).y;
     let fy = clamp(x / (x + light_distance), 0.0, 1.0) * f32(height - 1u);
     let j0 = min(u32(floor(fy)), height - 2u);
     let ty = clamp(fy - f32(j0), 0.0, 1.0);
-    let a = textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;
-    let b = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0), 0).r;
-    let c = textureLoad(f_prime, vec2<u32>(ray.col, j0 + 1u), 0).r;
-    let d = textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0 + 1u), 0).r;
+    let a = scale * textureLoad(f_prime, vec2<u32>(ray.col, j0), 0).r;
+    let b = scale * textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0), 0).r;
+    let c = scale * textureLoad(f_prime, vec2<u32>(ray.col, j0 + 1u), 0).r;
+    let d = scale * textureLoad(f_prime, vec2<u32>(ray.col + 1u, j0 + 1u), 0).r;
     let lo = a + ray.col_w * (b - a);
     let hi = c + ray.col_w * (d - c);
     return lo + ty * (hi - lo);

@@ -291,7 +291,10 @@ fn setup_ray(inp: &LightVolumeInputs<'_>, coarse: (u32, u32)) -> Ray {
     }
 }
 
-/// `f_prime_at`.
+/// `f_prime_at`. The shader's fragments carry F′ times 2³² (`F_PRIME_FRAGMENT_SCALE` in
+/// ray.wgsl, undone by the resolve) so that no difference between columns is subnormal where
+/// the fragment stage flushes subnormals; a power of two is exact in f32 and the CPU does not
+/// flush, so the twin sums F′ itself.
 fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
     let (table, width, height) = inp.f_prime;
     let fy = (x / (x + inp.uniforms.light_distance)).clamp(0.0, 1.0) * (height - 1) as f32;
