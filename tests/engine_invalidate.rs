@@ -59,10 +59,26 @@ fn the_env_pass_runs_its_maps_and_visibility_again_after_invalidate() {
     let first = pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
     assert_eq!(first.decision(EnvStage::ShadowMaps), Decision::Run);
     let kept = pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
-    assert_eq!(kept.decision(EnvStage::ShadowMaps), Decision::Reuse, "{kept:?}");
-    assert_eq!(kept.decision(EnvStage::Visibility), Decision::Reuse, "{kept:?}");
+    assert_eq!(
+        kept.decision(EnvStage::ShadowMaps),
+        Decision::Reuse,
+        "{kept:?}"
+    );
+    assert_eq!(
+        kept.decision(EnvStage::Visibility),
+        Decision::Reuse,
+        "{kept:?}"
+    );
     pass.invalidate();
     let again = pass.prepare(&ctx.device, &ctx.queue, &frame).unwrap();
-    assert_eq!(again.decision(EnvStage::ShadowMaps), Decision::Run, "{again:?}");
-    assert_eq!(again.decision(EnvStage::Visibility), Decision::Run, "{again:?}");
+    assert_eq!(
+        again.decision(EnvStage::ShadowMaps),
+        Decision::Run,
+        "{again:?}"
+    );
+    assert_eq!(
+        again.decision(EnvStage::Visibility),
+        Decision::Run,
+        "{again:?}"
+    );
 }
