@@ -10,6 +10,7 @@
 //! `.ci/install-deps.sh`); elsewhere the window test is skipped with a message.
 
 use crepuscular::gpu::GpuContext;
+use crepuscular::volumetric::ShadowFilter;
 use crepuscular_dev::metrics::relative_rmse_mae;
 use crepuscular_dev::scene_file::paper_scene;
 use crepuscular_dev::viewer::frame::{flip_mean_p99, plan_text, render_view};
@@ -236,6 +237,27 @@ fn a_slider_changes_the_plan_and_the_image() {
         rel > 1e-3 && changed > 0,
         "the image hardly changed: {rel}, {changed}"
     );
+}
+
+#[test]
+fn the_shadow_filter_choice_adds_the_moments_stage() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let mut state = sphere_state();
+    let before = render_view(&ctx, &state, None).expect("PCF view");
+    assert!(state.apply(Control::ShadowFilter(ShadowFilter::Vsm {
+        bleed_reduction: 0.2
+    })));
+    let after = render_view(&ctx, &state, None).expect("VSM view");
+    let (p0, p1) = (plan_text(&before), plan_text(&after));
+    let moments = |p: &str| {
+        p.lines()
+            .find(|l| l.trim_start().starts_with("Moments"))
+            .map(|l| l.split_whitespace().nth(1).unwrap_or("").to_string())
+    };
+    assert_eq!(moments(&p0).as_deref(), Some("Skip"), "{p0}");
+    assert_eq!(moments(&p1).as_deref(), Some("Run"), "{p1}");
 }
 
 #[test]

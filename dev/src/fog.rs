@@ -44,8 +44,8 @@ use crate::targets::{
 };
 use crepuscular::gpu::{GpuContext, GpuTimer, ScopeTiming, create_light_texture};
 use crepuscular::volumetric::{
-    Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame, VolumetricPlan,
-    VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+    Light, Method, Occluder, Scale, ShadowFilter, StepPlacement, Upsample, VolumetricFrame,
+    VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
 use std::time::Instant;
 
@@ -60,6 +60,8 @@ pub struct FogSettings {
     pub upsample: Upsample,
     /// A textured spotlight's steps over each lit stretch outside the shadow volumes.
     pub lit_steps: u32,
+    /// The shadow-map filter (PCF, or variance shadow maps).
+    pub shadow_filter: ShadowFilter,
 }
 
 impl Default for FogSettings {
@@ -71,6 +73,7 @@ impl Default for FogSettings {
             scale: Scale::Half,
             upsample: Upsample::default(),
             lit_steps: 50,
+            shadow_filter: VolumetricShadowConfig::default().shadow_filter,
         }
     }
 }
@@ -144,6 +147,7 @@ pub fn render_fog_timed(
         // Step 2: the pass, its occluders, and the frame.
         let config = VolumetricShadowConfig {
             color_format: HDR_FORMAT,
+            shadow_filter: settings.shadow_filter,
             ..Default::default()
         };
         let mut pass = VolumetricShadowPass::new(device, &config).map_err(|e| e.to_string())?;

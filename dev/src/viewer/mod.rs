@@ -15,7 +15,7 @@ use crate::scene_file::{RenderOptions, SceneFile};
 use crate::scenes::{grid_texture, stripes_texture};
 use crepuscular::env::{EnvMethod, ShWindow};
 use crepuscular::scene::{Camera, LightTexture};
-use crepuscular::volumetric::{Method, Scale, Upsample};
+use crepuscular::volumetric::{Method, Scale, ShadowFilter, Upsample};
 use glam::{Quat, Vec3};
 
 /// The fog pass's methods, as the panel lists them.
@@ -118,6 +118,8 @@ pub enum Control {
     Beta(f32),
     /// The upsampling filter.
     Filter(Filter),
+    /// The shadow-map filter (PCF or variance shadow maps).
+    ShadowFilter(ShadowFilter),
     /// The spotlights' texture.
     LightTexture(LightTextureChoice),
     /// The environment method.
@@ -226,6 +228,7 @@ impl ViewerState {
             Control::Scale(s) => self.scale = s,
             Control::Beta(b) => self.beta = b.max(0.0),
             Control::Filter(f) => self.filter = f,
+            Control::ShadowFilter(f) => self.options.fog.shadow_filter = f,
             Control::LightTexture(t) => self.light_texture = t,
             Control::EnvMethod(m) => self.options.env_method = m,
             Control::Directions(n) => self.options.env_config.directions = n,
@@ -283,6 +286,7 @@ impl ViewerState {
                 self.scale,
                 self.beta.to_bits(),
                 self.filter,
+                self.options.fog.shadow_filter,
                 self.light_texture,
                 self.options.env_method,
                 &self.options.env_config

@@ -5,6 +5,7 @@ use super::{Control, Filter, FogMethod, LightTextureChoice, ViewerState};
 use crate::scene_file::{PAPER_SCENES, SceneFile};
 use crepuscular::env::{EnvMethod, ShWindow};
 use crepuscular::volumetric::Scale;
+use crepuscular::volumetric::ShadowFilter;
 
 /// The panel's settings: one slider or choice per setting of the scene's pass.
 pub(super) fn settings_ui(ui: &mut egui::Ui, state: &ViewerState, controls: &mut Vec<Control>) {
@@ -78,6 +79,23 @@ pub(super) fn settings_ui(ui: &mut egui::Ui, state: &ViewerState, controls: &mut
                 ui.radio_value(&mut filter, Filter::Bilateral, "bilateral");
             });
             push_if(controls, filter != state.filter, Control::Filter(filter));
+            let shadow = state.options.fog.shadow_filter;
+            let mut vsm = matches!(shadow, ShadowFilter::Vsm { .. });
+            ui.horizontal(|ui| {
+                ui.label("shadow");
+                ui.radio_value(&mut vsm, false, "PCF");
+                ui.radio_value(&mut vsm, true, "variance (VSM)");
+            });
+            if vsm != matches!(shadow, ShadowFilter::Vsm { .. }) {
+                let picked = if vsm {
+                    ShadowFilter::Vsm {
+                        bleed_reduction: 0.2,
+                    }
+                } else {
+                    ShadowFilter::Pcf
+                };
+                controls.push(Control::ShadowFilter(picked));
+            }
             ui.add_enabled_ui(state.has_spotlight(), |ui| {
                 let mut t = state.light_texture;
                 egui::ComboBox::from_label("light texture")
