@@ -13,28 +13,22 @@
 // sun_term (EnvMethod::SunAndSky, when fu.sun_count > 0; CPU twin: env::cpu::sun_term): the
 //   map's sun shadowed per pixel, Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), added to the SH
 //   irradiance of the three SH entry points.
+//
+// The diffuse irradiance, the visibility, the sun term and the environment lookups are the
+// material module's (env/material.wgsl, group 0), which engines include in their own shaders:
+// the built-in shading is one of its users.
 
-//!include "env/common.wgsl"
+//!include "env/material.wgsl"
 
 // The largest value written (the colour target's finite range).
 override OUTPUT_MAX: f32 = 65504.0;
-
-@group(0) @binding(0) var<uniform> fu: FrameUniform;
-@group(0) @binding(1) var<storage, read> models: array<Model>;
-@group(0) @binding(2) var<storage, read> coeffs: array<f32>;
-@group(0) @binding(3) var<storage, read> table: array<vec4<f32>>;
-@group(0) @binding(4) var env_map: texture_2d<f32>;
-@group(0) @binding(5) var env_sampler: sampler;
-@group(0) @binding(6) var<storage, read> dirs: array<Direction>;
-@group(0) @binding(7) var shadow_maps: texture_depth_2d_array;
-@group(0) @binding(8) var shadow_sampler: sampler_comparison;
-// Per vertex or atlas texel: Σ v_i·T_i(n) (xyz) and V_SH(ω̄) (w), at vis_offset / L² + index.
-@group(0) @binding(9) var<storage, read> irradiance: array<vec4<f32>>;
 
 @group(1) @binding(0) var<uniform> draw: Draw;
 @group(1) @binding(1) var albedo_tex: texture_2d<f32>;
 @group(1) @binding(2) var gloss_tex: texture_2d<f32>;
 @group(1) @binding(3) var material_sampler: sampler;
+
+@group(2) @binding(0) var<storage, read> models: array<Model>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -67,21 +61,12 @@ fn vs_shade(
     out.world = world.xyz;
     out.normal = m.normal * normal;
     out.uv = uv;
+    // Only the glossy lobes evaluate the expansion per pixel.
     var v: array<f32, 36>;
-    let count = BANDS * BANDS;
-    out.irr = vec4<f32>(0.0, 0.0, 0.0, 1.0);
-    if draw.vis_offset == NO_VISIBILITY || draw.atlas_size > 0u {
-        v[0] = 2.0 * sqrt(ENV_PI);
-    } else {
-        out.irr = irradiance[draw.vis_offset / count + vi];
-        if draw.brdf_kind != BRDF_LAMBERT {
-            // Only the glossy lobes evaluate the expansion per pixel.
-            let base = draw.vis_offset + vi * count;
-            for (var i = 0u; i < count; i++) {
-                v[i] = coeffs[base + i];
-            }
-        }
+    if draw.brdf_kind != BRDF_LAMBERT {
+        v = crepuscular_env_vertex_coefficients(draw.instance, vi);
     }
+    out.irr = crepuscular_env_vertex_irradiance(draw.instance, vi);
     out.v0 = vec4<f32>(v[0], v[1], v[2], v[3]);
     out.v1 = vec4<f32>(v[4], v[5], v[6], v[7]);
     out.v2 = vec4<f32>(v[8], v[9], v[10], v[11]);
@@ -106,107 +91,9 @@ fn unpack(in: VsOut) -> array<f32, 36> {
     return v;
 }
 
-// The visibility coefficients at a pixel: interpolated from the vertices, or looked up
-// bilinearly in the instance's UV atlas (texel centres at (i + ½)/size, clamped to the edge).
+// The visibility coefficients at a pixel (the module's, from the interpolated vertices).
 fn coefficients(in: VsOut) -> array<f32, 36> {
-    if draw.atlas_size == 0u || draw.vis_offset == NO_VISIBILITY {
-        return unpack(in);
-    }
-    let size = i32(draw.atlas_size);
-    let t = in.uv * f32(size) - 0.5;
-    let t0 = floor(t);
-    let f = t - t0;
-    let x0 = clamp(i32(t0.x), 0, size - 1);
-    let x1 = clamp(i32(t0.x) + 1, 0, size - 1);
-    let y0 = clamp(i32(t0.y), 0, size - 1);
-    let y1 = clamp(i32(t0.y) + 1, 0, size - 1);
-    let count = BANDS * BANDS;
-    let a = draw.vis_offset + u32(y0 * size + x0) * count;
-    let b = draw.vis_offset + u32(y0 * size + x1) * count;
-    let c = draw.vis_offset + u32(y1 * size + x0) * count;
-    let d = draw.vis_offset + u32(y1 * size + x1) * count;
-    var v: array<f32, 36>;
-    for (var i = 0u; i < count; i++) {
-        let top = coeffs[a + i] * (1.0 - f.x) + coeffs[b + i] * f.x;
-        let bottom = coeffs[c + i] * (1.0 - f.x) + coeffs[d + i] * f.x;
-        v[i] = top * (1.0 - f.y) + bottom * f.y;
-    }
-    return v;
-}
-
-// Coefficient i of the lighting table at the cells `c` (CPU twin: lighting_lookup). Only
-// receivers without visibility read the table per pixel (its first coefficient); the others
-// read the irradiance the visibility stage stored per vertex or texel.
-fn table_coefficient(c: TableCells, i: u32) -> vec3<f32> {
-    let count = BANDS * BANDS;
-    return table[c.index.x * count + i].xyz * c.weight.x
-        + table[c.index.y * count + i].xyz * c.weight.y
-        + table[c.index.z * count + i].xyz * c.weight.z
-        + table[c.index.w * count + i].xyz * c.weight.w;
-}
-
-// A receiver with V ≡ 1: the unshadowed irradiance 2√π·T_0(n), one coefficient.
-// The stored irradiance at a pixel: interpolated from the vertices, or bilinear in the
-// instance's UV atlas (as `coefficients`).
-fn stored_irradiance(in: VsOut) -> vec4<f32> {
-    if draw.atlas_size == 0u {
-        return in.irr;
-    }
-    let size = i32(draw.atlas_size);
-    let t = in.uv * f32(size) - 0.5;
-    let t0 = floor(t);
-    let f = t - t0;
-    let x0 = clamp(i32(t0.x), 0, size - 1);
-    let x1 = clamp(i32(t0.x) + 1, 0, size - 1);
-    let y0 = clamp(i32(t0.y), 0, size - 1);
-    let y1 = clamp(i32(t0.y) + 1, 0, size - 1);
-    let base = draw.vis_offset / (BANDS * BANDS);
-    let top = irradiance[base + u32(y0 * size + x0)] * (1.0 - f.x)
-        + irradiance[base + u32(y0 * size + x1)] * f.x;
-    let bottom = irradiance[base + u32(y1 * size + x0)] * (1.0 - f.x)
-        + irradiance[base + u32(y1 * size + x1)] * f.x;
-    return top * (1.0 - f.y) + bottom * f.y;
-}
-
-fn unshadowed_irradiance(n: vec3<f32>) -> vec3<f32> {
-    let c = table_cells(n, fu.table_size);
-    return max(table_coefficient(c, 0u) * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
-}
-
-fn visibility_in(v: ptr<function, array<f32, 36>>, w: vec3<f32>) -> f32 {
-    return clamp(sh_dot(v, w), 0.0, 1.0);
-}
-
-// a_l(s) = (s + 1)·∫₀¹ t^s·P_l(t) dt, the band-l factor of the normalised lobe
-// (s + 1)/(2π)·cos^s about its axis (a_0 = 1), from P_l's coefficients and
-// ∫₀¹ t^(s+k) dt = 1/(s + k + 1) (CPU twin: env::cpu::lobe_bands).
-fn lobe_band(l: u32, s: f32) -> f32 {
-    let j1 = (s + 1.0) / (s + 2.0);
-    let j2 = (s + 1.0) / (s + 3.0);
-    let j3 = (s + 1.0) / (s + 4.0);
-    let j4 = (s + 1.0) / (s + 5.0);
-    let j5 = (s + 1.0) / (s + 6.0);
-    switch l {
-        case 0u: { return 1.0; }
-        case 1u: { return j1; }
-        case 2u: { return (3.0 * j2 - 1.0) / 2.0; }
-        case 3u: { return (5.0 * j3 - 3.0 * j1) / 2.0; }
-        case 4u: { return (35.0 * j4 - 30.0 * j2 + 3.0) / 8.0; }
-        default: { return (63.0 * j5 - 70.0 * j3 + 15.0 * j1) / 8.0; }
-    }
-}
-
-// V̄ = clamp(Σ_l a_l(s)·Σ_m v_lm·y_lm(axis), 0, 1): the SH visibility convolved with the
-// normalised cos^s lobe about `axis` (the convolution is diagonal per band), once per pixel.
-fn lobe_visibility(v: ptr<function, array<f32, 36>>, axis: vec3<f32>, s: f32) -> f32 {
-    var c: array<f32, 36>;
-    for (var l = 0u; l < BANDS; l++) {
-        let a = lobe_band(l, s);
-        for (var i = l * l; i < (l + 1u) * (l + 1u); i++) {
-            c[i] = (*v)[i] * a;
-        }
-    }
-    return clamp(sh_dot(&c, axis), 0.0, 1.0);
+    return crepuscular_env_coefficients(draw.instance, unpack(in), in.uv);
 }
 
 // The visibility of glossy sample wi: V_SH(wi), or the pixel's lobe-convolved `lobe` (≥ 0)
@@ -215,81 +102,12 @@ fn sample_visibility(v: ptr<function, array<f32, 36>>, wi: vec3<f32>, lobe: f32)
     if fu.lobe_visibility != 0u {
         return lobe;
     }
-    return visibility_in(v, wi);
+    return crepuscular_env_visibility(v, wi);
 }
 
-// The 2×2 PCF test of map k for world point p with unit normal n (1 without casters).
-fn lit_by(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let d = dirs[k];
-    let t = shadow_coords(d.view_proj, biased_point(p, n, d.dir, d.texel));
-    if fu.has_shadows == 1u && in_map(t) {
-        return textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
-    }
-    return 1.0;
-}
-
-// The sun's per-pixel shadow: Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)), the sun's share of the
-// SH irradiance (what the SH visibility gave it at the cluster's mean direction) replaced by
-// its representatives' shadow-map tests at this pixel.
-fn sun_term(v_sh: f32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    if fu.sun_count == 0u {
-        return vec3<f32>(0.0);
-    }
-    var sum = vec3<f32>(0.0);
-    for (var r = 0u; r < fu.sun_count; r++) {
-        let light = fu.sun[r];
-        let k = u32(light.w);
-        let c = dot(n, dirs[k].dir);
-        if c <= 0.0 {
-            continue;
-        }
-        sum += light.xyz * (c * (lit_by(k, p, n) - v_sh));
-    }
-    return sum;
-}
-
-// The diffuse irradiance of a pixel: the SH term Σ v_i·T_i(n) and V_SH(ω̄), stored per vertex
-// or atlas texel by the visibility stage (constant time in the band count; V ≡ 1: the
-// unshadowed table entry), plus the sun's per-pixel shadow, ≥ 0.
+// The diffuse irradiance of a pixel (the module's: stored SH term plus the sun's shadow).
 fn diffuse_irradiance(in: VsOut, n: vec3<f32>) -> vec3<f32> {
-    var stored = vec4<f32>(unshadowed_irradiance(n), 1.0);
-    if draw.vis_offset != NO_VISIBILITY {
-        stored = stored_irradiance(in);
-    }
-    return max(stored.xyz + sun_term(stored.w, in.world, n), vec3<f32>(0.0));
-}
-
-fn to_map(w: vec3<f32>) -> vec3<f32> {
-    return fu.to_map * w;
-}
-
-// The mip level of filtered importance sampling (CPU twin: EnvironmentMap::fis_level).
-fn fis_level(d: vec3<f32>, pdf: f32) -> f32 {
-    let w = fu.env_size.x;
-    let h = fu.env_size.y;
-    let max_level = fu.max_level;
-    let min_sin = sin(ENV_PI / (2.0 * h));
-    let sin_theta = max(sqrt(max(1.0 - d.z * d.z, 0.0)), min_sin);
-    let omega_p = 2.0 * ENV_PI * ENV_PI * sin_theta / (w * h);
-    let omega_s = 1.0 / (f32(fu.glossy_samples) * pdf);
-    let l = 0.5 * log2(omega_s / omega_p) + 1.0;
-    if l >= 0.0 && l <= max_level {
-        return l;
-    }
-    if l < 0.0 {
-        return 0.0;
-    }
-    return max_level;
-}
-
-fn env_lookup(wi: vec3<f32>, pdf: f32) -> vec3<f32> {
-    let d = normalize(to_map(wi));
-    var phi = atan2(d.y, d.x);
-    if phi < 0.0 {
-        phi += 2.0 * ENV_PI;
-    }
-    let uv = vec2<f32>(phi / (2.0 * ENV_PI), acos(clamp(d.z, -1.0, 1.0)) / ENV_PI);
-    return textureSampleLevel(env_map, env_sampler, uv, fis_level(d, pdf)).xyz;
+    return crepuscular_env_irradiance(draw.instance, in.irr, in.uv, in.world, n);
 }
 
 fn lobe_point(i: u32, m: u32) -> vec2<f32> {
@@ -351,7 +169,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
     let m = fu.glossy_samples;
     var lobe = 1.0;
     if fu.lobe_visibility != 0u {
-        lobe = lobe_visibility(&v, r, exponent);
+        lobe = crepuscular_env_lobe_visibility(&v, r, exponent);
     }
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
@@ -366,7 +184,7 @@ fn fs_phong(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<
         }
         let pdf = (exponent + 1.0) / (2.0 * ENV_PI) * pow(cos_a, exponent);
         let weight = (exponent + 2.0) / (exponent + 1.0) * cos_i;
-        sum += env_lookup(wi, pdf) * (weight * sample_visibility(&v, wi, lobe));
+        sum += crepuscular_env_radiance(wi, pdf) * (weight * sample_visibility(&v, wi, lobe));
     }
     let e = diffuse_irradiance(in, n);
     return finish(s.albedo / ENV_PI * e + draw.specular.xyz * sum / f32(m));
@@ -387,7 +205,7 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
     let m = fu.glossy_samples;
     var lobe = 1.0;
     if fu.lobe_visibility != 0u {
-        lobe = lobe_visibility(&v, 2.0 * cos_o * n - wo, ggx_lobe_exponent(a2));
+        lobe = crepuscular_env_lobe_visibility(&v, 2.0 * cos_o * n - wo, ggx_lobe_exponent(a2));
     }
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < m; i++) {
@@ -410,7 +228,7 @@ fn fs_ggx(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         let vis = 0.5 / (cos_i * sqrt(cos_o * cos_o * (1.0 - a2) + a2)
             + cos_o * sqrt(cos_i * cos_i * (1.0 - a2) + a2));
         let weight = fresnel * (4.0 * vis * cos_i * oh / cos_h);
-        sum += env_lookup(wi, pdf) * weight * sample_visibility(&v, wi, lobe);
+        sum += crepuscular_env_radiance(wi, pdf) * weight * sample_visibility(&v, wi, lobe);
     }
     let f_view = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - cos_o, 5.0);
     let e = diffuse_irradiance(in, n);

@@ -108,3 +108,15 @@ struct Draw {
     // Phong: specular colour; GGX: f0.
     specular: vec3<f32>,
 }
+
+// Where one instance's visibility lives (storage, indexed by the frame's instance index; the
+// material module's `receivers`). Rust: ReceiverUniform.
+struct Receiver {
+    // Offset of its coefficients in `coeffs` (floats), or NO_VISIBILITY (V ≡ 1).
+    vis_offset: u32,
+    // 0: visibility per vertex; else the side of the UV atlas holding it per texel.
+    atlas_size: u32,
+    // Offset of its stored irradiance in `irradiance` (vec4s): vis_offset / L².
+    irradiance_offset: u32,
+    _padding: u32,
+}

@@ -47,6 +47,7 @@
 
 pub mod cpu;
 mod environment;
+pub mod material;
 mod mesh;
 mod pass;
 mod plan;
@@ -55,6 +56,7 @@ mod stages;
 mod uniforms;
 
 pub use crate::plan::Decision;
+pub use material::material_wgsl;
 pub use mesh::{EnvMesh, EnvVertex};
 pub use pass::EnvShadowPass;
 pub use plan::{CasterPlan, EnvShadowPlan, EnvStage, ObjectPlan, StagePlan};

@@ -316,10 +316,11 @@ impl EnvShadowPass {
                 self.atlas.ensure_targets(device, job.instance, atlas);
             }
         }
-        self.shade.prepare(
+        rebind |= self.shade.prepare(
             device,
             queue,
             &packed.frame,
+            &packed.receivers,
             &packed.draws,
             &materials,
             &self.textures,
@@ -446,7 +447,18 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, None, &mut ())
+        self.record_inner(encoder, Some(targets), None, &mut ())
+    }
+
+    /// Records the prepared frame's shadow maps and visibility, and draws nothing: for an
+    /// engine that draws the receivers with its own material shaders through the
+    /// [material module](super::material) ([`material_bind_group`](Self::material_bind_group)),
+    /// after this in the same encoder or a later submission. The plan's `Diffuse`, `Glossy`
+    /// and `BruteForce` entries then say what [`record`](Self::record) would have drawn.
+    ///
+    /// Errors: no `prepare` before.
+    pub fn record_visibility(&self, encoder: &mut wgpu::CommandEncoder) -> Result<(), Error> {
+        self.record_inner(encoder, None, None, &mut ())
     }
 
     /// [`record`](Self::record) with timestamp queries around each pass: scopes
@@ -458,7 +470,7 @@ impl EnvShadowPass {
         targets: &EnvTargets<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, Some(timer), &mut ())
+        self.record_inner(encoder, Some(targets), Some(timer), &mut ())
     }
 
     /// [`record`](Self::record), with one `wgpu-profiler` scope per stage (`ShadowMaps`,
@@ -472,15 +484,16 @@ impl EnvShadowPass {
         profiler: &wgpu_profiler::GpuProfiler,
     ) -> Result<(), Error> {
         let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
-        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        let r = self.record_inner(encoder, Some(targets), None, &mut scopes);
         scopes.close(encoder);
         r
     }
 
+    /// Records the prepared frame; `targets: None` records no shading.
     fn record_inner(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        targets: &EnvTargets<'_>,
+        targets: Option<&EnvTargets<'_>>,
         mut timer: Option<&mut GpuTimer>,
         scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
@@ -488,7 +501,9 @@ impl EnvShadowPass {
             .prepared
             .as_ref()
             .ok_or_else(|| invalid("record", "call prepare first"))?;
-        self.check_targets(targets, r.size)?;
+        if let Some(targets) = targets {
+            self.check_targets(targets, r.size)?;
+        }
         scopes.begin(encoder, "ShadowMaps");
         self.shadow_maps
             .encode(encoder, &mut timer, r.shadow_key, &r.shadow, &self.meshes)?;
@@ -510,6 +525,9 @@ impl EnvShadowPass {
             |i| self.atlas.texel_group(i),
         )?;
         scopes.end(encoder);
+        let Some(targets) = targets else {
+            return Ok(());
+        };
         scopes.begin(encoder, "Shade");
         let shaded = self.shade.encode(
             encoder,
@@ -544,6 +562,33 @@ impl EnvShadowPass {
     /// Σ v_i·T_i(n) and V_SH(ω̄); see [`cpu::stored_irradiance`]).
     pub fn irradiance_buffer(&self) -> &wgpu::Buffer {
         self.visibility.irradiance()
+    }
+
+    /// The bind group layout of the material module ([`super::material_wgsl`]): what an
+    /// engine puts at the group index it chose in its own pipeline layout. The layout is made
+    /// once by [`new`](Self::new) and never changes.
+    pub fn material_bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        self.shade.material_layout()
+    }
+
+    /// The material module's bind group for the last prepared frame: the frame's camera and
+    /// sun, the receivers' visibility and stored irradiance, the lighting table, the
+    /// environment and the shadow maps. `None` before the first [`prepare`](Self::prepare).
+    ///
+    /// **Fetch it after every `prepare`**: a frame that grows a buffer (more receivers, more
+    /// instances) or a new environment replaces the group. An engine's draws read it after
+    /// this pass's [`record`](Self::record) in the same submission (the visibility they read
+    /// is computed there), with the frame's instance indices.
+    pub fn material_bind_group(&self) -> Option<&wgpu::BindGroup> {
+        self.shade.material_group()
+    }
+
+    /// The material module ([`super::material_wgsl`]) for this pass's band count, its
+    /// bindings in group `group`: WGSL to put before an engine's own material shader.
+    ///
+    /// Errors: `group` beyond the device's bind groups (more than 7).
+    pub fn material_wgsl(&self, group: u32) -> Result<String, Error> {
+        super::material_wgsl(group, self.config.bands)
     }
 
     /// The lighting table buffer (`vec4<f32>` per coefficient; see [`cpu::lighting_table`]).

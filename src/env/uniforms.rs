@@ -322,6 +322,46 @@ impl DrawUniform {
     }
 }
 
+/// Where one instance's visibility lives, for the material module (WGSL `Receiver`, one per
+/// frame instance in the `receivers` storage buffer).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct ReceiverUniform {
+    /// Offset of its coefficients (floats), or [`NO_VISIBILITY`].
+    pub vis_offset: u32,
+    /// 0: per vertex; else the side of its UV atlas.
+    pub atlas_size: u32,
+    /// Offset of its stored irradiance (vec4s): `vis_offset / L²`.
+    pub irradiance_offset: u32,
+    pub _padding: u32,
+}
+
+impl ReceiverUniform {
+    /// An instance without visibility (V ≡ 1, or not drawn).
+    pub const NONE: ReceiverUniform = ReceiverUniform {
+        vis_offset: NO_VISIBILITY,
+        atlas_size: 0,
+        irradiance_offset: 0,
+        _padding: 0,
+    };
+
+    /// A receiver whose coefficients start at `vis_offset` (`None`: V ≡ 1) with `bands` bands.
+    pub fn new(vis_offset: Option<u32>, atlas_size: u32, bands: u32) -> ReceiverUniform {
+        match vis_offset {
+            None => ReceiverUniform {
+                atlas_size,
+                ..ReceiverUniform::NONE
+            },
+            Some(o) => ReceiverUniform {
+                vis_offset: o,
+                atlas_size,
+                irradiance_offset: o / (bands * bands),
+                _padding: 0,
+            },
+        }
+    }
+}
+
 /// Everything one frame uploads, packed from its plan.
 pub(crate) struct Packed {
     /// One shadow-map fit per direction ([`cpu::fit_shadow_map`] to the casters' corners).
@@ -334,6 +374,8 @@ pub(crate) struct Packed {
     pub visibility: Vec<VisParams>,
     /// One per draw in [`FramePlan::draws`].
     pub draws: Vec<DrawUniform>,
+    /// One [`ReceiverUniform`] per frame instance (the material module's `receivers`).
+    pub receivers: Vec<ReceiverUniform>,
     /// The frame's.
     pub frame: FrameUniform,
 }
@@ -397,6 +439,14 @@ pub(crate) fn pack(
                 )
             })
             .collect(),
+        receivers: {
+            let mut r = vec![ReceiverUniform::NONE; frame.instances.len()];
+            for d in &plan.draws {
+                r[d.instance] =
+                    ReceiverUniform::new(d.vis_offset, meshes[d.mesh].atlas, config.bands);
+            }
+            r
+        },
         frame: FrameUniform {
             lobe_visibility: u32::from(frame.method == super::EnvMethod::SunAndSky),
             ..FrameUniform::new(
@@ -430,6 +480,7 @@ const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
 const _: () = assert!(std::mem::size_of::<VisParams>() == 208);
 const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
+const _: () = assert!(std::mem::size_of::<ReceiverUniform>() == 16);
 
 #[cfg(test)]
 mod tests {
@@ -520,6 +571,11 @@ mod tests {
             [
                 instance, vis_offset, brdf_kind, atlas_size, albedo, lobe, specular
             ]
+        );
+        check!(
+            "Receiver",
+            ReceiverUniform,
+            [vis_offset, atlas_size, irradiance_offset, _padding]
         );
     }
 

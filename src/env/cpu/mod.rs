@@ -10,9 +10,9 @@
 //! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`bounding_sphere`], [`caster_reaches`] |
 //! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
 //! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`], [`point_reached`] |
-//! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/shade.wgsl`'s lookup |
+//! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/material.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
-//! | shading | `env/shade.wgsl` | [`shade`](mod@shade): [`shade()`], [`shade_with`], [`lobe_visibility`], [`shade_brute_force`] |
+//! | shading | `env/shade.wgsl` (its diffuse, visibility and lookups: `env/material.wgsl`) | [`shade`](mod@shade): [`shade()`], [`shade_with`], [`lobe_visibility`], [`shade_brute_force`] |
 //! | the sun ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) | `env/shade.wgsl`'s `sun_term` | [`sun`]: [`find_sun`] (CPU only, per frame), [`sun_term`] |
 
 pub mod atlas;

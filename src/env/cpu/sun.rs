@@ -1,6 +1,6 @@
 //! The sun of [`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky): the compact, bright
 //! cluster of the sampled directions (CPU only, [`find_sun`], decided per frame by
-//! `env::plan::decide`), and the CPU twin of `sun_term` in `shaders/env/shade.wgsl`, which
+//! `env::plan::decide`), and the CPU twin of `sun_term` in `shaders/env/material.wgsl`, which
 //! gives it per-pixel shadows.
 //!
 //! Why: the SH projection weighs each direction by its solid angle 1/p_k, so the many
@@ -108,7 +108,7 @@ pub fn find_sun(directions: &[SampledDirection]) -> Option<SunCluster> {
     })
 }
 
-/// The twin of `sun_term` in `shaders/env/shade.wgsl`: the per-pixel correction
+/// The twin of `sun_term` in `shaders/env/material.wgsl`: the per-pixel correction
 /// Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)) added to the SH irradiance of a receiver with unit
 /// normal `n`, where `v_sh` is V_SH(ω̄) (stored per vertex by the visibility stage,
 /// [`stored_irradiance`](super::stored_irradiance), and interpolated); `lit(k)` is the PCF

@@ -3,6 +3,12 @@
 //! sampled lobe (`fs_phong`, `fs_ggx`), or the brute-force baseline (`fs_brute`) (CPU twins:
 //! [`crate::env::cpu::shade()`], [`crate::env::cpu::shade_brute_force`]). Owns the frame and
 //! per-draw uniforms, the material bind groups, the white stand-in texture, and the pipelines.
+//!
+//! Group 0 of the shading pipelines is the **material module's** group
+//! (`shaders/env/material.wgsl`, [`crate::env::material_wgsl`]): the same layout and bind
+//! group an engine binds for its own material shaders
+//! ([`crate::EnvShadowPass::material_bind_group`]). Group 1 is the draw's uniform and textures,
+//! group 2 the instances' transforms.
 
 use super::{
     GpuMesh, Grow, PipelineCache, PipelineKey, VERTEX_ATTRIBUTES, dynamic_binding, entry, layout,
@@ -10,7 +16,7 @@ use super::{
 };
 use crate::Error;
 use crate::env::plan::ShadeShader;
-use crate::env::uniforms::{DrawUniform, FrameUniform, STRIDE};
+use crate::env::uniforms::{DrawUniform, FrameUniform, ReceiverUniform, STRIDE};
 use crate::env::{EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::gpu::targets::depth_compare;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module, f32_to_f16};
@@ -69,7 +75,8 @@ pub(crate) struct ShadeDraw {
     pub textures: MaterialTextures,
 }
 
-/// What the frame bind group (group 0) holds besides the stage's own uniform.
+/// What the material bind group (group 0) and the models group (group 2) hold besides the
+/// stage's own buffers.
 pub(crate) struct FrameBindings<'a> {
     /// The instances' [`crate::env::uniforms::ModelUniform`]s.
     pub models: &'a wgpu::Buffer,
@@ -92,11 +99,16 @@ pub(crate) struct FrameBindings<'a> {
 }
 
 pub(crate) struct ShadeStage {
-    frame_layout: wgpu::BindGroupLayout,
+    /// The material module's group (group 0 here; the engine's choice in its own shaders).
+    material_layout: wgpu::BindGroupLayout,
     draw_layout: wgpu::BindGroupLayout,
+    models_layout: wgpu::BindGroupLayout,
     frame_uniform: wgpu::Buffer,
+    /// One [`ReceiverUniform`] per frame instance.
+    receivers: Grow,
     draw_uniforms: Grow,
-    frame_group: Option<wgpu::BindGroup>,
+    material_group: Option<wgpu::BindGroup>,
+    models_group: Option<wgpu::BindGroup>,
     draw_groups: HashMap<MaterialTextures, wgpu::BindGroup>,
     /// 1×1 white, bound where a material has no texture (filled by the first `prepare`).
     white_texture: wgpu::Texture,
@@ -128,33 +140,8 @@ impl ShadeStage {
             view_formats: &[],
         });
         ShadeStage {
-            frame_layout: layout(
-                device,
-                "env frame",
-                &[
-                    entry(0, vf, uniform(false)),
-                    entry(1, vf, storage(true)),
-                    entry(2, vf, storage(true)),
-                    entry(3, S::FRAGMENT, storage(true)),
-                    entry(4, S::FRAGMENT, texture(float, d2)),
-                    entry(5, S::FRAGMENT, filtering),
-                    entry(6, S::FRAGMENT, storage(true)),
-                    entry(
-                        7,
-                        S::FRAGMENT,
-                        texture(
-                            wgpu::TextureSampleType::Depth,
-                            wgpu::TextureViewDimension::D2Array,
-                        ),
-                    ),
-                    entry(
-                        8,
-                        S::FRAGMENT,
-                        wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                    ),
-                    entry(9, vf, storage(true)),
-                ],
-            ),
+            material_layout: material_layout(device),
+            models_layout: layout(device, "env models", &[entry(0, vf, storage(true))]),
             draw_layout: layout(
                 device,
                 "env draw",
@@ -171,13 +158,20 @@ impl ShadeStage {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
+            receivers: Grow::new(
+                device,
+                "env receivers",
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                16 * 64,
+            ),
             draw_uniforms: Grow::new(
                 device,
                 "env draws",
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 STRIDE * 16,
             ),
-            frame_group: None,
+            material_group: None,
+            models_group: None,
             draw_groups: HashMap::new(),
             white: white_texture.create_view(&Default::default()),
             white_texture,
@@ -195,27 +189,42 @@ impl ShadeStage {
         }
     }
 
-    /// Whether the frame bind group must be (re)built.
+    /// Whether the material and models bind groups must be (re)built.
     pub fn needs_frame_group(&self) -> bool {
-        self.frame_group.is_none()
+        self.material_group.is_none() || self.models_group.is_none()
     }
 
-    /// Forgets the frame bind group (a resource it holds is being replaced).
+    /// Forgets the material and models bind groups (a resource they hold is being replaced).
     pub fn drop_frame_group(&mut self) {
-        self.frame_group = None;
+        self.material_group = None;
+        self.models_group = None;
     }
 
-    /// Uploads the frame uniform and one [`DrawUniform`] per draw (at [`STRIDE`]), and makes
-    /// the bind groups of the draws' `materials` (`textures`: the pass's textures by id).
+    /// The material module's bind group layout.
+    pub fn material_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.material_layout
+    }
+
+    /// The material module's bind group, once built.
+    pub fn material_group(&self) -> Option<&wgpu::BindGroup> {
+        self.material_group.as_ref()
+    }
+
+    /// Uploads the frame uniform, the receivers and one [`DrawUniform`] per draw (at
+    /// [`STRIDE`]), and makes the bind groups of the draws' `materials` (`textures`: the pass's
+    /// textures by id). True if the receivers buffer was replaced (the material group must be
+    /// rebuilt).
+    #[allow(clippy::too_many_arguments)]
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         frame: &FrameUniform,
+        receivers: &[ReceiverUniform],
         draws: &[DrawUniform],
         materials: &[MaterialTextures],
         textures: &[wgpu::TextureView],
-    ) {
+    ) -> bool {
         if !self.white_ready {
             let one = f32_to_f16(1.0);
             queue.write_texture(
@@ -248,6 +257,13 @@ impl ShadeStage {
             );
         }
         queue.write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(frame));
+        let replaced = self.receivers.ensure(
+            device,
+            (receivers.len().max(1) * std::mem::size_of::<ReceiverUniform>()) as u64,
+        );
+        if !receivers.is_empty() {
+            queue.write_buffer(&self.receivers.buffer, 0, bytemuck::cast_slice(receivers));
+        }
         for pair in materials {
             if self.draw_groups.contains_key(pair) {
                 continue;
@@ -266,17 +282,18 @@ impl ShadeStage {
             );
             self.draw_groups.insert(*pair, group);
         }
+        replaced
     }
 
-    /// Rebuilds the frame bind group.
+    /// Rebuilds the material and models bind groups.
     pub fn bind(&mut self, device: &wgpu::Device, b: &FrameBindings<'_>) {
-        self.frame_group = Some(bind_group(
+        self.material_group = Some(bind_group(
             device,
-            "env frame",
-            &self.frame_layout,
+            "env material",
+            &self.material_layout,
             &[
                 self.frame_uniform.as_entire_binding(),
-                b.models.as_entire_binding(),
+                self.receivers.buffer.as_entire_binding(),
                 b.coefficients.as_entire_binding(),
                 b.table.as_entire_binding(),
                 wgpu::BindingResource::TextureView(b.environment),
@@ -287,13 +304,23 @@ impl ShadeStage {
                 b.irradiance.as_entire_binding(),
             ],
         ));
+        self.models_group = Some(bind_group(
+            device,
+            "env models",
+            &self.models_layout,
+            &[b.models.as_entire_binding()],
+        ));
     }
 
     /// Builds the pipeline of `key` unless it is built.
     pub fn ensure_pipeline(&mut self, device: &wgpu::Device, key: ShadeKey) -> Result<(), Error> {
-        let (frame, draw) = (&self.frame_layout, &self.draw_layout);
+        let layouts = [
+            Some(&self.material_layout),
+            Some(&self.draw_layout),
+            Some(&self.models_layout),
+        ];
         self.pipelines
-            .ensure(key, |key| build(device, &[Some(frame), Some(draw)], key))
+            .ensure(key, |key| build(device, &layouts, key))
     }
 
     /// The names of the pipelines built.
@@ -311,10 +338,14 @@ impl ShadeStage {
         meshes: &[GpuMesh],
         depth: DepthConvention,
     ) -> Result<(), Error> {
-        let frame_group = self
-            .frame_group
+        let material_group = self
+            .material_group
             .as_ref()
-            .ok_or_else(|| missing("frame group"))?;
+            .ok_or_else(|| missing("material group"))?;
+        let models_group = self
+            .models_group
+            .as_ref()
+            .ok_or_else(|| missing("models group"))?;
         let ts = timer.as_mut().and_then(|t| t.render_pass("shade"));
         let (color_load, depth_load) = match targets.clear {
             Some(c) => (
@@ -346,7 +377,8 @@ impl ShadeStage {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, frame_group, &[]);
+        pass.set_bind_group(0, material_group, &[]);
+        pass.set_bind_group(2, models_group, &[]);
         for d in draws {
             let pipeline = self
                 .pipelines
@@ -362,6 +394,45 @@ impl ShadeStage {
         }
         Ok(())
     }
+}
+
+/// The material module's bind group layout: bindings 0–9 of `shaders/env/material.wgsl`, each
+/// visible to the vertex and the fragment stage.
+pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    use wgpu::ShaderStages as S;
+    let vf = S::VERTEX | S::FRAGMENT;
+    let float = wgpu::TextureSampleType::Float { filterable: true };
+    layout(
+        device,
+        "crepuscular env material",
+        &[
+            entry(0, vf, uniform(false)),
+            entry(1, vf, storage(true)),
+            entry(2, vf, storage(true)),
+            entry(3, vf, storage(true)),
+            entry(4, vf, texture(float, wgpu::TextureViewDimension::D2)),
+            entry(
+                5,
+                vf,
+                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            ),
+            entry(6, vf, storage(true)),
+            entry(
+                7,
+                vf,
+                texture(
+                    wgpu::TextureSampleType::Depth,
+                    wgpu::TextureViewDimension::D2Array,
+                ),
+            ),
+            entry(
+                8,
+                vf,
+                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+            ),
+            entry(9, vf, storage(true)),
+        ],
+    )
 }
 
 fn build(
