@@ -27,6 +27,9 @@ pub(crate) struct Environment {
     _texture: wgpu::Texture,
     /// How long the CPU lighting table took.
     pub lighting_ms: f64,
+    /// The map itself, kept for [`EnvironmentStore::set_quality`] (new directions, a new
+    /// table).
+    map: EnvironmentMap,
 }
 
 impl Environment {
@@ -54,17 +57,8 @@ pub(crate) struct EnvironmentStore {
 
 impl EnvironmentStore {
     pub fn new(device: &wgpu::Device, config: &EnvShadowConfig) -> EnvironmentStore {
-        let (tw, th) = config.lighting_table_size;
-        let table_bytes = u64::from(tw * th) * u64::from(config.bands * config.bands) * 16;
         EnvironmentStore {
-            table: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("env lighting table"),
-                size: table_bytes,
-                usage: wgpu::BufferUsages::STORAGE
-                    | wgpu::BufferUsages::COPY_SRC
-                    | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            table: table_buffer(device, config),
             sampler: device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("env map"),
                 address_mode_u: wgpu::AddressMode::Repeat,
@@ -135,18 +129,7 @@ impl EnvironmentStore {
                 },
             );
         }
-        // The diffuse lighting table, on the CPU (see `cpu::lighting_table`).
-        let started = std::time::Instant::now();
-        let level = cpu::lighting_level(env, config.lighting_env_width);
-        let table = cpu::lighting_table(
-            &level,
-            to_world,
-            config.bands as usize,
-            config.lighting_table_size,
-        );
-        let texels: Vec<[f32; 4]> = table.iter().map(|t| t.extend(0.0).into()).collect();
-        queue.write_buffer(&self.table, 0, bytemuck::cast_slice(&texels));
-        let lighting_ms = started.elapsed().as_secs_f64() * 1e3;
+        let lighting_ms = upload_table(&self.table, queue, env, to_world, config);
         self.generation += 1;
         self.current = Some(Environment {
             generation: self.generation,
@@ -157,7 +140,81 @@ impl EnvironmentStore {
             view: texture.create_view(&Default::default()),
             _texture: texture,
             lighting_ms,
+            map: env.clone(),
         });
         Ok(())
     }
+
+    /// Moves the store from configuration `old` to `new` (already checked): new directions
+    /// for a new N, and for new bands a new table buffer with the table computed again. The
+    /// map's generation is kept (the plan tells a quality change from a new map). Returns
+    /// whether the table buffer was replaced (the bind groups that hold it must be rebuilt).
+    ///
+    /// Errors: as `cpu::draw_directions`.
+    pub fn set_quality(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        old: &EnvShadowConfig,
+        new: &EnvShadowConfig,
+    ) -> Result<bool, Error> {
+        let directions = match &self.current {
+            Some(env) if new.directions != old.directions => Some(cpu::draw_directions(
+                &env.map,
+                env.to_world,
+                new.directions,
+            )?),
+            _ => None,
+        };
+        let replaced = new.bands != old.bands;
+        if replaced {
+            self.table = table_buffer(device, new);
+        }
+        let Some(env) = self.current.as_mut() else {
+            return Ok(replaced);
+        };
+        if let Some(d) = directions {
+            env.directions = d;
+        }
+        if replaced {
+            env.lighting_ms = upload_table(&self.table, queue, &env.map, env.to_world, new);
+        }
+        Ok(replaced)
+    }
+}
+
+/// The diffuse lighting table of `env`, on the CPU (see `cpu::lighting_table`), uploaded into
+/// `table`; returns its milliseconds.
+fn upload_table(
+    table: &wgpu::Buffer,
+    queue: &wgpu::Queue,
+    env: &EnvironmentMap,
+    to_world: Mat3,
+    config: &EnvShadowConfig,
+) -> f64 {
+    let started = std::time::Instant::now();
+    let level = cpu::lighting_level(env, config.lighting_env_width);
+    let values = cpu::lighting_table(
+        &level,
+        to_world,
+        config.bands as usize,
+        config.lighting_table_size,
+    );
+    let texels: Vec<[f32; 4]> = values.iter().map(|t| t.extend(0.0).into()).collect();
+    queue.write_buffer(table, 0, bytemuck::cast_slice(&texels));
+    started.elapsed().as_secs_f64() * 1e3
+}
+
+/// The lighting table's buffer for `config` (`vec4<f32>` per node and coefficient).
+fn table_buffer(device: &wgpu::Device, config: &EnvShadowConfig) -> wgpu::Buffer {
+    let (tw, th) = config.lighting_table_size;
+    let table_bytes = u64::from(tw * th) * u64::from(config.bands * config.bands) * 16;
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("env lighting table"),
+        size: table_bytes,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }

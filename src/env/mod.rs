@@ -146,7 +146,7 @@ pub struct EnvShadowConfig {
     /// The caller's colour target format: `Rgba16Float` or `Rgba32Float`.
     pub color_format: wgpu::TextureFormat,
     /// The caller's depth target format: `Depth32Float` or `Depth24Plus`. Depth is standard
-    /// (0 near, 1 far, compare `Less`), as [`Camera::projection`] gives.
+    /// (0 near, 1 far, compare `Less`), as [`Camera::projection`](crate::scene::Camera::projection) gives.
     pub depth_format: wgpu::TextureFormat,
 }
 
@@ -240,6 +240,53 @@ impl EnvShadowConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// What [`EnvShadowPass::set_quality`] changes without rebuilding the pass: the parts of
+/// [`EnvShadowConfig`] that trade quality for time (same ranges and defaults).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnvQuality {
+    /// N, the sampled directions and shadow maps ([`EnvShadowConfig::directions`]).
+    pub directions: u32,
+    /// SH bands of the visibility ([`EnvShadowConfig::bands`]).
+    pub bands: u32,
+    /// The side of each shadow map ([`EnvShadowConfig::shadow_map_size`]).
+    pub shadow_map_size: u32,
+    /// Glossy samples per pixel ([`EnvShadowConfig::glossy_samples`]).
+    pub glossy_samples: u32,
+    /// The ringing window ([`EnvShadowConfig::window`]).
+    pub window: ShWindow,
+}
+
+impl Default for EnvQuality {
+    fn default() -> Self {
+        EnvShadowConfig::default().quality()
+    }
+}
+
+impl EnvShadowConfig {
+    /// The configuration's [`EnvQuality`].
+    pub fn quality(&self) -> EnvQuality {
+        EnvQuality {
+            directions: self.directions,
+            bands: self.bands,
+            shadow_map_size: self.shadow_map_size,
+            glossy_samples: self.glossy_samples,
+            window: self.window,
+        }
+    }
+
+    /// The configuration with `quality`'s fields in place of its own.
+    pub fn with_quality(&self, quality: EnvQuality) -> EnvShadowConfig {
+        EnvShadowConfig {
+            directions: quality.directions,
+            bands: quality.bands,
+            shadow_map_size: quality.shadow_map_size,
+            glossy_samples: quality.glossy_samples,
+            window: quality.window,
+            ..self.clone()
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 
 use super::cpu::{self, SampledDirection, ShadowFit};
 use super::environment::EnvironmentStore;
-use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache};
+use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache, QualityChange};
 use super::recording::Recording;
 use super::stages::atlas::AtlasStage;
 use super::stages::shade::{FrameBindings, MaterialTextures, ShadeKey, ShadeStage};
@@ -14,7 +14,7 @@ use super::stages::shadow_maps::{ShadowMapKey, ShadowMapsStage};
 use super::stages::visibility::{VisibilityEntry, VisibilityKey, VisibilityStage};
 use super::stages::{FrameBuffers, GpuMesh};
 use super::uniforms;
-use super::{EnvFrame, EnvShadowConfig, EnvTargets, EnvTextureId};
+use super::{EnvFrame, EnvQuality, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
@@ -51,6 +51,8 @@ pub struct EnvShadowPass {
     cache: PlanCache,
     last_fits: Vec<ShadowFit>,
     prepared: Option<Recording>,
+    /// What `set_quality` changed since the last prepared frame (for the plan's reasons).
+    quality_change: Option<QualityChange>,
 }
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
@@ -84,6 +86,7 @@ impl EnvShadowPass {
             cache: PlanCache::default(),
             last_fits: Vec::new(),
             prepared: None,
+            quality_change: None,
         })
     }
 
@@ -252,6 +255,7 @@ impl EnvShadowPass {
                 generation: env.generation,
                 lighting_ms: env.lighting_ms,
                 config: &self.config,
+                quality: self.quality_change.as_ref(),
             },
             &self.cache,
         );
@@ -378,7 +382,57 @@ impl EnvShadowPass {
         self.cache = decided.next;
         self.last_fits = packed.fits;
         self.prepared = Some(recording);
+        self.quality_change = None;
         Ok(decided.plan)
+    }
+
+    /// Changes the quality (N, bands, shadow-map size, glossy samples, window) without
+    /// rebuilding the pass: meshes, textures, the environment and the pipelines already built
+    /// are kept, and only what the change affects is made again:
+    ///
+    /// | changed | now | at the next [`prepare`](Self::prepare) |
+    /// |---|---|---|
+    /// | `directions` | the N directions drawn again from the map | the shadow-map array reallocated and rendered; every visibility computed |
+    /// | `bands` | a new lighting table buffer, the table computed again (CPU) | the shadow maps kept; every visibility computed (the coefficient buffer grows only if it must) |
+    /// | `shadow_map_size` | — | the shadow-map arrays reallocated and rendered; every visibility computed |
+    /// | `window` | — | the shadow maps kept; every visibility computed |
+    /// | `glossy_samples` | — | nothing: the draws read it |
+    ///
+    /// The next plan's reasons say `set_quality: …` where a stage runs because of it. An
+    /// engine that uses the [material module](super::material) must rebuild its pipelines for
+    /// new bands ([`material_wgsl`](Self::material_wgsl)); the bind group layout is unchanged.
+    ///
+    /// Errors: a quality outside [`EnvShadowConfig`]'s ranges or the device's limits; the pass
+    /// is then unchanged.
+    pub fn set_quality(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        quality: EnvQuality,
+    ) -> Result<(), Error> {
+        let new = self.config.with_quality(quality);
+        new.check(&device.limits())?;
+        if new == self.config {
+            return Ok(());
+        }
+        if self
+            .environment
+            .set_quality(device, queue, &self.config, &new)?
+        {
+            // The bind groups hold the old table.
+            self.shade.drop_frame_group();
+        }
+        if new.bands != self.config.bands || new.window != self.config.window {
+            // Every coefficient is stale (their count or their window).
+            self.cache.visibility_key = None;
+        }
+        let from = self
+            .quality_change
+            .take()
+            .map_or(self.config.quality(), |q| q.from);
+        self.quality_change = (from != quality).then_some(QualityChange { from, to: quality });
+        self.config = new;
+        Ok(())
     }
 
     /// Forgets what earlier frames left for reuse: the next [`prepare`](Self::prepare) renders

@@ -4,7 +4,7 @@
 //! the last prepared one ([`PlanCache`]).
 
 use super::cpu::{self, SampledDirection};
-use super::{Decision, EnvFrame, EnvMethod, EnvShadowConfig};
+use super::{Decision, EnvFrame, EnvMethod, EnvQuality, EnvShadowConfig};
 use crate::scene::Material;
 use glam::Vec3;
 
@@ -55,6 +55,47 @@ pub(crate) struct FrameInput<'a> {
     pub lighting_ms: f64,
     /// The pass's configuration.
     pub config: &'a EnvShadowConfig,
+    /// What `set_quality` changed since the last prepared frame, if anything.
+    pub quality: Option<&'a QualityChange>,
+}
+
+/// What [`EnvShadowPass::set_quality`](super::EnvShadowPass::set_quality) changed since the
+/// last prepared frame: the quality then and now (for the plan's reasons).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct QualityChange {
+    /// The quality of the last prepared frame.
+    pub from: EnvQuality,
+    /// The quality now.
+    pub to: EnvQuality,
+}
+
+impl QualityChange {
+    /// "set_quality: " and the fields in `fields` that changed (`None` if none did).
+    fn note(&self, fields: &[&str]) -> Option<String> {
+        let (a, b) = (&self.from, &self.to);
+        let changes: Vec<String> = fields
+            .iter()
+            .filter_map(|&f| match f {
+                "directions" if a.directions != b.directions => {
+                    Some(format!("N {} → {}", a.directions, b.directions))
+                }
+                "bands" if a.bands != b.bands => Some(format!("bands {} → {}", a.bands, b.bands)),
+                "shadow_map_size" if a.shadow_map_size != b.shadow_map_size => Some(format!(
+                    "shadow maps {}² → {}²",
+                    a.shadow_map_size, b.shadow_map_size
+                )),
+                "glossy_samples" if a.glossy_samples != b.glossy_samples => Some(format!(
+                    "glossy samples {} → {}",
+                    a.glossy_samples, b.glossy_samples
+                )),
+                "window" if a.window != b.window => {
+                    Some(format!("window {:?} → {:?}", a.window, b.window))
+                }
+                _ => None,
+            })
+            .collect();
+        (!changes.is_empty()).then(|| format!("set_quality: {}", changes.join(", ")))
+    }
 }
 
 /// What the pass remembers of the last prepared frame. A prepared frame is assumed recorded
@@ -198,6 +239,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     use Decision::{Reuse, Run, Skip};
     use EnvStage as Stage;
     let frame = input.frame;
+    let quality = input.quality;
     let directions = input.directions;
     let generation = input.generation;
     let n = directions.len() as u32;
@@ -229,6 +271,12 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             Run,
             format!("{n} directions drawn by set_environment for the new map"),
         );
+    } else if let Some(why) = quality.and_then(|q| q.note(&["directions"])) {
+        plan.set(
+            Stage::Directions,
+            Run,
+            format!("{n} directions drawn again from the map ({why})"),
+        );
     } else {
         plan.set(Stage::Directions, Reuse, "the map has not changed");
     }
@@ -237,6 +285,15 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             Stage::LightingTable,
             Skip,
             "brute force lights every pixel from the N directions",
+        );
+    } else if let (false, Some(why)) = (new_map, quality.and_then(|q| q.note(&["bands"]))) {
+        plan.set(
+            Stage::LightingTable,
+            Run,
+            format!(
+                "{why} (computed on the CPU by set_quality in {:.1} ms)",
+                input.lighting_ms
+            ),
         );
     } else if !new_map {
         plan.set(Stage::LightingTable, Reuse, "the map has not changed");
@@ -285,6 +342,18 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         moved::decide_shadows(&mut plan, &caster_keys, maps, cache)
     };
     let run_shadow_maps = shadow_work.runs();
+    if let (true, Some(why)) = (
+        run_shadow_maps,
+        quality.and_then(|q| q.note(&["directions", "shadow_map_size"])),
+    ) && let Some(s) = plan
+        .stages
+        .iter_mut()
+        .find(|s| s.stage == Stage::ShadowMaps)
+    {
+        s.reason = format!("{} — {why}", s.reason);
+    }
+    // A quality change that makes every coefficient stale (their count or their window).
+    let stale = quality.and_then(|q| q.note(&["bands", "window"]));
 
     // Which receivers need visibility.
     let mut needs = Vec::new();
@@ -370,6 +439,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         let held = cache
             .visibility_key
             .as_ref()
+            .filter(|_| stale.is_none())
             .and_then(|held| held.iter().find(|r| r.instance == i));
         let kept =
             moved::keeps_visibility(held, &now, (spheres[i].0, spheres[i].1), directions, grows);
@@ -388,7 +458,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             }
             Err(what) => {
                 let (spheres, why) = match what {
-                    moved::Recompute::All(why) => (Vec::new(), why),
+                    moved::Recompute::All(why) => (Vec::new(), stale.clone().unwrap_or(why)),
                     moved::Recompute::Where(spheres, why) => (spheres, why),
                 };
                 o.reason = format!("{}; computed: {why}", o.reason);
@@ -431,10 +501,13 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             Stage::Visibility,
             Run,
             format!(
-                "{ran} of {} receivers ({partly} of them only at the points a changed caster reaches), at most {} of {} points",
+                "{ran} of {} receivers ({partly} of them only at the points a changed caster reaches), at most {} of {} points{}",
                 needs.len(),
                 points(true),
-                points(true) + points(false)
+                points(true) + points(false),
+                quality
+                    .and_then(|q| q.note(&["directions", "bands", "shadow_map_size", "window"]))
+                    .map_or(String::new(), |why| format!(" — {why}"))
             ),
         );
     }
@@ -505,8 +578,11 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
                 Stage::Glossy,
                 Run,
                 format!(
-                    "{glossy} Phong/GGX receivers, {} samples each{with_sun}",
-                    input.config.glossy_samples
+                    "{glossy} Phong/GGX receivers, {} samples each{with_sun}{}",
+                    input.config.glossy_samples,
+                    quality
+                        .and_then(|q| q.note(&["glossy_samples"]))
+                        .map_or(String::new(), |why| format!(" — {why}"))
                 ),
             );
         } else {

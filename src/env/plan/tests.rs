@@ -85,6 +85,7 @@ fn decide_with(
             directions: dirs,
             generation,
             lighting_ms: 1.0,
+            quality: None,
             config: &config,
         },
         cache,
