@@ -180,6 +180,67 @@ mod tests {
         }
     }
 
+    /// An engine material that calls every function of the module, in the stages the module
+    /// docs allow: its entry points validate (naga checks what each stage may call).
+    const EVERY_FUNCTION: &str = r#"
+struct Object { view_proj: mat4x4<f32>, instance: u32 }
+@group(0) @binding(0) var<uniform> object: Object;
+struct Out {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) env: vec4<f32>,
+    @location(1) v0: vec4<f32>,
+    @location(2) world: vec3<f32>,
+    @location(3) normal: vec3<f32>,
+    @location(4) vertex_visibility: f32,
+}
+@vertex
+fn vs(@location(0) p: vec3<f32>, @location(1) n: vec3<f32>, @builtin(vertex_index) i: u32) -> Out {
+    var v = crepuscular_env_vertex_coefficients(object.instance, i);
+    var out: Out;
+    out.clip = object.view_proj * vec4<f32>(p, 1.0);
+    out.env = crepuscular_env_vertex_irradiance(object.instance, i);
+    out.v0 = vec4<f32>(v[0], v[1], v[2], v[3]);
+    out.world = p;
+    out.normal = n;
+    out.vertex_visibility = crepuscular_env_vertex_visibility(object.instance, i, n)
+        * crepuscular_env_visibility(&v, n)
+        * crepuscular_env_lobe_visibility(&v, n, 10.0)
+        + crepuscular_env_irradiance(object.instance, out.env, vec2<f32>(0.0), p, n).x
+        + crepuscular_env_radiance(n, 1.0).x;
+    return out;
+}
+@fragment
+fn fs(in: Out) -> @location(0) vec4<f32> {
+    var interpolated: array<f32, 36>;
+    interpolated[0] = in.v0.x;
+    interpolated[1] = in.v0.y;
+    interpolated[2] = in.v0.z;
+    interpolated[3] = in.v0.w;
+    var v = crepuscular_env_coefficients(object.instance, interpolated, vec2<f32>(0.5));
+    let n = normalize(in.normal);
+    let e = crepuscular_env_irradiance(object.instance, in.env, vec2<f32>(0.5), in.world, n);
+    let glossy = crepuscular_env_radiance(reflect(-n, n), 0.1)
+        * crepuscular_env_lobe_visibility(&v, n, 20.0)
+        * crepuscular_env_visibility(&v, n);
+    return vec4<f32>(e + glossy * in.vertex_visibility, 1.0);
+}
+"#;
+
+    #[test]
+    fn an_engine_material_calling_every_function_validates_in_both_stages() {
+        for group in [1, 2] {
+            let own = EVERY_FUNCTION.replace("@group(0)", &format!("@group({})", group - 1));
+            let text = material_wgsl(group, 3).expect("module") + &own;
+            let module = crate::gpu::validate_wgsl("engine material", &text).expect("validates");
+            let stages: Vec<naga::ShaderStage> =
+                module.entry_points.iter().map(|e| e.stage).collect();
+            assert_eq!(
+                stages,
+                [naga::ShaderStage::Vertex, naga::ShaderStage::Fragment]
+            );
+        }
+    }
+
     #[test]
     fn comments_and_members_keep_their_names() {
         let names: HashSet<String> = ["table", "dir"].iter().map(|s| s.to_string()).collect();
