@@ -181,8 +181,13 @@ fn engine_pipeline(
 
 /// Renders the boxes under a sky with a sun, once with the pass's built-in shading and once
 /// with the engine's material over the same prepared frame; returns both images (RGB) and
-/// the plan. `atlas`: the ground's visibility per texel of a 32² atlas.
-fn render_both(ctx: &GpuContext, atlas: bool) -> (Vec<f32>, Vec<f32>, EnvShadowPlan) {
+/// the plan. `atlas`: the ground's visibility per texel of a 32² atlas. `quality`: a frame is
+/// first rendered (visibility only) at the default quality, then the pass is moved to it.
+fn render_both(
+    ctx: &GpuContext,
+    atlas: bool,
+    quality: Option<EnvQuality>,
+) -> (Vec<f32>, Vec<f32>, EnvShadowPlan) {
     let (device, queue) = (&ctx.device, &ctx.queue);
     let scene = scenes::boxes(24);
     let config = EnvShadowConfig {
@@ -209,6 +214,16 @@ fn render_both(ctx: &GpuContext, atlas: bool) -> (Vec<f32>, Vec<f32>, EnvShadowP
         method: EnvMethod::SunAndSky,
         size,
     };
+    if let Some(q) = quality {
+        loaded.pass.prepare(device, queue, &frame).expect("prepare");
+        let mut encoder = device.create_command_encoder(&Default::default());
+        loaded.pass.record_visibility(&mut encoder).expect("record");
+        queue.submit([encoder.finish()]);
+        loaded
+            .pass
+            .set_quality(device, queue, q)
+            .expect("set_quality");
+    }
     let plan = loaded.pass.prepare(device, queue, &frame).expect("prepare");
 
     // The engine's side: its own layout in group 0, its meshes and uniforms.
@@ -348,18 +363,19 @@ fn render_both(ctx: &GpuContext, atlas: bool) -> (Vec<f32>, Vec<f32>, EnvShadowP
     let b = rgba_to_rgb(&read_texels(ctx, &engine));
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     for (name, img) in [("builtin", &a), ("engine", &b)] {
-        let path = dir.join(format!("env_material_{name}_atlas{atlas}.png"));
+        let moved = quality.map_or(String::new(), |q| format!("_bands{}", q.bands));
+        let path = dir.join(format!("env_material_{name}_atlas{atlas}{moved}.png"));
         write_png_tonemapped(&path, size.0, size.1, img, 1.0).expect("png");
         println!("wrote {}", path.display());
     }
     (a, b, plan)
 }
 
-fn compare(atlas: bool) {
+fn compare(atlas: bool, quality: Option<EnvQuality>) {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
-    let (builtin, engine, plan) = render_both(&ctx, atlas);
+    let (builtin, engine, plan) = render_both(&ctx, atlas, quality);
     println!("{plan}");
     // The frame shadows: visibility ran, and the sun is shadowed per pixel.
     assert!(plan.runs(EnvStage::Visibility));
@@ -395,10 +411,24 @@ fn compare(atlas: bool) {
 
 #[test]
 fn an_engine_lambert_matches_the_built_in_diffuse_per_vertex() {
-    compare(false);
+    compare(false, None);
 }
 
 #[test]
 fn an_engine_lambert_matches_the_built_in_diffuse_with_an_atlas() {
-    compare(true);
+    compare(true, None);
+}
+
+#[test]
+fn after_set_quality_the_rebuilt_engine_material_still_matches() {
+    // New bands and N: a new lighting table buffer and new coefficients; the engine builds
+    // its pipeline from the pass's material_wgsl (the new bands) and fetches the new group.
+    compare(
+        false,
+        Some(EnvQuality {
+            bands: 2,
+            directions: 24,
+            ..default_config().quality()
+        }),
+    );
 }
