@@ -109,6 +109,36 @@ fn a_pass_moved_to_a_quality_renders_what_a_pass_built_with_it_renders() {
     assert!(d <= 1e-5 * scale, "back at A differs from A by {d}");
 }
 
+#[test]
+fn set_quality_before_the_environment_is_set_takes_effect_with_it() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = scenes::boxes(16);
+    let mut early =
+        load_scene(&ctx, &default_config().with_quality(quality_a()), &scene).expect("load");
+    early
+        .pass
+        .set_quality(&ctx.device, &ctx.queue, quality_b())
+        .expect("set_quality");
+    let (mut built, _) = load(&ctx, quality_b());
+    early.instances = built.instances.clone();
+    let sky = EnvironmentMap::sky(128, 64, Vec3::new(0.4, 0.3, 0.85), 4.0, 400.0);
+    early
+        .pass
+        .set_environment(&ctx.device, &ctx.queue, &sky, to_world())
+        .expect("environment");
+    assert_eq!(early.pass.directions().len(), 32);
+    let (_, a) = frame(&ctx, &mut early, &scene);
+    let (_, b) = frame(&ctx, &mut built, &scene);
+    let (d, scale) = max_diff(&b, &a);
+    assert!(scale > 0.1);
+    assert!(
+        d <= 1e-5 * scale,
+        "set before the environment differs by {d}"
+    );
+}
+
 fn reason(plan: &EnvShadowPlan, stage: EnvStage) -> &str {
     &plan
         .stages

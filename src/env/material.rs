@@ -40,6 +40,11 @@
 //! whose own groups use storage buffers in the same stage needs room for them within
 //! `max_storage_buffers_per_shader_stage` (8 by default).
 //!
+//! An instance of the frame that does not receive, and every instance under
+//! [`EnvMethod::BruteForce`](crate::env::EnvMethod::BruteForce) (which computes no
+//! visibility), reads V ≡ 1: the unshadowed irradiance. Under
+//! [`EnvMethod::ShVisibility`](crate::env::EnvMethod::ShVisibility) there is no sun term.
+//!
 //! The group is valid for the frame last prepared; it must be bound after the pass's
 //! `record` (which computes the visibility it reads) in the same or a later submission, and
 //! fetched again after each `prepare`.
