@@ -6,7 +6,7 @@
 
 use super::cpu::{self, SampledDirection, ShadowFit};
 use super::environment::EnvironmentStore;
-use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache};
+use super::plan::{self, EnvShadowPlan, FrameInput, MeshFacts, PlanCache, QualityChange};
 use super::recording::Recording;
 use super::stages::atlas::AtlasStage;
 use super::stages::shade::{FrameBindings, MaterialTextures, ShadeKey, ShadeStage};
@@ -14,7 +14,7 @@ use super::stages::shadow_maps::{ShadowMapKey, ShadowMapsStage};
 use super::stages::visibility::{VisibilityEntry, VisibilityKey, VisibilityStage};
 use super::stages::{FrameBuffers, GpuMesh};
 use super::uniforms;
-use super::{EnvFrame, EnvShadowConfig, EnvTargets, EnvTextureId};
+use super::{EnvFrame, EnvQuality, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
@@ -51,6 +51,8 @@ pub struct EnvShadowPass {
     cache: PlanCache,
     last_fits: Vec<ShadowFit>,
     prepared: Option<Recording>,
+    /// What `set_quality` changed since the last prepared frame (for the plan's reasons).
+    quality_change: Option<QualityChange>,
 }
 
 fn invalid(name: &'static str, reason: impl Into<String>) -> Error {
@@ -84,6 +86,7 @@ impl EnvShadowPass {
             cache: PlanCache::default(),
             last_fits: Vec::new(),
             prepared: None,
+            quality_change: None,
         })
     }
 
@@ -252,6 +255,7 @@ impl EnvShadowPass {
                 generation: env.generation,
                 lighting_ms: env.lighting_ms,
                 config: &self.config,
+                quality: self.quality_change.as_ref(),
             },
             &self.cache,
         );
@@ -316,10 +320,11 @@ impl EnvShadowPass {
                 self.atlas.ensure_targets(device, job.instance, atlas);
             }
         }
-        self.shade.prepare(
+        rebind |= self.shade.prepare(
             device,
             queue,
             &packed.frame,
+            &packed.receivers,
             &packed.draws,
             &materials,
             &self.textures,
@@ -377,7 +382,57 @@ impl EnvShadowPass {
         self.cache = decided.next;
         self.last_fits = packed.fits;
         self.prepared = Some(recording);
+        self.quality_change = None;
         Ok(decided.plan)
+    }
+
+    /// Changes the quality (N, bands, shadow-map size, glossy samples, window) without
+    /// rebuilding the pass: meshes, textures, the environment and the pipelines already built
+    /// are kept, and only what the change affects is made again:
+    ///
+    /// | changed | now | at the next [`prepare`](Self::prepare) |
+    /// |---|---|---|
+    /// | `directions` | the N directions drawn again from the map | the shadow-map array reallocated and rendered; every visibility computed |
+    /// | `bands` | a new lighting table buffer, the table computed again (CPU) | the shadow maps kept; every visibility computed (the coefficient buffer grows only if it must) |
+    /// | `shadow_map_size` | — | the shadow-map arrays reallocated and rendered; every visibility computed |
+    /// | `window` | — | the shadow maps kept; every visibility computed |
+    /// | `glossy_samples` | — | nothing: the draws read it |
+    ///
+    /// The next plan's reasons say `set_quality: …` where a stage runs because of it. An
+    /// engine that uses the [material module](super::material) must rebuild its pipelines for
+    /// new bands ([`material_wgsl`](Self::material_wgsl)); the bind group layout is unchanged.
+    ///
+    /// Errors: a quality outside [`EnvShadowConfig`]'s ranges or the device's limits; the pass
+    /// is then unchanged.
+    pub fn set_quality(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        quality: EnvQuality,
+    ) -> Result<(), Error> {
+        let new = self.config.with_quality(quality);
+        new.check(&device.limits())?;
+        if new == self.config {
+            return Ok(());
+        }
+        if self
+            .environment
+            .set_quality(device, queue, &self.config, &new)?
+        {
+            // The bind groups hold the old table.
+            self.shade.drop_frame_group();
+        }
+        if new.bands != self.config.bands || new.window != self.config.window {
+            // Every coefficient is stale (their count or their window).
+            self.cache.visibility_key = None;
+        }
+        let from = self
+            .quality_change
+            .take()
+            .map_or(self.config.quality(), |q| q.from);
+        self.quality_change = (from != quality).then_some(QualityChange { from, to: quality });
+        self.config = new;
+        Ok(())
     }
 
     /// Forgets what earlier frames left for reuse: the next [`prepare`](Self::prepare) renders
@@ -446,7 +501,18 @@ impl EnvShadowPass {
         encoder: &mut wgpu::CommandEncoder,
         targets: &EnvTargets<'_>,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, None, &mut ())
+        self.record_inner(encoder, Some(targets), None, &mut ())
+    }
+
+    /// Records the prepared frame's shadow maps and visibility, and draws nothing: for an
+    /// engine that draws the receivers with its own material shaders through the
+    /// [material module](super::material) ([`material_bind_group`](Self::material_bind_group)),
+    /// after this in the same encoder or a later submission. The plan's `Diffuse`, `Glossy`
+    /// and `BruteForce` entries then say what [`record`](Self::record) would have drawn.
+    ///
+    /// Errors: no `prepare` before.
+    pub fn record_visibility(&self, encoder: &mut wgpu::CommandEncoder) -> Result<(), Error> {
+        self.record_inner(encoder, None, None, &mut ())
     }
 
     /// [`record`](Self::record) with timestamp queries around each pass: scopes
@@ -458,7 +524,7 @@ impl EnvShadowPass {
         targets: &EnvTargets<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), Error> {
-        self.record_inner(encoder, targets, Some(timer), &mut ())
+        self.record_inner(encoder, Some(targets), Some(timer), &mut ())
     }
 
     /// [`record`](Self::record), with one `wgpu-profiler` scope per stage (`ShadowMaps`,
@@ -472,15 +538,16 @@ impl EnvShadowPass {
         profiler: &wgpu_profiler::GpuProfiler,
     ) -> Result<(), Error> {
         let mut scopes = crate::gpu::profiler::ProfilerScopes::new(profiler);
-        let r = self.record_inner(encoder, targets, None, &mut scopes);
+        let r = self.record_inner(encoder, Some(targets), None, &mut scopes);
         scopes.close(encoder);
         r
     }
 
+    /// Records the prepared frame; `targets: None` records no shading.
     fn record_inner(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        targets: &EnvTargets<'_>,
+        targets: Option<&EnvTargets<'_>>,
         mut timer: Option<&mut GpuTimer>,
         scopes: &mut dyn StageScopes,
     ) -> Result<(), Error> {
@@ -488,7 +555,9 @@ impl EnvShadowPass {
             .prepared
             .as_ref()
             .ok_or_else(|| invalid("record", "call prepare first"))?;
-        self.check_targets(targets, r.size)?;
+        if let Some(targets) = targets {
+            self.check_targets(targets, r.size)?;
+        }
         scopes.begin(encoder, "ShadowMaps");
         self.shadow_maps
             .encode(encoder, &mut timer, r.shadow_key, &r.shadow, &self.meshes)?;
@@ -510,6 +579,9 @@ impl EnvShadowPass {
             |i| self.atlas.texel_group(i),
         )?;
         scopes.end(encoder);
+        let Some(targets) = targets else {
+            return Ok(());
+        };
         scopes.begin(encoder, "Shade");
         let shaded = self.shade.encode(
             encoder,
@@ -544,6 +616,33 @@ impl EnvShadowPass {
     /// Σ v_i·T_i(n) and V_SH(ω̄); see [`cpu::stored_irradiance`]).
     pub fn irradiance_buffer(&self) -> &wgpu::Buffer {
         self.visibility.irradiance()
+    }
+
+    /// The bind group layout of the material module ([`super::material_wgsl`]): what an
+    /// engine puts at the group index it chose in its own pipeline layout. The layout is made
+    /// once by [`new`](Self::new) and never changes.
+    pub fn material_bind_group_layout(&self) -> &wgpu::BindGroupLayout {
+        self.shade.material_layout()
+    }
+
+    /// The material module's bind group for the last prepared frame: the frame's camera and
+    /// sun, the receivers' visibility and stored irradiance, the lighting table, the
+    /// environment and the shadow maps. `None` before the first [`prepare`](Self::prepare).
+    ///
+    /// **Fetch it after every `prepare`**: a frame that grows a buffer (more receivers, more
+    /// instances) or a new environment replaces the group. An engine's draws read it after
+    /// this pass's [`record`](Self::record) in the same submission (the visibility they read
+    /// is computed there), with the frame's instance indices.
+    pub fn material_bind_group(&self) -> Option<&wgpu::BindGroup> {
+        self.shade.material_group()
+    }
+
+    /// The material module ([`super::material_wgsl`]) for this pass's band count, its
+    /// bindings in group `group`: WGSL to put before an engine's own material shader.
+    ///
+    /// Errors: `group` beyond the device's bind groups (more than 7).
+    pub fn material_wgsl(&self, group: u32) -> Result<String, Error> {
+        super::material_wgsl(group, self.config.bands)
     }
 
     /// The lighting table buffer (`vec4<f32>` per coefficient; see [`cpu::lighting_table`]).
