@@ -28,7 +28,7 @@
 //! 4. **Prepare** each frame, and read the plan:
 //!    ```ignore
 //!    let frame = VolumetricFrame {
-//!        camera: camera.into(), light: Light::Point(light), medium: Medium { beta: 0.05 },
+//!        camera: camera.into(), lights: light.into(), medium: Medium { beta: 0.05 },
 //!        occluders: &occluders, method: Method::Hybrid { steps: 50 }, scale: Scale::Half,
 //!        upsample: Upsample::default(), size: (width, height),
 //!    };

@@ -36,7 +36,7 @@
 //! //    and HDR colour (RENDER_ATTACHMENT);
 //! // 2. describe the frame and let the pass decide what it needs;
 //! let frame = VolumetricFrame {
-//!     camera: camera.into(), light: Light::Point(light), medium: Medium { beta: 0.05 }, occluders: &occluders,
+//!     camera: camera.into(), lights: light.into(), medium: Medium { beta: 0.05 }, occluders: &occluders,
 //!     method: Method::Hybrid { steps: 50 }, scale: Scale::Half,
 //!     upsample: Upsample::default(), size: (width, height),
 //! };
@@ -317,7 +317,7 @@ impl Bench<'_> {
         };
         VolumetricFrame {
             camera: scene.camera.into(),
-            light,
+            lights: light.into(),
             medium: scene.medium,
             occluders,
             method,

@@ -28,7 +28,7 @@
 //!                       fov_y_deg: 45.0, near: 0.1, far: 100.0 };
 //! let plan = pass.prepare(device, queue, &VolumetricFrame {
 //!     camera: camera.into(), // or an engine's CameraMatrices (docs/engine.md)
-//!     light: PointLight { position: Vec3::new(2.0, 5.0, 1.0), intensity: Vec3::splat(40.0) }.into(),
+//!     lights: PointLight { position: Vec3::new(2.0, 5.0, 1.0), intensity: Vec3::splat(40.0) }.into(),
 //!     medium: Medium { beta: 0.05 },
 //!     occluders: &occluders,
 //!     method: Method::Hybrid { steps: 50 },

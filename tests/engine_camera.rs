@@ -77,7 +77,7 @@ fn fog(ctx: &GpuContext, camera: &CameraMatrices, method: Method, scale: Scale) 
     let depth = render_depth_as(ctx, camera, &scene.world_triangles(), SIZE, 1);
     let frame = VolumetricFrame {
         camera: (*camera).into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &occluders,
         method,
@@ -241,7 +241,7 @@ fn a_bad_camera_is_an_error() {
     bad.fov_y_deg = f32::NAN;
     let frame = VolumetricFrame {
         camera: FrameCamera::LookAt(bad),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &[],
         method: Method::default(),

@@ -76,7 +76,7 @@ fn mismatched_targets_are_errors() {
         let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
         let frame = VolumetricFrame {
             camera: scene.camera.into(),
-            light: scene.light.into(),
+            lights: scene.light.into(),
             medium: scene.medium,
             occluders: &occluders,
             method: Method::BruteForce { steps: 8 },

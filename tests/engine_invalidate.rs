@@ -24,7 +24,7 @@ fn the_fog_pass_runs_its_shadow_map_again_after_invalidate() {
     let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &occluders,
         method: Method::Hybrid { steps: 20 },

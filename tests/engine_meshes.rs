@@ -121,7 +121,7 @@ fn removed_ids_are_errors() {
     }];
     let mut f = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &occ,
         method: Method::default(),
@@ -207,7 +207,7 @@ fn fog_frame(
     let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), SIZE);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders,
         method: Method::Hybrid { steps: 40 },

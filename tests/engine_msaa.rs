@@ -61,7 +61,7 @@ fn pass_for(
 fn frame<'a>(scene: &SceneDesc, occluders: &'a [Occluder]) -> VolumetricFrame<'a> {
     VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders,
         method: Method::BruteForce { steps: 48 },

@@ -23,7 +23,7 @@ fn fog(ctx: &GpuContext) -> (VolumetricShadowPass, wgpu::Texture, wgpu::Texture)
     let occluders = insert_occluders(&mut pass, &ctx.device, &scene);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &occluders,
         method: Method::Hybrid { steps: 20 },

@@ -150,7 +150,7 @@ fn gpu_inscatter(
     let (mut pass, occluders, _, depth) = pass_for(ctx, &config, &scene.meshes, &scene.camera);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
         method,
@@ -401,12 +401,13 @@ fn spotlights_match_the_exact_reference() {
         ] {
             let frame = VolumetricFrame {
                 camera: camera.into(),
-                light: Light::Spot {
+                lights: Light::Spot {
                     light,
                     texture: textured.then_some(&view),
                     lit_steps: 150,
                     placement: StepPlacement::SeedPlanes,
-                },
+                }
+                .into(),
                 medium: Medium { beta: 0.05 },
                 occluders: &occluders,
                 method,
@@ -468,7 +469,7 @@ fn upsampled_scattering_matches_the_reference() {
     let mut composite = |scale: Scale, upsample: Upsample| {
         let frame = VolumetricFrame {
             camera: scene.camera.into(),
-            light: scene.light.into(),
+            lights: scene.light.into(),
             medium: Medium { beta: scene.beta },
             occluders: &occluders,
             method: Method::Hybrid { steps: 128 },

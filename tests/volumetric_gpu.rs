@@ -62,7 +62,7 @@ fn frame<'a>(
 ) -> VolumetricFrame<'a> {
     VolumetricFrame {
         camera: f.camera.into(),
-        light: light().into(),
+        lights: light().into(),
         medium: Medium { beta: 0.05 },
         occluders: &f.occluders,
         method,
@@ -260,7 +260,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
 
     // Zero intensity: attenuation only.
     let mut fr = frame(&f, Method::default(), Scale::Half, Upsample::default());
-    fr.light = PointLight {
+    fr.lights = PointLight {
         intensity: Vec3::ZERO,
         ..light()
     }
@@ -336,7 +336,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
         Scale::Full,
         Upsample::default(),
     );
-    fr.light = PointLight {
+    fr.lights = PointLight {
         position: light().position + Vec3::new(0.5, 0.0, 0.0),
         ..light()
     }
@@ -358,7 +358,7 @@ fn the_plan_leaves_out_what_the_frame_does_not_need() {
     let mut fr = frame(&g, Method::default(), Scale::Half, Upsample::default());
     fr.medium.beta = 3.0;
     // Behind the camera, 32 units away in thick fog.
-    fr.light = PointLight {
+    fr.lights = PointLight {
         position: Vec3::new(0.0, 2.0, 40.0),
         ..light()
     }
@@ -392,7 +392,7 @@ fn the_eye_in_shadow_is_reported() {
         Scale::Half,
         Upsample::default(),
     );
-    fr.light = PointLight {
+    fr.lights = PointLight {
         position: Vec3::new(0.0, 8.0, 7.0),
         ..light()
     }
@@ -471,14 +471,14 @@ fn bad_input_is_an_error_not_a_panic() {
     fr.medium.beta = -1.0;
     frames.push(fr);
     let mut fr = base;
-    fr.light = PointLight {
+    fr.lights = PointLight {
         position: Vec3::new(f32::INFINITY, 0.0, 0.0),
         ..light()
     }
     .into();
     frames.push(fr);
     let mut fr = base;
-    fr.light = PointLight {
+    fr.lights = PointLight {
         intensity: Vec3::new(1.0, -2.0, 1.0),
         ..light()
     }
@@ -629,12 +629,13 @@ fn spotlight_stages_match_their_cpu_twins() {
         ),
     ] {
         let mut fr = frame(&f, method, Scale::Full, Upsample::default());
-        fr.light = Light::Spot {
+        fr.lights = Light::Spot {
             light: spot(),
             texture: textured.then_some(&tex_view),
             lit_steps: 16,
             placement,
-        };
+        }
+        .into();
         let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
         let r = readback(&ctx, &pass, &f);
         assert_eq!(r.u.light_kind, if textured { 2 } else { 1 });
@@ -682,12 +683,13 @@ fn spotlight_plans_and_errors() {
         Scale::Half,
         Upsample::default(),
     );
-    fr.light = Light::Spot {
+    fr.lights = Light::Spot {
         light: spot(),
         texture: None,
         lit_steps: 8,
         placement: StepPlacement::Uniform,
-    };
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert!(plan.runs(Stage::Scattering));
     assert!(
@@ -703,12 +705,13 @@ fn spotlight_plans_and_errors() {
         fov_deg: 20.0,
         ..spot()
     };
-    fr.light = Light::Spot {
+    fr.lights = Light::Spot {
         light: away,
         texture: None,
         lit_steps: 8,
         placement: StepPlacement::Uniform,
-    };
+    }
+    .into();
     let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
     assert_eq!(plan.scattering, ScatteringKind::None, "{plan}");
     assert!(plan.runs(Stage::Composite));
@@ -778,7 +781,7 @@ fn spotlight_plans_and_errors() {
             placement: StepPlacement::Uniform,
         },
     ] {
-        fr.light = light;
+        fr.lights = light.into();
         assert!(
             pass.prepare(&ctx.device, &ctx.queue, &fr).is_err(),
             "{light:?}"
@@ -873,12 +876,13 @@ fn seed_sampling_planes_remove_the_crease() {
     let view = tex.create_view(&Default::default());
     let mut render = |method: Method, placement: StepPlacement| {
         let mut fr = frame(&f, method, Scale::Full, Upsample::default());
-        fr.light = Light::Spot {
+        fr.lights = Light::Spot {
             light: spot(),
             texture: Some(&view),
             lit_steps: 12,
             placement,
-        };
+        }
+        .into();
         run(&ctx, &mut pass, &f, &fr, 0.0);
         let s = read_texels(&ctx, pass.scattering_texture().unwrap());
         s.chunks_exact(4)
@@ -947,7 +951,7 @@ fn an_extreme_light_saturates_instead_of_overflowing() {
     ] {
         for scale in [Scale::Full, Scale::Quarter] {
             let mut fr = frame(&f, Method::Hybrid { steps: 8 }, scale, Upsample::default());
-            fr.light = PointLight {
+            fr.lights = PointLight {
                 position,
                 intensity: Vec3::splat(intensity),
             }

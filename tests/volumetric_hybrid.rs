@@ -45,7 +45,7 @@ fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
     let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), SIZE);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: scene.medium,
         occluders: &occluders,
         method,

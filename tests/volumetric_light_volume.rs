@@ -165,7 +165,7 @@ fn run(
     let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light,
+        lights: light.into(),
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
         method,
@@ -493,7 +493,7 @@ fn auto_picks_the_light_volume_for_untextured_lights() {
         }];
         let mut frame = VolumetricFrame {
             camera: scene.camera.into(),
-            light: scene.light.into(),
+            lights: scene.light.into(),
             medium: Medium { beta: scene.beta },
             occluders: &occluders,
             method: Method::LightVolume,

@@ -171,7 +171,7 @@ pub fn render_fog_timed(
         };
         let frame = VolumetricFrame {
             camera: scene.camera.into(),
-            light,
+            lights: light.into(),
             medium: scene.medium,
             occluders: &occluders,
             method: settings.method,

@@ -3,7 +3,7 @@
 //! spotlight's frustum), the camera's projection at the scattering resolution, and whether a
 //! spotlight's frustum misses the view. No wgpu.
 
-use super::VolumetricFrame;
+use super::LightFrame;
 use crate::scene::{CameraMatrices, FrameCamera, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
 
@@ -42,7 +42,7 @@ pub(crate) struct FrameGeometry {
 
 impl FrameGeometry {
     /// The geometry of `frame` (whose size must be non-zero).
-    pub fn of(frame: &VolumetricFrame<'_>) -> FrameGeometry {
+    pub fn of(frame: &LightFrame<'_>) -> FrameGeometry {
         let (w, h) = frame.size;
         let scale = frame.scale.factor();
         let aspect = w as f32 / h as f32;

@@ -1,12 +1,14 @@
-//! `VolumetricShadowPass`: light shafts through fog from a point light, after Wyman & Ramsey,
+//! `VolumetricShadowPass`: light shafts through fog from point lights and spotlights (up to
+//! [`MAX_LIGHTS`] in one frame), after Wyman & Ramsey,
 //! *Interactive Volumetric Shadows in Participating Media with Single-Scattering* (2008), with
 //! the analytic airlight of Sun et al. 2005 for every unshadowed stretch of every eye ray.
 //!
 //! The medium is homogeneous, scatters and extinguishes with one coefficient β, and scatters
 //! isotropically. For each pixel the pass adds the in-scattered radiance
 //! `I·∫₀^t β/(4π)·V(x)·e^(−β·d(x))/d(x)²·e^(−β·x) dx` (V: the light's visibility, d: the distance
-//! to the light, t: the distance to the surface in the caller's depth buffer) to the caller's HDR
-//! colour, and multiplies what was there by e^(−β·t).
+//! to the light, t: the distance to the surface in the caller's depth buffer) of each light to
+//! the caller's HDR colour, and multiplies what was there by e^(−β·t), once per frame whatever
+//! the number of lights ([`Lights`]).
 //!
 //! # Stages (one shader and one CPU twin each)
 //! | stage | shader | CPU twin |
@@ -19,11 +21,19 @@
 //! | 5. scattering: analytic, hybrid, brute force | `volumetric/march.wgsl` | [`cpu::march`] |
 //! | 6. upsample and composite | `volumetric/composite.wgsl` | [`cpu::composite`] |
 //!
+//! # Several lights
+//! Each light of a frame has a slot in the pass (its uniforms, shadow map, volumes, F′ table,
+//! light volume, scattering target and reuse cache); the pipelines and the occluder meshes are
+//! shared. Stages 1–5 run per light; the composite of the first light that scatters attenuates
+//! and adds, those of the other lights only add. The plan has one [`LightPlan`] per light.
+//!
 //! # Leaving out what a frame does not need
 //! [`VolumetricShadowPass::prepare`] returns a [`VolumetricPlan`] that says, per [`Stage`],
 //! whether it runs, is reused from an earlier frame, or is skipped, and why. β = 0 records
-//! nothing; zero intensity, or a light whose largest possible contribution to any pixel is at or
-//! below [`VolumetricShadowConfig::min_radiance`], records only the attenuation; no occluders
+//! nothing; a light of zero intensity, a spotlight whose frustum misses the view, or a light
+//! whose largest possible contribution to any pixel is at or below
+//! [`VolumetricShadowConfig::min_radiance`] is left out (with no other light, only the
+//! attenuation is recorded); no occluders
 //! means no shadow map, no volumes and a fully analytic scattering pass; brute force needs no
 //! volumes; an unchanged light and occluder set reuses the shadow map; an unchanged light
 //! distance and β reuse the F′ table; scale 1 needs no upsampling filter. Pipelines are built
@@ -54,7 +64,7 @@ mod validate;
 pub mod volumes;
 
 pub use pass::VolumetricShadowPass;
-pub use plan::{Decision, ScatteringKind, Stage, StagePlan, VolumetricPlan};
+pub use plan::{Decision, LightPlan, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 pub use uniforms::{ShadowFaces, VolumetricUniforms};
 
 use crate::scene::{FrameCamera, Medium, PointLight, SpotLight};
@@ -342,6 +352,74 @@ impl From<PointLight> for Light<'_> {
     }
 }
 
+/// The most lights one frame may carry ([`VolumetricFrame::lights`]); more is
+/// [`Error::InvalidArgument`](crate::Error::InvalidArgument).
+pub const MAX_LIGHTS: usize = 64;
+
+/// The lights of a frame: one light (`light.into()`, the convenience most callers use) or a
+/// slice of them (`lights.as_slice().into()`), at most [`MAX_LIGHTS`].
+///
+/// All the lights of a frame share one composite that attenuates the caller's colour
+/// **once**: the target becomes colour·e^(−β·t) + S₁ + … + Sₙ (Sₖ: light k's in-scattering).
+/// An empty list records only the attenuation colour·e^(−β·t) (a fog with no light in it).
+#[derive(Clone, Copy, Debug)]
+pub enum Lights<'a> {
+    /// One light.
+    One(Light<'a>),
+    /// Several lights (or none).
+    Many(&'a [Light<'a>]),
+}
+
+impl<'a> Lights<'a> {
+    /// The lights, in order (light k of the plan is `as_slice()[k]`).
+    pub fn as_slice(&self) -> &[Light<'a>] {
+        match self {
+            Lights::One(light) => std::slice::from_ref(light),
+            Lights::Many(lights) => lights,
+        }
+    }
+
+    /// How many lights.
+    pub fn len(&self) -> usize {
+        self.as_slice().len()
+    }
+
+    /// Whether there is no light.
+    pub fn is_empty(&self) -> bool {
+        self.as_slice().is_empty()
+    }
+}
+
+impl<'a> From<Light<'a>> for Lights<'a> {
+    fn from(light: Light<'a>) -> Self {
+        Lights::One(light)
+    }
+}
+
+impl From<PointLight> for Lights<'_> {
+    fn from(light: PointLight) -> Self {
+        Lights::One(Light::Point(light))
+    }
+}
+
+impl<'a> From<&'a [Light<'a>]> for Lights<'a> {
+    fn from(lights: &'a [Light<'a>]) -> Self {
+        Lights::Many(lights)
+    }
+}
+
+impl<'a, const N: usize> From<&'a [Light<'a>; N]> for Lights<'a> {
+    fn from(lights: &'a [Light<'a>; N]) -> Self {
+        Lights::Many(lights)
+    }
+}
+
+impl<'a> From<&'a Vec<Light<'a>>> for Lights<'a> {
+    fn from(lights: &'a Vec<Light<'a>>) -> Self {
+        Lights::Many(lights)
+    }
+}
+
 /// Everything a frame of the pass depends on.
 #[derive(Clone, Copy, Debug)]
 pub struct VolumetricFrame<'a> {
@@ -352,19 +430,51 @@ pub struct VolumetricFrame<'a> {
     ///
     /// [`Camera`]: crate::scene::Camera
     pub camera: FrameCamera,
-    /// The light.
-    pub light: Light<'a>,
+    /// The lights: `light.into()` for one, a slice for several (at most [`MAX_LIGHTS`]), all
+    /// composited with one attenuation (see [`Lights`]). Each light keeps its own shadow map,
+    /// shadow volumes, F′ table and scattering target (and what of them a later frame reuses)
+    /// in the slot of its index.
+    pub lights: Lights<'a>,
     /// The medium.
     pub medium: Medium,
-    /// Shadow casters.
+    /// Shadow casters (shared by every light).
     pub occluders: &'a [Occluder],
-    /// Hybrid or brute force, and the step count.
+    /// Hybrid or brute force, and the step count (for every light).
     pub method: Method,
     /// Scattering resolution.
     pub scale: Scale,
     /// Upsampling filter (unused at [`Scale::Full`]).
     pub upsample: Upsample,
     /// Size of the caller's targets, in pixels.
+    pub size: (u32, u32),
+}
+
+impl<'a> VolumetricFrame<'a> {
+    /// The frame of light `light` alone (what each light slot's stages see).
+    pub(crate) fn with_light(&self, light: Light<'a>) -> LightFrame<'a> {
+        LightFrame {
+            camera: self.camera,
+            light,
+            medium: self.medium,
+            occluders: self.occluders,
+            method: self.method,
+            scale: self.scale,
+            upsample: self.upsample,
+            size: self.size,
+        }
+    }
+}
+
+/// A [`VolumetricFrame`] seen by one light's stages: the same fields, one light.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightFrame<'a> {
+    pub camera: FrameCamera,
+    pub light: Light<'a>,
+    pub medium: Medium,
+    pub occluders: &'a [Occluder],
+    pub method: Method,
+    pub scale: Scale,
+    pub upsample: Upsample,
     pub size: (u32, u32),
 }
 

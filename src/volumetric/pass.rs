@@ -3,46 +3,132 @@
 //! the caller's encoder. Nothing flows back from `record` to the next `prepare`.
 
 use super::plan::{
-    FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, decide,
+    FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, combine, decide,
 };
 use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
 use super::stages::depth_sample::DepthSampleStage;
 use super::stages::f_prime::FPrimeStage;
 use super::stages::light_volume::{LightVolumeBindings, LightVolumeStage};
 use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
-use super::stages::shadow_map::{ShadowDraws, ShadowMapStage};
+use super::stages::shadow_map::{MeshStore, ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
 use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniforms};
 use super::validate::{validate_config, validate_frame};
 use super::volumes::VolumeGeometry;
-use super::{Decision, Light, VolumetricFrame, VolumetricShadowConfig, VolumetricTargets};
+use super::{
+    Decision, Light, LightFrame, MAX_LIGHTS, VolumetricFrame, VolumetricShadowConfig,
+    VolumetricTargets,
+};
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
 use crate::gpu::targets::{check_target, check_target_samples};
 use crate::gpu::timing::StageScopes;
+use crate::scene::PointLight;
 
 mod meshes;
 
-/// What `record` replays: the plan of the last `prepare` and each stage's share of it.
-struct Prepared {
+/// What `record` replays for one light: its slot and each stage's share of its plan.
+struct PreparedLight {
+    /// The light's slot (its index in the frame's lights).
+    slot: usize,
+    /// The light's own plan (the stages it runs).
     plan: VolumetricPlan,
-    /// The size of the caller's targets.
-    full: (u32, u32),
     shadow: ShadowDraws,
     volume_vertices: u32,
     /// The scattering pipeline, when scattering runs.
     march: Option<MarchKey>,
-    /// The composite pipeline, when the composite runs.
+    /// The composite pipeline, when this light's composite runs.
     composite: Option<CompositeKey>,
     light_texture: Option<wgpu::TextureView>,
 }
 
-/// Volumetric shadows from a point light in fog (see the [module docs](super)).
+/// What `record` replays: the plan of the last `prepare` and each light's share of it.
+struct Prepared {
+    plan: VolumetricPlan,
+    /// The size of the caller's targets.
+    full: (u32, u32),
+    /// The lights that record something, in order (the attenuating composite among them).
+    lights: Vec<PreparedLight>,
+}
+
+/// What the pass keeps per light slot: the light's uniforms, its shadow map and moments,
+/// shadow volumes, F′ table, light volume and scattering target, and what of them a later
+/// frame may reuse. Slot k serves light k of each frame.
+struct LightSlot {
+    /// The [`VolumetricUniforms`] every stage of this light reads.
+    uniforms: wgpu::Buffer,
+    shadow_map: ShadowMapStage,
+    volumes: VolumesStage,
+    f_prime: FPrimeStage,
+    light_volume: LightVolumeStage,
+    march: MarchStage,
+    /// What the shadow map and the F′ table hold, as of the last prepared frame.
+    cache: PlanCache,
+    last_uniforms: VolumetricUniforms,
+    /// How many frames have rendered the shadow map (the light volume is built again when this
+    /// moved since its last build).
+    shadow_generation: u64,
+    last_volume: VolumeGeometry,
+}
+
+impl LightSlot {
+    fn new(device: &wgpu::Device, config: &VolumetricShadowConfig) -> LightSlot {
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric uniforms"),
+            size: size_of::<VolumetricUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        LightSlot {
+            shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
+            volumes: VolumesStage::new(device),
+            f_prime: FPrimeStage::new(device, config.f_prime_size),
+            light_volume: LightVolumeStage::new(device),
+            march: MarchStage::new(device),
+            uniforms,
+            cache: PlanCache::default(),
+            last_uniforms: VolumetricUniforms::default(),
+            shadow_generation: 0,
+            last_volume: VolumeGeometry::default(),
+        }
+    }
+
+    /// A slot for another light: resources of its own, the layouts and pipelines of this one
+    /// (a pipeline any light builds serves them all).
+    fn sibling(&self, device: &wgpu::Device) -> LightSlot {
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("volumetric uniforms"),
+            size: size_of::<VolumetricUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        LightSlot {
+            shadow_map: self.shadow_map.sibling(device, &uniforms),
+            volumes: self.volumes.sibling(device),
+            f_prime: self.f_prime.sibling(device),
+            light_volume: self.light_volume.sibling(device),
+            march: self.march.sibling(),
+            uniforms,
+            cache: PlanCache::default(),
+            last_uniforms: VolumetricUniforms::default(),
+            shadow_generation: 0,
+            last_volume: VolumeGeometry::default(),
+        }
+    }
+}
+
+/// Volumetric shadows from point lights and spotlights in fog (see the [module docs](super)).
 ///
 /// `new` creates layouts and small buffers; `prepare` validates the frame, decides the
 /// [`VolumetricPlan`], builds shadow volumes, uploads uniforms and builds whatever textures and
 /// pipelines that plan needs; `record` encodes into the caller's encoder and never submits.
+///
+/// A frame may carry up to [`MAX_LIGHTS`](super::MAX_LIGHTS) lights. Each light index has a
+/// slot of its own (uniforms, shadow map, volumes, F′ table, light volume, scattering target
+/// and their reuse cache), made the first time a frame has that many lights; the occluder
+/// meshes and the composite are shared. One composite per frame attenuates the colour, every
+/// further light's composite only adds.
 pub struct VolumetricShadowPass {
     /// Kept to make the record-time bind groups that hold the caller's views.
     device: wgpu::Device,
@@ -52,23 +138,13 @@ pub struct VolumetricShadowPass {
     casters: Vec<ShadowCaster>,
     /// Which slots are live, and their generations.
     slots: Slots,
-    /// The [`VolumetricUniforms`] every stage reads.
-    uniforms: wgpu::Buffer,
+    /// The occluder meshes on the GPU (every light's shadow map draws them).
+    meshes: MeshStore,
     depth_sample: DepthSampleStage,
-    shadow_map: ShadowMapStage,
-    volumes: VolumesStage,
-    f_prime: FPrimeStage,
-    light_volume: LightVolumeStage,
-    march: MarchStage,
     composite: CompositeStage,
-    /// What the shadow map and the F′ table hold, as of the last prepared frame.
-    cache: PlanCache,
+    /// One slot per light index seen so far.
+    lights: Vec<LightSlot>,
     prepared: Option<Prepared>,
-    last_uniforms: VolumetricUniforms,
-    /// How many frames have rendered the shadow map (the light volume is built again when this
-    /// moved since its last build).
-    shadow_generation: u64,
-    last_volume: VolumeGeometry,
 }
 
 impl VolumetricShadowPass {
@@ -78,30 +154,16 @@ impl VolumetricShadowPass {
     /// Errors: an unsupported colour or depth format, or sizes out of range.
     pub fn new(device: &wgpu::Device, config: &VolumetricShadowConfig) -> Result<Self, Error> {
         validate_config(device, config)?;
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("volumetric uniforms"),
-            size: size_of::<VolumetricUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         Ok(VolumetricShadowPass {
             device: device.clone(),
             config: *config,
             casters: Vec::new(),
             slots: Slots::default(),
+            meshes: MeshStore::default(),
             depth_sample: DepthSampleStage::new(device),
-            shadow_map: ShadowMapStage::new(device, config.shadow_map_size, &uniforms),
-            volumes: VolumesStage::new(device),
-            f_prime: FPrimeStage::new(device, config.f_prime_size),
-            light_volume: LightVolumeStage::new(device),
-            march: MarchStage::new(device),
             composite: CompositeStage::new(device),
-            uniforms,
-            cache: PlanCache::default(),
+            lights: vec![LightSlot::new(device, config)],
             prepared: None,
-            last_uniforms: VolumetricUniforms::default(),
-            shadow_generation: 0,
-            last_volume: VolumeGeometry::default(),
         })
     }
 
@@ -116,6 +178,9 @@ impl VolumetricShadowPass {
     /// A prepared frame is assumed to be recorded: the shadow map and the F′ table it plans to
     /// build are what the next frame's plan compares against (and reuses when nothing they
     /// depend on changed). Record each prepared frame, or prepare again before recording.
+    ///
+    /// Errors: any invalid value (with several lights, the reason names the light), more than
+    /// [`MAX_LIGHTS`](super::MAX_LIGHTS) lights.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -123,125 +188,109 @@ impl VolumetricShadowPass {
         frame: &VolumetricFrame<'_>,
     ) -> Result<VolumetricPlan, Error> {
         self.prepared = None;
-        validate_frame(device, frame, &self.slots)?;
+        let given = frame.lights.as_slice();
+        if given.len() > MAX_LIGHTS {
+            return Err(Error::InvalidArgument {
+                name: "lights",
+                reason: format!("at most {MAX_LIGHTS} lights per frame, got {}", given.len()),
+            });
+        }
+        // A frame with no light attenuates only: one dark placeholder light, whose plan
+        // `combine` rewrites to say so.
+        let placeholder = [Light::Point(PointLight {
+            position: frame.camera.eye() + frame.camera.basis().2,
+            intensity: glam::Vec3::ZERO,
+        })];
+        let lights = if given.is_empty() {
+            &placeholder[..]
+        } else {
+            given
+        };
+        for (k, light) in lights.iter().enumerate() {
+            validate_frame(device, &frame.with_light(*light), &self.slots).map_err(|e| {
+                match e {
+                    // What is the light's own (not the camera's, the medium's, the occluders'
+                    // or the upsampling's) names the light.
+                    Error::InvalidArgument { name, reason }
+                        if lights.len() > 1
+                            && (name.contains("light") || name == "method" || name == "frame") =>
+                    {
+                        Error::InvalidArgument {
+                            name,
+                            reason: format!("light {k}: {reason}"),
+                        }
+                    }
+                    e => e,
+                }
+            })?;
+        }
+        while self.lights.len() < lights.len() {
+            let slot = self.lights[0].sibling(device);
+            self.lights.push(slot);
+        }
         let blendable = device
             .features()
             .contains(wgpu::Features::FLOAT32_BLENDABLE);
-        let decided = decide(frame, &self.config, &self.casters, &self.cache, blendable);
-        if decided.plan.records_nothing() {
-            let plan = decided.plan;
-            self.prepared = Some(Prepared {
-                plan: plan.clone(),
-                full: frame.size,
-                shadow: ShadowDraws::default(),
-                volume_vertices: 0,
-                march: None,
-                composite: None,
-                light_texture: None,
-            });
-            return Ok(plan);
-        }
-        let spec = Specialisation {
-            light: decided.light,
-            filter: FilterKind::of(self.config.shadow_filter),
-        };
-        let uniforms = VolumetricUniforms::pack(frame, &self.config, &decided.geometry, spec);
-        self.last_uniforms = uniforms;
-        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        let prepared = self.prepare_stages(device, queue, frame, &decided, spec)?;
-        if let Some(volume) = decided.volume {
-            self.last_volume = volume;
-        }
-        self.cache = decided.cache;
-        let plan = prepared.plan.clone();
-        self.prepared = Some(prepared);
-        Ok(plan)
-    }
-
-    /// Each stage's prepare, for the stages the plan runs (or reuses).
-    fn prepare_stages(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        frame: &VolumetricFrame<'_>,
-        decided: &FramePlan,
-        spec: Specialisation,
-    ) -> Result<Prepared, Error> {
-        let (plan, g) = (&decided.plan, &decided.geometry);
-        if self.config.depth_samples > 1 && !plan.records_nothing() {
-            self.depth_sample.prepare(device, frame.size)?;
-        }
-        let composite = decided.composite.map(|mode| CompositeKey {
-            mode,
-            format: self.config.color_format,
-        });
-        if let Some(key) = composite {
-            // The composite reads the scattering texture even when nothing is marched.
-            self.march
-                .prepare_target(device, frame.size, g.scale, g.coarse);
-            self.composite.prepare(device, key)?;
-        }
-        let march = MarchEntry::for_scattering(plan.scattering)
-            .filter(|_| plan.runs(Stage::Scattering))
-            .map(|entry| MarchKey { entry, spec });
-        if let Some(key) = march {
-            self.march.prepare(
-                device,
-                queue,
-                key,
-                &self.shadow_map.read_layout,
-                &self.volumes.read_layout,
-            )?;
-        }
-        if plan.decision(Stage::FPrimeTable) != Decision::Skip {
-            self.f_prime
-                .prepare(device, queue, frame.medium.beta, g.d_light)?;
-        }
-        let shadow = if plan.decision(Stage::ShadowMap) != Decision::Skip {
-            let moments = plan.decision(Stage::Moments) != Decision::Skip;
-            self.shadow_map
-                .prepare(device, queue, frame, moments, g.shadow_near())?
-        } else {
-            ShadowDraws::default()
-        };
-        if plan.decision(Stage::ShadowMap) == Decision::Run {
-            self.shadow_generation += 1;
-        }
-        if plan.runs(Stage::LightVolume) {
-            self.light_volume.prepare(
-                device,
-                queue,
-                frame,
-                decided,
-                self.config.shadow_map_size,
-                (&self.shadow_map.read_layout, self.shadow_generation),
-            )?;
-        }
-        let volume_vertices = if plan.runs(Stage::ShadowVolumes) {
-            self.volumes.prepare(
-                device,
-                queue,
-                &frame.camera,
-                (frame.size, g.scale, g.coarse),
-                decided.volume.as_ref(),
-            )?
-        } else {
-            0
-        };
-        Ok(Prepared {
+        let mut decided: Vec<FramePlan> = lights
+            .iter()
+            .zip(&self.lights)
+            .map(|(light, slot)| {
+                decide(
+                    &frame.with_light(*light),
+                    &self.config,
+                    &self.casters,
+                    &slot.cache,
+                    blendable,
+                )
+            })
+            .collect();
+        let plan = combine(&mut decided, given.is_empty());
+        let mut prepared = Prepared {
             plan: plan.clone(),
             full: frame.size,
-            shadow,
-            volume_vertices,
-            march,
-            composite,
-            light_texture: match frame.light {
-                Light::Spot {
-                    texture: Some(t), ..
-                } => Some(t.clone()),
-                _ => None,
-            },
-        })
+            lights: Vec::new(),
+        };
+        if plan.records_nothing() {
+            self.prepared = Some(prepared);
+            return Ok(plan);
+        }
+        if self.config.depth_samples > 1 {
+            self.depth_sample.prepare(device, frame.size)?;
+        }
+        for (k, (light, d)) in lights.iter().zip(&decided).enumerate() {
+            if d.plan.records_nothing() && d.composite.is_none() {
+                continue;
+            }
+            let one = frame.with_light(*light);
+            let spec = Specialisation {
+                light: d.light,
+                filter: FilterKind::of(self.config.shadow_filter),
+            };
+            let uniforms = VolumetricUniforms::pack(&one, &self.config, &d.geometry, spec);
+            let slot = &mut self.lights[k];
+            slot.last_uniforms = uniforms;
+            queue.write_buffer(&slot.uniforms, 0, bytemuck::bytes_of(&uniforms));
+            let mut p = prepare_stages(
+                slot,
+                (&mut self.composite, &self.config),
+                device,
+                queue,
+                &one,
+                d,
+                spec,
+            )?;
+            p.slot = k;
+            if let Some(volume) = &d.volume {
+                slot.last_volume = volume.clone();
+            }
+            prepared.lights.push(p);
+        }
+        // Only once every stage prepared: a failed prepare leaves the caches as they were.
+        for (slot, d) in self.lights.iter_mut().zip(decided) {
+            slot.cache = d.cache;
+        }
+        self.prepared = Some(prepared);
+        Ok(plan)
     }
 
     /// Forgets every output kept for reuse (shadow map, moments, F′ table, shadow volumes and the
@@ -249,7 +298,9 @@ impl VolumetricShadowPass {
     /// again. Call it when a prepared frame was not recorded and submitted (its plan told the
     /// next frame to reuse what was never written).
     pub fn invalidate(&mut self) {
-        self.cache = PlanCache::default();
+        for slot in &mut self.lights {
+            slot.cache = PlanCache::default();
+        }
     }
 
     /// Records the prepared frame into `encoder`. It never submits.
@@ -330,84 +381,92 @@ impl VolumetricShadowPass {
         } else {
             targets.depth
         };
-        if plan.runs(Stage::ShadowMap) {
-            scopes.begin(encoder, "ShadowMap");
-            self.shadow_map
-                .encode(encoder, &prepared.shadow, timer.as_deref_mut())?;
-            scopes.end(encoder);
-        }
-        if plan.runs(Stage::Moments) {
-            scopes.begin(encoder, "Moments");
-            self.shadow_map
-                .encode_moments(encoder, prepared.shadow.faces, timer.as_deref_mut())?;
-            scopes.end(encoder);
-        }
-        if plan.runs(Stage::ShadowVolumes) {
-            scopes.begin(encoder, "ShadowVolumes");
-            self.volumes.encode(
-                &self.device,
-                encoder,
-                (&self.uniforms, depth),
-                prepared.volume_vertices,
-                timer.as_deref_mut(),
-            )?;
-            scopes.end(encoder);
-        }
-        if plan.runs(Stage::FPrimeTable) {
-            scopes.begin(encoder, "FPrimeTable");
-            self.f_prime.encode(encoder, timer.as_deref_mut())?;
-            scopes.end(encoder);
-        }
-        if plan.runs(Stage::LightVolume) || plan.scattering == ScatteringKind::LightVolume {
-            let inputs = LightVolumeBindings {
-                uniforms: &self.uniforms,
-                depth,
-                f_prime: self.f_prime.view().ok_or_else(missing)?,
-                shadow_map: self.shadow_map.read_group().ok_or_else(missing)?,
-                scattering: self.march.view().ok_or_else(missing)?,
-            };
-            if plan.runs(Stage::LightVolume) {
-                scopes.begin(encoder, "LightVolume");
-                self.light_volume
-                    .encode(&self.device, encoder, &inputs, timer.as_deref_mut())?;
+        for p in &prepared.lights {
+            let slot = &self.lights[p.slot];
+            let plan = &p.plan;
+            if plan.runs(Stage::ShadowMap) {
+                scopes.begin(encoder, "ShadowMap");
+                slot.shadow_map
+                    .encode(encoder, &p.shadow, &self.meshes, timer.as_deref_mut())?;
                 scopes.end(encoder);
             }
-            if plan.runs(Stage::Scattering) {
-                scopes.begin(encoder, "Scattering");
-                self.light_volume.encode_resolve(
+            if plan.runs(Stage::Moments) {
+                scopes.begin(encoder, "Moments");
+                slot.shadow_map
+                    .encode_moments(encoder, p.shadow.faces, timer.as_deref_mut())?;
+                scopes.end(encoder);
+            }
+            if plan.runs(Stage::ShadowVolumes) {
+                scopes.begin(encoder, "ShadowVolumes");
+                slot.volumes.encode(
                     &self.device,
                     encoder,
-                    &inputs,
+                    (&slot.uniforms, depth),
+                    p.volume_vertices,
                     timer.as_deref_mut(),
                 )?;
                 scopes.end(encoder);
             }
-        }
-        if let Some(key) = prepared.march {
-            let inputs = MarchBindings {
-                uniforms: &self.uniforms,
-                depth,
-                f_prime: self.f_prime.view().ok_or_else(missing)?,
-                shadow_map: self.shadow_map.read_group(),
-                volumes: self.volumes.read_group(),
-                light_texture: prepared.light_texture.as_ref(),
-            };
-            scopes.begin(encoder, "Scattering");
-            self.march
-                .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
-            scopes.end(encoder);
-        }
-        if let Some(key) = prepared.composite {
-            let inputs = CompositeBindings {
-                uniforms: &self.uniforms,
-                depth,
-                scattering: self.march.view().ok_or_else(missing)?,
-                color: targets.color,
-            };
-            scopes.begin(encoder, "Composite");
-            self.composite
-                .encode(&self.device, encoder, key, &inputs, timer)?;
-            scopes.end(encoder);
+            if plan.runs(Stage::FPrimeTable) {
+                scopes.begin(encoder, "FPrimeTable");
+                slot.f_prime.encode(encoder, timer.as_deref_mut())?;
+                scopes.end(encoder);
+            }
+            if plan.runs(Stage::LightVolume) || plan.scattering == ScatteringKind::LightVolume {
+                let inputs = LightVolumeBindings {
+                    uniforms: &slot.uniforms,
+                    depth,
+                    f_prime: slot.f_prime.view().ok_or_else(missing)?,
+                    shadow_map: slot.shadow_map.read_group().ok_or_else(missing)?,
+                    scattering: slot.march.view().ok_or_else(missing)?,
+                };
+                if plan.runs(Stage::LightVolume) {
+                    scopes.begin(encoder, "LightVolume");
+                    slot.light_volume.encode(
+                        &self.device,
+                        encoder,
+                        &inputs,
+                        timer.as_deref_mut(),
+                    )?;
+                    scopes.end(encoder);
+                }
+                if plan.runs(Stage::Scattering) {
+                    scopes.begin(encoder, "Scattering");
+                    slot.light_volume.encode_resolve(
+                        &self.device,
+                        encoder,
+                        &inputs,
+                        timer.as_deref_mut(),
+                    )?;
+                    scopes.end(encoder);
+                }
+            }
+            if let Some(key) = p.march {
+                let inputs = MarchBindings {
+                    uniforms: &slot.uniforms,
+                    depth,
+                    f_prime: slot.f_prime.view().ok_or_else(missing)?,
+                    shadow_map: slot.shadow_map.read_group(),
+                    volumes: slot.volumes.read_group(),
+                    light_texture: p.light_texture.as_ref(),
+                };
+                scopes.begin(encoder, "Scattering");
+                slot.march
+                    .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
+                scopes.end(encoder);
+            }
+            if let Some(key) = p.composite {
+                let inputs = CompositeBindings {
+                    uniforms: &slot.uniforms,
+                    depth,
+                    scattering: slot.march.view().ok_or_else(missing)?,
+                    color: targets.color,
+                };
+                scopes.begin(encoder, "Composite");
+                self.composite
+                    .encode(&self.device, encoder, key, &inputs, timer.as_deref_mut())?;
+                scopes.end(encoder);
+            }
         }
         Ok(())
     }
@@ -438,44 +497,73 @@ impl VolumetricShadowPass {
     /// have needed, and nothing else.
     /// Light-specialised scattering pipelines are named `entry[spot]` and
     /// `entry[textured spot]`, and those of a variance-shadow-map pass end in `[vsm]`.
+    /// Additive composites (the lights after the first of a frame) end in `[add]`. A pipeline
+    /// built for several light slots is listed once.
     pub fn built_pipelines(&self) -> Vec<String> {
         let mut names: Vec<String> = self
-            .shadow_map
-            .pipeline_names()
-            .chain(self.volumes.pipeline_names())
-            .chain(self.f_prime.pipeline_names())
-            .chain(self.light_volume.pipeline_names())
-            .chain(self.march.pipeline_names())
+            .lights
+            .iter()
+            .flat_map(|slot| {
+                slot.shadow_map
+                    .pipeline_names()
+                    .chain(slot.volumes.pipeline_names())
+                    .chain(slot.f_prime.pipeline_names())
+                    .chain(slot.light_volume.pipeline_names())
+                    .chain(slot.march.pipeline_names())
+                    .collect::<Vec<_>>()
+            })
             .chain(self.composite.pipeline_names())
             .collect();
         names.sort_unstable();
+        names.dedup();
         names
     }
 
-    /// The uniforms of the last `prepare` (for the CPU twins).
+    /// How many light slots the pass holds: the most lights a frame has had (at least 1).
+    pub fn light_slots(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// The uniforms of light `light`'s last `prepare` (for the CPU twins), if it has a slot.
+    pub fn light_uniforms(&self, light: usize) -> Option<VolumetricUniforms> {
+        self.lights.get(light).map(|s| s.last_uniforms)
+    }
+
+    /// Light `light`'s coarse scattering texture (as [`scattering_texture`](Self::scattering_texture)),
+    /// if it has one.
+    pub fn light_scattering_texture(&self, light: usize) -> Option<&wgpu::Texture> {
+        self.lights.get(light).and_then(|s| s.march.texture())
+    }
+
+    fn first(&self) -> &LightSlot {
+        &self.lights[0]
+    }
+
+    /// The uniforms of the last `prepare` (for the CPU twins). Here and in the accessors below,
+    /// with several lights: those of light 0.
     pub fn uniforms(&self) -> VolumetricUniforms {
-        self.last_uniforms
+        self.first().last_uniforms
     }
 
     /// The near plane of the cube-face projections of the last `prepare` with a shadow map.
     pub fn shadow_near(&self) -> f32 {
-        self.shadow_map.last_near()
+        self.first().shadow_map.last_near()
     }
 
     /// The shadow-volume polygons of the last hybrid `prepare` (world space).
     pub fn volume_geometry(&self) -> &VolumeGeometry {
-        &self.last_volume
+        &self.first().last_volume
     }
 
     /// The nearest and farthest shadow-volume depth textures (Depth32Float, reverse-Z,
     /// `COPY_SRC`), at the scattering resolution, once a frame has run the shadow volumes.
     pub fn volume_depth_textures(&self) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
-        self.volumes.textures()
+        self.first().volumes.textures()
     }
 
     /// The cube-face matrices of the last `prepare` that used a shadow map (for the CPU twins).
     pub fn shadow_faces(&self) -> Option<ShadowFaces> {
-        self.shadow_map.last_faces()
+        self.first().shadow_map.last_faces()
     }
 
     /// The single-sample copy of a multisampled depth's sample 0 (`Depth32Float`, with
@@ -487,18 +575,18 @@ impl VolumetricShadowPass {
     /// The coarse scattering texture (Rgba32Float: rgb in-scattering, a ray length), with
     /// `COPY_SRC`, for inspection and tests.
     pub fn scattering_texture(&self) -> Option<&wgpu::Texture> {
-        self.march.texture()
+        self.first().march.texture()
     }
 
     /// The F′ table texture (R32Float, γ along x, distance along y), with `COPY_SRC`.
     pub fn f_prime_texture(&self) -> Option<&wgpu::Texture> {
-        self.f_prime.texture()
+        self.first().f_prime.texture()
     }
 
     /// The variance-shadow-map moments (Rg32Float, six layers; filled with `ShadowFilter::Vsm`
     /// only), `COPY_SRC`.
     pub fn moments_texture(&self) -> Option<&wgpu::Texture> {
-        self.shadow_map.moments_texture()
+        self.first().shadow_map.moments_texture()
     }
 
     /// The light volume's buffers after a frame with [`Method::LightVolume`](super::Method::LightVolume)
@@ -506,11 +594,96 @@ impl VolumetricShadowPass {
     /// in w), the tile flags, the tile draws (five words each) and the index buffer; and the
     /// view's world → clip the tiles were culled against (column-major).
     pub fn light_volume_buffers(&self) -> Option<([&wgpu::Buffer; 4], [f32; 16])> {
-        self.light_volume.buffers()
+        self.first().light_volume.buffers()
     }
 
     /// The cube shadow map (R32Float, six layers, distance to the nearest occluder), `COPY_SRC`.
     pub fn shadow_map_texture(&self) -> Option<&wgpu::Texture> {
-        self.shadow_map.texture()
+        self.first().shadow_map.texture()
     }
+}
+
+/// Each stage's prepare, for the stages light `slot`'s plan `decided` runs (or reuses).
+fn prepare_stages(
+    slot: &mut LightSlot,
+    (composite_stage, config): (&mut CompositeStage, &VolumetricShadowConfig),
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    frame: &LightFrame<'_>,
+    decided: &FramePlan,
+    spec: Specialisation,
+) -> Result<PreparedLight, Error> {
+    let (plan, g) = (&decided.plan, &decided.geometry);
+    let composite = decided.composite.map(|mode| CompositeKey {
+        mode,
+        format: config.color_format,
+        attenuates: decided.attenuates,
+    });
+    if let Some(key) = composite {
+        // The composite reads the scattering texture even when nothing is marched.
+        slot.march
+            .prepare_target(device, frame.size, g.scale, g.coarse);
+        composite_stage.prepare(device, key)?;
+    }
+    let march = MarchEntry::for_scattering(plan.scattering)
+        .filter(|_| plan.runs(Stage::Scattering))
+        .map(|entry| MarchKey { entry, spec });
+    if let Some(key) = march {
+        slot.march.prepare(
+            device,
+            queue,
+            key,
+            &slot.shadow_map.read_layout,
+            &slot.volumes.read_layout,
+        )?;
+    }
+    if plan.decision(Stage::FPrimeTable) != Decision::Skip {
+        slot.f_prime
+            .prepare(device, queue, frame.medium.beta, g.d_light)?;
+    }
+    let shadow = if plan.decision(Stage::ShadowMap) != Decision::Skip {
+        let moments = plan.decision(Stage::Moments) != Decision::Skip;
+        slot.shadow_map
+            .prepare(device, queue, frame, moments, g.shadow_near())?
+    } else {
+        ShadowDraws::default()
+    };
+    if plan.decision(Stage::ShadowMap) == Decision::Run {
+        slot.shadow_generation += 1;
+    }
+    if plan.runs(Stage::LightVolume) {
+        slot.light_volume.prepare(
+            device,
+            queue,
+            frame,
+            decided,
+            config.shadow_map_size,
+            (&slot.shadow_map.read_layout, slot.shadow_generation),
+        )?;
+    }
+    let volume_vertices = if plan.runs(Stage::ShadowVolumes) {
+        slot.volumes.prepare(
+            device,
+            queue,
+            &frame.camera,
+            (frame.size, g.scale, g.coarse),
+            decided.volume.as_ref(),
+        )?
+    } else {
+        0
+    };
+    Ok(PreparedLight {
+        slot: 0,
+        plan: plan.clone(),
+        shadow,
+        volume_vertices,
+        march,
+        composite,
+        light_texture: match frame.light {
+            Light::Spot {
+                texture: Some(t), ..
+            } => Some(t.clone()),
+            _ => None,
+        },
+    })
 }

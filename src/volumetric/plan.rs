@@ -6,9 +6,7 @@
 use super::geometry::{FrameGeometry, spot_misses_view};
 use super::uniforms::LightKind;
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
-use super::{
-    Light, MeshId, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig,
-};
+use super::{Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricShadowConfig};
 pub use crate::plan::Decision;
 use crate::scene::Mesh;
 use std::fmt;
@@ -97,11 +95,75 @@ pub struct VolumetricPlan {
     /// reads the light's visibility of the stretch before its first crossing once, at the
     /// stretch's midpoint, so the eye in shadow costs what any other view costs.
     pub eye_in_shadow: bool,
-    /// Shadow-volume triangles rasterised (hybrid only).
+    /// Shadow-volume triangles rasterised (hybrid only; with several lights, their sum).
+    pub volume_triangles: usize,
+    /// One entry per light of the frame, in the order of [`VolumetricFrame::lights`]
+    /// (empty when the frame has no light). With one light, the fields above are exactly its
+    /// plan; with several, they summarise the frame: a stage runs when any light runs it
+    /// ([`VolumetricPlan::stages`] says which), [`scattering`](Self::scattering) is that of
+    /// the first light that scatters, the eye is in shadow when it is in any light's shadow.
+    ///
+    /// [`VolumetricFrame::lights`]: super::VolumetricFrame::lights
+    pub lights: Vec<LightPlan>,
+}
+
+/// One light's share of a [`VolumetricPlan`]: its stages, what it scatters, and whether it was
+/// left out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightPlan {
+    /// The light's index in the frame's lights (and its slot in the pass).
+    pub light: usize,
+    /// Why the light is left out of the frame, when it is: its intensity is 0, a spotlight's
+    /// frustum misses the view, or its largest possible contribution to any visible pixel is
+    /// at or below `config.min_radiance`. A light left out records nothing of its own (its
+    /// composite too is skipped, unless it is the frame's only attenuation).
+    pub left_out: Option<String>,
+    /// Whether this light's composite applies the attenuation e^(−β·t): exactly one composite
+    /// of a frame does (the first light that scatters, or the first light when none does); the
+    /// others only add their in-scattering.
+    pub attenuates: bool,
+    /// One entry per [`Stage`], in recording order.
+    pub stages: Vec<StagePlan>,
+    /// How this light's rays are integrated.
+    pub scattering: ScatteringKind,
+    /// Whether the eye is in the shadow of an occluder from this light (hybrid only).
+    pub eye_in_shadow: bool,
+    /// This light's shadow-volume triangles (hybrid only).
     pub volume_triangles: usize,
 }
 
+impl LightPlan {
+    /// The decision for `stage`.
+    pub fn decision(&self, stage: Stage) -> Decision {
+        self.stages
+            .iter()
+            .find(|s| s.stage == stage)
+            .map_or(Decision::Skip, |s| s.decision)
+    }
+
+    /// Whether `stage` records GPU work for this light this frame.
+    pub fn runs(&self, stage: Stage) -> bool {
+        self.decision(stage) == Decision::Run
+    }
+
+    /// The reason given for `stage`.
+    pub fn reason(&self, stage: Stage) -> &str {
+        self.stages
+            .iter()
+            .find(|s| s.stage == stage)
+            .map_or("", |s| s.reason.as_str())
+    }
+}
+
 impl VolumetricPlan {
+    /// The reason given for `stage`.
+    pub fn reason(&self, stage: Stage) -> &str {
+        self.stages
+            .iter()
+            .find(|s| s.stage == stage)
+            .map_or("", |s| s.reason.as_str())
+    }
+
     /// The decision for `stage`.
     pub fn decision(&self, stage: Stage) -> Decision {
         self.stages
@@ -141,6 +203,7 @@ impl VolumetricPlan {
             scattering_size,
             eye_in_shadow: false,
             volume_triangles: 0,
+            lights: Vec::new(),
         }
     }
 }
@@ -167,6 +230,27 @@ impl fmt::Display for VolumetricPlan {
                 format!("{:?}", s.decision),
                 s.reason
             )?;
+        }
+        if self.lights.len() > 1 {
+            for l in &self.lights {
+                let runs: Vec<String> = l
+                    .stages
+                    .iter()
+                    .filter(|s| s.decision != Decision::Skip)
+                    .map(|s| format!("{:?}:{:?}", s.stage, s.decision))
+                    .collect();
+                writeln!(
+                    f,
+                    "  light {:<3} {:?}{}{} {}",
+                    l.light,
+                    l.scattering,
+                    if l.attenuates { ", attenuates" } else { "" },
+                    l.left_out
+                        .as_ref()
+                        .map_or(String::new(), |r| format!(", left out: {r}")),
+                    runs.join(" ")
+                )?;
+            }
         }
         Ok(())
     }
@@ -221,7 +305,7 @@ pub(crate) struct ShadowMapKey {
 
 impl ShadowMapKey {
     /// The key of `frame`'s shadow map at face size `size`.
-    fn of(frame: &VolumetricFrame<'_>, size: u32) -> ShadowMapKey {
+    fn of(frame: &LightFrame<'_>, size: u32) -> ShadowMapKey {
         let bits3 = |v: glam::Vec3| v.to_array().map(f32::to_bits);
         ShadowMapKey {
             size,
@@ -294,6 +378,10 @@ pub(crate) struct FramePlan {
     pub volume: Option<VolumeGeometry>,
     /// What the pass remembers once this frame is prepared.
     pub cache: PlanCache,
+    /// Why the light records no scattering, when it does not.
+    pub left_out: Option<&'static str>,
+    /// Whether the composite applies e^(−β·t) (false: it only adds the in-scattering).
+    pub attenuates: bool,
 }
 
 /// Decides what `frame` records: each stage's [`Decision`] and reason, the scattering kind,
@@ -303,7 +391,7 @@ pub(crate) struct FramePlan {
 /// [`Method::Auto`] needs for the light volume). Pure: no GPU, nothing changed. `frame` must be
 /// valid.
 pub(crate) fn decide(
-    frame: &VolumetricFrame<'_>,
+    frame: &LightFrame<'_>,
     config: &VolumetricShadowConfig,
     casters: &[ShadowCaster],
     cache: &PlanCache,
@@ -317,6 +405,8 @@ pub(crate) fn decide(
         composite: None,
         volume: None,
         cache: cache.clone(),
+        left_out: None,
+        attenuates: true,
     };
     if frame.medium.beta == 0.0 {
         out.plan = VolumetricPlan::all_skipped(
@@ -344,6 +434,7 @@ pub(crate) fn decide(
             format!("{reason}: attenuation e^(−β·t) only"),
         );
         out.composite = Some(CompositeMode::Attenuate);
+        out.left_out = Some(reason);
         return out;
     }
 
@@ -547,12 +638,136 @@ pub(crate) fn decide(
     out
 }
 
+/// Combines the plans of a frame's lights (`plans[k]`: light k's, from [`decide`]) into the
+/// frame's: exactly one composite attenuates (the first light that scatters, else light 0's
+/// attenuation-only draw), the other scattering lights' composites only add, and the other
+/// lights left out record nothing. `no_lights`: `plans` holds one dark placeholder for a frame
+/// with no light, whose plan then says so and lists no light.
+pub(crate) fn combine(plans: &mut [FramePlan], no_lights: bool) -> VolumetricPlan {
+    let scatters = |p: &FramePlan| {
+        p.composite
+            .is_some_and(|mode| mode != CompositeMode::Attenuate)
+    };
+    let attenuator = plans
+        .iter()
+        .position(scatters)
+        .or(if plans[0].composite.is_some() {
+            Some(0)
+        } else {
+            None
+        });
+    for (k, p) in plans.iter_mut().enumerate() {
+        p.attenuates = Some(k) == attenuator;
+        if p.attenuates || p.composite.is_none() {
+            continue;
+        }
+        let a = attenuator.unwrap_or(0);
+        if scatters(p) {
+            p.plan.set(
+                Stage::Composite,
+                Decision::Run,
+                format!(
+                    "in-scattering added to the colour target (light {a}'s composite attenuates)"
+                ),
+            );
+        } else {
+            let reason = p.left_out.unwrap_or("nothing to scatter");
+            p.plan.set(
+                Stage::Composite,
+                Decision::Skip,
+                format!("{reason}: left out (light {a}'s composite attenuates)"),
+            );
+            p.composite = None;
+        }
+    }
+    let lights: Vec<LightPlan> = plans
+        .iter()
+        .enumerate()
+        .map(|(k, p)| LightPlan {
+            light: k,
+            left_out: p.left_out.map(str::to_string),
+            attenuates: p.attenuates,
+            stages: p.plan.stages.clone(),
+            scattering: p.plan.scattering,
+            eye_in_shadow: p.plan.eye_in_shadow,
+            volume_triangles: p.plan.volume_triangles,
+        })
+        .collect();
+    let mut plan = if plans.len() == 1 {
+        plans[0].plan.clone()
+    } else {
+        let merged = |stage: Stage| {
+            let of = |d: Decision| -> Vec<String> {
+                lights
+                    .iter()
+                    .filter(|l| l.decision(stage) == d)
+                    .map(|l| l.light.to_string())
+                    .collect()
+            };
+            let (run, reuse) = (of(Decision::Run), of(Decision::Reuse));
+            let first = lights[0].reason(stage);
+            if !run.is_empty() {
+                let mut reason = format!("light {} run it", run.join(", "));
+                if !reuse.is_empty() {
+                    reason += &format!("; light {} reuse it", reuse.join(", "));
+                }
+                (Decision::Run, reason)
+            } else if !reuse.is_empty() {
+                (
+                    Decision::Reuse,
+                    format!("light {} reuse it", reuse.join(", ")),
+                )
+            } else if lights.iter().all(|l| l.reason(stage) == first) {
+                (Decision::Skip, first.to_string())
+            } else {
+                (Decision::Skip, "no light runs it".to_string())
+            }
+        };
+        VolumetricPlan {
+            stages: Stage::ALL
+                .iter()
+                .map(|&stage| {
+                    let (decision, reason) = merged(stage);
+                    StagePlan {
+                        stage,
+                        decision,
+                        reason,
+                    }
+                })
+                .collect(),
+            scattering: lights
+                .iter()
+                .map(|l| l.scattering)
+                .find(|s| *s != ScatteringKind::None)
+                .unwrap_or(ScatteringKind::None),
+            scattering_size: plans[0].plan.scattering_size,
+            eye_in_shadow: lights.iter().any(|l| l.eye_in_shadow),
+            volume_triangles: lights.iter().map(|l| l.volume_triangles).sum(),
+            lights: Vec::new(),
+        }
+    };
+    if no_lights {
+        for s in &mut plan.stages {
+            s.reason = if s.stage == Stage::Composite && s.decision == Decision::Run {
+                "no lights: attenuation e^(−β·t) only".to_string()
+            } else if s.decision == Decision::Skip && plans[0].plan.runs(Stage::Composite) {
+                "no lights".to_string()
+            } else {
+                s.reason.clone()
+            };
+        }
+    } else {
+        plan.lights = lights;
+    }
+    plan
+}
+
 /// Why the frame needs no in-scattering at all, if it does not: a dark light, a spotlight
 /// that misses the view, or a light whose largest possible contribution to any pixel (the
 /// unshadowed airlight of an infinitely long ray that passes as close to the light as any
 /// visible ray) is at or below `min_radiance`.
 fn nothing_to_scatter(
-    frame: &VolumetricFrame<'_>,
+    frame: &LightFrame<'_>,
     config: &VolumetricShadowConfig,
     geometry: &FrameGeometry,
 ) -> Option<&'static str> {
@@ -589,7 +804,7 @@ fn nothing_to_scatter(
 }
 
 /// The shadow-volume polygons of every occluder, extruded to infinity.
-fn shadow_volumes(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> VolumeGeometry {
+fn shadow_volumes(frame: &LightFrame<'_>, casters: &[ShadowCaster]) -> VolumeGeometry {
     let mut volume = VolumeGeometry::default();
     for o in frame.occluders {
         let caster = &casters[o.mesh.0 as usize];
@@ -599,7 +814,7 @@ fn shadow_volumes(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> Volu
 }
 
 /// Whether an occluder blocks the segment from the eye to the light.
-fn eye_in_shadow(frame: &VolumetricFrame<'_>, casters: &[ShadowCaster]) -> bool {
+fn eye_in_shadow(frame: &LightFrame<'_>, casters: &[ShadowCaster]) -> bool {
     let triangles = frame.occluders.iter().flat_map(|o| {
         casters[o.mesh.0 as usize]
             .mesh

@@ -10,9 +10,7 @@
 //! `shadow_filter` fields, which the CPU twins read in place of the constants.
 
 use super::geometry::{FrameGeometry, LightVolumeTiles, cube_face_view_proj, spot_view_proj};
-use super::{
-    Light, ShadowFilter, StepPlacement, Upsample, VolumetricFrame, VolumetricShadowConfig,
-};
+use super::{Light, LightFrame, ShadowFilter, StepPlacement, Upsample, VolumetricShadowConfig};
 use glam::{Mat4, Vec3};
 
 /// The light, as the scattering shader is specialised for it (`LIGHT_KIND`).
@@ -184,7 +182,7 @@ impl VolumetricUniforms {
     /// The uniforms of `frame`: camera, light, medium, method, upsampling and spotlight,
     /// specialised for `spec`.
     pub(crate) fn pack(
-        frame: &VolumetricFrame<'_>,
+        frame: &LightFrame<'_>,
         config: &VolumetricShadowConfig,
         geometry: &FrameGeometry,
         spec: Specialisation,

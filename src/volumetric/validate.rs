@@ -1,9 +1,9 @@
-//! The checks a [`VolumetricShadowConfig`] and a [`VolumetricFrame`] must pass before the pass
+//! The checks a [`VolumetricShadowConfig`] and a [`LightFrame`] must pass before the pass
 //! builds or plans anything: formats, sizes, ranges and finiteness, each failure an
 //! [`Error`] that names the field.
 
 use super::geometry::FrameGeometry;
-use super::{Light, Method, ShadowFilter, Upsample, VolumetricFrame, VolumetricShadowConfig};
+use super::{Light, LightFrame, Method, ShadowFilter, Upsample, VolumetricShadowConfig};
 use crate::Error;
 use crate::gpu::slots::Slots;
 
@@ -91,7 +91,7 @@ pub(crate) fn validate_config(
 /// stays representable in f32.
 pub(crate) fn validate_frame(
     device: &wgpu::Device,
-    frame: &VolumetricFrame<'_>,
+    frame: &LightFrame<'_>,
     meshes: &Slots,
 ) -> Result<(), Error> {
     let (w, h) = frame.size;

@@ -288,7 +288,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
     };
     let frame = VolumetricFrame {
         camera: v.camera.into(),
-        light,
+        lights: light.into(),
         medium: Medium { beta: v.beta },
         occluders: &occluders,
         method: v.method,

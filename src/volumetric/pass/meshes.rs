@@ -36,7 +36,7 @@ impl VolumetricShadowPass {
         } else {
             self.casters[s] = caster;
         }
-        self.shadow_map.put_mesh(device, s, mesh);
+        self.meshes.put_mesh(device, s, mesh);
         MeshId(slot, generation)
     }
 
@@ -59,8 +59,8 @@ impl VolumetricShadowPass {
             adjacency: EdgeAdjacency::new(mesh),
             mesh: mesh.clone(),
         };
-        if !self.shadow_map.rewrite_mesh(queue, s, mesh) {
-            self.shadow_map.put_mesh(device, s, mesh);
+        if !self.meshes.rewrite_mesh(queue, s, mesh) {
+            self.meshes.put_mesh(device, s, mesh);
         }
         self.forget_geometry();
         Ok(())
@@ -74,7 +74,7 @@ impl VolumetricShadowPass {
         self.slots.remove("mesh", id.0, id.1)?;
         let s = id.0 as usize;
         self.casters[s] = placeholder();
-        self.shadow_map.free_mesh(s);
+        self.meshes.free_mesh(s);
         Ok(())
     }
 
@@ -82,8 +82,10 @@ impl VolumetricShadowPass {
     /// name meshes by id, and an updated mesh keeps its id. (A new or reused slot has a new
     /// id, so inserting and removing need not; the F′ table does not depend on meshes.)
     fn forget_geometry(&mut self) {
-        self.cache.shadow_map = None;
-        self.cache.volumes = None;
+        for slot in &mut self.lights {
+            slot.cache.shadow_map = None;
+            slot.cache.volumes = None;
+        }
     }
 
     /// How many meshes are inserted and not removed.
@@ -94,6 +96,6 @@ impl VolumetricShadowPass {
     /// How many GPU buffers the pass holds for meshes (two per live mesh): what a mesh churn
     /// must leave flat.
     pub fn mesh_buffer_count(&self) -> usize {
-        2 * self.shadow_map.mesh_buffer_count()
+        2 * self.meshes.mesh_buffer_count()
     }
 }

@@ -16,8 +16,8 @@ fn camera() -> Camera {
     }
 }
 
-fn frame<'a>(occluders: &'a [Occluder], light: Vec3, method: Method) -> VolumetricFrame<'a> {
-    VolumetricFrame {
+fn frame<'a>(occluders: &'a [Occluder], light: Vec3, method: Method) -> LightFrame<'a> {
+    LightFrame {
         camera: camera().into(),
         light: Light::Point(PointLight {
             position: light,
@@ -157,4 +157,83 @@ fn the_plan_says_which_method_runs_and_why() {
     );
     assert_eq!(clear.plan.scattering, ScatteringKind::Analytic);
     assert!(!clear.plan.runs(Stage::LightVolume));
+}
+
+/// [`combine`]: exactly one composite attenuates (the first light that scatters, else light
+/// 0's attenuation-only draw), the further scattering lights only add, the other lights left
+/// out record nothing, and the plan says so per light.
+#[test]
+fn several_lights_attenuate_once() {
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0, 0),
+        transform: Mat4::IDENTITY,
+    }];
+    let config = VolumetricShadowConfig::default();
+    let cache = PlanCache::default();
+    let lit = frame(
+        &occluders,
+        Vec3::new(2.0, 5.0, 1.0),
+        Method::Hybrid { steps: 8 },
+    );
+    let mut dark = lit;
+    dark.light = Light::Point(PointLight {
+        position: Vec3::new(-2.0, 5.0, 1.0),
+        intensity: Vec3::ZERO,
+    });
+    let d = |f: &LightFrame<'_>| decide(f, &config, &casters, &cache, true);
+
+    // dark, lit, lit: light 1 attenuates, light 2 adds, light 0 is left out entirely.
+    let mut plans = vec![d(&dark), d(&lit), d(&lit)];
+    let plan = combine(&mut plans, false);
+    assert_eq!(plan.lights.len(), 3);
+    let attenuating: Vec<bool> = plan.lights.iter().map(|l| l.attenuates).collect();
+    assert_eq!(attenuating, [false, true, false]);
+    assert_eq!(
+        plan.lights[0].left_out.as_deref(),
+        Some("the light's intensity is 0")
+    );
+    assert!(
+        plan.lights[0]
+            .stages
+            .iter()
+            .all(|s| s.decision == Decision::Skip)
+    );
+    assert!(plans[0].composite.is_none());
+    assert!(plan.lights[0].reason(Stage::Composite).contains("left out"));
+    assert!(plan.lights[1].runs(Stage::Composite) && plans[1].attenuates);
+    assert!(plan.lights[2].runs(Stage::Composite) && !plans[2].attenuates);
+    assert!(plan.lights[2].reason(Stage::Composite).contains("added"));
+    assert!(plan.runs(Stage::ShadowMap) && plan.reason(Stage::ShadowMap) == "light 1, 2 run it");
+    assert_eq!(plan.scattering, ScatteringKind::Hybrid { steps: 8 });
+    assert_eq!(
+        plan.volume_triangles,
+        plans[1].plan.volume_triangles + plans[2].plan.volume_triangles
+    );
+    assert!(format!("{plan}").contains("left out: the light's intensity is 0"));
+
+    // Every light left out: light 0's composite attenuates, alone.
+    let mut plans = vec![d(&dark), d(&dark)];
+    let plan = combine(&mut plans, false);
+    assert_eq!(plans[0].composite, Some(CompositeMode::Attenuate));
+    assert!(plans[0].attenuates && plans[1].composite.is_none());
+    assert!(plan.runs(Stage::Composite) && !plan.runs(Stage::Scattering));
+    assert_eq!(plan.scattering, ScatteringKind::None);
+
+    // One light: its plan, unchanged.
+    let mut plans = vec![d(&lit)];
+    let alone = plans[0].plan.clone();
+    let plan = combine(&mut plans, false);
+    assert_eq!(plan.stages, alone.stages);
+    assert_eq!(plan.lights.len(), 1);
+
+    // No light (one dark placeholder): attenuation only, and no light listed.
+    let mut plans = vec![d(&dark)];
+    let plan = combine(&mut plans, true);
+    assert!(plan.lights.is_empty());
+    assert_eq!(
+        plan.reason(Stage::Composite),
+        "no lights: attenuation e^(−β·t) only"
+    );
+    assert_eq!(plan.reason(Stage::ShadowMap), "no lights");
 }

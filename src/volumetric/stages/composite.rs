@@ -1,20 +1,26 @@
 //! Stage 6: the full-resolution draw (`shaders/volumetric/composite.wgsl`) that brings the
 //! coarse scattering back to full resolution through the plan's upsampling filter and blends it
-//! into the caller's colour: colour·e^(−β·t) + in-scattering. Owns its layout and its pipelines,
-//! keyed by [`CompositeKey`].
+//! into the caller's colour: colour·e^(−β·t) + in-scattering for the frame's first light, and
+//! colour + in-scattering for every further light (the same entry points; only the blend's
+//! destination factor differs: the source alpha e^(−β·t), or one). Owns its layout and its
+//! pipelines, keyed by [`CompositeKey`].
 
 use super::{D2, PipelineCache, UNFILTERED, layout, pipeline_layout, tex_entry, uniform_entry};
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::volumetric::plan::CompositeMode;
 
-/// What a composite pipeline is built for: its entry point and the colour target's format.
+/// What a composite pipeline is built for: its entry point, the colour target's format and
+/// whether it attenuates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) struct CompositeKey {
     /// The entry point.
     pub mode: CompositeMode,
     /// The caller's colour format (`config.color_format`).
     pub format: wgpu::TextureFormat,
+    /// true: colour·e^(−β·t) + in-scattering (the frame's one attenuating composite); false:
+    /// colour + in-scattering (every further light of the frame).
+    pub attenuates: bool,
 }
 
 /// The caller's views and the pass's resources a composite draw reads and writes.
@@ -103,9 +109,10 @@ impl CompositeStage {
 
     /// The names of the pipelines built so far (their entry points).
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        self.pipelines
-            .keys()
-            .map(|k| k.mode.entry_point().to_string())
+        self.pipelines.keys().map(|k| {
+            let add = if k.attenuates { "" } else { "[add]" };
+            format!("{}{add}", k.mode.entry_point())
+        })
     }
 }
 
@@ -122,11 +129,16 @@ fn build_pipeline(
         wgpu::TextureFormat::Rgba16Float => 65504.0,
         _ => f64::from(f32::MAX),
     };
-    // colour·T + inscatter, with T in the source alpha; the target's alpha is kept.
+    // colour·T + inscatter, with T in the source alpha (colour + inscatter for a light after
+    // the first); the target's alpha is kept.
     let blend = wgpu::BlendState {
         color: wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::SrcAlpha,
+            dst_factor: if key.attenuates {
+                wgpu::BlendFactor::SrcAlpha
+            } else {
+                wgpu::BlendFactor::One
+            },
             operation: wgpu::BlendOperation::Add,
         },
         alpha: wgpu::BlendComponent {

@@ -2,7 +2,10 @@
 //! a unit light over [0, x] for every ray angle γ and distance x, built for the frame's β and
 //! light distance. Owns the table texture, its parameters and its pipeline.
 
-use super::{D2, layout, missing, pipeline_layout, storage_tex_entry, texture_2d, uniform_entry};
+use super::{
+    D2, SharedPipeline, layout, missing, pipeline_layout, storage_tex_entry, texture_2d,
+    uniform_entry,
+};
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::volumetric::uniforms::FPrimeParams;
@@ -21,7 +24,8 @@ pub(crate) struct FPrimeStage {
     layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     target: Option<Target>,
-    pipeline: Option<wgpu::ComputePipeline>,
+    /// Shared by every light slot's stage ([`FPrimeStage::sibling`]).
+    pipeline: SharedPipeline<wgpu::ComputePipeline>,
 }
 
 impl FPrimeStage {
@@ -44,7 +48,23 @@ impl FPrimeStage {
                 mapped_at_creation: false,
             }),
             target: None,
-            pipeline: None,
+            pipeline: SharedPipeline::new(),
+        }
+    }
+
+    /// A stage for another light: the same layout and pipeline, its own parameters and table.
+    pub fn sibling(&self, device: &wgpu::Device) -> FPrimeStage {
+        FPrimeStage {
+            size: self.size,
+            layout: self.layout.clone(),
+            params: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric f_prime params"),
+                size: size_of::<FPrimeParams>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            target: None,
+            pipeline: self.pipeline.clone(),
         }
     }
 
@@ -84,20 +104,20 @@ impl FPrimeStage {
                 group,
             });
         }
-        if self.pipeline.is_none() {
+        self.pipeline.ensure(|| {
             let module = create_shader_module(device, "volumetric/f_prime.wgsl")?;
             let layout = pipeline_layout(device, "build_f_prime", &[Some(&self.layout)]);
-            self.pipeline = Some(device.create_compute_pipeline(
-                &wgpu::ComputePipelineDescriptor {
+            Ok(
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some("build_f_prime"),
                     layout: Some(&layout),
                     module: &module,
                     entry_point: Some("build_f_prime"),
                     compilation_options: Default::default(),
                     cache: None,
-                },
-            ));
-        }
+                }),
+            )
+        })?;
         let params = FPrimeParams {
             beta,
             light_distance,
@@ -114,12 +134,12 @@ impl FPrimeStage {
         timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let target = self.target.as_ref().ok_or_else(missing)?;
-        let pipeline = self.pipeline.as_ref().ok_or_else(missing)?;
+        let pipeline = self.pipeline.get().ok_or_else(missing)?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("f_prime"),
             timestamp_writes: timer.and_then(|t| t.compute_pass("f_prime")),
         });
-        pass.set_pipeline(pipeline);
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &target.group, &[]);
         pass.dispatch_workgroups(self.size.0.div_ceil(8), self.size.1.div_ceil(8), 1);
         Ok(())
@@ -138,8 +158,8 @@ impl FPrimeStage {
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
         self.pipeline
-            .as_ref()
-            .map(|_| "build_f_prime".to_string())
+            .is_built()
+            .then(|| "build_f_prime".to_string())
             .into_iter()
     }
 }

@@ -12,7 +12,7 @@ use super::{
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
-use crate::volumetric::VolumetricFrame;
+use crate::volumetric::LightFrame;
 use crate::volumetric::geometry::{
     LightVolumeTiles, light_volume_indices, light_volume_tile_indices, volume_view_proj,
 };
@@ -74,11 +74,18 @@ pub(crate) struct LightVolumeStage {
     rebuild: bool,
     mesh: Option<MeshBuffers>,
     accum: Option<Accum>,
-    build: Option<wgpu::ComputePipeline>,
-    classify: Option<wgpu::ComputePipeline>,
-    emit: Option<wgpu::ComputePipeline>,
-    raster: Option<wgpu::RenderPipeline>,
-    resolve: Option<wgpu::ComputePipeline>,
+    /// Shared by every light slot's stage ([`LightVolumeStage::sibling`]).
+    pipelines: super::SharedPipeline<Pipelines>,
+}
+
+/// The stage's five pipelines, built together.
+#[derive(Clone)]
+struct Pipelines {
+    build: wgpu::ComputePipeline,
+    classify: wgpu::ComputePipeline,
+    emit: wgpu::ComputePipeline,
+    raster: wgpu::RenderPipeline,
+    resolve: wgpu::ComputePipeline,
 }
 
 impl LightVolumeStage {
@@ -139,11 +146,20 @@ impl LightVolumeStage {
             rebuild: true,
             mesh: None,
             accum: None,
-            build: None,
-            classify: None,
-            emit: None,
-            raster: None,
-            resolve: None,
+            pipelines: super::SharedPipeline::new(),
+        }
+    }
+
+    /// A stage for another light: the same layouts and pipelines, its own parameters, mesh
+    /// and sums.
+    pub fn sibling(&self, device: &wgpu::Device) -> LightVolumeStage {
+        LightVolumeStage {
+            build_layout: self.build_layout.clone(),
+            tiles_layout: self.tiles_layout.clone(),
+            raster_layout: self.raster_layout.clone(),
+            resolve_layout: self.resolve_layout.clone(),
+            pipelines: self.pipelines.clone(),
+            ..LightVolumeStage::new(device)
         }
     }
 
@@ -158,7 +174,7 @@ impl LightVolumeStage {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        frame: &VolumetricFrame<'_>,
+        frame: &LightFrame<'_>,
         decided: &FramePlan,
         grid: u32,
         (shadow_map, shadow_generation): (&wgpu::BindGroupLayout, u64),
@@ -209,9 +225,15 @@ impl LightVolumeStage {
         device: &wgpu::Device,
         shadow_map: &wgpu::BindGroupLayout,
     ) -> Result<(), Error> {
-        if self.build.is_some() {
-            return Ok(());
-        }
+        self.pipelines
+            .ensure(|| self.build_pipelines(device, shadow_map))
+    }
+
+    fn build_pipelines(
+        &self,
+        device: &wgpu::Device,
+        shadow_map: &wgpu::BindGroupLayout,
+    ) -> Result<Pipelines, Error> {
         let module = create_shader_module(device, "volumetric/light_volume.wgsl")?;
         let compute = |name: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
             let layout = pipeline_layout(device, name, groups);
@@ -224,14 +246,11 @@ impl LightVolumeStage {
                 cache: None,
             })
         };
-        self.build = Some(compute(
+        let build = compute(
             "build_light_volume",
             &[Some(&self.build_layout), Some(shadow_map)],
-        ));
-        self.resolve = Some(compute(
-            "resolve_light_volume",
-            &[Some(&self.resolve_layout)],
-        ));
+        );
+        let resolve = compute("resolve_light_volume", &[Some(&self.resolve_layout)]);
         let tiles = create_shader_module(device, "volumetric/light_volume_tiles.wgsl")?;
         let tile_pipeline = |name: &str| {
             let layout = pipeline_layout(device, name, &[Some(&self.tiles_layout)]);
@@ -244,58 +263,62 @@ impl LightVolumeStage {
                 cache: None,
             })
         };
-        self.classify = Some(tile_pipeline("classify_tiles"));
-        self.emit = Some(tile_pipeline("emit_tiles"));
+        let classify = tile_pipeline("classify_tiles");
+        let emit = tile_pipeline("emit_tiles");
         let layout = pipeline_layout(device, "light_volume", &[Some(&self.raster_layout)]);
         let additive = wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
             dst_factor: wgpu::BlendFactor::One,
             operation: wgpu::BlendOperation::Add,
         };
-        self.raster = Some(
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("light_volume"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_light_volume"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: 16,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &[wgpu::VertexAttribute {
-                            format: wgpu::VertexFormat::Float32x4,
-                            offset: 0,
-                            shader_location: 0,
-                        }],
-                    })],
-                },
-                // No culling: front faces subtract, back faces add.
-                primitive: wgpu::PrimitiveState {
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_light_volume"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: wgpu::TextureFormat::R32Float,
-                        blend: Some(wgpu::BlendState {
-                            color: additive,
-                            alpha: additive,
-                        }),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
+        let raster = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("light_volume"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_light_volume"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 16,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &[wgpu::VertexAttribute {
+                        format: wgpu::VertexFormat::Float32x4,
+                        offset: 0,
+                        shader_location: 0,
+                    }],
+                })],
+            },
+            // No culling: front faces subtract, back faces add.
+            primitive: wgpu::PrimitiveState {
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_light_volume"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::R32Float,
+                    blend: Some(wgpu::BlendState {
+                        color: additive,
+                        alpha: additive,
+                    }),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
             }),
-        );
-        Ok(())
+            multiview_mask: None,
+            cache: None,
+        });
+        Ok(Pipelines {
+            build,
+            classify,
+            emit,
+            raster,
+            resolve,
+        })
     }
 
     fn ensure_mesh(
@@ -424,8 +447,8 @@ impl LightVolumeStage {
     ) -> Result<(), Error> {
         let mesh = self.mesh.as_ref().ok_or_else(missing)?;
         let accum = self.accum.as_ref().ok_or_else(missing)?;
-        let build = self.build.as_ref().ok_or_else(missing)?;
-        let raster = self.raster.as_ref().ok_or_else(missing)?;
+        let pipelines = self.pipelines.get().ok_or_else(missing)?;
+        let (build, raster) = (&pipelines.build, &pipelines.raster);
         let build_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric light volume build"),
             layout: &self.build_layout,
@@ -448,8 +471,7 @@ impl LightVolumeStage {
             let n = (mesh.grid + 2).div_ceil(8);
             pass.dispatch_workgroups(n, n, mesh.faces);
         }
-        let classify = self.classify.as_ref().ok_or_else(missing)?;
-        let emit = self.emit.as_ref().ok_or_else(missing)?;
+        let (classify, emit) = (&pipelines.classify, &pipelines.emit);
         let tiles_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric light volume tiles"),
             layout: &self.tiles_layout,
@@ -526,7 +548,8 @@ impl LightVolumeStage {
         timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let accum = self.accum.as_ref().ok_or_else(missing)?;
-        let resolve = self.resolve.as_ref().ok_or_else(missing)?;
+        let pipelines = self.pipelines.get().ok_or_else(missing)?;
+        let resolve = &pipelines.resolve;
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric light volume resolve"),
             layout: &self.resolve_layout,
@@ -561,7 +584,7 @@ impl LightVolumeStage {
 
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        let built = self.build.is_some();
+        let built = self.pipelines.is_built();
         [
             "build_light_volume",
             "classify_tiles",

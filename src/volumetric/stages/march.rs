@@ -5,8 +5,8 @@
 //! the pipelines, keyed by [`MarchKey`].
 
 use super::{
-    D2, PipelineCache, UNFILTERED, layout, missing, pipeline_layout, storage_tex_entry, tex_entry,
-    texture_2d, uniform_entry,
+    D2, SharedPipelines, UNFILTERED, layout, missing, pipeline_layout, storage_tex_entry,
+    tex_entry, texture_2d, uniform_entry,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
@@ -111,7 +111,8 @@ pub(crate) struct MarchStage {
     layout: wgpu::BindGroupLayout,
     /// Group 3: the spotlight's texture.
     texture_layout: wgpu::BindGroupLayout,
-    pipelines: PipelineCache<MarchKey, wgpu::ComputePipeline>,
+    /// Shared by every light slot's stage ([`MarchStage::sibling`]).
+    pipelines: SharedPipelines<MarchKey, wgpu::ComputePipeline>,
     target: Option<Target>,
     white_view: Option<wgpu::TextureView>,
 }
@@ -136,9 +137,21 @@ impl MarchStage {
                 "volumetric march 3 (light texture)",
                 &[tex_entry(0, UNFILTERED, D2)],
             ),
-            pipelines: PipelineCache::new(),
+            pipelines: SharedPipelines::new(),
             target: None,
             white_view: None,
+        }
+    }
+
+    /// A stage for another light: the same layouts and pipelines (built once for all), a
+    /// scattering texture of its own.
+    pub fn sibling(&self) -> MarchStage {
+        MarchStage {
+            layout: self.layout.clone(),
+            texture_layout: self.texture_layout.clone(),
+            pipelines: self.pipelines.clone(),
+            target: None,
+            white_view: self.white_view.clone(),
         }
     }
 
@@ -275,7 +288,7 @@ impl MarchStage {
             label: Some("scattering"),
             timestamp_writes: timer.and_then(|t| t.compute_pass("scattering")),
         });
-        pass.set_pipeline(pipeline);
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &group0, &[]);
         pass.set_bind_group(3, &group3, &[]);
         if key.entry.reads_shadow_map() {
@@ -300,6 +313,6 @@ impl MarchStage {
 
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        self.pipelines.keys().map(|k| k.name())
+        self.pipelines.keys().into_iter().map(|k| k.name())
     }
 }

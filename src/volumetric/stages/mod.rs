@@ -13,7 +13,7 @@ pub(crate) mod march;
 pub(crate) mod shadow_map;
 pub(crate) mod volumes;
 
-pub(crate) use crate::gpu::cache::{PipelineCache, layout};
+pub(crate) use crate::gpu::cache::{PipelineCache, SharedPipeline, SharedPipelines, layout};
 
 /// A single-mip, single-sample 2D texture with `layers` array layers.
 pub(crate) fn texture_2d(

@@ -1,20 +1,21 @@
 //! Stage 1: the light's shadow map (`shaders/volumetric/shadow_cube.wgsl`), six cube faces for a
 //! point light or the one face of a spotlight's frustum, each texel the distance from the light
 //! to the nearest occluder; and, with `ShadowFilter::Vsm`, the variance-shadow-map moments after
-//! it (`shaders/volumetric/vsm.wgsl`). Owns the occluder meshes' vertex and index buffers, the
-//! face and model-matrix uniforms, the shadow-map and moments textures and their pipelines, and
-//! the bind group through which the march reads them.
+//! it (`shaders/volumetric/vsm.wgsl`). Holds the occluder meshes' vertex and index buffers
+//! ([`MeshStore`], shared by every light); each light's stage owns the face and model-matrix
+//! uniforms, the shadow-map and moments textures and their pipelines, and the bind group
+//! through which the march reads them.
 
 use super::{
-    D2_ARRAY, POSITION_LAYOUT, UNFILTERED, depth_state, layout, missing, pipeline_layout,
-    storage_tex_entry, tex_entry, texture_2d, uniform_entry,
+    D2_ARRAY, POSITION_LAYOUT, SharedPipeline, UNFILTERED, depth_state, layout, missing,
+    pipeline_layout, storage_tex_entry, tex_entry, texture_2d, uniform_entry,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::scene::Mesh;
 use crate::volumetric::geometry::SHADOW_CLEAR;
 use crate::volumetric::uniforms::{FACE_STRIDE, FaceUniform, LightKind, ShadowFaces};
-use crate::volumetric::{MeshId, VolumetricFrame};
+use crate::volumetric::{LightFrame, MeshId};
 use wgpu::util::DeviceExt;
 
 /// An occluder mesh on the GPU.
@@ -24,116 +25,14 @@ struct MeshBuffers {
     index_count: u32,
 }
 
-/// The shadow map, its depth buffer and the VSM moments, at one face size.
-struct Targets {
-    size: u32,
-    texture: wgpu::Texture,
-    layer_views: Vec<wgpu::TextureView>,
-    depth_view: wgpu::TextureView,
-    /// Rg32Float, six layers; filled only with `ShadowFilter::Vsm`.
-    moments: wgpu::Texture,
-    moments_group: wgpu::BindGroup,
-    /// Group 1 of `march.wgsl`: the faces, the distances, the moments.
-    read_group: wgpu::BindGroup,
-}
-
-/// What `encode` draws for a prepared frame.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct ShadowDraws {
-    /// Faces to render: 6 for a point light, 1 for a spotlight.
-    pub faces: u32,
-    /// One draw per occluder: its mesh and its instance (model matrix) index.
-    pub draws: Vec<(MeshId, u32)>,
-}
-
-/// The shadow-map stage (see the module docs).
-pub(crate) struct ShadowMapStage {
-    /// The face size (`config.shadow_map_size`).
-    size: u32,
-    /// The pass's uniforms (the moments pass reads them).
-    uniforms: wgpu::Buffer,
-    draw_layout: wgpu::BindGroupLayout,
-    moments_layout: wgpu::BindGroupLayout,
-    /// How the march reads the shadow map (group 1 of `march.wgsl`).
-    pub read_layout: wgpu::BindGroupLayout,
-    /// Indexed by the [`MeshId`]'s slot; `None` once removed.
+/// The occluder meshes' vertex and index buffers, indexed by the [`MeshId`]'s slot (`None` once
+/// removed): uploaded once, and drawn into the shadow map of every light.
+#[derive(Default)]
+pub(crate) struct MeshStore {
     meshes: Vec<Option<MeshBuffers>>,
-    faces: wgpu::Buffer,
-    face_uniforms: wgpu::Buffer,
-    /// The model matrices, their capacity, and the draw group that binds them.
-    models: Option<(wgpu::Buffer, usize, wgpu::BindGroup)>,
-    targets: Option<Targets>,
-    draw_pipeline: Option<wgpu::RenderPipeline>,
-    moments_pipeline: Option<wgpu::ComputePipeline>,
-    /// The faces and near plane of the last prepared shadow map (for the CPU twins).
-    last_faces: Option<ShadowFaces>,
-    last_near: f32,
 }
 
-impl ShadowMapStage {
-    /// Layouts and uniform buffers for faces of `size`² texels; no texture or pipeline yet.
-    /// `uniforms` is the pass's uniform buffer.
-    pub fn new(device: &wgpu::Device, size: u32, uniforms: &wgpu::Buffer) -> ShadowMapStage {
-        let cs = wgpu::ShaderStages::COMPUTE;
-        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let buffer = |label: &str, size: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
-        ShadowMapStage {
-            size,
-            uniforms: uniforms.clone(),
-            draw_layout: layout(
-                device,
-                "volumetric shadow cube",
-                &[
-                    uniform_entry(0, vf, true),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: wgpu::ShaderStages::VERTEX,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Storage { read_only: true },
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                        count: None,
-                    },
-                ],
-            ),
-            moments_layout: layout(
-                device,
-                "volumetric moments",
-                &[
-                    uniform_entry(0, cs, false),
-                    tex_entry(1, UNFILTERED, D2_ARRAY),
-                    storage_tex_entry(2, wgpu::TextureFormat::Rg32Float, D2_ARRAY),
-                ],
-            ),
-            read_layout: layout(
-                device,
-                "volumetric march 1 (shadow map)",
-                &[
-                    uniform_entry(0, cs, false),
-                    tex_entry(1, UNFILTERED, D2_ARRAY),
-                    tex_entry(2, UNFILTERED, D2_ARRAY),
-                ],
-            ),
-            meshes: Vec::new(),
-            faces: buffer("volumetric shadow faces", size_of::<ShadowFaces>() as u64),
-            face_uniforms: buffer("volumetric face uniforms", 6 * FACE_STRIDE),
-            models: None,
-            targets: None,
-            draw_pipeline: None,
-            moments_pipeline: None,
-            last_faces: None,
-            last_near: 0.0,
-        }
-    }
-
+impl MeshStore {
     /// Rewrites slot `slot`'s buffers with `mesh` in place when their sizes match (a deformed
     /// mesh of fixed topology allocates nothing). Returns whether it did.
     pub fn rewrite_mesh(&mut self, queue: &wgpu::Queue, slot: usize, mesh: &Mesh) -> bool {
@@ -197,6 +96,129 @@ impl ShadowMapStage {
     pub fn mesh_buffer_count(&self) -> usize {
         self.meshes.iter().flatten().count()
     }
+}
+
+/// The shadow map, its depth buffer and the VSM moments, at one face size.
+struct Targets {
+    size: u32,
+    texture: wgpu::Texture,
+    layer_views: Vec<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
+    /// Rg32Float, six layers; filled only with `ShadowFilter::Vsm`.
+    moments: wgpu::Texture,
+    moments_group: wgpu::BindGroup,
+    /// Group 1 of `march.wgsl`: the faces, the distances, the moments.
+    read_group: wgpu::BindGroup,
+}
+
+/// What `encode` draws for a prepared frame.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ShadowDraws {
+    /// Faces to render: 6 for a point light, 1 for a spotlight.
+    pub faces: u32,
+    /// One draw per occluder: its mesh and its instance (model matrix) index.
+    pub draws: Vec<(MeshId, u32)>,
+}
+
+/// The shadow-map stage (see the module docs).
+pub(crate) struct ShadowMapStage {
+    /// The face size (`config.shadow_map_size`).
+    size: u32,
+    /// The pass's uniforms (the moments pass reads them).
+    uniforms: wgpu::Buffer,
+    draw_layout: wgpu::BindGroupLayout,
+    moments_layout: wgpu::BindGroupLayout,
+    /// How the march reads the shadow map (group 1 of `march.wgsl`).
+    pub read_layout: wgpu::BindGroupLayout,
+    faces: wgpu::Buffer,
+    face_uniforms: wgpu::Buffer,
+    /// The model matrices, their capacity, and the draw group that binds them.
+    models: Option<(wgpu::Buffer, usize, wgpu::BindGroup)>,
+    targets: Option<Targets>,
+    /// Shared by every light slot's stage ([`ShadowMapStage::sibling`]), as is the next.
+    draw_pipeline: SharedPipeline<wgpu::RenderPipeline>,
+    moments_pipeline: SharedPipeline<wgpu::ComputePipeline>,
+    /// The faces and near plane of the last prepared shadow map (for the CPU twins).
+    last_faces: Option<ShadowFaces>,
+    last_near: f32,
+}
+
+impl ShadowMapStage {
+    /// Layouts and uniform buffers for faces of `size`² texels; no texture or pipeline yet.
+    /// `uniforms` is the pass's uniform buffer.
+    pub fn new(device: &wgpu::Device, size: u32, uniforms: &wgpu::Buffer) -> ShadowMapStage {
+        let cs = wgpu::ShaderStages::COMPUTE;
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let buffer = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        ShadowMapStage {
+            size,
+            uniforms: uniforms.clone(),
+            draw_layout: layout(
+                device,
+                "volumetric shadow cube",
+                &[
+                    uniform_entry(0, vf, true),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::VERTEX,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only: true },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                ],
+            ),
+            moments_layout: layout(
+                device,
+                "volumetric moments",
+                &[
+                    uniform_entry(0, cs, false),
+                    tex_entry(1, UNFILTERED, D2_ARRAY),
+                    storage_tex_entry(2, wgpu::TextureFormat::Rg32Float, D2_ARRAY),
+                ],
+            ),
+            read_layout: layout(
+                device,
+                "volumetric march 1 (shadow map)",
+                &[
+                    uniform_entry(0, cs, false),
+                    tex_entry(1, UNFILTERED, D2_ARRAY),
+                    tex_entry(2, UNFILTERED, D2_ARRAY),
+                ],
+            ),
+            faces: buffer("volumetric shadow faces", size_of::<ShadowFaces>() as u64),
+            face_uniforms: buffer("volumetric face uniforms", 6 * FACE_STRIDE),
+            models: None,
+            targets: None,
+            draw_pipeline: SharedPipeline::new(),
+            moments_pipeline: SharedPipeline::new(),
+            last_faces: None,
+            last_near: 0.0,
+        }
+    }
+
+    /// A stage for another light, whose uniforms are `uniforms`: the same layouts and
+    /// pipelines, its own faces, model matrices and shadow map.
+    pub fn sibling(&self, device: &wgpu::Device, uniforms: &wgpu::Buffer) -> ShadowMapStage {
+        let fresh = ShadowMapStage::new(device, self.size, uniforms);
+        ShadowMapStage {
+            draw_layout: self.draw_layout.clone(),
+            moments_layout: self.moments_layout.clone(),
+            read_layout: self.read_layout.clone(),
+            draw_pipeline: self.draw_pipeline.clone(),
+            moments_pipeline: self.moments_pipeline.clone(),
+            ..fresh
+        }
+    }
 
     /// Makes the targets and pipelines a frame with a shadow map needs (`moments`: the VSM
     /// pass too), and uploads the faces of `frame`'s light with near plane `near` and the
@@ -205,28 +227,30 @@ impl ShadowMapStage {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        frame: &VolumetricFrame<'_>,
+        frame: &LightFrame<'_>,
         moments: bool,
         near: f32,
     ) -> Result<ShadowDraws, Error> {
         let (light, occluders) = (&frame.light, frame.occluders);
         self.ensure_targets(device);
-        if self.draw_pipeline.is_none() {
-            self.draw_pipeline = Some(self.build_draw_pipeline(device)?);
-        }
-        if moments && self.moments_pipeline.is_none() {
-            let module = create_shader_module(device, "volumetric/vsm.wgsl")?;
-            let layout = pipeline_layout(device, "build_moments", &[Some(&self.moments_layout)]);
-            self.moments_pipeline = Some(device.create_compute_pipeline(
-                &wgpu::ComputePipelineDescriptor {
-                    label: Some("build_moments"),
-                    layout: Some(&layout),
-                    module: &module,
-                    entry_point: Some("build_moments"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                },
-            ));
+        self.draw_pipeline
+            .ensure(|| self.build_draw_pipeline(device))?;
+        if moments {
+            self.moments_pipeline.ensure(|| {
+                let module = create_shader_module(device, "volumetric/vsm.wgsl")?;
+                let layout =
+                    pipeline_layout(device, "build_moments", &[Some(&self.moments_layout)]);
+                Ok(
+                    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some("build_moments"),
+                        layout: Some(&layout),
+                        module: &module,
+                        entry_point: Some("build_moments"),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    }),
+                )
+            })?;
         }
         let faces = ShadowFaces::of(light, near);
         self.last_faces = Some(faces);
@@ -399,6 +423,7 @@ impl ShadowMapStage {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         draws: &ShadowDraws,
+        meshes: &MeshStore,
         mut timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         const NAMES: [&str; 6] = [
@@ -410,7 +435,7 @@ impl ShadowMapStage {
             "shadow_map -z",
         ];
         let targets = self.targets.as_ref().ok_or_else(missing)?;
-        let pipeline = self.draw_pipeline.as_ref().ok_or_else(missing)?;
+        let pipeline = self.draw_pipeline.get().ok_or_else(missing)?;
         let (_, _, group) = self.models.as_ref().ok_or_else(missing)?;
         for k in 0..draws.faces {
             let name = NAMES[k as usize];
@@ -442,10 +467,14 @@ impl ShadowMapStage {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(pipeline);
+            pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, group, &[k * FACE_STRIDE as u32]);
             for &(mesh, instance) in &draws.draws {
-                let m = self.meshes[mesh.0 as usize].as_ref().ok_or_else(missing)?;
+                let m = meshes
+                    .meshes
+                    .get(mesh.0 as usize)
+                    .and_then(Option::as_ref)
+                    .ok_or_else(missing)?;
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.index_count, 0, instance..instance + 1);
@@ -462,12 +491,12 @@ impl ShadowMapStage {
         timer: Option<&mut GpuTimer>,
     ) -> Result<(), Error> {
         let targets = self.targets.as_ref().ok_or_else(missing)?;
-        let pipeline = self.moments_pipeline.as_ref().ok_or_else(missing)?;
+        let pipeline = self.moments_pipeline.get().ok_or_else(missing)?;
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("moments"),
             timestamp_writes: timer.and_then(|t| t.compute_pass("moments")),
         });
-        pass.set_pipeline(pipeline);
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &targets.moments_group, &[]);
         let n = targets.size.div_ceil(8);
         pass.dispatch_workgroups(n, n, faces);
@@ -481,11 +510,14 @@ impl ShadowMapStage {
 
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        let draw = self.draw_pipeline.as_ref().map(|_| "vs_shadow".to_string());
+        let draw = self
+            .draw_pipeline
+            .is_built()
+            .then(|| "vs_shadow".to_string());
         let moments = self
             .moments_pipeline
-            .as_ref()
-            .map(|_| "build_moments".to_string());
+            .is_built()
+            .then(|| "build_moments".to_string());
         draw.into_iter().chain(moments)
     }
 

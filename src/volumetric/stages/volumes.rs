@@ -6,7 +6,7 @@
 //! targets, the two pipelines, and the bind group through which the march reads the depths.
 
 use super::{
-    D2, PipelineCache, depth_state, layout, missing, pipeline_layout, tex_entry, texture_2d,
+    D2, SharedPipelines, depth_state, layout, missing, pipeline_layout, tex_entry, texture_2d,
     uniform_entry,
 };
 use crate::Error;
@@ -72,7 +72,8 @@ pub(crate) struct VolumesStage {
     /// How many vertices the buffer holds (those of the last uploaded polygons).
     vertex_count: u32,
     targets: Option<Targets>,
-    pipelines: PipelineCache<Crossing, wgpu::RenderPipeline>,
+    /// Shared by every light slot's stage ([`VolumesStage::sibling`]).
+    pipelines: SharedPipelines<Crossing, wgpu::RenderPipeline>,
 }
 
 impl VolumesStage {
@@ -107,7 +108,26 @@ impl VolumesStage {
             vertices: None,
             vertex_count: 0,
             targets: None,
-            pipelines: PipelineCache::new(),
+            pipelines: SharedPipelines::new(),
+        }
+    }
+
+    /// A stage for another light: the same layouts and pipelines, its own uniform, polygons
+    /// and targets.
+    pub fn sibling(&self, device: &wgpu::Device) -> VolumesStage {
+        VolumesStage {
+            layout: self.layout.clone(),
+            read_layout: self.read_layout.clone(),
+            uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("volumetric volume uniform"),
+                size: size_of::<VolumeUniform>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            vertices: None,
+            vertex_count: 0,
+            targets: None,
+            pipelines: self.pipelines.clone(),
         }
     }
 
@@ -254,7 +274,7 @@ impl VolumesStage {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(pipeline);
+            pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &group, &[]);
             pass.set_vertex_buffer(0, buffer.slice(..));
             pass.draw(0..vertex_count, 0..1);
@@ -269,7 +289,10 @@ impl VolumesStage {
 
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        self.pipelines.keys().map(|c| c.name().to_string())
+        self.pipelines
+            .keys()
+            .into_iter()
+            .map(|c| c.name().to_string())
     }
 
     /// The nearest and farthest crossing depths (Depth32Float, reverse-Z).

@@ -1,0 +1,517 @@
+//! Several lights in one `VolumetricShadowPass` (issue 13, "Lights"): 1, 4 and 16 lights in one
+//! frame give the sum of the lights rendered alone (the colour attenuated once), and the sum of
+//! the single-light exact references (`reference::render_inscatter` for point lights,
+//! `reference::render_spot_inscatter` for spotlights); the plan leaves out a light that cannot
+//! reach the view and says so; an empty list attenuates only; NaN in a light and too many
+//! lights are errors. Small images (64×48), Rgba32Float targets (`FLOAT32_BLENDABLE`), so the
+//! sums are not rounded to f16.
+
+use crepuscular::gpu::GpuContext;
+use crepuscular::reference::{
+    ReferenceOptions, SpotScene, VolumetricScene, render_inscatter, render_spot_inscatter,
+};
+use crepuscular::scene::{Camera, Medium, PointLight, SpotLight};
+use crepuscular::volumetric::{
+    Decision, Light, Lights, MAX_LIGHTS, Method, Occluder, Scale, Stage, StepPlacement, Upsample,
+    VolumetricFrame, VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass,
+    VolumetricTargets,
+};
+use crepuscular_dev::metrics::relative_rmse_mae;
+use crepuscular_dev::render::render_depth;
+use crepuscular_dev::scenes::test_sphere_scene;
+use crepuscular_dev::targets::{
+    color_target, context_with_float32_blending, read_texels, record_clear,
+};
+use glam::Vec3;
+
+const SIZE: (u32, u32) = (64, 48);
+const BETA: f32 = 0.06;
+/// What the colour target holds before the pass: a surface colour, attenuated once.
+const CLEAR: [f64; 4] = [0.3, 0.2, 0.1, 1.0];
+
+fn context() -> Option<GpuContext> {
+    GpuContext::for_tests()?;
+    let ctx = context_with_float32_blending().expect("a device");
+    assert!(
+        ctx.device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE),
+        "these tests blend into Rgba32Float"
+    );
+    Some(ctx)
+}
+
+fn spot(position: Vec3, target: Vec3, fov_deg: f32, intensity: Vec3) -> SpotLight {
+    let direction = target - position;
+    SpotLight {
+        position,
+        direction,
+        up: if direction.normalize().z.abs() > 0.9 {
+            Vec3::Y
+        } else {
+            Vec3::Z
+        },
+        fov_deg,
+        intensity,
+    }
+}
+
+fn spot_light(light: SpotLight) -> Light<'static> {
+    Light::Spot {
+        light,
+        texture: None,
+        lit_steps: 32,
+        placement: StepPlacement::Uniform,
+    }
+}
+
+/// Sixteen lights that all reach the view: point lights on a ring above the sphere, and
+/// spotlights aimed at it, in different colours.
+fn lights16() -> Vec<Light<'static>> {
+    (0..16)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 16.0;
+            let position = Vec3::new(3.0 * a.cos(), 4.0 + 0.25 * (k % 3) as f32, 3.0 * a.sin());
+            let intensity = Vec3::new(
+                6.0 + (k % 4) as f32,
+                3.0 + (k % 3) as f32,
+                2.0 + (k % 5) as f32,
+            );
+            if k % 2 == 0 {
+                Light::Point(PointLight {
+                    position,
+                    intensity,
+                })
+            } else {
+                spot_light(spot(position, Vec3::new(0.0, 0.5, 0.0), 50.0, intensity))
+            }
+        })
+        .collect()
+}
+
+struct Setup {
+    ctx: GpuContext,
+    camera: Camera,
+    pass: VolumetricShadowPass,
+    occluders: Vec<Occluder>,
+    triangles: Vec<[Vec3; 3]>,
+    depth: wgpu::Texture,
+}
+
+fn setup(ctx: GpuContext, shadow_map_size: u32) -> Setup {
+    let (camera, meshes) = test_sphere_scene();
+    let config = VolumetricShadowConfig {
+        color_format: wgpu::TextureFormat::Rgba32Float,
+        shadow_map_size,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    };
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
+    let mut occluders = Vec::new();
+    let mut triangles = Vec::new();
+    for (m, t) in &meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(&ctx.device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(&ctx, &camera, &triangles, SIZE);
+    Setup {
+        ctx,
+        camera,
+        pass,
+        occluders,
+        triangles,
+        depth,
+    }
+}
+
+impl Setup {
+    fn frame<'a>(
+        &'a self,
+        lights: Lights<'a>,
+        method: Method,
+        scale: Scale,
+    ) -> VolumetricFrame<'a> {
+        VolumetricFrame {
+            camera: self.camera.into(),
+            lights,
+            medium: Medium { beta: BETA },
+            occluders: &self.occluders,
+            method,
+            scale,
+            upsample: Upsample::default(),
+            size: SIZE,
+        }
+    }
+
+    /// Prepares and records `lights` over a colour target cleared to `clear`; the plan and the
+    /// target's texels (rgba f32).
+    fn render(
+        &mut self,
+        lights: &[Light<'_>],
+        method: Method,
+        scale: Scale,
+        clear: [f64; 4],
+    ) -> (VolumetricPlan, Vec<f32>) {
+        let frame = VolumetricFrame {
+            camera: self.camera.into(),
+            lights: lights.into(),
+            medium: Medium { beta: BETA },
+            occluders: &self.occluders,
+            method,
+            scale,
+            upsample: Upsample::default(),
+            size: SIZE,
+        };
+        let ctx = &self.ctx;
+        let plan = self
+            .pass
+            .prepare(&ctx.device, &ctx.queue, &frame)
+            .expect("prepare");
+        let color = color_target(ctx, "colour", SIZE, wgpu::TextureFormat::Rgba32Float);
+        let (depth_view, color_view) = (
+            self.depth.create_view(&Default::default()),
+            color.create_view(&Default::default()),
+        );
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        record_clear(&mut encoder, &color_view, clear);
+        self.pass
+            .record(
+                &mut encoder,
+                &VolumetricTargets {
+                    depth: &depth_view,
+                    color: &color_view,
+                },
+            )
+            .expect("record");
+        ctx.queue.submit([encoder.finish()]);
+        let texels = read_texels(ctx, &color);
+        assert!(
+            texels.iter().all(|v| v.is_finite()),
+            "a texel is not finite"
+        );
+        (plan, texels)
+    }
+}
+
+/// The largest |a − b| over the rgb channels, and the largest |b|.
+fn max_diff(a: &[f32], b: &[f32]) -> (f32, f32) {
+    let mut diff = 0.0f32;
+    let mut top = 0.0f32;
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        if k % 4 == 3 {
+            continue;
+        }
+        diff = diff.max((x - y).abs());
+        top = top.max(y.abs());
+    }
+    (diff, top)
+}
+
+/// 1, 4 and 16 lights in one frame against the lights rendered alone, each over a black target,
+/// summed over the colour attenuated alone (an empty light list): the same image, to float
+/// rounding (every light's scattering runs the same shaders on the same inputs; only the
+/// blend's order of additions can differ). Then the same frame again: every light reuses its own
+/// shadow map and F′ table.
+#[test]
+fn one_four_and_sixteen_lights_match_the_sum_of_single_light_renders() {
+    let Some(ctx) = context() else {
+        return;
+    };
+    let mut s = setup(ctx, 256);
+    let all = lights16();
+    let (empty_plan, attenuated) = s.render(&[], Method::Hybrid { steps: 24 }, Scale::Half, CLEAR);
+    assert!(empty_plan.lights.is_empty());
+    assert!(empty_plan.runs(Stage::Composite) && !empty_plan.runs(Stage::Scattering));
+    assert_eq!(
+        empty_plan.reason(Stage::Composite),
+        "no lights: attenuation e^(−β·t) only"
+    );
+    // The colour is attenuated: below the clear colour wherever there is depth.
+    assert!(attenuated[0] < CLEAR[0] as f32 && attenuated[0] > 0.0);
+    let singles: Vec<Vec<f32>> = all
+        .iter()
+        .map(|l| {
+            s.render(
+                std::slice::from_ref(l),
+                Method::Hybrid { steps: 24 },
+                Scale::Half,
+                [0.0; 4],
+            )
+            .1
+        })
+        .collect();
+    for n in [1usize, 4, 16] {
+        let lights = &all[..n];
+        let (plan, got) = s.render(lights, Method::Hybrid { steps: 24 }, Scale::Half, CLEAR);
+        let mut want = attenuated.clone();
+        for single in &singles[..n] {
+            for (w, v) in want.iter_mut().zip(single) {
+                *w += v;
+            }
+        }
+        let (diff, top) = max_diff(&got, &want);
+        println!("{n} lights: max |multi − Σ single| = {diff:e} (image max {top})");
+        assert!(diff <= 1e-5 * top, "{n} lights: {diff} of {top}\n{plan}");
+        assert_eq!(plan.lights.len(), n);
+        assert!(plan.lights.iter().all(|l| l.left_out.is_none()));
+        let attenuating = plan.lights.iter().filter(|l| l.attenuates).count();
+        assert_eq!(attenuating, 1, "{plan}");
+        assert!(plan.lights[0].attenuates);
+        for l in &plan.lights {
+            // Light 0 was last rendered alone with the same slot: its shadow map is reused.
+            assert_ne!(l.decision(Stage::ShadowMap), Decision::Skip, "{plan}");
+            assert!(
+                l.runs(Stage::ShadowVolumes) && l.runs(Stage::Scattering),
+                "{plan}"
+            );
+            assert!(l.runs(Stage::Composite), "{plan}");
+        }
+        if n > 1 {
+            assert!(plan.lights[1].reason(Stage::Composite).contains("added"));
+        }
+    }
+    // The same 16 lights again: each slot reuses what it made the frame before.
+    let (again, _) = s.render(&all, Method::Hybrid { steps: 24 }, Scale::Half, CLEAR);
+    for l in &again.lights {
+        assert_eq!(l.decision(Stage::ShadowMap), Decision::Reuse);
+        assert_eq!(l.decision(Stage::FPrimeTable), Decision::Reuse);
+    }
+    assert_eq!(s.pass.light_slots(), 16);
+    let names = s.pass.built_pipelines();
+    assert!(names.iter().any(|n| n == "fs_tent") && names.iter().any(|n| n == "fs_tent[add]"));
+}
+
+/// The exact in-scattering of each light alone, summed over the lights (rgb per pixel).
+fn reference_sum(s: &Setup, lights: &[Light<'_>]) -> Vec<f32> {
+    let options = ReferenceOptions {
+        rel_tol: 1e-6,
+        threads: 0,
+    };
+    let medium = Medium { beta: BETA };
+    let mut sum = vec![0.0f32; (SIZE.0 * SIZE.1 * 3) as usize];
+    for light in lights {
+        let img = match *light {
+            Light::Point(light) => render_inscatter(
+                &VolumetricScene {
+                    camera: s.camera,
+                    light,
+                    medium,
+                    triangles: s.triangles.clone(),
+                },
+                SIZE.0,
+                SIZE.1,
+                &options,
+            ),
+            Light::Spot { light, .. } => render_spot_inscatter(
+                &SpotScene {
+                    camera: s.camera,
+                    light,
+                    texture: None,
+                    medium,
+                    triangles: s.triangles.clone(),
+                },
+                SIZE.0,
+                SIZE.1,
+                &options,
+            ),
+        }
+        .expect("a valid scene");
+        for (k, v) in img.inscatter.iter().enumerate() {
+            for c in 0..3 {
+                sum[3 * k + c] += v[c];
+            }
+        }
+    }
+    sum
+}
+
+/// 1, 4 and 16 lights (point lights and spotlights) in one frame at full resolution over a
+/// black target against the sum of their exact single-light references. Relative RMSE ≤ 0.01
+/// and MAE ≤ 0.002 (relative to the image mean; measured on lavapipe: RMSE 0.0038, 0.0015 and
+/// 0.0005 for 1, 4 and 16 lights, MAE 1e-4): the remaining error is the shadow map's
+/// resolution at shadow edges, the F′ table and the steps, per light.
+#[test]
+fn one_four_and_sixteen_lights_match_the_sum_of_exact_references() {
+    let Some(ctx) = context() else {
+        return;
+    };
+    let mut s = setup(ctx, 512);
+    let all = lights16();
+    for n in [1usize, 4, 16] {
+        let lights = &all[..n];
+        let (plan, got) = s.render(lights, Method::Hybrid { steps: 128 }, Scale::Full, [0.0; 4]);
+        let got: Vec<f32> = got
+            .chunks_exact(4)
+            .flat_map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let want = reference_sum(&s, lights);
+        let (rmse, mae) = relative_rmse_mae(&got, &want);
+        println!("{n} lights vs Σ exact references: rel RMSE {rmse:.4} MAE {mae:.4}");
+        assert_eq!(plan.lights.len(), n);
+        assert!(
+            rmse <= 0.01 && mae <= 0.002,
+            "{n} lights: RMSE {rmse}, MAE {mae}"
+        );
+        // The image is not dark: the comparison means something.
+        let mean = want.iter().map(|v| f64::from(*v)).sum::<f64>() / want.len() as f64;
+        assert!(mean > 1e-3, "{n} lights: mean in-scattering {mean}");
+    }
+}
+
+/// A spotlight aimed away from the view is left out (the plan says why, none of its stages
+/// runs), and the frame is that of the other light alone, attenuated once even though the
+/// light left out comes first. A point light so far that its largest contribution is below
+/// `min_radiance` is left out too.
+#[test]
+fn lights_that_cannot_reach_the_view_are_left_out() {
+    let Some(ctx) = context() else {
+        return;
+    };
+    let mut s = setup(ctx, 256);
+    let away = spot_light(spot(
+        Vec3::new(0.0, 3.0, 12.0),
+        Vec3::new(0.0, 3.0, 30.0),
+        30.0,
+        Vec3::splat(50.0),
+    ));
+    let lit = Light::Point(PointLight {
+        position: Vec3::new(2.0, 5.0, 1.0),
+        intensity: Vec3::splat(40.0),
+    });
+    let method = Method::Hybrid { steps: 24 };
+    let (alone_plan, alone) = s.render(&[lit], method, Scale::Half, CLEAR);
+    let (plan, got) = s.render(&[away, lit], method, Scale::Half, CLEAR);
+    println!("{plan}");
+    let l0 = &plan.lights[0];
+    assert_eq!(
+        l0.left_out.as_deref(),
+        Some("the spotlight's frustum misses the view")
+    );
+    assert!(
+        l0.stages.iter().all(|st| st.decision == Decision::Skip),
+        "{plan}"
+    );
+    assert!(!l0.attenuates && plan.lights[1].attenuates);
+    assert!(plan.lights[1].left_out.is_none());
+    assert!(format!("{plan}").contains("left out: the spotlight's frustum misses the view"));
+    let (diff, top) = max_diff(&got, &alone);
+    assert!(diff <= 1e-6 * top, "{diff} of {top}\n{alone_plan}\n{plan}");
+
+    // Only the light left out: the colour is attenuated once, nothing added.
+    let (only, attenuated) = s.render(&[away, away], method, Scale::Half, CLEAR);
+    assert!(only.lights[0].attenuates && only.lights[0].runs(Stage::Composite));
+    assert!(!only.lights[1].runs(Stage::Composite));
+    let (_, none) = s.render(&[], method, Scale::Half, CLEAR);
+    let (diff, _) = max_diff(&attenuated, &none);
+    assert_eq!(diff, 0.0);
+
+    // min_radiance: a faint far light is left out, the bright one is not.
+    let ctx = context().unwrap();
+    let mut s = setup(ctx, 256);
+    let config = VolumetricShadowConfig {
+        min_radiance: 1e-3,
+        ..*s.pass.config()
+    };
+    s.pass = VolumetricShadowPass::new(&s.ctx.device, &config).unwrap();
+    s.occluders.clear();
+    let faint = Light::Point(PointLight {
+        position: Vec3::new(0.0, 60.0, -80.0),
+        intensity: Vec3::splat(1e-3),
+    });
+    let (plan, _) = s.render(&[faint, lit], method, Scale::Half, CLEAR);
+    assert!(
+        plan.lights[0]
+            .left_out
+            .as_deref()
+            .is_some_and(|r| r.contains("min_radiance")),
+        "{plan}"
+    );
+    assert!(plan.lights[1].left_out.is_none() && plan.lights[1].attenuates);
+}
+
+/// Bad lights are errors naming the light, never panics: NaN in a position, an intensity or a
+/// spotlight's direction, and more than `MAX_LIGHTS` lights.
+#[test]
+fn a_nan_light_and_too_many_lights_are_errors() {
+    let Some(ctx) = context() else {
+        return;
+    };
+    let mut s = setup(ctx, 64);
+    let mut pass = std::mem::replace(
+        &mut s.pass,
+        VolumetricShadowPass::new(&s.ctx.device, &VolumetricShadowConfig::default()).unwrap(),
+    );
+    let good = Light::Point(PointLight {
+        position: Vec3::new(2.0, 5.0, 1.0),
+        intensity: Vec3::splat(40.0),
+    });
+    let nan_position = Light::Point(PointLight {
+        position: Vec3::new(f32::NAN, 5.0, 1.0),
+        intensity: Vec3::splat(40.0),
+    });
+    let nan_intensity = Light::Point(PointLight {
+        position: Vec3::new(2.0, 5.0, 1.0),
+        intensity: Vec3::new(1.0, f32::NAN, 1.0),
+    });
+    let nan_spot = spot_light(spot(
+        Vec3::new(2.0, 5.0, 1.0),
+        Vec3::new(f32::NAN, 0.0, 0.0),
+        40.0,
+        Vec3::ONE,
+    ));
+    for bad in [nan_position, nan_intensity, nan_spot] {
+        let lights = [good, good, bad];
+        let frame = s.frame((&lights).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+        let err = pass
+            .prepare(&s.ctx.device, &s.ctx.queue, &frame)
+            .expect_err("NaN in a light");
+        let text = err.to_string();
+        assert!(text.contains("light 2"), "{text}");
+        // Nothing was prepared: record is an error too, not a stale frame.
+        let mut encoder = s.ctx.device.create_command_encoder(&Default::default());
+        let color = color_target(&s.ctx, "c", SIZE, wgpu::TextureFormat::Rgba32Float);
+        let (dv, cv) = (
+            s.depth.create_view(&Default::default()),
+            color.create_view(&Default::default()),
+        );
+        assert!(
+            pass.record(
+                &mut encoder,
+                &VolumetricTargets {
+                    depth: &dv,
+                    color: &cv
+                }
+            )
+            .is_err()
+        );
+    }
+    let many = vec![good; MAX_LIGHTS + 1];
+    let frame = s.frame((&many).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+    let err = pass
+        .prepare(&s.ctx.device, &s.ctx.queue, &frame)
+        .expect_err("too many lights");
+    assert!(err.to_string().contains("at most 64 lights"), "{err}");
+    let most = vec![good; MAX_LIGHTS];
+    let frame = s.frame((&most).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+    let plan = pass
+        .prepare(&s.ctx.device, &s.ctx.queue, &frame)
+        .expect("64 lights");
+    assert_eq!(plan.lights.len(), MAX_LIGHTS);
+    // What is not a light's own is not blamed on one.
+    let stale = [Occluder {
+        mesh: s.occluders[0].mesh,
+        transform: glam::Mat4::from_scale(Vec3::splat(f32::NAN)),
+    }];
+    let lights = [good, good];
+    let frame = VolumetricFrame {
+        occluders: &stale,
+        ..s.frame((&lights).into(), Method::Hybrid { steps: 8 }, Scale::Half)
+    };
+    let err = pass
+        .prepare(&s.ctx.device, &s.ctx.queue, &frame)
+        .expect_err("a NaN transform");
+    assert!(!err.to_string().contains("light 0"), "{err}");
+}
