@@ -5,8 +5,12 @@
 //!
 //! ```text
 //! cargo run --release --example volumetric_lights_bench -- [--size 256] [--frames 9]
-//!     [--steps 50] [--scale half|full]
+//!     [--steps 50] [--scale half|full] [--out out/volumetric_lights_bench]
 //! ```
+//!
+//! Also writes `lights_1.png`, `lights_4.png` and `lights_16.png` into `--out`: each
+//! configuration's in-scattering over black, tone-mapped (the 16-light image must equal the
+//! 4-light one: the other 12 lights are left out).
 //!
 //! # What is measured
 //! The wall-clock time of one frame, `prepare` (CPU: validation, plans, shadow volumes,
@@ -24,10 +28,11 @@ use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame,
     VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
 };
+use crepuscular_dev::image_io::{rgba_to_rgb, write_png_tonemapped};
 use crepuscular_dev::metrics::median;
 use crepuscular_dev::render::render_depth;
 use crepuscular_dev::scenes::test_sphere_scene;
-use crepuscular_dev::targets::{HDR_FORMAT, color_target, record_clear, wait_idle};
+use crepuscular_dev::targets::{HDR_FORMAT, color_target, read_texels, record_clear, wait_idle};
 use glam::Vec3;
 use std::time::Instant;
 
@@ -41,6 +46,7 @@ fn in_view(nudge: f32) -> Vec<Light<'static>> {
             up: Vec3::Z,
             fov_deg: 45.0,
             intensity: Vec3::splat(intensity),
+            falloff: None,
         },
         texture: None,
         lit_steps: 32,
@@ -74,6 +80,7 @@ fn out_of_view(nudge: f32) -> Vec<Light<'static>> {
                     up: Vec3::Y,
                     fov_deg: 40.0,
                     intensity: Vec3::splat(50.0),
+                    falloff: None,
                 },
                 texture: None,
                 lit_steps: 32,
@@ -218,6 +225,24 @@ fn main() {
             results[0].2[k], results[0].1[k], results[1].1[k]
         );
     }
+    let out = std::path::PathBuf::from(
+        arg("--out").unwrap_or_else(|| "out/volumetric_lights_bench".to_string()),
+    );
+    std::fs::create_dir_all(&out).expect("create --out");
+    let mut images = Vec::new();
+    for (k, n) in [1, 4, 16].into_iter().enumerate() {
+        frame_ms(k, 0, false);
+        let rgb = rgba_to_rgb(&read_texels(&ctx, &color));
+        let path = out.join(format!("lights_{n}.png"));
+        write_png_tonemapped(&path, size, size, &rgb, 1.0).expect("write png");
+        images.push(rgb);
+    }
+    let same = images[1] == images[2];
+    println!(
+        "\nwrote lights_1.png, lights_4.png, lights_16.png to {}; 16 lights (4 in view) {} 4 lights",
+        out.display(),
+        if same { "equal" } else { "DIFFER from" }
+    );
     for (moving, medians, _) in &results {
         println!(
             "\n{} lights: cost(16 lights, 4 in view) / cost(4 lights) = {:.3}; cost(4) / cost(1) = {:.3}",

@@ -43,8 +43,8 @@
 //! # Ok(()) }
 //! ```
 //!
-//! A textured spotlight is the same frame with another light (nothing outside its frustum is
-//! lit or marched):
+//! A textured spotlight, here with a smooth cone falloff too, is the same frame with another
+//! light (nothing outside its frustum is lit or marched):
 //!
 //! ```no_run
 //! # use crepuscular::scene::*; use crepuscular::volumetric::*; use glam::Vec3;
@@ -54,7 +54,8 @@
 //! let view = texture.create_view(&Default::default());
 //! let light = Light::Spot {
 //!     light: SpotLight { position: Vec3::new(2.5, 5.0, 1.5), direction: Vec3::new(-2.5, -5.0, -1.5),
-//!                        up: Vec3::Z, fov_deg: 50.0, intensity: Vec3::splat(60.0) },
+//!                        up: Vec3::Z, fov_deg: 50.0, intensity: Vec3::splat(60.0),
+//!                        falloff: Some(ConeFalloff { inner_deg: 15.0, outer_deg: 25.0 }) },
 //!     texture: Some(&view),
 //!     lit_steps: 150,
 //!     placement: StepPlacement::SeedPlanes,

@@ -36,6 +36,7 @@ fn spot(position: Vec3, target: Vec3, fov_deg: f32) -> SpotLight {
         up: Vec3::Y,
         fov_deg,
         intensity: INTENSITY,
+        falloff: None,
     }
 }
 
@@ -220,6 +221,7 @@ fn frustum_interval_agrees_with_point_tests_of_texture_uv() {
             up,
             fov_deg: fov,
             intensity: Vec3::ONE,
+            falloff: None,
         };
         light.validate().unwrap();
         let (r, u, f) = light.basis();
@@ -326,6 +328,7 @@ fn frustum_interval_agrees_with_point_tests_of_texture_uv() {
         up: Vec3::Z,
         fov_deg: 90.0,
         intensity: Vec3::ONE,
+        falloff: None,
     };
     let (a, b) = frustum_interval(&light, Vec3::new(1.0, 5.0, 3.0), Vec3::NEG_Y, 10.0).unwrap();
     assert_eq!((a, b), (3.0, 10.0));
@@ -378,6 +381,7 @@ fn occluder_scene(texture: Option<LightTexture>, fov: f32) -> SpotScene {
             up: Vec3::NEG_Z,
             fov_deg: fov,
             intensity: INTENSITY,
+            falloff: None,
         },
         texture,
         0.2,
@@ -449,6 +453,7 @@ fn a_two_colour_texture_splits_the_ray_where_computed_by_hand() {
         up: Vec3::NEG_Z,
         fov_deg: 90.0,
         intensity: Vec3::ONE,
+        falloff: None,
     };
     let apex = light.position.as_dvec3();
     // (texture, ray origin, direction, the split plane's normal: the split is where the ray
@@ -566,6 +571,7 @@ fn a_random_texture_matches_brute_force_sums_with_the_scene_conventions() {
         up: Vec3::new(0.3, 0.0, -1.0),
         fov_deg: 70.0,
         intensity: Vec3::ONE,
+        falloff: None,
     };
     let beta = 0.3f32;
     let sc = spot_scene(
@@ -967,6 +973,7 @@ fn a_thin_beam_is_integrated_across_its_width() {
         up: Vec3::Z,
         fov_deg: 0.01,
         intensity: INTENSITY,
+        falloff: None,
     };
     let b = f64::from(beta);
     // The integrand along the ray: the apex is 4 above the point at t = 3.

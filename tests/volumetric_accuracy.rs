@@ -350,6 +350,7 @@ fn spotlights_match_the_exact_reference() {
         up: Vec3::Z,
         fov_deg: 50.0,
         intensity: Vec3::splat(60.0),
+        falloff: None,
     };
     let behind = SpotLight {
         position: Vec3::new(0.5, 3.0, 10.0),
@@ -357,6 +358,7 @@ fn spotlights_match_the_exact_reference() {
         up: Vec3::Y,
         fov_deg: 40.0,
         intensity: Vec3::splat(80.0),
+        falloff: None,
     };
     let edge = SpotLight {
         direction: Vec3::new(-4.5, -5.0, -1.5),

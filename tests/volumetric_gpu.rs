@@ -2,7 +2,7 @@
 //! for each kind of frame, and the error paths.
 
 use crepuscular::gpu::{GpuContext, create_light_texture};
-use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight, SpotLight};
+use crepuscular::scene::{Camera, ConeFalloff, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
 use crepuscular::volumetric::{
     Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, StepPlacement,
@@ -596,6 +596,7 @@ fn spot() -> SpotLight {
         up: Vec3::Z,
         fov_deg: 50.0,
         intensity: Vec3::new(60.0, 60.0, 60.0),
+        falloff: None,
     }
 }
 
@@ -614,23 +615,52 @@ fn spotlight_stages_match_their_cpu_twins() {
     let tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
     let tex_view = tex.create_view(&Default::default());
     let tex_texels = rgba(&read_texels(&ctx, &tex));
-    for (textured, method, placement) in [
-        (false, Method::Hybrid { steps: 24 }, StepPlacement::Uniform),
-        (true, Method::Hybrid { steps: 24 }, StepPlacement::Uniform),
+    let cone = Some(ConeFalloff {
+        inner_deg: 8.0,
+        outer_deg: 22.0,
+    });
+    for (textured, method, placement, falloff) in [
+        (
+            false,
+            Method::Hybrid { steps: 24 },
+            StepPlacement::Uniform,
+            None,
+        ),
+        (
+            true,
+            Method::Hybrid { steps: 24 },
+            StepPlacement::Uniform,
+            None,
+        ),
         (
             true,
             Method::Hybrid { steps: 24 },
             StepPlacement::SeedPlanes,
+            None,
         ),
         (
             true,
             Method::BruteForce { steps: 48 },
             StepPlacement::Uniform,
+            None,
+        ),
+        // A cone falloff, untextured and textured: marched like a texture.
+        (
+            false,
+            Method::Hybrid { steps: 24 },
+            StepPlacement::Uniform,
+            cone,
+        ),
+        (
+            true,
+            Method::BruteForce { steps: 48 },
+            StepPlacement::Uniform,
+            cone,
         ),
     ] {
         let mut fr = frame(&f, method, Scale::Full, Upsample::default());
         fr.lights = Light::Spot {
-            light: spot(),
+            light: SpotLight { falloff, ..spot() },
             texture: textured.then_some(&tex_view),
             lit_steps: 16,
             placement,
@@ -638,7 +668,8 @@ fn spotlight_stages_match_their_cpu_twins() {
         .into();
         let (plan, _) = run(&ctx, &mut pass, &f, &fr, 0.0);
         let r = readback(&ctx, &pass, &f);
-        assert_eq!(r.u.light_kind, if textured { 2 } else { 1 });
+        let varies = textured || falloff.is_some();
+        assert_eq!(r.u.light_kind, if varies { 2 } else { 1 });
         let inputs = r.inputs(None, textured.then_some((&tex_texels[..], (32, 32))));
         let cpu = cpu::march(&inputs, plan.scattering);
         let gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
@@ -653,10 +684,10 @@ fn spotlight_stages_match_their_cpu_twins() {
         let a = agreement(&flat(&gpu), &flat(&cpu), 2e-3, 1e-3 * peak);
         assert!(
             a > 0.99,
-            "spot (textured: {textured}, {method:?}, {placement:?}): agreement {a}"
+            "spot (textured: {textured}, {method:?}, {placement:?}, {falloff:?}): agreement {a}"
         );
         println!(
-            "{}: spotlight (textured: {textured}, {method:?}) agrees with its twin ({a})",
+            "{}: spotlight (textured: {textured}, {method:?}, falloff {falloff:?}) agrees with its twin ({a})",
             ctx.describe()
         );
     }

@@ -284,6 +284,7 @@ fn light_volume_spotlight_matches_brute_force() {
         up: Vec3::Z,
         fov_deg: 50.0,
         intensity: Vec3::splat(40.0),
+        falloff: None,
     };
     let light = |_| Light::Spot {
         light: spot,

@@ -10,11 +10,11 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{
     ReferenceOptions, SpotScene, VolumetricScene, render_inscatter, render_spot_inscatter,
 };
-use crepuscular::scene::{Camera, Medium, PointLight, SpotLight};
+use crepuscular::scene::{Camera, ConeFalloff, Medium, PointLight, SpotLight};
 use crepuscular::volumetric::{
-    Decision, Light, Lights, MAX_LIGHTS, Method, Occluder, Scale, Stage, StepPlacement, Upsample,
-    VolumetricFrame, VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass,
-    VolumetricTargets,
+    Decision, Light, Lights, MAX_LIGHTS, Method, Occluder, Scale, ScatteringKind, Stage,
+    StepPlacement, Upsample, VolumetricFrame, VolumetricPlan, VolumetricShadowConfig,
+    VolumetricShadowPass, VolumetricTargets,
 };
 use crepuscular_dev::metrics::relative_rmse_mae;
 use crepuscular_dev::render::render_depth;
@@ -53,6 +53,7 @@ fn spot(position: Vec3, target: Vec3, fov_deg: f32, intensity: Vec3) -> SpotLigh
         },
         fov_deg,
         intensity,
+        falloff: None,
     }
 }
 
@@ -128,24 +129,6 @@ fn setup(ctx: GpuContext, shadow_map_size: u32) -> Setup {
 }
 
 impl Setup {
-    fn frame<'a>(
-        &'a self,
-        lights: Lights<'a>,
-        method: Method,
-        scale: Scale,
-    ) -> VolumetricFrame<'a> {
-        VolumetricFrame {
-            camera: self.camera.into(),
-            lights,
-            medium: Medium { beta: BETA },
-            occluders: &self.occluders,
-            method,
-            scale,
-            upsample: Upsample::default(),
-            size: SIZE,
-        }
-    }
-
     /// Prepares and records `lights` over a colour target cleared to `clear`; the plan and the
     /// target's texels (rgba f32).
     fn render(
@@ -193,6 +176,26 @@ impl Setup {
             "a texel is not finite"
         );
         (plan, texels)
+    }
+}
+
+/// A frame of `lights` over the scene of `camera` and `occluders`.
+fn frame_of<'a>(
+    camera: Camera,
+    occluders: &'a [Occluder],
+    lights: Lights<'a>,
+    method: Method,
+    scale: Scale,
+) -> VolumetricFrame<'a> {
+    VolumetricFrame {
+        camera: camera.into(),
+        lights,
+        medium: Medium { beta: BETA },
+        occluders,
+        method,
+        scale,
+        upsample: Upsample::default(),
+        size: SIZE,
     }
 }
 
@@ -464,7 +467,13 @@ fn a_nan_light_and_too_many_lights_are_errors() {
     ));
     for bad in [nan_position, nan_intensity, nan_spot] {
         let lights = [good, good, bad];
-        let frame = s.frame((&lights).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+        let frame = frame_of(
+            s.camera,
+            &s.occluders,
+            (&lights).into(),
+            Method::Hybrid { steps: 8 },
+            Scale::Half,
+        );
         let err = pass
             .prepare(&s.ctx.device, &s.ctx.queue, &frame)
             .expect_err("NaN in a light");
@@ -489,13 +498,25 @@ fn a_nan_light_and_too_many_lights_are_errors() {
         );
     }
     let many = vec![good; MAX_LIGHTS + 1];
-    let frame = s.frame((&many).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+    let frame = frame_of(
+        s.camera,
+        &s.occluders,
+        (&many).into(),
+        Method::Hybrid { steps: 8 },
+        Scale::Half,
+    );
     let err = pass
         .prepare(&s.ctx.device, &s.ctx.queue, &frame)
         .expect_err("too many lights");
     assert!(err.to_string().contains("at most 64 lights"), "{err}");
     let most = vec![good; MAX_LIGHTS];
-    let frame = s.frame((&most).into(), Method::Hybrid { steps: 8 }, Scale::Half);
+    let frame = frame_of(
+        s.camera,
+        &s.occluders,
+        (&most).into(),
+        Method::Hybrid { steps: 8 },
+        Scale::Half,
+    );
     let plan = pass
         .prepare(&s.ctx.device, &s.ctx.queue, &frame)
         .expect("64 lights");
@@ -508,10 +529,188 @@ fn a_nan_light_and_too_many_lights_are_errors() {
     let lights = [good, good];
     let frame = VolumetricFrame {
         occluders: &stale,
-        ..s.frame((&lights).into(), Method::Hybrid { steps: 8 }, Scale::Half)
+        ..frame_of(
+            s.camera,
+            &s.occluders,
+            (&lights).into(),
+            Method::Hybrid { steps: 8 },
+            Scale::Half,
+        )
     };
     let err = pass
         .prepare(&s.ctx.device, &s.ctx.queue, &frame)
         .expect_err("a NaN transform");
     assert!(!err.to_string().contains("light 0"), "{err}");
+}
+
+/// The test spotlight with a cone falloff: 50° frustum aimed at the sphere, full intensity
+/// within 8° of the axis, none beyond 22°.
+fn falloff_spot() -> SpotLight {
+    SpotLight {
+        falloff: Some(ConeFalloff {
+            inner_deg: 8.0,
+            outer_deg: 22.0,
+        }),
+        ..spot(
+            Vec3::new(2.5, 5.0, 1.5),
+            Vec3::new(0.0, 1.0, 0.0),
+            50.0,
+            Vec3::new(60.0, 40.0, 30.0),
+        )
+    }
+}
+
+/// A spotlight with a cone falloff against the exact reference (`render_spot_inscatter`, whose
+/// quadrature includes the falloff, with the cone crossings as breakpoints), marched like a
+/// textured spotlight by the hybrid and by brute force. The falloff changes the image by far
+/// more than the error. `Method::Auto` falls back to the hybrid and says why;
+/// `Method::LightVolume` is an error.
+#[test]
+fn spotlight_cone_falloff_matches_the_exact_reference() {
+    let Some(ctx) = context() else {
+        return;
+    };
+    let mut s = setup(ctx, 512);
+    let light = falloff_spot();
+    let lit = |steps| Light::Spot {
+        light,
+        texture: None,
+        lit_steps: steps,
+        placement: StepPlacement::Uniform,
+    };
+    let want = reference_sum(&s, &[lit(64)]);
+    let plain = reference_sum(
+        &s,
+        &[spot_light(SpotLight {
+            falloff: None,
+            ..light
+        })],
+    );
+    let (effect, _) = relative_rmse_mae(&plain, &want);
+    for method in [
+        Method::Hybrid { steps: 128 },
+        Method::BruteForce { steps: 512 },
+    ] {
+        let (plan, got) = s.render(&[lit(128)], method, Scale::Full, [0.0; 4]);
+        let got: Vec<f32> = got
+            .chunks_exact(4)
+            .flat_map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let (rmse, mae) = relative_rmse_mae(&got, &want);
+        println!(
+            "cone falloff, {method:?}: rel RMSE {rmse:.4} MAE {mae:.4} (the falloff itself: {effect:.3})"
+        );
+        assert!(plan.runs(Stage::Scattering));
+        assert!(
+            rmse <= 0.02 && mae <= 0.01,
+            "{method:?}: RMSE {rmse}, MAE {mae}"
+        );
+        assert!(
+            rmse < 0.1 * effect,
+            "{method:?}: {rmse} vs the falloff's {effect}"
+        );
+    }
+    let (plan, _) = s.render(
+        &[lit(32)],
+        Method::Auto { steps: 40 },
+        Scale::Half,
+        [0.0; 4],
+    );
+    assert_eq!(
+        plan.scattering,
+        ScatteringKind::Hybrid { steps: 40 },
+        "{plan}"
+    );
+    assert!(format!("{plan}").contains("cone falloff"), "{plan}");
+    let lights = [lit(32)];
+    let frame = frame_of(
+        s.camera,
+        &s.occluders,
+        (&lights).into(),
+        Method::LightVolume,
+        Scale::Half,
+    );
+    let err = s
+        .pass
+        .prepare(&s.ctx.device, &s.ctx.queue, &frame)
+        .expect_err("LightVolume under a cone falloff");
+    assert!(err.to_string().contains("cone falloff"), "{err}");
+    // A bad falloff is an error, not a NaN.
+    for (inner_deg, outer_deg) in [(20.0, 10.0), (-1.0, 10.0), (10.0, 90.0), (f32::NAN, 10.0)] {
+        let bad = [Light::Spot {
+            light: SpotLight {
+                falloff: Some(ConeFalloff {
+                    inner_deg,
+                    outer_deg,
+                }),
+                ..light
+            },
+            texture: None,
+            lit_steps: 8,
+            placement: StepPlacement::Uniform,
+        }];
+        let frame = frame_of(
+            s.camera,
+            &s.occluders,
+            (&bad).into(),
+            Method::Hybrid { steps: 8 },
+            Scale::Half,
+        );
+        assert!(
+            s.pass.prepare(&s.ctx.device, &s.ctx.queue, &frame).is_err(),
+            "falloff {inner_deg}, {outer_deg}"
+        );
+    }
+}
+
+/// The reference's falloff path against its untextured exact path: a falloff whose inner cone
+/// holds the whole frustum (inner 40° > the 50° frustum's half-diagonal, 33.4°) weighs every
+/// point 1, so the quadrature with its cone breakpoints must give the analytic result.
+#[test]
+fn a_falloff_wider_than_the_frustum_changes_nothing_in_the_reference() {
+    let (camera, meshes) = test_sphere_scene();
+    let triangles: Vec<[Vec3; 3]> = meshes
+        .iter()
+        .flat_map(|(m, t)| m.world_triangles(t))
+        .collect();
+    let light = falloff_spot();
+    let wide = SpotLight {
+        falloff: Some(ConeFalloff {
+            inner_deg: 40.0,
+            outer_deg: 60.0,
+        }),
+        ..light
+    };
+    let options = ReferenceOptions {
+        rel_tol: 1e-9,
+        threads: 0,
+    };
+    let render = |light: SpotLight| {
+        render_spot_inscatter(
+            &SpotScene {
+                camera,
+                light,
+                texture: None,
+                medium: Medium { beta: BETA },
+                triangles: triangles.clone(),
+            },
+            32,
+            24,
+            &options,
+        )
+        .unwrap()
+    };
+    let a = render(wide);
+    let b = render(SpotLight {
+        falloff: None,
+        ..light
+    });
+    let mut worst = 0.0f32;
+    let mut top = 0.0f32;
+    for (x, y) in a.inscatter.iter().zip(&b.inscatter) {
+        worst = worst.max((*x - *y).abs().max_element());
+        top = top.max(y.max_element());
+    }
+    println!("wide falloff vs none: max difference {worst:e} of {top}");
+    assert!(top > 0.0 && worst <= 1e-6 * top, "{worst} of {top}");
 }

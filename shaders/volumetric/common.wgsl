@@ -63,7 +63,10 @@ struct VolumetricUniforms {
     // jitter (C, D) in NDC.
     inv_depth_slope: f32,
     ndc_offset: vec2<f32>,
-    _pad: vec2<f32>,
+    // A spotlight's cone falloff: cos of its inner and outer angles (-1 and -2 without one,
+    // which make the smoothstep 1 everywhere).
+    cos_inner: f32,
+    cos_outer: f32,
 }
 
 // The six faces of the light's cube shadow map: world → clip of each face (reverse-Z, infinite).

@@ -17,7 +17,8 @@
 // reads it once, at the stretch's midpoint, and scales that stretch by it (an eye in shadow
 // reads 0 there, per pixel). A ray with no crossing at all is one stretch [f0, f1] with one
 // lookup. An empty stretch (b − a ≤ 10⁻⁶·b) costs nothing. The override constant LIGHT_KIND
-// specialises each for point lights (0), spotlights (1) and textured spotlights (2). Output:
+// specialises each for point lights (0), spotlights (1) and textured spotlights (2: a texture,
+// a cone falloff or both, everything that varies inside the frustum). Output:
 // rgb = in-scattered radiance, a = t_end.
 // CPU twin: `cpu::march` (src/volumetric/cpu/march.rs), line for line.
 
@@ -196,7 +197,8 @@ fn light_interval(ray: Ray) -> vec2<f32> {
 }
 
 // The texture's weight at p for a textured spotlight (SpotLight::texture_uv, then the bilinear,
-// edge-clamped lookup of LightTexture::sample); 1 otherwise.
+// edge-clamped lookup of LightTexture::sample; the 1×1 white texture without one) times the
+// cone falloff; 1 for LIGHT_KIND 0 and 1.
 fn emission(p: vec3<f32>) -> vec3<f32> {
     if LIGHT_KIND != 2u {
         return vec3<f32>(1.0);
@@ -214,7 +216,16 @@ fn emission(p: vec3<f32>) -> vec3<f32> {
     let b = textureLoad(light_texture, vec2<u32>(next.x, base.y), 0).rgb;
     let c = textureLoad(light_texture, vec2<u32>(base.x, next.y), 0).rgb;
     let e = textureLoad(light_texture, next, 0).rgb;
-    return mix(mix(a, b, f.x), mix(c, e, f.x), f.y);
+    return mix(mix(a, b, f.x), mix(c, e, f.x), f.y) * cone_falloff(d);
+}
+
+// A spotlight's cone falloff towards d = p − apex (ConeFalloff::weight): the smoothstep of
+// cos θ between cos outer and cos inner, 1 everywhere without a falloff (cos_inner = −1,
+// cos_outer = −2).
+fn cone_falloff(d: vec3<f32>) -> f32 {
+    let c = dot(d, u.spot_forward) / max(length(d), 1e-30);
+    let t = clamp((c - u.cos_outer) / (u.cos_inner - u.cos_outer), 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
 }
 
 // Whether [a, b] is too short to hold any airlight worth a step: b − a ≤ 10⁻⁶·b (a stretch

@@ -6,7 +6,9 @@
 //! # The integral
 //! A view ray o + x·ω (|ω| = 1) ends at x = t_end (its first surface hit, or the far plane).
 //! The spotlight's apex s is a point source whose radiant intensity towards a point p is
-//! I(p) = `intensity` × T(uv(p)) inside its square frustum and 0 outside, with uv(p) the
+//! I(p) = `intensity` × T(uv(p)) × w(θ(p)) inside its square frustum and 0 outside (w the
+//! optional [`ConeFalloff`]'s smoothstep of cos θ, θ the angle from the axis; w ≡ 1 without
+//! one), with uv(p) the
 //! projective texture coordinate of [`SpotLight::texture_uv`] and T the bilinear, edge-clamped
 //! lookup of [`LightTexture::sample`] (T ≡ 1 without a texture). With d(x) = |o + x·ω − s|,
 //!
@@ -27,14 +29,18 @@
 //!    clipped against them in f64 as the shadow regions are.
 //! 3. **Untextured**: each lit interval is [`airlight_physical_segment`] times `intensity`: for
 //!    a ray wholly inside the frustum the result is bit for bit that of the point light.
-//! 4. **Textured**: along the ray, u(x) = ½ + p_r(x)/(2·tan(φ/2)·p_f(x)) is a ratio of linear
+//! 4. **Textured** (or with a [`ConeFalloff`]; the texture factor is then 1, or both): along
+//!    the ray, u(x) = ½ + p_r(x)/(2·tan(φ/2)·p_f(x)) is a ratio of linear
 //!    functions of x (and so is v), monotone where p_f > 0, and the bilinear lookup is smooth
 //!    except where u or v crosses a texel-centre line, u = (k + ½)/W or v = (k + ½)/H (the
 //!    first and last lines included: the clamp starts there). Each such line is a plane through
 //!    the apex, (r − c_k·f)·(p − s) = 0, so its crossing is one linear equation in x, solved
 //!    exactly. Between those breakpoints and the graded breakpoints of
 //!    [`airlight_physical_segment`] (shared, not copied) the integrand is smooth, and each
-//!    channel is integrated by adaptive Gauss–Kronrod quadrature over all of them.
+//!    channel is integrated by adaptive Gauss–Kronrod quadrature over all of them. A cone
+//!    falloff multiplies the integrand by its smoothstep of cos θ = p_f/|p|, smooth except
+//!    where the ray crosses the inner or the outer cone (p_f² = cos²α·|p|², a quadratic in x,
+//!    solved in f64): those crossings are breakpoints too.
 //!
 //! # Accuracy and cost
 //! Exact up to the quadrature's relative tolerance `rel_tol` (per lit interval, per channel)
@@ -62,7 +68,7 @@ use super::volumetric::{
 };
 use crate::Error;
 use crate::quad::integrate_breaks;
-use crate::scene::{Camera, LightTexture, Medium, SpotLight};
+use crate::scene::{Camera, ConeFalloff, LightTexture, Medium, SpotLight};
 use glam::{DVec3, Vec3};
 
 /// A scene for the spotlight reference: a camera, one spotlight (optionally textured), a
@@ -168,17 +174,20 @@ pub fn spot_inscatter_along_ray(
     }
 
     let mut sum = DVec3::ZERO;
-    match &scene.texture {
-        None => {
+    match (&scene.texture, scene.light.falloff) {
+        (None, None) => {
             let mut s = 0.0;
             for &(x0, x1) in &lit {
                 s += airlight_physical_segment(beta, o, d, apex, x0, x1, rel_tol);
             }
             sum = DVec3::splat(s);
         }
-        Some(texture) => {
-            let ray = TexturedRay::new(&frustum, texture, o, d);
-            let crossings = ray.texel_line_crossings(a, b);
+        (texture, falloff) => {
+            let ray = TexturedRay::new(&frustum, texture.as_ref(), falloff, o, d);
+            let mut crossings = ray.texel_line_crossings(a, b);
+            crossings.extend(ray.cone_crossings(a, b));
+            crossings.sort_by(f64::total_cmp);
+            crossings.dedup();
             let (foot, h) = foot_and_height(o, d, apex);
             let mut pts = Vec::with_capacity(64 + crossings.len());
             let mut memo: Vec<(f64, [f64; 3])> = Vec::new();
@@ -351,7 +360,10 @@ impl Frustum {
 /// A ray's coordinates in a textured spotlight's frame, linear in the ray parameter x:
 /// p_r(x) = `r0` + x·`dr`, and so on.
 struct TexturedRay<'a> {
-    texture: &'a LightTexture,
+    /// `None`: untextured (the texture factor is 1).
+    texture: Option<&'a LightTexture>,
+    /// The cone falloff's (cos inner, cos outer) in f64, if any.
+    falloff: Option<(f64, f64)>,
     tan_half: f64,
     r0: f64,
     u0: f64,
@@ -362,10 +374,22 @@ struct TexturedRay<'a> {
 }
 
 impl<'a> TexturedRay<'a> {
-    fn new(frustum: &Frustum, texture: &'a LightTexture, o: DVec3, d: DVec3) -> TexturedRay<'a> {
+    fn new(
+        frustum: &Frustum,
+        texture: Option<&'a LightTexture>,
+        falloff: Option<ConeFalloff>,
+        o: DVec3,
+        d: DVec3,
+    ) -> TexturedRay<'a> {
         let rel = o - frustum.apex;
         TexturedRay {
             texture,
+            falloff: falloff.map(|f| {
+                (
+                    f64::from(f.inner_deg).to_radians().cos(),
+                    f64::from(f.outer_deg).to_radians().cos(),
+                )
+            }),
             tan_half: frustum.tan_half,
             r0: frustum.right.dot(rel),
             u0: frustum.up.dot(rel),
@@ -395,17 +419,87 @@ impl<'a> TexturedRay<'a> {
         (0.5 + pr * k, 0.5 - pu * k)
     }
 
+    /// The cone falloff at ray parameter x (in f64, [`ConeFalloff::weight`]'s smoothstep of
+    /// cos θ = p_f/|p|; 1 without a falloff, and at the apex).
+    fn falloff_weight(&self, x: f64) -> f64 {
+        let Some((ci, co)) = self.falloff else {
+            return 1.0;
+        };
+        let (pr, pu, pf) = (
+            self.r0 + x * self.dr,
+            self.u0 + x * self.du,
+            self.f0 + x * self.df,
+        );
+        let len = (pr * pr + pu * pu + pf * pf).sqrt();
+        if len.is_nan() || len <= 0.0 {
+            return 1.0;
+        }
+        let t = ((pf / len - co) / (ci - co)).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    }
+
+    /// The ray parameters in (a, b) at which the ray crosses the falloff's inner or outer cone,
+    /// where the weight's smoothstep starts or stops (cos θ = c ⇔ p_f² = c²·|p|² with p_f ≥ 0,
+    /// a quadratic in x; a root on the cone's mirror image is a harmless extra breakpoint).
+    fn cone_crossings(&self, a: f64, b: f64) -> Vec<f64> {
+        let Some((ci, co)) = self.falloff else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for c in [ci, co] {
+            let c2 = c * c;
+            let qa = self.df * self.df
+                - c2 * (self.dr * self.dr + self.du * self.du + self.df * self.df);
+            let qb = 2.0
+                * (self.f0 * self.df
+                    - c2 * (self.r0 * self.dr + self.u0 * self.du + self.f0 * self.df));
+            let qc = self.f0 * self.f0
+                - c2 * (self.r0 * self.r0 + self.u0 * self.u0 + self.f0 * self.f0);
+            let roots: Vec<f64> = if qa.abs() < 1e-300 {
+                if qb != 0.0 { vec![-qc / qb] } else { vec![] }
+            } else {
+                let disc = qb * qb - 4.0 * qa * qc;
+                if disc < 0.0 {
+                    vec![]
+                } else {
+                    // The stable pair: q = −(b + sign(b)·√disc)/2, roots q/a and c/q.
+                    let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+                    let mut r = vec![q / qa];
+                    if q != 0.0 {
+                        r.push(qc / q);
+                    }
+                    r
+                }
+            };
+            out.extend(
+                roots
+                    .into_iter()
+                    .filter(|x| x.is_finite() && *x > a && *x < b),
+            );
+        }
+        out
+    }
+
     /// The bilinear, edge-clamped lookup at ray parameter x (in f64, the same lookup as
-    /// [`LightTexture::sample`]).
+    /// [`LightTexture::sample`]; 1 without a texture), times the cone falloff.
     fn sample_rgb(&self, x: f64) -> [f64; 3] {
+        let w = self.falloff_weight(x);
+        match self.texture {
+            None => [w; 3],
+            Some(texture) => self.texel_rgb(texture, x).map(|v| v * w),
+        }
+    }
+
+    /// The bilinear, edge-clamped lookup of `texture` at ray parameter x.
+    fn texel_rgb(&self, texture: &LightTexture, x: f64) -> [f64; 3] {
         let (u, v) = self.uv(x);
-        let (w, h) = (self.texture.width(), self.texture.height());
+        let (w, h) = (texture.width(), texture.height());
         let tx = texel_space(u, w);
         let ty = texel_space(v, h);
         let (x0, y0) = (tx.floor() as u32, ty.floor() as u32);
         let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
         let (fx, fy) = (tx - f64::from(x0), ty - f64::from(y0));
-        let texels = self.texture.texels();
+        let texels = texture.texels();
         let at = |i: u32, j: u32| texels[(j * w + i) as usize].as_dvec3();
         let lerp = |a: DVec3, b: DVec3, s: f64| a + (b - a) * s;
         let top = lerp(at(x0, y0), at(x1, y0), fx);
@@ -421,7 +515,10 @@ impl<'a> TexturedRay<'a> {
     /// c = 2·tan·(½ − (k + ½)/H).
     fn texel_line_crossings(&self, a: f64, b: f64) -> Vec<f64> {
         let mut out = Vec::new();
-        let (w, h) = (self.texture.width(), self.texture.height());
+        let Some(texture) = self.texture else {
+            return out;
+        };
+        let (w, h) = (texture.width(), texture.height());
         let ends = [self.uv(a), self.uv(b)];
         let lines = [
             (w, ends.map(|e| e.0), self.r0, self.dr, 1.0),
@@ -480,6 +577,7 @@ mod tests {
             up: Vec3::NEG_Z,
             fov_deg,
             intensity: Vec3::ONE,
+            falloff: None,
         }
     }
 
@@ -522,7 +620,7 @@ mod tests {
         let o = DVec3::new(-5.0, 0.3, 0.7);
         let d = DVec3::new(1.0, -0.1, -0.2).normalize();
         let (a, b) = frustum.clip(o, d, 100.0).unwrap();
-        let ray = TexturedRay::new(&frustum, &texture, o, d);
+        let ray = TexturedRay::new(&frustum, Some(&texture), None, o, d);
         let xs = ray.texel_line_crossings(a, b);
         assert!(xs.len() >= 6, "{xs:?}");
         for x in xs {

@@ -28,8 +28,9 @@ pub struct PointLight {
 /// `|p_r| ≤ tan(φ/2)·p_f` and `|p_u| ≤ tan(φ/2)·p_f` with p_f > 0, φ = `fov_deg`. Its texture
 /// coordinate is `uv = (½ + p_r/(2·tan(φ/2)·p_f), ½ − p_u/(2·tan(φ/2)·p_f))`: u to the right, v
 /// down, so texel row 0 is the top of the projected image ([`SpotLight::texture_uv`]). The
-/// radiant intensity towards p is `intensity × texture(uv)` (linear RGB, bilinear, clamped to
-/// the edge), or `intensity` without a texture.
+/// radiant intensity towards p is `intensity × texture(uv) × falloff(θ)` (linear RGB, bilinear,
+/// clamped to the edge; the texture factor is 1 without a texture, the falloff factor 1 without
+/// a [`ConeFalloff`]), θ the angle between p − position and the light's forward axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpotLight {
     /// World position (the frustum's apex).
@@ -42,6 +43,58 @@ pub struct SpotLight {
     pub fov_deg: f32,
     /// Radiant intensity per colour channel, multiplied by the texture when there is one.
     pub intensity: Vec3,
+    /// A smooth falloff of the intensity with the angle from the axis, inside the frustum
+    /// (`None`: none, the frustum's full intensity up to its sides).
+    pub falloff: Option<ConeFalloff>,
+}
+
+/// A spotlight's smooth cone falloff: full intensity within `inner_deg` of the light's axis,
+/// none beyond `outer_deg`, and in between the smoothstep of cos θ,
+/// w = t²·(3 − 2t) with t = clamp((cos θ − cos outer)/(cos inner − cos outer), 0, 1)
+/// (the falloff of most engines' spotlights). The square frustum still bounds the light: an
+/// outer angle beyond the frustum's half-diagonal is cut by its sides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConeFalloff {
+    /// The half-angle of the fully lit cone, in degrees, in [0, `outer_deg`).
+    pub inner_deg: f32,
+    /// The half-angle beyond which nothing is lit, in degrees, in (0, 90).
+    pub outer_deg: f32,
+}
+
+impl ConeFalloff {
+    /// Checks that 0 ≤ `inner_deg` < `outer_deg` < 90 (finite).
+    pub fn validate(&self) -> Result<(), Error> {
+        let (i, o) = (self.inner_deg, self.outer_deg);
+        if !(i.is_finite() && o.is_finite() && 0.0 <= i && i < o && o < 90.0) {
+            return Err(Error::InvalidArgument {
+                name: "spot light falloff",
+                reason: format!("need 0 ≤ inner_deg < outer_deg < 90, got inner {i}, outer {o}"),
+            });
+        }
+        Ok(())
+    }
+
+    /// (cos inner, cos outer), what the shaders read.
+    pub fn cosines(&self) -> (f32, f32) {
+        (
+            self.inner_deg.to_radians().cos(),
+            self.outer_deg.to_radians().cos(),
+        )
+    }
+
+    /// The weight at cos θ = `cos_theta` (in f32, as the shaders compute it).
+    pub fn weight(&self, cos_theta: f32) -> f32 {
+        let (ci, co) = self.cosines();
+        cone_weight(cos_theta, ci, co)
+    }
+}
+
+/// The smoothstep w = t²·(3 − 2t), t = clamp((c − cos_outer)/(cos_inner − cos_outer), 0, 1):
+/// [`ConeFalloff::weight`], spelled as the shaders spell it (no falloff: cos_inner = −1 and
+/// cos_outer = −2, which give exactly 1 for every c ≥ −1).
+pub(crate) fn cone_weight(c: f32, cos_inner: f32, cos_outer: f32) -> f32 {
+    let t = ((c - cos_outer) / (cos_inner - cos_outer)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
 }
 
 impl SpotLight {
@@ -70,7 +123,23 @@ impl SpotLight {
                 self.intensity
             ));
         }
+        if let Some(falloff) = self.falloff {
+            falloff.validate()?;
+        }
         Ok(())
+    }
+
+    /// The falloff factor towards world point p (1 without a [`ConeFalloff`], and at the apex).
+    pub fn falloff_at(&self, p: Vec3) -> f32 {
+        let Some(falloff) = self.falloff else {
+            return 1.0;
+        };
+        let d = p - self.position;
+        let len = d.length();
+        if len == 0.0 {
+            return 1.0;
+        }
+        falloff.weight(d.dot(self.basis().2) / len)
     }
 
     /// The light's orthonormal frame (right, up, forward).

@@ -96,11 +96,12 @@ pub enum Method {
     /// light volume, a closed mesh displaced from the shadow map, is rasterised with each
     /// crossing adding ±F′ at its depth (see `docs/volumetric.md`). Exact up to the shadow
     /// map's resolution, for any number of occluders, with no step count. Needs
-    /// `FLOAT32_BLENDABLE` and an untextured light (a textured spotlight is an error: use
-    /// [`Method::Auto`]).
+    /// `FLOAT32_BLENDABLE` and a light of uniform intensity (a spotlight with a texture or a
+    /// [`ConeFalloff`](crate::scene::ConeFalloff) is an error: use [`Method::Auto`]).
     LightVolume,
-    /// [`Method::LightVolume`] where it applies (an untextured light on a device with
-    /// `FLOAT32_BLENDABLE`), else the hybrid with `steps` steps; the plan says which ran and why.
+    /// [`Method::LightVolume`] where it applies (a light with neither texture nor cone falloff
+    /// on a device with `FLOAT32_BLENDABLE`), else the hybrid with `steps` steps; the plan says
+    /// which ran and why.
     Auto {
         /// The hybrid's steps, where the hybrid runs (1..=4096).
         steps: u32,
@@ -130,7 +131,7 @@ impl Method {
                 if uniforms::LightKind::of(light) == uniforms::LightKind::TexturedSpot {
                     (
                         Method::Hybrid { steps },
-                        "Auto chose the hybrid: the light volume does not integrate a spotlight's texture",
+                        "Auto chose the hybrid: the light volume does not integrate a spotlight's texture or cone falloff",
                     )
                 } else if !blendable {
                     (
@@ -286,8 +287,10 @@ pub struct Occluder {
 pub enum Light<'a> {
     /// An isotropic point light: a cube shadow map, and every lit stretch analytic.
     Point(PointLight),
-    /// A spotlight (see [`SpotLight`] for the frustum and texture conventions): nothing outside
-    /// its frustum is lit or marched.
+    /// A spotlight (see [`SpotLight`] for the frustum, texture and falloff conventions):
+    /// nothing outside its frustum is lit or marched. With a texture or a
+    /// [`ConeFalloff`](crate::scene::ConeFalloff) its intensity varies along each ray, and the
+    /// lit stretches inside the frustum are marched (`lit_steps`), as for a texture.
     Spot {
         /// The light.
         light: SpotLight,
@@ -295,10 +298,11 @@ pub enum Light<'a> {
         /// `TEXTURE_BINDING`, read linearly (sRGB decoded). `None`: untextured, and the lit
         /// stretches inside the frustum stay analytic.
         texture: Option<&'a wgpu::TextureView>,
-        /// With a texture, the steps of each lit stretch before the first and after the last
-        /// shadow-volume crossing (the stretch between them uses the method's steps), 1..=4096.
+        /// With a texture or a cone falloff, the steps of each lit stretch before the first and
+        /// after the last shadow-volume crossing (the stretch between them uses the method's
+        /// steps), 1..=4096.
         lit_steps: u32,
-        /// Where a textured spotlight's steps go (ignored without a texture).
+        /// Where a textured spotlight's steps go (ignored without a texture or falloff).
         placement: StepPlacement,
     },
 }
@@ -340,7 +344,8 @@ impl Light<'_> {
         }
     }
 
-    /// 0: point light; 1: spotlight; 2: textured spotlight (`LIGHT_KIND` in the shader).
+    /// 0: point light; 1: spotlight; 2: spotlight with a texture or a cone falloff
+    /// (`LIGHT_KIND` in the shader).
     pub fn kind(&self) -> u32 {
         uniforms::LightKind::of(self) as u32
     }

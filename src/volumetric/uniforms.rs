@@ -20,7 +20,8 @@ pub(crate) enum LightKind {
     Point = 0,
     /// An untextured spotlight: one face, rays clipped to its frustum.
     Spot = 1,
-    /// A textured spotlight: lit stretches are marched for the texture.
+    /// A spotlight whose intensity varies inside its frustum, by a texture, a cone falloff
+    /// or both: lit stretches are marched for it.
     TexturedSpot = 2,
 }
 
@@ -29,10 +30,12 @@ impl LightKind {
     pub fn of(light: &Light<'_>) -> LightKind {
         match light {
             Light::Point(_) => LightKind::Point,
-            Light::Spot { texture: None, .. } => LightKind::Spot,
             Light::Spot {
-                texture: Some(_), ..
-            } => LightKind::TexturedSpot,
+                texture: None,
+                light,
+                ..
+            } if light.falloff.is_none() => LightKind::Spot,
+            Light::Spot { .. } => LightKind::TexturedSpot,
         }
     }
 
@@ -167,8 +170,11 @@ pub struct VolumetricUniforms {
     /// The projection's off-axis offset and jitter (C, D), in NDC: the ray through NDC (x, y)
     /// is `forward + (x + C)·right + (y + D)·up`.
     pub ndc_offset: [f32; 2],
-    /// Padding to the WGSL struct's 16-byte multiple.
-    pub _pad: [f32; 2],
+    /// cos of a spotlight's [`ConeFalloff`](crate::scene::ConeFalloff) inner angle (−1
+    /// without a falloff).
+    pub cos_inner: f32,
+    /// cos of its outer angle (−2 without a falloff: the smoothstep is then 1 everywhere).
+    pub cos_outer: f32,
 }
 
 /// How far in front of the caller's surface, relative to its view depth, a shadow-volume
@@ -231,6 +237,8 @@ impl VolumetricUniforms {
             vsm_bleed_reduction,
             inv_depth_slope: cam.inverse_depth_slope(),
             ndc_offset: offset.to_array(),
+            cos_inner: -1.0,
+            cos_outer: -2.0,
             ..Default::default()
         };
         if let Light::Spot {
@@ -247,6 +255,9 @@ impl VolumetricUniforms {
             u.tan_half_fov = light.tan_half_fov();
             u.sin_fov = light.fov_deg.to_radians().sin();
             u.lit_steps = lit_steps;
+            if let Some(falloff) = light.falloff {
+                (u.cos_inner, u.cos_outer) = falloff.cosines();
+            }
             if placement == StepPlacement::SeedPlanes {
                 u.seed_planes = 1.0;
             }
@@ -435,7 +446,7 @@ mod tests {
                 depth_threshold, bilateral_depth_sigma, bilateral_spatial_sigma, vsm_range,
                 scattering_size, shadow_map_size, light_kind, spot_right, seed_planes, spot_up,
                 sin_fov, spot_forward, tan_half_fov, lit_steps, shadow_filter,
-                vsm_bleed_reduction, inv_depth_slope, ndc_offset, _pad),
+                vsm_bleed_reduction, inv_depth_slope, ndc_offset, cos_inner, cos_outer),
         );
         assert_eq!(span as usize, size_of::<VolumetricUniforms>());
         let span = check(

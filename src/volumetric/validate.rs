@@ -151,6 +151,12 @@ pub(crate) fn validate_frame(
                 "Method::LightVolume does not integrate a spotlight's texture: use Method::Auto (the hybrid for textured spotlights) or Method::Hybrid",
             ));
         }
+        if matches!(frame.light, Light::Spot { light, .. } if light.falloff.is_some()) {
+            return Err(invalid(
+                "method",
+                "Method::LightVolume does not integrate a spotlight's cone falloff: use Method::Auto (the hybrid for spotlights with a falloff) or Method::Hybrid",
+            ));
+        }
         if !device
             .features()
             .contains(wgpu::Features::FLOAT32_BLENDABLE)

@@ -152,6 +152,7 @@ impl SceneDesc {
             up: s.up,
             fov_deg: s.fov_deg,
             intensity: self.light.intensity,
+            falloff: None,
         })
     }
 }

@@ -73,6 +73,7 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
         up: Vec3::Z,
         fov_deg: 50.0,
         intensity: Vec3::splat(60.0),
+        falloff: None,
     };
     let case = |name, extreme, bound, kind| Case {
         name,
@@ -225,6 +226,7 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
                     up: Vec3::Y,
                     fov_deg: 30.0,
                     intensity: Vec3::splat(60.0),
+                    falloff: None,
                 });
             }),
         ),

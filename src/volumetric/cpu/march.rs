@@ -270,7 +270,8 @@ fn emission(inp: &MarchInputs<'_>, p: Vec3) -> Vec3 {
     let at = |x: u32, y: u32| Vec4::from_array(texels[(y * w + x) as usize]).truncate();
     let top = at(bx, by).lerp(at(nx, by), f.x);
     let bottom = at(bx, ny).lerp(at(nx, ny), f.x);
-    top.lerp(bottom, f.y)
+    let c = d.dot(Vec3::from_array(u.spot_forward)) / d.length().max(1e-30);
+    top.lerp(bottom, f.y) * crate::scene::cone_weight(c, u.cos_inner, u.cos_outer)
 }
 
 /// `EMPTY_STRETCH` of `march.wgsl`: a stretch with b − a ≤ 10⁻⁶·b marches nothing.
