@@ -10,7 +10,9 @@
 //!
 //! Also writes `lights_1.png`, `lights_4.png` and `lights_16.png` into `--out`: each
 //! configuration's in-scattering over black, tone-mapped (the 16-light image must equal the
-//! 4-light one: the other 12 lights are left out).
+//! 4-light one: the other 12 lights are left out), and `spot_falloff.png`: the two spotlights
+//! of the 4-light set alone, the left one with a `ConeFalloff` of 6° to 18°, the right one
+//! without.
 //!
 //! # What is measured
 //! The wall-clock time of one frame, `prepare` (CPU: validation, plans, shadow volumes,
@@ -237,6 +239,45 @@ fn main() {
         write_png_tonemapped(&path, size, size, &rgb, 1.0).expect("write png");
         images.push(rgb);
     }
+    // The two spotlights, the left one with a cone falloff.
+    let mut spots: Vec<Light<'static>> = vec![in_view(0.0)[1], in_view(0.0)[3]];
+    if let Light::Spot { light, .. } = &mut spots[0] {
+        light.falloff = Some(crepuscular::scene::ConeFalloff {
+            inner_deg: 6.0,
+            outer_deg: 18.0,
+        });
+    }
+    let frame = VolumetricFrame {
+        camera: camera.into(),
+        lights: (&spots).into(),
+        medium: crepuscular::scene::Medium { beta: 0.05 },
+        occluders: &occluders[0],
+        method,
+        scale,
+        upsample: Upsample::default(),
+        size: sz,
+    };
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    record_clear(&mut encoder, &color_view, [0.0, 0.0, 0.0, 1.0]);
+    let plan = passes[0]
+        .prepare(&ctx.device, &ctx.queue, &frame)
+        .expect("prepare");
+    passes[0]
+        .record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &color_view,
+            },
+        )
+        .expect("record");
+    ctx.queue.submit([encoder.finish()]);
+    let rgb = rgba_to_rgb(&read_texels(&ctx, &color));
+    write_png_tonemapped(&out.join("spot_falloff.png"), size, size, &rgb, 1.0).expect("write png");
+    println!(
+        "spot_falloff.png: {:?}",
+        plan.lights.iter().map(|l| l.scattering).collect::<Vec<_>>()
+    );
     let same = images[1] == images[2];
     println!(
         "\nwrote lights_1.png, lights_4.png, lights_16.png to {}; 16 lights (4 in view) {} 4 lights",
