@@ -28,17 +28,17 @@
 //!
 //! # Combining the lights
 //!
-//! The pass handles one light, and its composite both attenuates what is in the target by the
+//! Each pass here handles one light, and its composite both attenuates what is in the target by the
 //! transmittance T = e^(−β·t) and adds the light's in-scattering S_k. Compositing all three
 //! passes into one target would attenuate the surfaces three times, and the first light's
 //! shafts by the passes after it. Instead each light's pass composites over the surfaces lit by
 //! that light alone (L_k), and the three results are added:
 //! Σ (T·L_k + S_k) = T·(L_1 + L_2 + L_3) + S_1 + S_2 + S_3, which is the physically right
 //! image: the surfaces attenuated once, the in-scattering of every light added. (An engine
-//! that shades all lights in one scene pass would instead composite the first light over the
-//! scene and add the others' passes recorded over black-cleared targets, which hold S_k alone,
-//! with an additive blend.) The module docs of `crepuscular_dev::fog` say the same with
-//! the details.
+//! that shades all lights in one scene pass would instead hand all three lights to one pass,
+//! `VolumetricFrame { lights: (&lights).into(), .. }`, which composites them over the scene
+//! with one attenuation; see `docs/engine.md`.) The module docs of `crepuscular_dev::fog` say
+//! the same with the details.
 
 use crepuscular::gpu::GpuContext;
 use crepuscular_dev::args::{self, Args, Opt};

@@ -16,9 +16,12 @@
 //!
 //! # Several lights
 //!
-//! The pass renders one light: its composite multiplies what the colour target holds by the
-//! transmittance T = e^(−β·t) along the eye ray and adds that light's in-scattering S_k. With n
-//! lights the right image is
+//! One pass can render several lights in one frame (`VolumetricFrame::lights`): it attenuates
+//! the colour target once and adds every light's in-scattering. [`render_fog`] does not use
+//! that, because it lights the surfaces per light (below). Each of its passes renders one
+//! light: its composite multiplies what the colour target holds by the transmittance
+//! T = e^(−β·t) along the eye ray and adds that light's in-scattering S_k. With n lights the
+//! right image is
 //!
 //! ```text
 //! final = T · (L_1 + … + L_n) + S_1 + … + S_n
