@@ -283,6 +283,27 @@ fn one_four_and_sixteen_lights_match_the_sum_of_single_light_renders() {
         assert_eq!(l.decision(Stage::FPrimeTable), Decision::Reuse);
     }
     assert_eq!(s.pass.light_slots(), 16);
+    // Freeing the slots after the fourth: the next 16-light frame remakes what lights 4..16
+    // hold, and lights 0..4 still reuse theirs.
+    s.pass.release_light_slots(4);
+    assert_eq!(s.pass.light_slots(), 4);
+    let (remade, again_image) = s.render(&all, Method::Hybrid { steps: 24 }, Scale::Half, CLEAR);
+    for l in &remade.lights {
+        let want = if l.light < 4 {
+            Decision::Reuse
+        } else {
+            Decision::Run
+        };
+        assert_eq!(l.decision(Stage::ShadowMap), want, "{remade}");
+    }
+    let mut want = attenuated.clone();
+    for single in &singles {
+        for (w, v) in want.iter_mut().zip(single) {
+            *w += v;
+        }
+    }
+    let (diff, top) = max_diff(&again_image, &want);
+    assert!(diff <= 1e-5 * top, "after the release: {diff} of {top}");
     let names = s.pass.built_pipelines();
     assert!(names.iter().any(|n| n == "fs_tent") && names.iter().any(|n| n == "fs_tent[add]"));
 }

@@ -519,9 +519,26 @@ impl VolumetricShadowPass {
         names
     }
 
-    /// How many light slots the pass holds: the most lights a frame has had (at least 1).
+    /// How many light slots the pass holds: the most lights a frame has had since the pass was
+    /// made or [`release_light_slots`](Self::release_light_slots) (at least 1).
     pub fn light_slots(&self) -> usize {
         self.lights.len()
+    }
+
+    /// Frees the slots of the lights after the first `keep` (one slot always stays): their
+    /// shadow maps, volumes, F′ tables, light volumes and scattering targets. A later frame
+    /// with more lights makes them again, and builds what they hold anew. A prepared frame
+    /// that used a freed slot must be prepared again before `record`.
+    pub fn release_light_slots(&mut self, keep: usize) {
+        self.lights.truncate(keep.max(1));
+        let kept = self.lights.len();
+        if self
+            .prepared
+            .as_ref()
+            .is_some_and(|p| p.lights.iter().any(|l| l.slot >= kept))
+        {
+            self.prepared = None;
+        }
     }
 
     /// The uniforms of light `light`'s last `prepare` (for the CPU twins), if it has a slot.
