@@ -150,7 +150,7 @@ fn gpu_inscatter(
     let (mut pass, occluders, _, depth) = pass_for(ctx, &config, &scene.meshes, &scene.camera);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
-        light: scene.light.into(),
+        lights: scene.light.into(),
         medium: Medium { beta: scene.beta },
         occluders: &occluders,
         method,
@@ -350,6 +350,7 @@ fn spotlights_match_the_exact_reference() {
         up: Vec3::Z,
         fov_deg: 50.0,
         intensity: Vec3::splat(60.0),
+        falloff: None,
     };
     let behind = SpotLight {
         position: Vec3::new(0.5, 3.0, 10.0),
@@ -357,6 +358,7 @@ fn spotlights_match_the_exact_reference() {
         up: Vec3::Y,
         fov_deg: 40.0,
         intensity: Vec3::splat(80.0),
+        falloff: None,
     };
     let edge = SpotLight {
         direction: Vec3::new(-4.5, -5.0, -1.5),
@@ -401,12 +403,13 @@ fn spotlights_match_the_exact_reference() {
         ] {
             let frame = VolumetricFrame {
                 camera: camera.into(),
-                light: Light::Spot {
+                lights: Light::Spot {
                     light,
                     texture: textured.then_some(&view),
                     lit_steps: 150,
                     placement: StepPlacement::SeedPlanes,
-                },
+                }
+                .into(),
                 medium: Medium { beta: 0.05 },
                 occluders: &occluders,
                 method,
@@ -468,7 +471,7 @@ fn upsampled_scattering_matches_the_reference() {
     let mut composite = |scale: Scale, upsample: Upsample| {
         let frame = VolumetricFrame {
             camera: scene.camera.into(),
-            light: scene.light.into(),
+            lights: scene.light.into(),
             medium: Medium { beta: scene.beta },
             occluders: &occluders,
             method: Method::Hybrid { steps: 128 },
