@@ -71,6 +71,25 @@ use glam::Mat4;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct EnvMeshId(pub(crate) u32, pub(crate) u32);
 
+/// A mesh whose vertices are in a buffer the engine owns and writes, for
+/// [`EnvShadowPass::insert_buffer_mesh`] (e.g. the output of the engine's GPU skinning).
+#[derive(Clone, Copy, Debug)]
+pub struct EnvBufferMesh<'a> {
+    /// `vertex_count` [`EnvVertex`]es (32 bytes each, model space), with `VERTEX` and
+    /// `STORAGE` usage (and whatever the engine writes it with, e.g. `COPY_DST` or `STORAGE`
+    /// for a compute pass).
+    pub vertices: &'a wgpu::Buffer,
+    /// How many vertices the buffer holds (from its start).
+    pub vertex_count: u32,
+    /// u32 triangle indices (counter-clockwise seen from outside), copied by the pass.
+    pub indices: &'a [u32],
+    /// A model-space box (min, max) that holds every pose the engine will write.
+    pub bounds: (glam::Vec3, glam::Vec3),
+    /// Whether every pose is convex: a convex mesh cannot shadow itself, so where no other
+    /// caster reaches it the plan skips its visibility (V ≡ 1). `false` is always safe.
+    pub convex: bool,
+}
+
 /// A material texture uploaded with [`EnvShadowPass::insert_texture`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct EnvTextureId(pub(crate) u32);

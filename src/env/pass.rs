@@ -40,6 +40,8 @@ pub struct EnvShadowPass {
     removed_mesh: Option<GpuMesh>,
     /// What the plan knows of each mesh, by id.
     mesh_facts: Vec<MeshFacts>,
+    /// The slots whose vertices are in an engine's buffer ([`Self::insert_buffer_mesh`]).
+    buffer_meshes: std::collections::BTreeSet<usize>,
     textures: Vec<wgpu::TextureView>,
     environment: EnvironmentStore,
     frame: FrameBuffers,
@@ -76,6 +78,7 @@ impl EnvShadowPass {
             slots: Slots::default(),
             removed_mesh: None,
             mesh_facts: Vec::new(),
+            buffer_meshes: Default::default(),
             textures: Vec::new(),
             environment: EnvironmentStore::new(device, config),
             frame: FrameBuffers::new(device),

@@ -9,7 +9,7 @@ use super::{EnvShadowPass, invalid};
 use crate::Error;
 use crate::env::plan::MeshFacts;
 use crate::env::stages::GpuMesh;
-use crate::env::{EnvMesh, EnvMeshId};
+use crate::env::{EnvBufferMesh, EnvMesh, EnvMeshId, EnvVertex};
 use wgpu::util::DeviceExt;
 
 /// What a removed mesh's slot holds until it is reused: nothing to draw.
@@ -54,6 +54,7 @@ impl EnvShadowPass {
         let gpu = self.upload(device, mesh);
         let facts = self.facts(mesh, atlas);
         let s = slot as usize;
+        self.buffer_meshes.remove(&s);
         if s == self.meshes.len() {
             self.meshes.push(gpu);
             self.mesh_facts.push(facts);
@@ -82,6 +83,12 @@ impl EnvShadowPass {
     ) -> Result<(), Error> {
         self.slots.check("mesh", id.0, id.1)?;
         let s = id.0 as usize;
+        if self.buffer_meshes.contains(&s) {
+            return Err(invalid(
+                "mesh",
+                "this mesh's vertices are in the engine's buffer: write them there and call vertices_changed",
+            ));
+        }
         let atlas = self.mesh_facts[s].atlas;
         if atlas > 0 {
             check_atlas_uvs(mesh)?;
@@ -104,6 +111,89 @@ impl EnvShadowPass {
         Ok(())
     }
 
+    /// Inserts a mesh whose vertices live in a buffer **the engine owns and writes** (skinning
+    /// on the engine's side, e.g. a compute shader that poses the mesh every frame): the shadow
+    /// maps draw from it and the visibility pass reads it, in the layout of [`EnvVertex`]
+    /// (32 bytes: position, normal, UV, model space), so nothing is copied. The pass keeps a
+    /// handle to the buffer (not a copy) and its own index buffer. Visibility is per vertex
+    /// (no atlas).
+    ///
+    /// The pass cannot see the vertices, so the engine states what the plan needs:
+    /// [`EnvBufferMesh::bounds`], a model-space box that holds **every pose** (the shadow maps
+    /// are fitted to it), and [`EnvBufferMesh::convex`] (`false` is always safe). After it
+    /// writes new vertices, the engine calls [`vertices_changed`](Self::vertices_changed) before
+    /// the next `prepare`, and records its writes before the pass's `record` (the same encoder
+    /// or an earlier submission). Vertices the pass reads with no `vertices_changed` since they
+    /// were written leave the kept shadow maps and visibility stale.
+    ///
+    /// Errors: a buffer without `VERTEX` and `STORAGE` usage or smaller than
+    /// `vertex_count`·32 bytes, no vertices, an index count that is not a non-zero multiple of
+    /// 3, an index ≥ `vertex_count`, or bounds that are not finite with min ≤ max.
+    pub fn insert_buffer_mesh(
+        &mut self,
+        device: &wgpu::Device,
+        mesh: &EnvBufferMesh<'_>,
+    ) -> Result<EnvMeshId, Error> {
+        check_buffer_mesh(mesh)?;
+        let (slot, generation) = self.slots.insert();
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("env buffer-mesh indices"),
+            contents: bytemuck::cast_slice(mesh.indices),
+            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+        });
+        let gpu = GpuMesh {
+            vertices: mesh.vertices.clone(),
+            group: self.visibility.mesh_group(device, mesh.vertices),
+            indices,
+            index_count: mesh.indices.len() as u32,
+        };
+        let facts = MeshFacts {
+            bounds: mesh.bounds,
+            convex: mesh.convex,
+            vertex_count: mesh.vertex_count,
+            atlas: 0,
+        };
+        let s = slot as usize;
+        if s == self.meshes.len() {
+            self.meshes.push(gpu);
+            self.mesh_facts.push(facts);
+        } else {
+            self.meshes[s] = gpu;
+            self.mesh_facts[s] = facts;
+            self.forget_geometry();
+        }
+        self.buffer_meshes.insert(s);
+        Ok(EnvMeshId(slot, generation))
+    }
+
+    /// Says that the engine wrote new vertices into mesh `id`'s buffer (one inserted with
+    /// [`insert_buffer_mesh`](Self::insert_buffer_mesh)), optionally with new bounds: the next
+    /// frame redraws the shadow maps and recomputes the visibility, as after
+    /// [`update_mesh`](Self::update_mesh).
+    ///
+    /// Errors: a removed or unknown id, a mesh the pass owns (use `update_mesh`), or bounds that
+    /// are not finite with min ≤ max.
+    pub fn vertices_changed(
+        &mut self,
+        id: EnvMeshId,
+        bounds: Option<(glam::Vec3, glam::Vec3)>,
+    ) -> Result<(), Error> {
+        self.slots.check("mesh", id.0, id.1)?;
+        let s = id.0 as usize;
+        if !self.buffer_meshes.contains(&s) {
+            return Err(invalid(
+                "mesh",
+                "vertices_changed is for a mesh inserted with insert_buffer_mesh; the pass owns this one's vertices (use update_mesh)",
+            ));
+        }
+        if let Some(b) = bounds {
+            check_bounds(b)?;
+            self.mesh_facts[s].bounds = b;
+        }
+        self.forget_geometry();
+        Ok(())
+    }
+
     /// Removes mesh `id`: its GPU buffers are dropped and its slot freed; `id` is stale from
     /// now on (an error in a frame's instances, `update_mesh` and `remove_mesh`).
     ///
@@ -111,6 +201,7 @@ impl EnvShadowPass {
     pub fn remove_mesh(&mut self, device: &wgpu::Device, id: EnvMeshId) -> Result<(), Error> {
         self.slots.remove("mesh", id.0, id.1)?;
         let s = id.0 as usize;
+        self.buffer_meshes.remove(&s);
         let placeholder = self.placeholder(device);
         self.meshes[s] = placeholder;
         self.mesh_facts[s] = REMOVED;
@@ -196,6 +287,61 @@ fn check_atlas_uvs(mesh: &EnvMesh) -> Result<(), Error> {
         return Err(invalid(
             "mesh",
             format!("atlas UVs must lie in [0, 1]², got {:?}", v.uv),
+        ));
+    }
+    Ok(())
+}
+
+/// A buffer mesh's buffer, counts, indices and bounds (see
+/// [`EnvShadowPass::insert_buffer_mesh`]).
+fn check_buffer_mesh(mesh: &EnvBufferMesh<'_>) -> Result<(), Error> {
+    let usage = mesh.vertices.usage();
+    let needed = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
+    if !usage.contains(needed) {
+        return Err(invalid(
+            "mesh",
+            format!("a buffer mesh's vertex buffer needs VERTEX and STORAGE usage, has {usage:?}"),
+        ));
+    }
+    let stride = std::mem::size_of::<EnvVertex>() as u64;
+    if mesh.vertex_count == 0 || mesh.vertices.size() < u64::from(mesh.vertex_count) * stride {
+        return Err(invalid(
+            "mesh",
+            format!(
+                "{} vertices need {} bytes (EnvVertex, {stride} bytes each) and at least one; the buffer has {}",
+                mesh.vertex_count,
+                u64::from(mesh.vertex_count) * stride,
+                mesh.vertices.size()
+            ),
+        ));
+    }
+    if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
+        return Err(invalid(
+            "mesh",
+            format!(
+                "the index count must be a non-zero multiple of 3, got {}",
+                mesh.indices.len()
+            ),
+        ));
+    }
+    if let Some(i) = mesh.indices.iter().find(|&&i| i >= mesh.vertex_count) {
+        return Err(invalid(
+            "mesh",
+            format!(
+                "index {i} is out of range for {} vertices",
+                mesh.vertex_count
+            ),
+        ));
+    }
+    check_bounds(mesh.bounds)
+}
+
+/// Bounds must be finite, with min ≤ max on every axis.
+fn check_bounds((lo, hi): (glam::Vec3, glam::Vec3)) -> Result<(), Error> {
+    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
+        return Err(invalid(
+            "mesh",
+            format!("bounds must be finite with min ≤ max, got {lo} .. {hi}"),
         ));
     }
     Ok(())
