@@ -17,8 +17,10 @@
 // reads it once, at the stretch's midpoint, and scales that stretch by it (an eye in shadow
 // reads 0 there, per pixel). A ray with no crossing at all is one stretch [f0, f1] with one
 // lookup. An empty stretch (b − a ≤ 10⁻⁶·b) costs nothing. The override constant LIGHT_KIND
-// specialises each for point lights (0), spotlights (1) and textured spotlights (2: a texture,
-// a cone falloff or both, everything that varies inside the frustum). Output:
+// specialises each for point lights (0), spotlights (1), textured spotlights (2: a texture,
+// a cone falloff or both, everything that varies inside the frustum) and directional lights
+// (3: parallel light, whose airlight over [a, b] is closed form, e^(−β·a) − e^(−β·b) times
+// `u.intensity` = E/(4π), so F′ is never read; an orthographic shadow map). Output:
 // rgb = in-scattered radiance, a = t_end.
 // CPU twin: `cpu::march` (src/volumetric/cpu/march.rs), line for line.
 
@@ -46,17 +48,28 @@
 // The pipeline's specialisation. Both constants are set from the same `Specialisation`
 // (src/volumetric/uniforms.rs) as the uniforms' `light_kind` and `shadow_filter`, which hold
 // the same values for the CPU twin; the shader reads only the constants.
-// 0: point light; 1: spotlight; 2: textured spotlight.
+// 0: point light; 1: spotlight; 2: textured spotlight; 3: directional light.
 override LIGHT_KIND: u32 = 0u;
 // 0: 2×2 PCF of depth comparisons; 1: variance shadow map.
 override SHADOW_FILTER: u32 = 0u;
 
 // The coarse texel's ray and F′ along it (ray.wgsl).
 fn setup_ray(coarse: vec2<u32>) -> Ray {
-    return texel_ray(u, scene_depth, f_prime, coarse);
+    var ray = texel_ray(u, scene_depth, f_prime, coarse);
+    if LIGHT_KIND == 3u {
+        // Parallel light: no 1/sin γ (the closed form needs none).
+        ray.inv_sin = 1.0;
+    }
+    return ray;
 }
 
+// The airlight from 0 to x, up to a constant, of a unit light: F′ (bilinear in the table), or
+// for a directional light −e^(−β·x), whose difference over [a, b] is the closed form
+// e^(−β·a) − e^(−β·b).
 fn f_prime_at(ray: Ray, x: f32) -> f32 {
+    if LIGHT_KIND == 3u {
+        return -exp(-u.beta * x);
+    }
     return f_prime_along(f_prime, u.light_distance, ray, x, 1.0);
 }
 
@@ -117,6 +130,9 @@ fn inverse_depth(texel: vec2<i32>, face: i32, res: f32, tan_half: f32) -> f32 {
 // surface itself: 1/z interpolated at p, against p's own depth along the face's axis. Elsewhere
 // (a silhouette, a step in depth), bilinear PCF of four comparisons with the constant bias.
 fn light_visibility(p: vec3<f32>) -> f32 {
+    if LIGHT_KIND == 3u {
+        return sun_visibility(p);
+    }
     let v = p - u.light;
     let dist = length(v);
     var face = 0u;
@@ -167,10 +183,66 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     return top + f.y * (bottom - top);
 }
 
+// A directional light's planar block may change its depth by at most this fraction of the
+// map's depth range from one texel to the next (a plane 3° from the light's direction, at
+// 512² texels).
+const SUN_PLANE_MAX_STEP: f32 = 0.05;
+
+// A directional light's visibility at p, from its orthographic map (face 0, fitted to the
+// occluders: u.light its origin, u.spot_forward the light's direction, u.vsm_range its depth
+// range). Texels hold depths along the direction, which are linear across the map for a
+// plane, so where the 2×2 texels around p hold one smooth surface (none empty, no step, no
+// twist) p is compared with that surface interpolated at p, with no bias, as for the other
+// lights; elsewhere bilinear PCF with the bias, a fraction of the depth range. Air outside the
+// map's footprint is lit.
+fn sun_visibility(p: vec3<f32>) -> f32 {
+    let clip = faces.view_proj[0] * vec4<f32>(p, 1.0);
+    if abs(clip.x) > 1.0 || abs(clip.y) > 1.0 {
+        return 1.0;
+    }
+    let res = f32(u.shadow_map_size);
+    let st = vec2<f32>(clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5) * res - vec2<f32>(0.5);
+    let base = floor(st);
+    let f = st - base;
+    let limit = i32(u.shadow_map_size) - 1;
+    let range = u.vsm_range;
+    let depth = dot(p - u.light, u.spot_forward);
+    let reach = depth - u.shadow_bias * range;
+    if SHADOW_FILTER == 1u {
+        return vsm_visibility(base, f, 0, limit, reach);
+    }
+    let inner = clamp(vec2<i32>(base), vec2<i32>(0), vec2<i32>(max(limit - 1, 0)));
+    let g = st - vec2<f32>(inner);
+    var z = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
+    for (var k = 0; k < 4; k++) {
+        let texel = min(inner + vec2<i32>(k & 1, k >> 1u), vec2<i32>(limit));
+        z[k] = textureLoad(shadow_map, texel, 0, 0).r;
+    }
+    let z_max = max(max(z[0], z[1]), max(z[2], z[3]));
+    let step = max(max(abs(z[1] - z[0]), abs(z[3] - z[2])), max(abs(z[2] - z[0]), abs(z[3] - z[1])));
+    let twist = abs(z[0] + z[3] - z[1] - z[2]);
+    if z_max < 1e30 && step <= SUN_PLANE_MAX_STEP * range && twist <= 1e-3 * range {
+        let top = z[0] + g.x * (z[1] - z[0]);
+        let bottom = z[2] + g.x * (z[3] - z[2]);
+        let z_p = top + g.y * (bottom - top);
+        return select(0.0, 1.0, depth <= z_p + PLANE_EPS * range);
+    }
+    var lit = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
+    for (var k = 0; k < 4; k++) {
+        let texel = clamp(vec2<i32>(base) + vec2<i32>(k & 1, k >> 1u), vec2<i32>(0), vec2<i32>(limit));
+        let stored = textureLoad(shadow_map, texel, 0, 0).r;
+        lit[k] = select(0.0, 1.0, reach <= stored);
+    }
+    let top = lit[0] + f.x * (lit[1] - lit[0]);
+    let bottom = lit[2] + f.x * (lit[3] - lit[2]);
+    return top + f.y * (bottom - top);
+}
+
 // The part of [0, t_end] that the light reaches: all of it for a point light, the part inside
-// the square frustum for a spotlight (4 half-spaces through the apex; empty when hi < lo).
+// the square frustum for a spotlight (4 half-spaces through the apex; empty when hi < lo), all
+// of it for a directional light.
 fn light_interval(ray: Ray) -> vec2<f32> {
-    if LIGHT_KIND == 0u {
+    if LIGHT_KIND == 0u || LIGHT_KIND == 3u {
         return vec2<f32>(0.0, ray.t_end);
     }
     let o = u.eye - u.light;
@@ -198,7 +270,7 @@ fn light_interval(ray: Ray) -> vec2<f32> {
 
 // The texture's weight at p for a textured spotlight (SpotLight::texture_uv, then the bilinear,
 // edge-clamped lookup of LightTexture::sample; the 1×1 white texture without one) times the
-// cone falloff; 1 for LIGHT_KIND 0 and 1.
+// cone falloff; 1 for LIGHT_KIND 0, 1 and 3.
 fn emission(p: vec3<f32>) -> vec3<f32> {
     if LIGHT_KIND != 2u {
         return vec3<f32>(1.0);

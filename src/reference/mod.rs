@@ -12,6 +12,9 @@
 //!   without a projected texture: the lit parts are the ray's [`frustum_interval`] minus the
 //!   shadowed intervals, and a textured light is integrated between the exact crossings of its
 //!   texel-centre lines.
+//! - [`render_sun_inscatter`]: the same for a directional light
+//!   ([`crate::scene::DirectionalLight`]): exact shadowed intervals (each triangle's prism
+//!   swept along the light), each lit interval in closed form, E/(4π)·(e^(−β·a) − e^(−β·b)).
 //! - [`render_env_radiance`]: dynamic shadows for image-based lighting — opaque objects lit
 //!   only by an HDR environment map, L_o = ∫ L(ω)·f(ω, ωo)·(n·ω)·V(p, ω) dω with exact
 //!   ray-traced visibility V, by Monte Carlo with multiple importance sampling of the map and
@@ -25,6 +28,7 @@ mod intervals;
 mod rng;
 mod rows;
 mod spot;
+mod sun;
 mod volumetric;
 
 pub use airlight::{airlight_physical, airlight_physical_segment};
@@ -36,6 +40,10 @@ pub use env::{
 pub use rng::SplitMix64;
 pub use rows::parallel_rows;
 pub use spot::{SpotScene, frustum_interval, render_spot_inscatter, spot_inscatter_along_ray};
+pub use sun::{
+    SunScene, render_sun_inscatter, sun_inscatter_along_ray, sun_shadow_interval,
+    sun_shadowed_intervals,
+};
 pub use volumetric::{
     InscatterImage, ReferenceOptions, VolumetricScene, inscatter_along_ray, point_in_shadow,
     render_inscatter, shadowed_intervals,

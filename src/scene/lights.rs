@@ -1,5 +1,6 @@
 //! Lights and the medium they shine through: an isotropic point light, a square-frustum
-//! spotlight (optionally textured, the seed's multi-coloured "cookies"), and the homogeneous
+//! spotlight (optionally textured, the seed's multi-coloured "cookies"), a directional light
+//! (the sun), and the homogeneous
 //! fog of Sun et al. 2005.
 //!
 //! Pure mathematics: nothing here knows about wgpu. A spotlight's texture is a
@@ -15,6 +16,55 @@ pub struct PointLight {
     pub position: Vec3,
     /// Radiant intensity per colour channel (W/sr, or any consistent unit).
     pub intensity: Vec3,
+}
+
+/// A directional light: parallel rays from a source at infinity (the sun), of the same
+/// irradiance everywhere it is not shadowed.
+///
+/// # Conventions
+/// `direction` is the direction the light **travels**, from the sun towards the scene (the
+/// sun's forward axis, as in most engines; the sun itself lies towards `-direction`). It need
+/// not be unit, but must be finite and non-zero. `irradiance` E is the irradiance on a surface
+/// facing the sun, per colour channel (W/m², or any consistent unit). The light reaches the
+/// fog unattenuated (no extinction on the light's side: the sun is infinitely far, and the
+/// fog's own attenuation towards it is folded into E), so the in-scattered radiance of a lit
+/// stretch [a, b] of an eye ray in a medium of coefficient β is `E/(4π)·(e^(−β·a) − e^(−β·b))`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionalLight {
+    /// The direction the light travels (from the sun towards the scene), non-zero.
+    pub direction: Vec3,
+    /// Irradiance per colour channel on a surface facing the light.
+    pub irradiance: Vec3,
+}
+
+impl DirectionalLight {
+    /// Checks that `direction` is finite and non-zero and `irradiance` finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |reason: String| {
+            Err(Error::InvalidArgument {
+                name: "directional light",
+                reason,
+            })
+        };
+        if !(self.direction.is_finite() && self.direction.length_squared() > 1e-20) {
+            return bad(format!(
+                "direction must be finite and non-zero, got {}",
+                self.direction
+            ));
+        }
+        if !(self.irradiance.is_finite() && self.irradiance.min_element() >= 0.0) {
+            return bad(format!(
+                "irradiance must be finite and ≥ 0, got {}",
+                self.irradiance
+            ));
+        }
+        Ok(())
+    }
+
+    /// The unit direction the light travels.
+    pub fn unit_direction(&self) -> Vec3 {
+        self.direction.normalize()
+    }
 }
 
 /// A spotlight whose light fills a square frustum (a pyramid with its apex at `position`),

@@ -4,7 +4,7 @@
 //! - `camera.rs`: [`Camera`], the pinhole camera and the pixel → ray convention.
 //! - `camera_matrices.rs`: [`CameraMatrices`], an engine's view and projection (standard or
 //!   reverse-Z depth, [`DepthConvention`]), and [`FrameCamera`], the camera a frame names.
-//! - `lights.rs`: [`PointLight`], [`SpotLight`] (with its [`ConeFalloff`]) and the fog they shine through, [`Medium`].
+//! - `lights.rs`: [`PointLight`], [`SpotLight`] (with its [`ConeFalloff`]), [`DirectionalLight`] and the fog they shine through, [`Medium`].
 //! - `mesh.rs`: [`Mesh`], indexed triangles in model space, and the scenes' shapes.
 //! - `material.rs`: [`Material`], the BRDFs of image-based lighting.
 //! - `image.rs`: [`LightTexture`] (a spotlight's projected texture), image loading, and the
@@ -27,6 +27,6 @@ pub use camera_matrices::{CameraMatrices, DepthConvention, FrameCamera};
 pub use environment::EnvironmentMap;
 pub use image::LightTexture;
 pub(crate) use lights::cone_weight;
-pub use lights::{ConeFalloff, Medium, PointLight, SpotLight};
+pub use lights::{ConeFalloff, DirectionalLight, Medium, PointLight, SpotLight};
 pub use material::Material;
 pub use mesh::Mesh;

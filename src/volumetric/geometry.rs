@@ -3,7 +3,7 @@
 //! spotlight's frustum), the camera's projection at the scattering resolution, and whether a
 //! spotlight's frustum misses the view. No wgpu.
 
-use super::LightFrame;
+use super::{Light, LightFrame};
 use crate::scene::{CameraMatrices, FrameCamera, SpotLight};
 use glam::{Mat4, Vec3, Vec4};
 
@@ -38,6 +38,9 @@ pub(crate) struct FrameGeometry {
     pub scale: u32,
     /// The scattering resolution: the targets' size divided by s, rounded up.
     pub coarse: (u32, u32),
+    /// A directional light's orthographic shadow map, fitted to the occluders (set by the
+    /// plan, which knows the meshes; `None` for other lights and without occluders).
+    pub sun: Option<SunMap>,
 }
 
 impl FrameGeometry {
@@ -53,9 +56,14 @@ impl FrameGeometry {
             camera: cam,
             stretch,
             x_max: cam.far() * stretch,
-            d_light: (frame.light.position() - cam.eye()).length(),
+            // A directional light is at infinity: no distance (and no F′ table).
+            d_light: match frame.light {
+                Light::Directional(_) => 0.0,
+                _ => (frame.light.position() - cam.eye()).length(),
+            },
             scale,
             coarse: (w.div_ceil(scale), h.div_ceil(scale)),
+            sun: None,
         }
     }
 
@@ -70,6 +78,80 @@ impl FrameGeometry {
     /// The near plane of the light's shadow-map projections: 10⁻⁵ of the scene's extent.
     pub fn shadow_near(&self) -> f32 {
         1e-5 * (self.d_light + self.x_max)
+    }
+}
+
+/// A directional light's orthographic shadow map (one face): a square footprint of side
+/// 2·`half_extent` across the light, around the occluders' cross-section, and depths
+/// measured along the light's direction from the plane through `origin`, 0 to `depth`. Each
+/// texel stores the depth of the nearest occluder along its ray (`shadow_cube.wgsl`); air
+/// outside the footprint, or in front of the plane, is lit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SunMap {
+    /// The centre of the map's near plane, where depths are 0.
+    pub origin: Vec3,
+    /// The unit direction the light travels (the map's depth axis).
+    pub direction: Vec3,
+    /// The map's right and up axes (unit, perpendicular to `direction`).
+    pub right: Vec3,
+    /// See `right`.
+    pub up: Vec3,
+    /// Half the side of the square footprint.
+    pub half_extent: f32,
+    /// The depth of the far plane.
+    pub depth: f32,
+}
+
+impl SunMap {
+    /// The map of a light travelling along `direction` (non-zero) over `points` (the
+    /// occluders' world-space vertices): their bounding box in the light's frame (right, up,
+    /// direction), the footprint the square around its cross-section, 1% larger, so no
+    /// occluder reaches the map's edge texels. `None` without points.
+    pub fn fit(direction: Vec3, points: impl Iterator<Item = Vec3>) -> Option<SunMap> {
+        let d = direction.normalize();
+        let helper = if d.y.abs() < 0.99 { Vec3::Y } else { Vec3::X };
+        let right = d.cross(helper).normalize();
+        let up = right.cross(d);
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let mut any = false;
+        for p in points {
+            let q = Vec3::new(p.dot(right), p.dot(up), p.dot(d));
+            lo = lo.min(q);
+            hi = hi.max(q);
+            any = true;
+        }
+        if !any {
+            return None;
+        }
+        let mid = 0.5 * (lo + hi);
+        let half = 0.5 * (hi - lo);
+        // A margin against rounding, relative to the scene's coordinates.
+        let margin = 1e-4 * mid.length().max(half.length()).max(1e-3);
+        let half_extent = 1.01 * half.x.max(half.y) + margin;
+        let depth = 2.02 * half.z + 2.0 * margin;
+        let origin =
+            mid.x * right + mid.y * up + (mid.z - 0.5 * depth) * d;
+        Some(SunMap {
+            origin,
+            direction: d,
+            right,
+            up,
+            half_extent,
+            depth,
+        })
+    }
+
+    /// World → clip of the map: x and y across the footprint (NDC ±1 at its edges, y up), z
+    /// reverse-Z (1 at the near plane through `origin`, 0 at `depth`), w = 1.
+    pub fn view_proj(&self) -> Mat4 {
+        let (r, u, d, o) = (self.right, self.up, self.direction, self.origin);
+        let (e, z) = (self.half_extent, self.depth);
+        Mat4::from_cols(
+            Vec4::new(r.x / e, u.x / e, -d.x / z, 0.0),
+            Vec4::new(r.y / e, u.y / e, -d.y / z, 0.0),
+            Vec4::new(r.z / e, u.z / e, -d.z / z, 0.0),
+            Vec4::new(-r.dot(o) / e, -u.dot(o) / e, 1.0 + d.dot(o) / z, 1.0),
+        )
     }
 }
 

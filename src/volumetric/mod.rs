@@ -1,4 +1,5 @@
-//! `VolumetricShadowPass`: light shafts through fog from point lights and spotlights (up to
+//! `VolumetricShadowPass`: light shafts through fog from point lights, spotlights and
+//! directional lights (up to
 //! [`MAX_LIGHTS`] in one frame), after Wyman & Ramsey,
 //! *Interactive Volumetric Shadows in Participating Media with Single-Scattering* (2008), with
 //! the analytic airlight of Sun et al. 2005 for every unshadowed stretch of every eye ray.
@@ -67,7 +68,7 @@ pub use pass::VolumetricShadowPass;
 pub use plan::{Decision, LightPlan, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 pub use uniforms::{ShadowFaces, VolumetricUniforms};
 
-use crate::scene::{FrameCamera, Medium, PointLight, SpotLight};
+use crate::scene::{DirectionalLight, FrameCamera, Medium, PointLight, SpotLight};
 use glam::{Mat4, Vec3};
 
 /// A mesh inserted into a [`VolumetricShadowPass`] ([`VolumetricShadowPass::insert_mesh`]):
@@ -122,10 +123,24 @@ impl Method {
 }
 
 impl Method {
-    /// The method that runs under `light`, and why when [`Method::Auto`] chose it: the light
+    /// The method that runs under `light`, and why when it is not the one asked for: the light
     /// volume for an untextured light on a device that can blend into `R32Float`
-    /// (`blendable`), the hybrid otherwise.
+    /// (`blendable`), the hybrid otherwise; brute force for a directional light under
+    /// [`Method::Auto`] or [`Method::Hybrid`].
     pub(crate) fn chosen(self, light: &Light<'_>, blendable: bool) -> (Method, &'static str) {
+        if let Light::Directional(_) = light {
+            return match self {
+                Method::Hybrid { steps } => (
+                    Method::BruteForce { steps },
+                    "a directional light is marched by brute force: the hybrid's shadow volumes are built for a light at a point",
+                ),
+                Method::Auto { steps } => (
+                    Method::BruteForce { steps },
+                    "Auto chose brute force: the hybrid's shadow volumes and the light volume are built for a light at a point",
+                ),
+                m => (m, ""),
+            };
+        }
         match self {
             Method::Auto { steps } => {
                 if uniforms::LightKind::of(light) == uniforms::LightKind::TexturedSpot {
@@ -305,6 +320,14 @@ pub enum Light<'a> {
         /// Where a textured spotlight's steps go (ignored without a texture or falloff).
         placement: StepPlacement,
     },
+    /// A directional light (the sun; see [`DirectionalLight`] for its conventions): one
+    /// orthographic shadow map fitted to the occluders' world bounds (air outside its
+    /// footprint is lit), and the closed-form airlight of parallel light,
+    /// `E/(4π)·(e^(−β·a) − e^(−β·b))` per lit stretch [a, b], so no F′ table. Its rays are
+    /// marched by brute force (`Method::Hybrid` and `Method::Auto` map onto
+    /// `Method::BruteForce` with their steps, and the plan says so); `Method::LightVolume` is
+    /// an error. Without occluders every ray is analytic (no march step).
+    Directional(DirectionalLight),
 }
 
 /// Where the steps of a textured spotlight's march go.
@@ -328,24 +351,28 @@ pub enum StepPlacement {
 }
 
 impl Light<'_> {
-    /// The light's position (the spotlight's apex).
+    /// The light's position (the spotlight's apex). A directional light, at infinity, has
+    /// none: `Vec3::ZERO`.
     pub fn position(&self) -> Vec3 {
         match self {
             Light::Point(p) => p.position,
             Light::Spot { light, .. } => light.position,
+            Light::Directional(_) => Vec3::ZERO,
         }
     }
 
-    /// The light's radiant intensity (times the texture, for a textured spotlight).
+    /// The light's radiant intensity (times the texture, for a textured spotlight); a
+    /// directional light's irradiance E.
     pub fn intensity(&self) -> Vec3 {
         match self {
             Light::Point(p) => p.intensity,
             Light::Spot { light, .. } => light.intensity,
+            Light::Directional(d) => d.irradiance,
         }
     }
 
-    /// 0: point light; 1: spotlight; 2: spotlight with a texture or a cone falloff
-    /// (`LIGHT_KIND` in the shader).
+    /// 0: point light; 1: spotlight; 2: spotlight with a texture or a cone falloff;
+    /// 3: directional light (`LIGHT_KIND` in the shader).
     pub fn kind(&self) -> u32 {
         uniforms::LightKind::of(self) as u32
     }
@@ -398,6 +425,18 @@ impl<'a> Lights<'a> {
 impl<'a> From<Light<'a>> for Lights<'a> {
     fn from(light: Light<'a>) -> Self {
         Lights::One(light)
+    }
+}
+
+impl From<DirectionalLight> for Light<'_> {
+    fn from(light: DirectionalLight) -> Self {
+        Light::Directional(light)
+    }
+}
+
+impl From<DirectionalLight> for Lights<'_> {
+    fn from(light: DirectionalLight) -> Self {
+        Lights::One(Light::Directional(light))
     }
 }
 

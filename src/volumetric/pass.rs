@@ -657,11 +657,14 @@ fn prepare_stages(
     if plan.decision(Stage::FPrimeTable) != Decision::Skip {
         slot.f_prime
             .prepare(device, queue, frame.medium.beta, g.d_light)?;
+    } else if march.is_some() {
+        // A directional light: the march binds the table, and never reads it.
+        slot.f_prime.ensure_target(device);
     }
     let shadow = if plan.decision(Stage::ShadowMap) != Decision::Skip {
         let moments = plan.decision(Stage::Moments) != Decision::Skip;
         slot.shadow_map
-            .prepare(device, queue, frame, moments, g.shadow_near())?
+            .prepare(device, queue, frame, moments, g.shadow_near(), g.sun.as_ref())?
     } else {
         ShadowDraws::default()
     };

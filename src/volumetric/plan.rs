@@ -3,7 +3,7 @@
 //! decision, with its reason, from the frame, the pass's configuration and meshes, and what the
 //! pass remembers of the frames it prepared before ([`PlanCache`]).
 
-use super::geometry::{FrameGeometry, spot_misses_view};
+use super::geometry::{FrameGeometry, SunMap, spot_misses_view};
 use super::uniforms::LightKind;
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
 use super::{Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricShadowConfig};
@@ -297,7 +297,8 @@ pub(crate) struct ShadowMapKey {
     size: u32,
     light: LightKind,
     position: [u32; 3],
-    /// A spotlight's direction, up vector and field of view.
+    /// A spotlight's direction, up vector and field of view (a directional light's
+    /// direction).
     spot: Option<([u32; 3], [u32; 3], u32)>,
     /// Each occluder's mesh and model matrix.
     occluders: Vec<(MeshId, [u32; 16])>,
@@ -317,6 +318,7 @@ impl ShadowMapKey {
                     bits3(light.up),
                     light.fov_deg.to_bits(),
                 )),
+                Light::Directional(sun) => Some((bits3(sun.direction), [0; 3], 0)),
                 Light::Point(_) => None,
             },
             occluders: frame
@@ -397,7 +399,19 @@ pub(crate) fn decide(
     cache: &PlanCache,
     blendable: bool,
 ) -> FramePlan {
-    let geometry = FrameGeometry::of(frame);
+    let mut geometry = FrameGeometry::of(frame);
+    if let Light::Directional(sun) = frame.light {
+        geometry.sun = SunMap::fit(
+            sun.direction,
+            frame.occluders.iter().flat_map(|o| {
+                casters[o.mesh.0 as usize]
+                    .mesh
+                    .positions()
+                    .iter()
+                    .map(move |p| o.transform.transform_point3(*p))
+            }),
+        );
+    }
     let mut out = FramePlan {
         plan: VolumetricPlan::all_skipped("", geometry.coarse),
         geometry,
@@ -534,7 +548,7 @@ pub(crate) fn decide(
                 plan.set(
                     Stage::Scattering,
                     Decision::Run,
-                    format!("brute force, {steps} steps over the whole ray"),
+                    auto(format!("brute force, {steps} steps over the whole ray")),
                 );
             }
             Method::Hybrid { .. } => {
@@ -599,7 +613,14 @@ pub(crate) fn decide(
         light_distance: geometry.d_light.to_bits(),
         size: config.f_prime_size,
     };
-    if cache.f_prime == Some(key) {
+    if out.light == LightKind::Directional {
+        // The table, if this slot holds one, is left as it is (and its key with it).
+        plan.set(
+            Stage::FPrimeTable,
+            Decision::Skip,
+            "a directional light's airlight is closed form: E/(4π)·(e^(−β·a) − e^(−β·b)) per lit stretch [a, b]",
+        );
+    } else if cache.f_prime == Some(key) {
         plan.set(
             Stage::FPrimeTable,
             Decision::Reuse,
@@ -611,8 +632,8 @@ pub(crate) fn decide(
             Decision::Run,
             "the light distance or β changed",
         );
+        out.cache.f_prime = Some(key);
     }
-    out.cache.f_prime = Some(key);
 
     let s = geometry.scale;
     out.composite = Some(if s == 1 {
@@ -773,6 +794,19 @@ fn nothing_to_scatter(
 ) -> Option<&'static str> {
     let cam = &frame.camera;
     let intensity = frame.light.intensity();
+    if let Light::Directional(_) = frame.light {
+        // Parallel light: at most E/(4π)·(1 − e^(−β·∞)) = E/(4π) on any ray.
+        let bound = intensity.max_element() / (4.0 * std::f32::consts::PI);
+        return if intensity.max_element() == 0.0 {
+            Some("the light's intensity is 0")
+        } else if bound <= config.min_radiance {
+            Some(
+                "the light's largest possible contribution to any visible pixel is at or below min_radiance",
+            )
+        } else {
+            None
+        };
+    }
     let (_, _, forward) = cam.basis();
     let half_diag = (geometry.stretch.recip()).acos();
     let to_light = (frame.light.position() - cam.eye()).normalize_or_zero();
@@ -788,7 +822,7 @@ fn nothing_to_scatter(
         Light::Spot { light, .. } => {
             spot_misses_view(&light, cam, geometry.aspect, geometry.ray_extent())
         }
-        Light::Point(_) => false,
+        Light::Point(_) | Light::Directional(_) => false,
     };
     if intensity.max_element() == 0.0 {
         Some("the light's intensity is 0")

@@ -9,7 +9,9 @@
 //! its constants ([`Specialisation::constants`]) and the uniforms their `light_kind` and
 //! `shadow_filter` fields, which the CPU twins read in place of the constants.
 
-use super::geometry::{FrameGeometry, LightVolumeTiles, cube_face_view_proj, spot_view_proj};
+use super::geometry::{
+    FrameGeometry, LightVolumeTiles, SunMap, cube_face_view_proj, spot_view_proj,
+};
 use super::{Light, LightFrame, ShadowFilter, StepPlacement, Upsample, VolumetricShadowConfig};
 use glam::{Mat4, Vec3};
 
@@ -23,6 +25,9 @@ pub(crate) enum LightKind {
     /// A spotlight whose intensity varies inside its frustum, by a texture, a cone falloff
     /// or both: lit stretches are marched for it.
     TexturedSpot = 2,
+    /// A directional light: one orthographic face, every ray inside the light's reach, the
+    /// closed-form airlight of parallel light (no F′ table).
+    Directional = 3,
 }
 
 impl LightKind {
@@ -36,11 +41,12 @@ impl LightKind {
                 ..
             } if light.falloff.is_none() => LightKind::Spot,
             Light::Spot { .. } => LightKind::TexturedSpot,
+            Light::Directional(_) => LightKind::Directional,
         }
     }
 
-    /// The faces of the light's shadow map: six for a point light, one (the frustum) for a
-    /// spotlight.
+    /// The faces of the light's shadow map: six for a point light, one (the frustum, or the
+    /// orthographic map) for a spotlight or a directional light.
     pub fn shadow_faces(self) -> u32 {
         if self == LightKind::Point { 6 } else { 1 }
     }
@@ -262,6 +268,20 @@ impl VolumetricUniforms {
                 u.seed_planes = 1.0;
             }
         }
+        if let Light::Directional(sun) = frame.light {
+            // The closed-form airlight of parallel light, E/(4π)·(e^(−β·a) − e^(−β·b)): the
+            // march sums the exponentials' differences and multiplies by `intensity`.
+            u.intensity = (sun.irradiance / (4.0 * std::f32::consts::PI)).to_array();
+            u.spot_forward = sun.unit_direction().to_array();
+            if let Some(map) = geometry.sun {
+                // The map's origin and its depth range, which the bias and the variance
+                // shadow map's moments are relative to.
+                u.light = map.origin.to_array();
+                u.spot_right = map.right.to_array();
+                u.spot_up = map.up.to_array();
+                u.vsm_range = map.depth;
+            }
+        }
         u
     }
 }
@@ -276,8 +296,9 @@ pub struct ShadowFaces {
 
 impl ShadowFaces {
     /// The faces of `light` with near plane `near`: the six cube faces of a point light, or a
-    /// spotlight's frustum in every slot (it uses face 0 only).
-    pub(crate) fn of(light: &Light<'_>, near: f32) -> ShadowFaces {
+    /// spotlight's frustum or a directional light's orthographic map `sun` in every slot
+    /// (they use face 0 only).
+    pub(crate) fn of(light: &Light<'_>, near: f32, sun: Option<&SunMap>) -> ShadowFaces {
         let mut faces = ShadowFaces {
             view_proj: [[0.0; 16]; 6],
         };
@@ -285,6 +306,7 @@ impl ShadowFaces {
             let m: Mat4 = match light {
                 Light::Spot { light, .. } => spot_view_proj(light, near),
                 Light::Point(p) => cube_face_view_proj(p.position, k, near),
+                Light::Directional(_) => sun.map_or(Mat4::IDENTITY, SunMap::view_proj),
             };
             *vp = m.to_cols_array();
         }
@@ -302,21 +324,26 @@ pub(crate) const FACE_STRIDE: u64 = 256;
 pub(crate) struct FaceUniform {
     /// World → clip of this face.
     pub view_proj: [f32; 16],
-    /// The light's position; w 1.
+    /// The light's position (a directional light's map origin); w 1.
     pub light: [f32; 4],
+    /// A directional light's unit direction, w 1: texels store the depth along it from
+    /// `light`. w 0 for the other lights, whose texels store the distance from `light`.
+    pub axis: [f32; 4],
     /// Up to [`FACE_STRIDE`].
-    pub _pad: [f32; 44],
+    pub _pad: [f32; 40],
 }
 
 impl FaceUniform {
-    /// The six face uniforms of `faces` around `light`, each at its [`FACE_STRIDE`] offset.
-    pub fn pack_all(faces: &ShadowFaces, light: Vec3) -> Vec<u8> {
+    /// The six face uniforms of `faces` around `light` (`axis`: a directional light's
+    /// direction, see [`FaceUniform::axis`]), each at its [`FACE_STRIDE`] offset.
+    pub fn pack_all(faces: &ShadowFaces, light: Vec3, axis: Option<Vec3>) -> Vec<u8> {
         let mut data = vec![0u8; 6 * FACE_STRIDE as usize];
         for (k, vp) in faces.view_proj.iter().enumerate() {
             let face = FaceUniform {
                 view_proj: *vp,
                 light: light.extend(1.0).to_array(),
-                _pad: [0.0; 44],
+                axis: axis.map_or([0.0; 4], |a| a.extend(1.0).to_array()),
+                _pad: [0.0; 40],
             };
             let at = k * FACE_STRIDE as usize;
             data[at..at + size_of::<FaceUniform>()].copy_from_slice(bytemuck::bytes_of(&face));
@@ -462,7 +489,7 @@ mod tests {
         let span = check(
             "volumetric/shadow_cube.wgsl",
             "FaceUniform",
-            fields!(FaceUniform; view_proj, light, _pad),
+            fields!(FaceUniform; view_proj, light, axis, _pad),
         );
         assert!(span as usize <= size_of::<FaceUniform>());
         assert_eq!(size_of::<FaceUniform>() as u64, FACE_STRIDE);

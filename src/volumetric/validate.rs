@@ -130,6 +130,15 @@ pub(crate) fn validate_frame(
             validate_light_texture(view.texture())?;
         }
     }
+    if let Light::Directional(sun) = frame.light {
+        sun.validate()?;
+        if frame.method == Method::LightVolume {
+            return Err(invalid(
+                "method",
+                "Method::LightVolume is built for a light at a point, not a directional light: use Method::BruteForce or Method::Auto (brute force for a directional light)",
+            ));
+        }
+    }
     let beta = frame.medium.beta;
     if !(beta.is_finite() && beta >= 0.0) {
         return Err(invalid(

@@ -66,7 +66,11 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
     let l = to_light / dist.max(1e-30);
     let sin_gamma = dir.cross(l).length();
     let gamma = sin_gamma.atan2(dir.dot(l));
-    let inv_sin = 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN);
+    let mut inv_sin = 1.0 / sin_gamma.max(AIRLIGHT_F32_MIN_SIN);
+    if u.light_kind == LightKind::Directional as u32 {
+        // Parallel light: no 1/sin γ (the closed form needs none).
+        inv_sin = 1.0;
+    }
 
     let width = inp.f_prime.1.0;
     let fx = (gamma / PI).clamp(0.0, 1.0) * (width - 1) as f32;
@@ -82,7 +86,12 @@ fn setup_ray(inp: &MarchInputs<'_>, coarse: (u32, u32)) -> Ray {
     }
 }
 
+/// The airlight from 0 to x up to a constant (the WGSL `f_prime_at`): F′, or −e^(−β·x) for a
+/// directional light.
 fn f_prime_at(inp: &MarchInputs<'_>, ray: &Ray, x: f32) -> f32 {
+    if inp.uniforms.light_kind == LightKind::Directional as u32 {
+        return -(-inp.uniforms.beta * x).exp();
+    }
     let (table, (width, height)) = inp.f_prime;
     let fy = (x / (x + inp.uniforms.light_distance)).clamp(0.0, 1.0) * (height - 1) as f32;
     let j0 = (fy.floor() as u32).min(height - 2);
@@ -158,6 +167,9 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     let Some((faces, texels)) = inp.shadow else {
         return 1.0;
     };
+    if u.light_kind == LightKind::Directional as u32 {
+        return sun_visibility(inp, faces, texels, p);
+    }
     let v = p - Vec3::from_array(u.light);
     let dist = v.length();
     let (face, tan_half) = if u.light_kind == LightKind::Point as u32 {
@@ -215,9 +227,70 @@ fn light_visibility(inp: &MarchInputs<'_>, p: Vec3) -> f32 {
     top + f.y * (bottom - top)
 }
 
+/// The WGSL `SUN_PLANE_MAX_STEP`.
+const SUN_PLANE_MAX_STEP: f32 = 0.05;
+
+/// A directional light's visibility at p from its orthographic map (the WGSL
+/// `sun_visibility`).
+fn sun_visibility(inp: &MarchInputs<'_>, faces: &ShadowFaces, texels: &[f32], p: Vec3) -> f32 {
+    let u = inp.uniforms;
+    let clip = Mat4::from_cols_array(&faces.view_proj[0]) * p.extend(1.0);
+    if clip.x.abs() > 1.0 || clip.y.abs() > 1.0 {
+        return 1.0;
+    }
+    let res = u.shadow_map_size as f32;
+    let st = Vec2::new(clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5) * res - Vec2::splat(0.5);
+    let base = st.floor();
+    let f = st - base;
+    let limit = u.shadow_map_size as i32 - 1;
+    let range = u.vsm_range;
+    let depth = (p - Vec3::from_array(u.light)).dot(Vec3::from_array(u.spot_forward));
+    let reach = depth - u.shadow_bias * range;
+    if u.shadow_filter == FilterKind::Vsm as u32 {
+        return vsm_visibility(inp, base, f, 0, reach);
+    }
+    let n = u.shadow_map_size as usize;
+    let stored_at = |tx: i32, ty: i32| texels[ty as usize * n + tx as usize];
+    let inner = (
+        (base.x as i32).clamp(0, (limit - 1).max(0)),
+        (base.y as i32).clamp(0, (limit - 1).max(0)),
+    );
+    let g = st - Vec2::new(inner.0 as f32, inner.1 as f32);
+    let mut z = [0.0f32; 4];
+    for (k, zk) in z.iter_mut().enumerate() {
+        *zk = stored_at(
+            (inner.0 + (k & 1) as i32).min(limit),
+            (inner.1 + (k >> 1) as i32).min(limit),
+        );
+    }
+    let z_max = z[0].max(z[1]).max(z[2].max(z[3]));
+    let step = ((z[1] - z[0]).abs().max((z[3] - z[2]).abs()))
+        .max((z[2] - z[0]).abs().max((z[3] - z[1]).abs()));
+    let twist = (z[0] + z[3] - z[1] - z[2]).abs();
+    if z_max < 1e30 && step <= SUN_PLANE_MAX_STEP * range && twist <= 1e-3 * range {
+        let top = z[0] + g.x * (z[1] - z[0]);
+        let bottom = z[2] + g.x * (z[3] - z[2]);
+        let z_p = top + g.y * (bottom - top);
+        return if depth <= z_p + PLANE_EPS * range {
+            1.0
+        } else {
+            0.0
+        };
+    }
+    let mut lit = [0.0f32; 4];
+    for (k, l) in lit.iter_mut().enumerate() {
+        let tx = (base.x as i32 + (k & 1) as i32).clamp(0, limit);
+        let ty = (base.y as i32 + (k >> 1) as i32).clamp(0, limit);
+        *l = if reach <= stored_at(tx, ty) { 1.0 } else { 0.0 };
+    }
+    let top = lit[0] + f.x * (lit[1] - lit[0]);
+    let bottom = lit[2] + f.x * (lit[3] - lit[2]);
+    top + f.y * (bottom - top)
+}
+
 fn light_interval(inp: &MarchInputs<'_>, ray: &Ray) -> (f32, f32) {
     let u = inp.uniforms;
-    if u.light_kind == LightKind::Point as u32 {
+    if u.light_kind == LightKind::Point as u32 || u.light_kind == LightKind::Directional as u32 {
         return (0.0, ray.t_end);
     }
     let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);

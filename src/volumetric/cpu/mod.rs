@@ -7,7 +7,7 @@
 //! | shader | twin |
 //! |---|---|
 //! | `volumetric/common.wgsl` | `common.rs` (camera rays, view depth) |
-//! | `volumetric/shadow_cube.wgsl` | [`shadow_map_texel`] |
+//! | `volumetric/shadow_cube.wgsl` | [`shadow_map_texel`] ([`sun_shadow_map_texel`] for a directional light) |
 //! | `volumetric/shadow_volume.wgsl` | [`volume_depths`] |
 //! | `volumetric/vsm.wgsl` | [`moments`] |
 //! | `volumetric/f_prime.wgsl` | [`f_prime_table`] |
@@ -38,6 +38,6 @@ pub use composite::{CompositeMode, composite};
 pub use depth_sample::depth_sample_zero;
 pub use f_prime::f_prime_table;
 pub use march::{MarchInputs, TexelsRgba, cube_face, f_prime_lookup, march};
-pub use shadow_cube::shadow_map_texel;
+pub use shadow_cube::{shadow_map_texel, sun_shadow_map_texel};
 pub use shadow_volume::volume_depths;
 pub use vsm::moments;

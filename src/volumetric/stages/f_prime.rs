@@ -77,6 +77,13 @@ impl FPrimeStage {
         beta: f32,
         light_distance: f32,
     ) -> Result<(), Error> {
+        self.ensure_target(device);
+        self.prepare_pipeline(device, queue, beta, light_distance)
+    }
+
+    /// Makes the table's texture if there is none (a directional light's march binds it and
+    /// never reads it: its airlight is closed form).
+    pub fn ensure_target(&mut self, device: &wgpu::Device) {
         if self.target.is_none() {
             let texture = texture_2d(
                 device,
@@ -104,6 +111,15 @@ impl FPrimeStage {
                 group,
             });
         }
+    }
+
+    fn prepare_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        beta: f32,
+        light_distance: f32,
+    ) -> Result<(), Error> {
         self.pipeline.ensure(|| {
             let module = create_shader_module(device, "volumetric/f_prime.wgsl")?;
             let layout = pipeline_layout(device, "build_f_prime", &[Some(&self.layout)]);

@@ -203,7 +203,8 @@ impl LightVolumeStage {
         self.ensure_accum(device, frame.size, g.scale, g.coarse);
         let tan_half = match frame.light {
             crate::volumetric::Light::Spot { light, .. } => light.tan_half_fov(),
-            crate::volumetric::Light::Point(_) => 1.0,
+            // Never a directional light: `validate_frame` refuses the light volume for one.
+            crate::volumetric::Light::Point(_) | crate::volumetric::Light::Directional(_) => 1.0,
         };
         let params = LightVolumeParams::new(
             volume_view_proj(&frame.camera, frame.size, g.coarse, g.scale).to_cols_array(),

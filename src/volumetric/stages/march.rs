@@ -65,12 +65,14 @@ pub(crate) struct MarchKey {
 }
 
 impl MarchKey {
-    /// The pipeline's name: the entry point, then `[spot]` or `[textured spot]`, then `[vsm]`.
+    /// The pipeline's name: the entry point, then `[spot]`, `[textured spot]` or
+    /// `[directional]`, then `[vsm]`.
     fn name(self) -> String {
         let light = match self.spec.light {
             LightKind::Point => "",
             LightKind::Spot => "[spot]",
             LightKind::TexturedSpot => "[textured spot]",
+            LightKind::Directional => "[directional]",
         };
         let filter = match self.spec.filter {
             FilterKind::Pcf => "",

@@ -13,7 +13,7 @@ use super::{
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::scene::Mesh;
-use crate::volumetric::geometry::SHADOW_CLEAR;
+use crate::volumetric::geometry::{SHADOW_CLEAR, SunMap};
 use crate::volumetric::uniforms::{FACE_STRIDE, FaceUniform, LightKind, ShadowFaces};
 use crate::volumetric::{LightFrame, MeshId};
 use wgpu::util::DeviceExt;
@@ -222,7 +222,8 @@ impl ShadowMapStage {
 
     /// Makes the targets and pipelines a frame with a shadow map needs (`moments`: the VSM
     /// pass too), and uploads the faces of `frame`'s light with near plane `near` and the
-    /// occluders' model matrices. Returns what `encode` draws.
+    /// occluders' model matrices (`sun`: a directional light's orthographic map). Returns what
+    /// `encode` draws.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -230,6 +231,7 @@ impl ShadowMapStage {
         frame: &LightFrame<'_>,
         moments: bool,
         near: f32,
+        sun: Option<&SunMap>,
     ) -> Result<ShadowDraws, Error> {
         let (light, occluders) = (&frame.light, frame.occluders);
         self.ensure_targets(device);
@@ -252,14 +254,18 @@ impl ShadowMapStage {
                 )
             })?;
         }
-        let faces = ShadowFaces::of(light, near);
+        let sun = sun.filter(|_| matches!(light, crate::volumetric::Light::Directional(_)));
+        let faces = ShadowFaces::of(light, near, sun);
         self.last_faces = Some(faces);
         self.last_near = near;
         queue.write_buffer(&self.faces, 0, bytemuck::bytes_of(&faces));
         queue.write_buffer(
             &self.face_uniforms,
             0,
-            &FaceUniform::pack_all(&faces, light.position()),
+            &match sun {
+                Some(map) => FaceUniform::pack_all(&faces, map.origin, Some(map.direction)),
+                None => FaceUniform::pack_all(&faces, light.position(), None),
+            },
         );
         let models: Vec<[f32; 16]> = occluders
             .iter()
