@@ -8,6 +8,10 @@
 //!     [--steps 50] [--scale half|full] [--out out/volumetric_lights_bench]
 //! ```
 //!
+//! Then the scene "sun" (the sphere over the ground under a low sun, brute force with
+//! 3 × `--steps` steps, in its own pass): its frame time, and its relative RMSE against the
+//! exact reference `reference::render_sun_inscatter` (`sun.png`, `sun_reference.png`).
+//!
 //! Also writes `lights_1.png`, `lights_4.png` and `lights_16.png` into `--out`: each
 //! configuration's in-scattering over black, tone-mapped (the 16-light image must equal the
 //! 4-light one: the other 12 lights are left out), and `spot_falloff.png`: the two spotlights
@@ -292,4 +296,121 @@ fn main() {
             medians[1] / medians[0]
         );
     }
+    sun_scene(&ctx, &camera, &meshes, sz, frames, 3 * steps, scale, &out);
+}
+
+/// The scene "sun": the sphere over the ground under a low sun (about 23° high), brute force
+/// with `steps` steps (a directional light is always marched by brute force), the sphere the
+/// only occluder (the ground, which shadows no air above it, only in the depth buffer).
+/// Prints the frame's median time with the sun still and with it turning (its map redrawn
+/// each frame), and the relative RMSE against the exact reference; writes `sun.png` and
+/// `sun_reference.png`.
+#[allow(clippy::too_many_arguments)]
+fn sun_scene(
+    ctx: &GpuContext,
+    camera: &crepuscular::scene::Camera,
+    meshes: &[(crepuscular::scene::Mesh, glam::Mat4)],
+    sz: (u32, u32),
+    frames: usize,
+    steps: u32,
+    scale: Scale,
+    out: &std::path::Path,
+) {
+    use crepuscular::reference::{ReferenceOptions, SunScene, render_sun_inscatter};
+    use crepuscular::scene::DirectionalLight;
+    let config = VolumetricShadowConfig {
+        color_format: HDR_FORMAT,
+        ..Default::default()
+    };
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).expect("pass");
+    let (sphere, sphere_transform) = &meshes[0];
+    let occluders = [Occluder {
+        mesh: pass.insert_mesh(&ctx.device, sphere),
+        transform: *sphere_transform,
+    }];
+    let mut triangles = Vec::new();
+    for (m, t) in meshes {
+        triangles.extend(m.world_triangles(t));
+    }
+    let depth = render_depth(ctx, camera, &triangles, sz);
+    let color = color_target(ctx, "colour", sz, HDR_FORMAT);
+    let (depth_view, color_view) = (
+        depth.create_view(&Default::default()),
+        color.create_view(&Default::default()),
+    );
+    let sun = |turn: f32| DirectionalLight {
+        direction: Vec3::new(1.0, -0.45, 0.35 + turn),
+        irradiance: Vec3::new(40.0, 36.0, 30.0),
+    };
+    let beta = 0.2;
+    let mut frame_ms = |turn: f32| -> (f64, crepuscular::volumetric::VolumetricPlan) {
+        let lights = [Light::Directional(sun(turn))];
+        let frame = VolumetricFrame {
+            camera: (*camera).into(),
+            lights: (&lights).into(),
+            medium: crepuscular::scene::Medium { beta },
+            occluders: &occluders,
+            method: Method::BruteForce { steps },
+            scale,
+            upsample: Upsample::default(),
+            size: sz,
+        };
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        record_clear(&mut encoder, &color_view, [0.0, 0.0, 0.0, 1.0]);
+        ctx.queue.submit([encoder.finish()]);
+        wait_idle(ctx);
+        let start = Instant::now();
+        let plan = pass.prepare(&ctx.device, &ctx.queue, &frame).expect("prepare");
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        pass.record(
+            &mut encoder,
+            &VolumetricTargets {
+                depth: &depth_view,
+                color: &color_view,
+            },
+        )
+        .expect("record");
+        ctx.queue.submit([encoder.finish()]);
+        wait_idle(ctx);
+        (start.elapsed().as_secs_f64() * 1e3, plan)
+    };
+    let (mut turning, mut still) = (Vec::new(), Vec::new());
+    for k in 0..frames + 2 {
+        let (t, _) = frame_ms(1e-4 * (k + 1) as f32);
+        let (s, _) = frame_ms(0.0);
+        if k >= 2 {
+            turning.push(t);
+            still.push(s);
+        }
+    }
+    let (_, plan) = frame_ms(0.0);
+    let got = rgba_to_rgb(&read_texels(ctx, &color));
+    let scene = SunScene {
+        camera: *camera,
+        light: sun(0.0),
+        medium: crepuscular::scene::Medium { beta },
+        triangles,
+    };
+    let reference = render_sun_inscatter(&scene, sz.0, sz.1, &ReferenceOptions::default())
+        .expect("reference");
+    let want: Vec<f32> = reference
+        .inscatter
+        .iter()
+        .flat_map(|v| v.to_array())
+        .collect();
+    let stats = crepuscular_dev::metrics::error_stats(&got, &want);
+    write_png_tonemapped(&out.join("sun.png"), sz.0, sz.1, &got, 0.5).expect("write png");
+    write_png_tonemapped(&out.join("sun_reference.png"), sz.0, sz.1, &want, 0.5)
+        .expect("write png");
+    println!(
+        "\nscene \"sun\" (sphere + ground, a sun 23° high, β {beta}), {}×{}, {:?}, {:?}, median of {frames} frames: {:.2} ms with the sun turning (map redrawn), {:.2} ms still; vs the exact reference: relative RMSE {:.4}, p99 {:.4}; wrote sun.png, sun_reference.png",
+        sz.0,
+        sz.1,
+        plan.scattering,
+        scale,
+        median(&turning),
+        median(&still),
+        stats.rel_rmse,
+        stats.p99_rel
+    );
 }

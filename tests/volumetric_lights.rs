@@ -8,7 +8,8 @@
 
 use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{
-    ReferenceOptions, SpotScene, VolumetricScene, render_inscatter, render_spot_inscatter,
+    ReferenceOptions, SpotScene, SunScene, VolumetricScene, render_inscatter, render_spot_inscatter,
+    render_sun_inscatter,
 };
 use crepuscular::scene::{Camera, ConeFalloff, Medium, PointLight, SpotLight};
 use crepuscular::volumetric::{
@@ -334,6 +335,17 @@ fn reference_sum(s: &Setup, lights: &[Light<'_>]) -> Vec<f32> {
                     camera: s.camera,
                     light,
                     texture: None,
+                    medium,
+                    triangles: s.triangles.clone(),
+                },
+                SIZE.0,
+                SIZE.1,
+                &options,
+            ),
+            Light::Directional(light) => render_sun_inscatter(
+                &SunScene {
+                    camera: s.camera,
+                    light,
                     medium,
                     triangles: s.triangles.clone(),
                 },

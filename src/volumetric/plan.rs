@@ -14,14 +14,15 @@ use std::fmt;
 /// A stage of the volumetric pass, in recording order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
-    /// The light's shadow map (a cube for point lights, one face for spotlights), rendered
-    /// from the occluders.
+    /// The light's shadow map (a cube for point lights, one face for spotlights, one
+    /// orthographic face for directional lights), rendered from the occluders.
     ShadowMap,
     /// The variance-shadow-map moments, from the shadow map.
     Moments,
     /// Shadow-volume polygons (CPU) rasterised into nearest and farthest crossing depths.
     ShadowVolumes,
-    /// The per-frame F′(γ, x) table.
+    /// The per-frame F′(γ, x) table (never for a directional light, whose airlight is closed
+    /// form).
     FPrimeTable,
     /// [`Method::LightVolume`]: the light volume displaced from the shadow map and rasterised
     /// into signed F′ sums (the scattering stage then only resolves them).
@@ -53,7 +54,8 @@ impl Stage {
 pub enum ScatteringKind {
     /// No in-scattering is computed.
     None,
-    /// Every ray is lit end to end: F′(t_end) − F′(0).
+    /// Every ray is lit end to end: F′(t_end) − F′(0) (a directional light's closed form
+    /// E/(4π)·(1 − e^(−β·t_end))).
     Analytic,
     /// Analytic outside the shadow-volume crossings, marched with `steps` steps between them.
     Hybrid {

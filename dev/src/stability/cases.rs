@@ -1,6 +1,7 @@
 //! The cases of the stability sweep: the volumetric pass's (optically thin and thick media,
 //! the light at the eye, behind the camera, on and by a view ray and inside geometry, grazing
-//! views and lights, far planes, tiny and huge scenes, huge radiance, spotlights) and the
+//! views and lights, far planes, tiny and huge scenes, huge radiance, spotlights, a grazing sun
+//! in a thick medium) and the
 //! environment pass's (black, single-texel and tiny maps, 1×1 targets, sharp and rough lobes,
 //! radiance beyond f16), each with its bound.
 
@@ -10,7 +11,7 @@ use crate::scenes::env::{boxes, sphere_on_plane};
 use crate::scenes::test_sphere_scene;
 use crepuscular::env::EnvMethod;
 use crepuscular::envmap::EnvironmentMap;
-use crepuscular::scene::{Material, PointLight, SpotLight};
+use crepuscular::scene::{DirectionalLight, Material, PointLight, SpotLight};
 use crepuscular::volumetric::{Method, VolumetricShadowConfig};
 use glam::{Mat4, Vec3};
 
@@ -24,6 +25,7 @@ fn sphere_base(size_full: bool) -> VolCase {
         }),
         beta: 0.05,
         meshes,
+        receivers: Vec::new(),
         config: VolumetricShadowConfig {
             shadow_map_size: if size_full { 1024 } else { 512 },
             f_prime_size: (512, 1024),
@@ -36,7 +38,7 @@ fn sphere_base(size_full: bool) -> VolCase {
 fn point(c: &mut VolCase) -> &mut PointLight {
     match &mut c.light {
         VolLight::Point(p) => p,
-        VolLight::Spot(_) => unreachable!(),
+        VolLight::Spot(_) | VolLight::Sun(_) => unreachable!(),
     }
 }
 
@@ -239,6 +241,20 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
                 c.beta = 2.0;
             }),
         ),
+        case(
+            "sun, grazing, thick medium",
+            "directional light 3° above the horizon, β = 1, brute force 128 steps (the ground a receiver, not an occluder)",
+            Bound::RelRmse(0.02),
+            with(&|c| {
+                c.light = VolLight::Sun(DirectionalLight {
+                    direction: Vec3::new(1.0, -0.0524, 0.3),
+                    irradiance: Vec3::splat(40.0),
+                });
+                c.beta = 1.0;
+                c.method = Method::BruteForce { steps: 128 };
+                c.receivers = c.meshes.split_off(1);
+            }),
+        ),
     ];
     with_light_volume(cases)
 }
@@ -251,7 +267,9 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
 fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
     let again: Vec<Case> = cases
         .iter()
-        .filter(|c| c.name != "spotlight, eye at the apex")
+        // The light volume is built for a light at a point: a directional light's
+        // Method::LightVolume is an error.
+        .filter(|c| c.name != "spotlight, eye at the apex" && !c.name.starts_with("sun"))
         .map(|c| {
             let mut lv = c.clone();
             lv.name = Box::leak(format!("light volume: {}", c.name).into_boxed_str());

@@ -37,10 +37,10 @@ use crepuscular::env::{EnvMethod, EnvShadowConfig};
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{
-    EnvReferenceOptions, EnvScene, ReferenceOptions, SpotScene, VolumetricScene,
-    render_env_radiance, render_inscatter, render_spot_inscatter,
+    EnvReferenceOptions, EnvScene, ReferenceOptions, SpotScene, SunScene, VolumetricScene,
+    render_env_radiance, render_inscatter, render_spot_inscatter, render_sun_inscatter,
 };
-use crepuscular::scene::{Camera, Medium, Mesh, PointLight, SpotLight};
+use crepuscular::scene::{Camera, DirectionalLight, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame,
     VolumetricShadowConfig, VolumetricShadowPass,
@@ -82,6 +82,7 @@ impl std::fmt::Display for Bound {
 pub(crate) enum VolLight {
     Point(PointLight),
     Spot(SpotLight),
+    Sun(DirectionalLight),
 }
 
 #[derive(Clone, Debug)]
@@ -90,6 +91,10 @@ pub(crate) struct VolCase {
     pub(crate) light: VolLight,
     pub(crate) beta: f32,
     pub(crate) meshes: Vec<(Mesh, Mat4)>,
+    /// Surfaces that end view rays (in the depth buffer and the reference) but are not given
+    /// to the pass as occluders: a ground under a sun, which shadows no air above it and would
+    /// widen the sun's orthographic map.
+    pub(crate) receivers: Vec<(Mesh, Mat4)>,
     pub(crate) config: VolumetricShadowConfig,
     pub(crate) method: Method,
 }
@@ -276,9 +281,13 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         });
         triangles.extend(m.world_triangles(t));
     }
+    for (m, t) in &v.receivers {
+        triangles.extend(m.world_triangles(t));
+    }
     let depth = render_depth(ctx, &v.camera, &triangles, size);
     let light = match v.light {
         VolLight::Point(p) => Light::Point(p),
+        VolLight::Sun(s) => Light::Directional(s),
         VolLight::Spot(s) => Light::Spot {
             light: s,
             texture: None,
@@ -374,6 +383,22 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
                 },
             )
             .expect("reference");
+            let truth = img
+                .inscatter
+                .iter()
+                .map(|c| (f64::from(c.x) + f64::from(c.y) + f64::from(c.z)) / 3.0)
+                .collect();
+            (truth, None)
+        }
+        VolLight::Sun(light) => {
+            let scene = SunScene {
+                camera: v.camera,
+                light,
+                medium,
+                triangles,
+            };
+            let img = render_sun_inscatter(&scene, size.0, size.1, &ReferenceOptions::default())
+                .expect("reference");
             let truth = img
                 .inscatter
                 .iter()

@@ -237,3 +237,94 @@ fn several_lights_attenuate_once() {
     );
     assert_eq!(plan.reason(Stage::ShadowMap), "no lights");
 }
+
+/// A directional light: brute force whatever the method asks for (with the reason), no F′
+/// table (and the slot's table left as it is), its map fitted around the occluders and
+/// reused while the direction and the occluders hold, analytic without occluders, and left
+/// out below `min_radiance`.
+#[test]
+fn a_directional_light_is_planned_as_parallel_light() {
+    use crate::scene::DirectionalLight;
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0, 0),
+        transform: Mat4::from_translation(Vec3::new(3.0, 0.0, 0.0)),
+    }];
+    let config = VolumetricShadowConfig::default();
+    let sun = |direction: Vec3| {
+        let mut fr = frame(&occluders, Vec3::ZERO, Method::Hybrid { steps: 8 });
+        fr.light = Light::Directional(DirectionalLight {
+            direction,
+            irradiance: Vec3::splat(10.0),
+        });
+        fr
+    };
+    // A point light's frame first: its F′ key must survive the directional frame.
+    let point = decide(
+        &frame(&occluders, Vec3::new(2.0, 5.0, 1.0), Method::Hybrid { steps: 8 }),
+        &config,
+        &casters,
+        &PlanCache::default(),
+        true,
+    );
+    let fr = sun(Vec3::new(1.0, -0.5, 0.2));
+    let first = decide(&fr, &config, &casters, &point.cache, true);
+    assert_eq!(first.plan.scattering, ScatteringKind::BruteForce { steps: 8 });
+    assert!(
+        first
+            .plan
+            .reason(Stage::Scattering)
+            .contains("built for a light at a point")
+    );
+    assert_eq!(first.plan.decision(Stage::FPrimeTable), Decision::Skip);
+    assert_eq!(first.plan.decision(Stage::ShadowVolumes), Decision::Skip);
+    assert!(first.plan.runs(Stage::ShadowMap));
+    assert_eq!(first.cache.f_prime, point.cache.f_prime);
+    assert!(first.volume.is_none());
+    // The map: around the moved sphere (centre (3, 1, 0), radius 1, its 16×8 vertices a
+    // little inside the sphere's bounds), its axes orthonormal.
+    let map = first.geometry.sun.expect("a fitted map");
+    assert!((map.half_extent - 1.01).abs() < 0.05, "{map:?}");
+    assert!((map.depth - 2.02).abs() < 0.05, "{map:?}");
+    let centre = map.origin + 0.5 * map.depth * map.direction;
+    assert!((centre - Vec3::new(3.0, 1.0, 0.0)).length() < 0.05, "{map:?}");
+    assert!(map.right.dot(map.direction).abs() < 1e-6 && map.up.dot(map.direction).abs() < 1e-6);
+    // The sphere's centre projects to the middle of the map, at half its depth (reverse-Z).
+    let c = map.view_proj() * Vec3::new(3.0, 1.0, 0.0).extend(1.0);
+    assert!(c.x.abs() < 0.05 && c.y.abs() < 0.05 && (c.z - 0.5).abs() < 0.05, "{c}");
+
+    let again = decide(&fr, &config, &casters, &first.cache, true);
+    assert_eq!(again.plan.decision(Stage::ShadowMap), Decision::Reuse);
+    let turned = decide(
+        &sun(Vec3::new(1.0, -0.6, 0.2)),
+        &config,
+        &casters,
+        &first.cache,
+        true,
+    );
+    assert!(turned.plan.runs(Stage::ShadowMap));
+
+    let mut auto = sun(Vec3::new(1.0, -0.5, 0.2));
+    auto.method = Method::Auto { steps: 12 };
+    let auto = decide(&auto, &config, &casters, &first.cache, true);
+    assert_eq!(auto.plan.scattering, ScatteringKind::BruteForce { steps: 12 });
+    assert_eq!(auto.plan.decision(Stage::LightVolume), Decision::Skip);
+
+    let mut bare = sun(Vec3::new(1.0, -0.5, 0.2));
+    bare.occluders = &[];
+    let bare = decide(&bare, &config, &casters, &PlanCache::default(), true);
+    assert_eq!(bare.plan.scattering, ScatteringKind::Analytic);
+    assert!(!bare.plan.runs(Stage::ShadowMap) && !bare.plan.runs(Stage::FPrimeTable));
+    assert!(bare.geometry.sun.is_none());
+
+    // Its bound is E/(4π): 10/(4π) ≈ 0.796.
+    let dim = |min_radiance: f32| {
+        let config = VolumetricShadowConfig {
+            min_radiance,
+            ..Default::default()
+        };
+        decide(&fr, &config, &casters, &PlanCache::default(), true).left_out
+    };
+    assert!(dim(0.79).is_none());
+    assert!(dim(0.80).is_some());
+}
