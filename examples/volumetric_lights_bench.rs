@@ -304,7 +304,8 @@ fn main() {
 /// only occluder (the ground, which shadows no air above it, only in the depth buffer).
 /// Prints the frame's median time with the sun still and with it turning (its map redrawn
 /// each frame), and the relative RMSE against the exact reference; writes `sun.png` and
-/// `sun_reference.png`.
+/// `sun_reference.png` (per pixel, the share of its ray's unshadowed in-scattering that the
+/// shadow removes: black is a ray lit end to end).
 #[allow(clippy::too_many_arguments)]
 fn sun_scene(
     ctx: &GpuContext,
@@ -360,7 +361,9 @@ fn sun_scene(
         ctx.queue.submit([encoder.finish()]);
         wait_idle(ctx);
         let start = Instant::now();
-        let plan = pass.prepare(&ctx.device, &ctx.queue, &frame).expect("prepare");
+        let plan = pass
+            .prepare(&ctx.device, &ctx.queue, &frame)
+            .expect("prepare");
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         pass.record(
             &mut encoder,
@@ -391,17 +394,40 @@ fn sun_scene(
         medium: crepuscular::scene::Medium { beta },
         triangles,
     };
-    let reference = render_sun_inscatter(&scene, sz.0, sz.1, &ReferenceOptions::default())
-        .expect("reference");
+    let reference =
+        render_sun_inscatter(&scene, sz.0, sz.1, &ReferenceOptions::default()).expect("reference");
     let want: Vec<f32> = reference
         .inscatter
         .iter()
         .flat_map(|v| v.to_array())
         .collect();
     let stats = crepuscular_dev::metrics::error_stats(&got, &want);
-    write_png_tonemapped(&out.join("sun.png"), sz.0, sz.1, &got, 0.5).expect("write png");
-    write_png_tonemapped(&out.join("sun_reference.png"), sz.0, sz.1, &want, 0.5)
-        .expect("write png");
+    // The shafts remove a few per cent of the in-scattering: each image shows, per pixel, the
+    // share of its ray's unshadowed closed form E/(4π)·(1 − e^(−β·t)) that is missing, scaled
+    // so that the reference's largest share is white (black: a ray lit end to end).
+    let e = sun(0.0).irradiance.x / (4.0 * std::f32::consts::PI);
+    let missing = |v: &[f32]| -> Vec<f32> {
+        v.chunks_exact(3)
+            .zip(&reference.ray_length)
+            .map(|(c, &t)| (1.0 - c[0] / (e * (1.0 - (-beta * t).exp()))).max(0.0))
+            .collect()
+    };
+    let (m_got, m_want) = (missing(&got), missing(&want));
+    let top = m_want.iter().copied().fold(1e-6f32, f32::max);
+    let grey = |m: &[f32]| -> Vec<f32> { m.iter().flat_map(|x| [x / top; 3]).collect() };
+    write_png_tonemapped(&out.join("sun.png"), sz.0, sz.1, &grey(&m_got), 3.0).expect("write png");
+    write_png_tonemapped(
+        &out.join("sun_reference.png"),
+        sz.0,
+        sz.1,
+        &grey(&m_want),
+        3.0,
+    )
+    .expect("write png");
+    println!(
+        "sun.png, sun_reference.png: the share of each ray's unshadowed in-scattering its shadow removes, white = {:.3}",
+        top
+    );
     println!(
         "\nscene \"sun\" (sphere + ground, a sun 23° high, β {beta}), {}×{}, {:?}, {:?}, median of {frames} frames: {:.2} ms with the sun turning (map redrawn), {:.2} ms still; vs the exact reference: relative RMSE {:.4}, p99 {:.4}; wrote sun.png, sun_reference.png",
         sz.0,

@@ -8,8 +8,8 @@
 
 use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{
-    ReferenceOptions, SpotScene, SunScene, VolumetricScene, render_inscatter, render_spot_inscatter,
-    render_sun_inscatter,
+    ReferenceOptions, SpotScene, SunScene, VolumetricScene, render_inscatter,
+    render_spot_inscatter, render_sun_inscatter,
 };
 use crepuscular::scene::{Camera, ConeFalloff, Medium, PointLight, SpotLight};
 use crepuscular::volumetric::{

@@ -116,7 +116,12 @@ fn sun_stages_match_their_cpu_twins() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
-    for filter in [ShadowFilter::Pcf, ShadowFilter::Vsm { bleed_reduction: 0.2 }] {
+    for filter in [
+        ShadowFilter::Pcf,
+        ShadowFilter::Vsm {
+            bleed_reduction: 0.2,
+        },
+    ] {
         let config = VolumetricShadowConfig {
             shadow_map_size: 128,
             shadow_filter: filter,
@@ -243,7 +248,8 @@ fn sun_plans_and_errors() {
             let (n, far) = (f.camera.near, f.camera.far);
             let z = n * far / (far - d * (far - n));
             let t = z / dir.normalize().dot(fwd);
-            let want = sun().irradiance.x / (4.0 * std::f32::consts::PI) * (1.0 - (-BETA * t).exp());
+            let want =
+                sun().irradiance.x / (4.0 * std::f32::consts::PI) * (1.0 - (-BETA * t).exp());
             let k = ((j * SIZE.0 + i) * 4) as usize;
             worst = worst.max((got[k] - want).abs() / want);
             sum += f64::from(got[k]);
@@ -301,7 +307,11 @@ fn sun_shafts_match_the_exact_reference() {
     };
     let reference = render_sun_inscatter(&scene, SIZE.0, SIZE.1, &ReferenceOptions::default())
         .expect("reference");
-    let want: Vec<f32> = reference.inscatter.iter().flat_map(|v| v.to_array()).collect();
+    let want: Vec<f32> = reference
+        .inscatter
+        .iter()
+        .flat_map(|v| v.to_array())
+        .collect();
     // The same scene with no shadow at all: the test must be able to tell them apart.
     let unshadowed = SunScene {
         triangles: Vec::new(),
@@ -406,7 +416,11 @@ fn a_sun_and_a_point_light_add_up() {
     assert_eq!(id, f.occluders[0].mesh);
     let (_, sun_alone) = run(&mut solo, &[Light::Directional(sun())], background);
     let (_, point_alone) = run(&mut solo, &[point], [0.0; 4]);
-    let sum: Vec<f32> = sun_alone.iter().zip(&point_alone).map(|(a, b)| a + b).collect();
+    let sum: Vec<f32> = sun_alone
+        .iter()
+        .zip(&point_alone)
+        .map(|(a, b)| a + b)
+        .collect();
     let peak = sum.iter().copied().fold(0.0f32, f32::max);
     // Rgba16Float targets: half-float rounding (2⁻¹¹ relative) of each part.
     let a = agreement(&both, &sum, 2e-3, 1e-2 * peak);

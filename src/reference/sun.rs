@@ -146,14 +146,15 @@ pub fn sun_inscatter_along_ray(
     };
     let beta = f64::from(scene.medium.beta);
     let e = scene.light.irradiance;
-    if !(beta > 0.0) || e == Vec3::ZERO || t_end == 0.0 {
+    if beta <= 0.0 || beta.is_nan() || e == Vec3::ZERO || t_end == 0.0 {
         return (Vec3::ZERO, t_end as f32);
     }
     // e^(−β·a) − e^(−β·b), without cancellation.
     let lit = |a: f64, b: f64| (-beta * a).exp() * -(-beta * (b - a)).exp_m1();
     let mut sum = 0.0;
     let mut x = 0.0;
-    for (a, b) in sun_shadowed_intervals(scene.light.direction, &scene.triangles, origin, dir, t_end)
+    for (a, b) in
+        sun_shadowed_intervals(scene.light.direction, &scene.triangles, origin, dir, t_end)
     {
         if a > x {
             sum += lit(x, a);
@@ -200,10 +201,16 @@ mod tests {
         ];
         let o = DVec3::new(-5.0, 0.5, -0.5);
         let iv = sun_shadow_interval(&tri, DVec3::NEG_Y, o, DVec3::X, 10.0).unwrap();
-        assert!((iv.0 - 4.25).abs() < 1e-12 && (iv.1 - 5.75).abs() < 1e-12, "{iv:?}");
+        assert!(
+            (iv.0 - 4.25).abs() < 1e-12 && (iv.1 - 5.75).abs() < 1e-12,
+            "{iv:?}"
+        );
         // Above the triangle: lit. Light parallel to the triangle: no shadow.
         let above = DVec3::new(-5.0, 1.5, -0.5);
-        assert_eq!(sun_shadow_interval(&tri, DVec3::NEG_Y, above, DVec3::X, 10.0), None);
+        assert_eq!(
+            sun_shadow_interval(&tri, DVec3::NEG_Y, above, DVec3::X, 10.0),
+            None
+        );
         assert_eq!(sun_shadow_interval(&tri, DVec3::X, o, DVec3::X, 10.0), None);
         // Winding does not matter.
         let flipped = [tri[0], tri[2], tri[1]];

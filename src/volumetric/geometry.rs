@@ -129,8 +129,7 @@ impl SunMap {
         let margin = 1e-4 * mid.length().max(half.length()).max(1e-3);
         let half_extent = 1.01 * half.x.max(half.y) + margin;
         let depth = 2.02 * half.z + 2.0 * margin;
-        let origin =
-            mid.x * right + mid.y * up + (mid.z - 0.5 * depth) * d;
+        let origin = mid.x * right + mid.y * up + (mid.z - 0.5 * depth) * d;
         Some(SunMap {
             origin,
             direction: d,

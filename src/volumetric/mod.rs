@@ -11,6 +11,10 @@
 //! the caller's HDR colour, and multiplies what was there by e^(−β·t), once per frame whatever
 //! the number of lights ([`Lights`]).
 //!
+//! A directional light ([`Light::Directional`]) of irradiance E, whose light reaches the fog
+//! unattenuated, adds `E·∫₀^t β/(4π)·V(x)·e^(−β·x) dx`: on each lit stretch [a, b] the closed
+//! form `E/(4π)·(e^(−β·a) − e^(−β·b))`, with V from one orthographic shadow map.
+//!
 //! # Stages (one shader and one CPU twin each)
 //! | stage | shader | CPU twin |
 //! |---|---|---|

@@ -663,8 +663,14 @@ fn prepare_stages(
     }
     let shadow = if plan.decision(Stage::ShadowMap) != Decision::Skip {
         let moments = plan.decision(Stage::Moments) != Decision::Skip;
-        slot.shadow_map
-            .prepare(device, queue, frame, moments, g.shadow_near(), g.sun.as_ref())?
+        slot.shadow_map.prepare(
+            device,
+            queue,
+            frame,
+            moments,
+            g.shadow_near(),
+            g.sun.as_ref(),
+        )?
     } else {
         ShadowDraws::default()
     };

@@ -261,7 +261,11 @@ fn a_directional_light_is_planned_as_parallel_light() {
     };
     // A point light's frame first: its F′ key must survive the directional frame.
     let point = decide(
-        &frame(&occluders, Vec3::new(2.0, 5.0, 1.0), Method::Hybrid { steps: 8 }),
+        &frame(
+            &occluders,
+            Vec3::new(2.0, 5.0, 1.0),
+            Method::Hybrid { steps: 8 },
+        ),
         &config,
         &casters,
         &PlanCache::default(),
@@ -269,7 +273,10 @@ fn a_directional_light_is_planned_as_parallel_light() {
     );
     let fr = sun(Vec3::new(1.0, -0.5, 0.2));
     let first = decide(&fr, &config, &casters, &point.cache, true);
-    assert_eq!(first.plan.scattering, ScatteringKind::BruteForce { steps: 8 });
+    assert_eq!(
+        first.plan.scattering,
+        ScatteringKind::BruteForce { steps: 8 }
+    );
     assert!(
         first
             .plan
@@ -287,11 +294,17 @@ fn a_directional_light_is_planned_as_parallel_light() {
     assert!((map.half_extent - 1.01).abs() < 0.05, "{map:?}");
     assert!((map.depth - 2.02).abs() < 0.05, "{map:?}");
     let centre = map.origin + 0.5 * map.depth * map.direction;
-    assert!((centre - Vec3::new(3.0, 1.0, 0.0)).length() < 0.05, "{map:?}");
+    assert!(
+        (centre - Vec3::new(3.0, 1.0, 0.0)).length() < 0.05,
+        "{map:?}"
+    );
     assert!(map.right.dot(map.direction).abs() < 1e-6 && map.up.dot(map.direction).abs() < 1e-6);
     // The sphere's centre projects to the middle of the map, at half its depth (reverse-Z).
     let c = map.view_proj() * Vec3::new(3.0, 1.0, 0.0).extend(1.0);
-    assert!(c.x.abs() < 0.05 && c.y.abs() < 0.05 && (c.z - 0.5).abs() < 0.05, "{c}");
+    assert!(
+        c.x.abs() < 0.05 && c.y.abs() < 0.05 && (c.z - 0.5).abs() < 0.05,
+        "{c}"
+    );
 
     let again = decide(&fr, &config, &casters, &first.cache, true);
     assert_eq!(again.plan.decision(Stage::ShadowMap), Decision::Reuse);
@@ -307,7 +320,10 @@ fn a_directional_light_is_planned_as_parallel_light() {
     let mut auto = sun(Vec3::new(1.0, -0.5, 0.2));
     auto.method = Method::Auto { steps: 12 };
     let auto = decide(&auto, &config, &casters, &first.cache, true);
-    assert_eq!(auto.plan.scattering, ScatteringKind::BruteForce { steps: 12 });
+    assert_eq!(
+        auto.plan.scattering,
+        ScatteringKind::BruteForce { steps: 12 }
+    );
     assert_eq!(auto.plan.decision(Stage::LightVolume), Decision::Skip);
 
     let mut bare = sun(Vec3::new(1.0, -0.5, 0.2));
