@@ -287,8 +287,28 @@ fn sun_shafts_match_the_exact_reference() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
+    // PCF (the default), and the variance shadow map, whose moments clamp the stored depths to
+    // the map's range: air beyond its far plane must still be lit where nothing is in the way.
+    // (Without that clamp the VSM's shafts measured 0.024 here; both measure about 0.001.)
+    for (filter, bound) in [
+        (ShadowFilter::Pcf, 0.02),
+        (
+            ShadowFilter::Vsm {
+                bleed_reduction: 0.2,
+            },
+            0.01,
+        ),
+    ] {
+        compare_with_reference(&ctx, filter, bound);
+    }
+}
+
+/// Brute force 200 steps at 512² with `filter` against the exact reference: relative RMSE
+/// within `bound` over the image and on the pixels whose rays cross the shadow.
+fn compare_with_reference(ctx: &GpuContext, filter: ShadowFilter, bound: f64) {
     let config = VolumetricShadowConfig {
         shadow_map_size: 512,
+        shadow_filter: filter,
         ..Default::default()
     };
     let (mut pass, f) = fixture(&ctx, &config);
@@ -337,7 +357,12 @@ fn sun_shafts_match_the_exact_reference() {
         want.iter().copied().fold(f32::INFINITY, f32::min),
         want.iter().copied().fold(0.0f32, f32::max),
     );
-    out_png("volumetric_sun_gpu.png", &got, range);
+    let tag = if filter == ShadowFilter::Pcf {
+        "pcf"
+    } else {
+        "vsm"
+    };
+    out_png(&format!("volumetric_sun_gpu_{tag}.png"), &got, range);
     out_png("volumetric_sun_reference.png", &want, range);
     let stats = error_stats(&got, &want);
     let unshadowed_stats = error_stats(&lit, &want);
@@ -357,7 +382,7 @@ fn sun_shafts_match_the_exact_reference() {
         error_stats(&pick(&lit), &pick(&want)),
     );
     println!(
-        "{}: sun brute force (200 steps, 512² map, β {beta}) vs exact reference: relative RMSE {:.4}, p99 {:.4}; on the {} pixels crossing the shadow {:.4} (no shadows at all: {:.4} there, {:.4} overall)",
+        "{}: sun brute force (200 steps, 512² map, {filter:?}, β {beta}) vs exact reference: relative RMSE {:.4}, p99 {:.4}; on the {} pixels crossing the shadow {:.4} (no shadows at all: {:.4} there, {:.4} overall)",
         ctx.describe(),
         stats.rel_rmse,
         stats.p99_rel,
@@ -376,10 +401,14 @@ fn sun_shafts_match_the_exact_reference() {
         "the shadow must matter where it is: {}",
         in_shaft_unshadowed.rel_rmse
     );
-    assert!(stats.rel_rmse < 0.02, "relative RMSE {}", stats.rel_rmse);
     assert!(
-        in_shaft.rel_rmse < 0.02,
-        "relative RMSE in the shafts {}",
+        stats.rel_rmse < bound,
+        "{filter:?}: relative RMSE {}",
+        stats.rel_rmse
+    );
+    assert!(
+        in_shaft.rel_rmse < bound,
+        "{filter:?}: relative RMSE in the shafts {}",
         in_shaft.rel_rmse
     );
 }

@@ -209,7 +209,9 @@ fn sun_visibility(p: vec3<f32>) -> f32 {
     let depth = dot(p - u.light, u.spot_forward);
     let reach = depth - u.shadow_bias * range;
     if SHADOW_FILTER == 1u {
-        return vsm_visibility(base, f, 0, limit, reach);
+        // The moments clamp the stored depths to the range (an empty texel reads 1): air beyond
+        // the map's far plane compares as at it, lit where nothing is in the way.
+        return vsm_visibility(base, f, 0, limit, min(reach, range));
     }
     let inner = clamp(vec2<i32>(base), vec2<i32>(0), vec2<i32>(max(limit - 1, 0)));
     let g = st - vec2<f32>(inner);

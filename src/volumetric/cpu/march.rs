@@ -247,7 +247,8 @@ fn sun_visibility(inp: &MarchInputs<'_>, faces: &ShadowFaces, texels: &[f32], p:
     let depth = (p - Vec3::from_array(u.light)).dot(Vec3::from_array(u.spot_forward));
     let reach = depth - u.shadow_bias * range;
     if u.shadow_filter == FilterKind::Vsm as u32 {
-        return vsm_visibility(inp, base, f, 0, reach);
+        // Air beyond the map's far plane compares as at it (the moments clamp to the range).
+        return vsm_visibility(inp, base, f, 0, reach.min(range));
     }
     let n = u.shadow_map_size as usize;
     let stored_at = |tx: i32, ty: i32| texels[ty as usize * n + tx as usize];
