@@ -311,14 +311,14 @@ fn compare_with_reference(ctx: &GpuContext, filter: ShadowFilter, bound: f64) {
         shadow_filter: filter,
         ..Default::default()
     };
-    let (mut pass, f) = fixture(&ctx, &config);
+    let (mut pass, f) = fixture(ctx, &config);
     let lights = [Light::Directional(sun())];
     // A denser fog than the twins' tests: the shafts near the sphere weigh more.
     let beta = 0.2;
     let mut fr = frame(&f, &lights, Method::BruteForce { steps: 200 });
     fr.medium = Medium { beta };
-    let (_, color) = pass_frame(&ctx, &mut pass, &fr, &f.depth, [0.0; 4]);
-    let got = rgb(&read_texels(&ctx, &color));
+    let (_, color) = pass_frame(ctx, &mut pass, &fr, &f.depth, [0.0; 4]);
+    let got = rgb(&read_texels(ctx, &color));
     let scene = SunScene {
         camera: f.camera,
         light: sun(),
