@@ -123,7 +123,7 @@ pub struct VolumetricUniforms {
     /// The method's march steps.
     pub steps: u32,
     /// The hybrid's crossing passes keep only crossings in front of the caller's surface:
-    /// closer than (1 − surface_margin) times its view depth ([`SURFACE_MARGIN`]), so that an
+    /// closer than (1 − surface_margin) times its view depth (the crate packs 10⁻³), so that an
     /// occluder's own surface is not a crossing.
     pub surface_margin: f32,
     /// The shadow-map bias, as a fraction of the distance to the light.
