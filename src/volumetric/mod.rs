@@ -272,6 +272,46 @@ impl Default for VolumetricShadowConfig {
     }
 }
 
+/// What [`VolumetricShadowPass::set_quality`] changes without rebuilding the pass: the parts of
+/// [`VolumetricShadowConfig`] that trade quality for time and memory (same ranges and
+/// defaults), as opposed to the formats of the caller's targets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VolumetricQuality {
+    /// The side of each light's shadow-map faces ([`VolumetricShadowConfig::shadow_map_size`]).
+    pub shadow_map_size: u32,
+    /// The F′ table's size ([`VolumetricShadowConfig::f_prime_size`]).
+    pub f_prime_size: (u32, u32),
+    /// The march's shadow-map query ([`VolumetricShadowConfig::shadow_filter`]).
+    pub shadow_filter: ShadowFilter,
+}
+
+impl Default for VolumetricQuality {
+    fn default() -> Self {
+        VolumetricShadowConfig::default().quality()
+    }
+}
+
+impl VolumetricShadowConfig {
+    /// The configuration's [`VolumetricQuality`].
+    pub fn quality(&self) -> VolumetricQuality {
+        VolumetricQuality {
+            shadow_map_size: self.shadow_map_size,
+            f_prime_size: self.f_prime_size,
+            shadow_filter: self.shadow_filter,
+        }
+    }
+
+    /// The configuration with `quality`'s fields in place of its own.
+    pub fn with_quality(&self, quality: VolumetricQuality) -> VolumetricShadowConfig {
+        VolumetricShadowConfig {
+            shadow_map_size: quality.shadow_map_size,
+            f_prime_size: quality.f_prime_size,
+            shadow_filter: quality.shadow_filter,
+            ..*self
+        }
+    }
+}
+
 /// One shadow-casting instance: a mesh inserted with [`VolumetricShadowPass::insert_mesh`] and
 /// its model-to-world transform.
 #[derive(Clone, Copy, Debug, PartialEq)]

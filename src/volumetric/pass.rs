@@ -3,7 +3,8 @@
 //! the caller's encoder. Nothing flows back from `record` to the next `prepare`.
 
 use super::plan::{
-    FramePlan, PlanCache, ScatteringKind, ShadowCaster, Stage, VolumetricPlan, combine, decide,
+    FramePlan, PlanCache, QualityChange, ScatteringKind, ShadowCaster, Stage, VolumetricPlan,
+    combine, decide,
 };
 use super::stages::composite::{CompositeBindings, CompositeKey, CompositeStage};
 use super::stages::depth_sample::DepthSampleStage;
@@ -16,8 +17,8 @@ use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniform
 use super::validate::{validate_config, validate_frame};
 use super::volumes::VolumeGeometry;
 use super::{
-    Decision, Light, LightFrame, MAX_LIGHTS, VolumetricFrame, VolumetricShadowConfig,
-    VolumetricTargets,
+    Decision, Light, LightFrame, MAX_LIGHTS, VolumetricFrame, VolumetricQuality,
+    VolumetricShadowConfig, VolumetricTargets,
 };
 use crate::Error;
 use crate::gpu::GpuTimer;
@@ -299,8 +300,56 @@ impl VolumetricShadowPass {
     /// next frame to reuse what was never written).
     pub fn invalidate(&mut self) {
         for slot in &mut self.lights {
-            slot.cache = PlanCache::default();
+            slot.cache = PlanCache {
+                quality: slot.cache.quality.take(),
+                ..PlanCache::default()
+            };
         }
+    }
+
+    /// Changes the quality (shadow-map size, F′ table size, shadow filter) without rebuilding
+    /// the pass: the meshes, the layouts and the pipelines already built are kept, and in every
+    /// light slot only what the change affects is made again:
+    ///
+    /// | changed | at the next [`prepare`](Self::prepare) of each light slot |
+    /// |---|---|
+    /// | `shadow_map_size` | the shadow map, its depth buffer and moments reallocated at the new size and rendered (the moments with `Vsm`); the light volume's mesh made for the new grid ([`Method::LightVolume`](super::Method::LightVolume)); the F′ table kept |
+    /// | `f_prime_size` | the F′ table reallocated at the new size and built; the shadow map kept |
+    /// | `shadow_filter` | nothing reallocated: the shadow map and F′ table kept, the march's pipeline for the new filter built (once, as any pipeline); with `Vsm`, the moments of the kept shadow map computed where they are not up to date |
+    ///
+    /// Nothing is reallocated by `set_quality` itself, so a change undone before the next
+    /// `prepare` costs nothing (the old textures are freed when their replacements are made).
+    ///
+    /// The next plan's reasons say `set_quality: …` where a stage runs because of it (per
+    /// light slot: a slot that a frame leaves unused says so when it is next used). A frame
+    /// prepared before and not yet recorded must be prepared again (`record` says so).
+    ///
+    /// `queue` is unused today; it is there for the same signature as
+    /// [`EnvShadowPass::set_quality`](crate::env::EnvShadowPass::set_quality).
+    ///
+    /// Errors: a quality outside [`VolumetricShadowConfig`]'s ranges or the device's limits
+    /// (as [`new`](Self::new)); the pass is then unchanged.
+    pub fn set_quality(
+        &mut self,
+        device: &wgpu::Device,
+        _queue: &wgpu::Queue,
+        quality: VolumetricQuality,
+    ) -> Result<(), Error> {
+        let new = self.config.with_quality(quality);
+        validate_config(device, &new)?;
+        if new == self.config {
+            return Ok(());
+        }
+        let old = self.config.quality();
+        for slot in &mut self.lights {
+            slot.shadow_map.resize(quality.shadow_map_size);
+            slot.f_prime.resize(quality.f_prime_size);
+            let from = slot.cache.quality.take().map_or(old, |q| q.from);
+            slot.cache.quality = (from != quality).then_some(QualityChange { from, to: quality });
+        }
+        self.config = new;
+        self.prepared = None;
+        Ok(())
     }
 
     /// Records the prepared frame into `encoder`. It never submits.

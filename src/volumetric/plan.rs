@@ -6,7 +6,10 @@
 use super::geometry::{FrameGeometry, spot_misses_view};
 use super::uniforms::LightKind;
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
-use super::{Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricShadowConfig};
+use super::{
+    Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricQuality,
+    VolumetricShadowConfig,
+};
 pub use crate::plan::Decision;
 use crate::scene::Mesh;
 use std::fmt;
@@ -349,6 +352,47 @@ pub(crate) struct PlanCache {
     /// them: the light and occluders they were built for (a [`ShadowMapKey`] at size 0), and
     /// their counts for the plan.
     pub volumes: Option<(ShadowMapKey, VolumeCounts)>,
+    /// Whether the moments hold those of the shadow map in `shadow_map` (a frame ran or reused
+    /// the moments stage since that shadow map was rendered).
+    pub moments: bool,
+    /// What `set_quality` changed since this slot's last prepared frame (for the reasons).
+    pub quality: Option<QualityChange>,
+}
+
+/// What [`VolumetricShadowPass::set_quality`](super::VolumetricShadowPass::set_quality) changed
+/// since a light slot's last prepared frame: the quality then and now.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct QualityChange {
+    /// The quality of the slot's last prepared frame.
+    pub from: VolumetricQuality,
+    /// The quality now.
+    pub to: VolumetricQuality,
+}
+
+impl QualityChange {
+    /// "set_quality: " and those of `fields` that changed (`None` if none did).
+    fn note(&self, fields: &[&str]) -> Option<String> {
+        let (a, b) = (&self.from, &self.to);
+        let changes: Vec<String> = fields
+            .iter()
+            .filter_map(|&f| match f {
+                "shadow_map_size" if a.shadow_map_size != b.shadow_map_size => Some(format!(
+                    "shadow map {}² → {}²",
+                    a.shadow_map_size, b.shadow_map_size
+                )),
+                "f_prime_size" if a.f_prime_size != b.f_prime_size => Some(format!(
+                    "F′ table {}×{} → {}×{}",
+                    a.f_prime_size.0, a.f_prime_size.1, b.f_prime_size.0, b.f_prime_size.1
+                )),
+                "shadow_filter" if a.shadow_filter != b.shadow_filter => Some(format!(
+                    "shadow filter {:?} → {:?}",
+                    a.shadow_filter, b.shadow_filter
+                )),
+                _ => None,
+            })
+            .collect();
+        (!changes.is_empty()).then(|| format!("set_quality: {}", changes.join(", ")))
+    }
 }
 
 /// The triangle counts of a set of shadow-volume polygons.
@@ -465,6 +509,14 @@ pub(crate) fn decide(
         );
     } else {
         let key = ShadowMapKey::of(frame, config.shadow_map_size);
+        // Only the size differs: set_quality's doing.
+        let resized = cache.shadow_map.as_ref().is_some_and(|k| {
+            k.size != key.size
+                && ShadowMapKey {
+                    size: key.size,
+                    ..k.clone()
+                } == key
+        });
         let shadow = if cache.shadow_map.as_ref() == Some(&key) {
             plan.set(
                 Stage::ShadowMap,
@@ -473,10 +525,21 @@ pub(crate) fn decide(
             );
             Decision::Reuse
         } else {
-            plan.set(Stage::ShadowMap, Decision::Run, "occluders present");
+            let why = cache
+                .quality
+                .filter(|_| resized)
+                .and_then(|q| q.note(&["shadow_map_size"]));
+            plan.set(
+                Stage::ShadowMap,
+                Decision::Run,
+                why.map_or("occluders present".to_string(), |w| {
+                    format!("{w}: the shadow map reallocated and rendered")
+                }),
+            );
             Decision::Run
         };
         out.cache.shadow_map = Some(key);
+        out.cache.moments = false;
         if method == Method::LightVolume {
             plan.set(
                 Stage::Moments,
@@ -484,12 +547,28 @@ pub(crate) fn decide(
                 "the light volume reads the shadow map's distances, not moments",
             );
         } else if matches!(config.shadow_filter, ShadowFilter::Vsm { .. }) {
-            let why = if shadow == Decision::Run {
-                "variance shadow map: moments of the new shadow map"
+            let (decision, why) = if shadow == Decision::Run {
+                (
+                    Decision::Run,
+                    "variance shadow map: moments of the new shadow map".to_string(),
+                )
+            } else if cache.moments {
+                (
+                    Decision::Reuse,
+                    "the shadow map, and so its moments, did not change".to_string(),
+                )
             } else {
-                "the shadow map, and so its moments, did not change"
+                let why = cache
+                    .quality
+                    .and_then(|q| q.note(&["shadow_filter"]))
+                    .unwrap_or_else(|| "variance shadow map".to_string());
+                (
+                    Decision::Run,
+                    format!("{why}: moments of the kept shadow map, which had none"),
+                )
             };
-            plan.set(Stage::Moments, shadow, why);
+            plan.set(Stage::Moments, decision, why);
+            out.cache.moments = true;
         } else {
             plan.set(
                 Stage::Moments,
@@ -606,13 +685,38 @@ pub(crate) fn decide(
             "the light distance and β did not change",
         );
     } else {
+        // Only the size differs: set_quality's doing.
+        let resized = cache.f_prime.is_some_and(|k| {
+            k.size != key.size
+                && FPrimeKey {
+                    size: key.size,
+                    ..k
+                } == key
+        });
+        let why = cache
+            .quality
+            .filter(|_| resized)
+            .and_then(|q| q.note(&["f_prime_size"]));
         plan.set(
             Stage::FPrimeTable,
             Decision::Run,
-            "the light distance or β changed",
+            why.map_or("the light distance or β changed".to_string(), |w| {
+                format!("{w}: the table reallocated and built")
+            }),
         );
     }
     out.cache.f_prime = Some(key);
+    if let Some(why) = cache.quality.and_then(|q| q.note(&["shadow_filter"]))
+        && !frame.occluders.is_empty()
+        && plan.scattering != ScatteringKind::LightVolume
+    {
+        let reason = format!(
+            "{} ({why}: the march built for the new filter)",
+            plan.reason(Stage::Scattering)
+        );
+        plan.set(Stage::Scattering, Decision::Run, reason);
+    }
+    out.cache.quality = None;
 
     let s = geometry.scale;
     out.composite = Some(if s == 1 {

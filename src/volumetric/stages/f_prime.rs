@@ -68,6 +68,12 @@ impl FPrimeStage {
         }
     }
 
+    /// Sets the table's size to `size`: the next `prepare` makes the table again if its size
+    /// differs.
+    pub fn resize(&mut self, size: (u32, u32)) {
+        self.size = size;
+    }
+
     /// Makes the table and its pipeline, and uploads the parameters of β = `beta` and light
     /// distance `light_distance`.
     pub fn prepare(
@@ -77,7 +83,11 @@ impl FPrimeStage {
         beta: f32,
         light_distance: f32,
     ) -> Result<(), Error> {
-        if self.target.is_none() {
+        if self
+            .target
+            .as_ref()
+            .is_none_or(|t| (t.texture.width(), t.texture.height()) != self.size)
+        {
             let texture = texture_2d(
                 device,
                 "volumetric F′ table",

@@ -220,6 +220,12 @@ impl ShadowMapStage {
         }
     }
 
+    /// Sets the face size to `size`: the next `prepare` makes the shadow map, its depth buffer
+    /// and moments again if theirs differs.
+    pub fn resize(&mut self, size: u32) {
+        self.size = size;
+    }
+
     /// Makes the targets and pipelines a frame with a shadow map needs (`moments`: the VSM
     /// pass too), and uploads the faces of `frame`'s light with near plane `near` and the
     /// occluders' model matrices. Returns what `encode` draws.
@@ -308,7 +314,7 @@ impl ShadowMapStage {
     }
 
     fn ensure_targets(&mut self, device: &wgpu::Device) {
-        if self.targets.is_some() {
+        if self.targets.as_ref().is_some_and(|t| t.size == self.size) {
             return;
         }
         let size = self.size;
