@@ -31,7 +31,8 @@ pub use airlight::{airlight_physical, airlight_physical_segment};
 pub use bvh::Bvh;
 pub use env::{
     EnvImage, EnvIntegrator, EnvObject, EnvReferenceOptions, EnvScene, EnvStrategy,
-    env_radiance_at, render_env_radiance, render_env_radiance_with_progress,
+    env_radiance_at, render_env_radiance, render_env_radiance_for_rays,
+    render_env_radiance_with_progress,
 };
 pub use rng::SplitMix64;
 pub use rows::parallel_rows;

@@ -2,7 +2,10 @@
 //! the light at the eye, behind the camera, on and by a view ray and inside geometry, grazing
 //! views and lights, far planes, tiny and huge scenes, huge radiance, spotlights) and the
 //! environment pass's (black, single-texel and tiny maps, 1×1 targets, sharp and rough lobes,
-//! radiance beyond f16), each with its bound.
+//! radiance beyond f16), each with its bound; and for both, extreme engine cameras
+//! ([`engine_cameras`]: infinite reverse-Z, near 1e-4 with far 1e5 in both conventions, a
+//! strong jitter, an off-axis frustum; and a camera inside an occluder, and in the spotlight's
+//! frustum at its apex), whose references cast the engine camera's own rays.
 
 use super::{Bound, Case, Caveat, EnvCase, Kind, VolCase, VolLight};
 use crate::env::default_config;
@@ -10,9 +13,83 @@ use crate::scenes::env::{boxes, sphere_on_plane};
 use crate::scenes::test_sphere_scene;
 use crepuscular::env::EnvMethod;
 use crepuscular::envmap::EnvironmentMap;
-use crepuscular::scene::{Material, PointLight, SpotLight};
+use crepuscular::scene::{
+    Camera, CameraMatrices, DepthConvention, Material, PointLight, SpotLight,
+};
 use crepuscular::volumetric::{Method, VolumetricShadowConfig};
-use glam::{Mat4, Vec3};
+use glam::camera::rh::proj::directx as proj;
+use glam::{Mat4, Vec2, Vec3};
+
+/// The extreme engine cameras of both sweeps, built from a look-at `c` for square targets of
+/// side `n`: (name, what is extreme, the camera). Each sees what `c` sees (same eye, view and
+/// field of view) through another projection; the references cast the same rays.
+fn engine_cameras(c: &Camera, n: u32) -> Vec<(&'static str, &'static str, CameraMatrices)> {
+    let fov = c.fov_y_deg.to_radians();
+    let standard = CameraMatrices::from_look_at(c, 1.0).expect("a valid camera");
+    let new = |p: Mat4, depth, far| CameraMatrices::new(c.view(), p, depth, far).expect("valid");
+    vec![
+        (
+            "reverse-Z, infinite far",
+            "engine camera: infinite reverse-Z projection, rays ending at the look-at far",
+            new(
+                proj::perspective_infinite_reverse(fov, 1.0, c.near),
+                DepthConvention::Reverse,
+                Some(c.far),
+            ),
+        ),
+        (
+            "near 1e-4, far 1e5",
+            "engine camera: standard depth, near 1e-4, far 1e5 (the view's depths within 1e-5 of 1 in f32)",
+            new(
+                proj::perspective(fov, 1.0, 1e-4, 1e5),
+                DepthConvention::Standard,
+                // A far 1e9 times the near: `CameraMatrices` takes the plane as at infinity.
+                Some(1e5),
+            ),
+        ),
+        (
+            "near 1e-4, far 1e5, reverse-Z",
+            "engine camera: reverse-Z, near 1e-4, far 1e5",
+            new(
+                proj::perspective(fov, 1.0, 1e5, 1e-4),
+                DepthConvention::Reverse,
+                Some(1e5),
+            ),
+        ),
+        (
+            "strong jitter",
+            "engine camera: a TAA jitter of (3.5, −2.25) pixels, reverse-Z",
+            new(
+                proj::perspective(fov, 1.0, c.far, c.near),
+                DepthConvention::Reverse,
+                None,
+            )
+            .jittered(Vec2::new(3.5, -2.25), (n, n)),
+        ),
+        (
+            "off-axis",
+            "engine camera: an off-axis frustum (its centre at NDC (0.6, 0.4) of the look-at view)",
+            standard.jittered(Vec2::new(-0.3 * n as f32, 0.2 * n as f32), (n, n)),
+        ),
+    ]
+}
+
+/// An engine camera at `eye` looking at `target`: infinite reverse-Z, near `near`, rays ending
+/// at view depth `far`, 60° field of view, square targets.
+fn engine_at(eye: Vec3, target: Vec3, near: f32, far: f32) -> CameraMatrices {
+    let up = if (target - eye).normalize().y.abs() > 0.9 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    CameraMatrices::new(
+        glam::camera::rh::view::look_at_mat4(eye, target, up),
+        proj::perspective_infinite_reverse(60f32.to_radians(), 1.0, near),
+        DepthConvention::Reverse,
+        Some(far),
+    )
+    .expect("a valid camera")
+}
 
 fn sphere_base(size_full: bool) -> VolCase {
     let (camera, meshes) = test_sphere_scene();
@@ -24,6 +101,7 @@ fn sphere_base(size_full: bool) -> VolCase {
         }),
         beta: 0.05,
         meshes,
+        engine: None,
         config: VolumetricShadowConfig {
             shadow_map_size: if size_full { 1024 } else { 512 },
             f_prime_size: (512, 1024),
@@ -240,6 +318,58 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
             }),
         ),
     ];
+    let mut cases = cases;
+    for (name, extreme, m) in engine_cameras(&cam, n) {
+        if name == "near 1e-4, far 1e5" {
+            // Measured rel RMSE 1.6e-2 (20² and 64²); the same planes in reverse-Z: 5e-4.
+            cases.push(Case {
+                caveat: Some(Caveat::Limit(
+                    "standard depth with near 1e-4 resolves view depth z to about z²·6e-8/near in f32 (4 cm at z = 8): the ray lengths the pass reads are that coarse (reverse-Z, the next case, is not)",
+                )),
+                ..case(
+                    name,
+                    extreme,
+                    Bound::RelRmse(0.03),
+                    with(&|c| c.engine = Some(m)),
+                )
+            });
+            continue;
+        }
+        cases.push(case(
+            name,
+            extreme,
+            Bound::RelRmse(0.01),
+            with(&|c| c.engine = Some(m)),
+        ));
+    }
+    cases.push(case(
+        "engine camera inside the sphere",
+        "engine camera (infinite reverse-Z, near 1e-4) 0.5 inside the occluder, looking out: every ray ends in its shadow, the exact answer is 0",
+        Bound::Leak(0.01),
+        with(&|c| {
+            c.engine = Some(engine_at(
+                Vec3::new(0.0, 1.0, 0.5),
+                Vec3::new(0.0, 1.0, 5.0),
+                1e-4,
+                100.0,
+            ))
+        }),
+    ));
+    cases.push(case(
+        "engine camera at the spotlight's apex",
+        "engine camera (infinite reverse-Z, near 1e-4) inside the spot's frustum, 1e-3 from its apex along its axis, looking along it",
+        Bound::RelRmse(0.01),
+        with(&|c| {
+            let axis = spot.direction.normalize();
+            c.light = VolLight::Spot(spot);
+            c.engine = Some(engine_at(
+                spot.position + 1e-3 * axis,
+                spot.position + 2.0 * axis,
+                1e-4,
+                100.0,
+            ));
+        }),
+    ));
     with_light_volume(cases)
 }
 
@@ -276,6 +406,7 @@ pub fn env_cases(full: bool) -> Vec<Case> {
     let samples = if full { 256 } else { 128 };
     let base = EnvCase {
         scene: boxes(if full { 32 } else { 16 }),
+        engine: None,
         env: sky(),
         config: default_config(),
         method: EnvMethod::ShVisibility,
@@ -322,7 +453,8 @@ pub fn env_cases(full: bool) -> Vec<Case> {
         caveat: None,
         kind,
     };
-    vec![
+    let cam = base.scene.camera;
+    let mut cases = vec![
         case(
             "baseline",
             "none: boxes under a sky, 64 directions, 4 bands (for scale)",
@@ -539,5 +671,33 @@ pub fn env_cases(full: bool) -> Vec<Case> {
                 with(&|_| {}),
             )
         },
-    ]
+    ];
+    for (name, extreme, m) in engine_cameras(&cam, n) {
+        cases.push(case(
+            name,
+            extreme,
+            Bound::RelRmse(0.16),
+            with(&|c| c.engine = Some(m)),
+        ));
+    }
+    // Measured max abs 0.38 (16²) and 0.39 (64²), where the exact answer is 0.
+    cases.push(Case {
+        caveat: Some(Caveat::Limit(
+            "the inside of a closed receiver is not dark: the pass shades the walls seen from inside the box as lit (by the visibility of their vertices, computed for the outside), where no light reaches",
+        )),
+        ..case(
+            "engine camera inside a box",
+            "engine camera (infinite reverse-Z, near 1e-4) inside the red box, looking out through its face: the exact answer is 0",
+            Bound::MaxAbs(0.6),
+            with(&|c| {
+                c.engine = Some(engine_at(
+                    Vec3::new(-0.7, 0.5, -0.3),
+                    Vec3::new(3.0, 0.5, 3.0),
+                    1e-4,
+                    50.0,
+                ))
+            }),
+        )
+    });
+    cases
 }

@@ -29,7 +29,7 @@ pub use cases::{env_cases, volumetric_cases};
 
 use crate::env::{env_targets, load_scene, read_env_radiance, render_env_frame, to_world};
 use crate::fog::pass_frame;
-use crate::render::render_depth;
+use crate::render::{render_depth, render_depth_as};
 use crate::scenes::env::{EnvSceneDesc, reference_objects};
 use crate::targets::read_texels;
 use crepuscular::airlight::airlight;
@@ -37,15 +37,19 @@ use crepuscular::env::{EnvMethod, EnvShadowConfig};
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{
-    EnvReferenceOptions, EnvScene, ReferenceOptions, SpotScene, VolumetricScene,
-    render_env_radiance, render_inscatter, render_spot_inscatter,
+    Bvh, EnvReferenceOptions, EnvScene, InscatterImage, ReferenceOptions, SpotScene,
+    VolumetricScene, inscatter_along_ray, parallel_rows, render_env_radiance,
+    render_env_radiance_for_rays, render_inscatter, render_spot_inscatter,
+    spot_inscatter_along_ray,
 };
-use crepuscular::scene::{Camera, Medium, Mesh, PointLight, SpotLight};
+use crepuscular::scene::{
+    Camera, CameraMatrices, FrameCamera, Medium, Mesh, PointLight, SpotLight,
+};
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame,
     VolumetricShadowConfig, VolumetricShadowPass,
 };
-use glam::Mat4;
+use glam::{Mat4, Vec2, Vec3};
 use std::time::Instant;
 
 /// Which pass a case exercises.
@@ -86,7 +90,11 @@ pub(crate) enum VolLight {
 
 #[derive(Clone, Debug)]
 pub(crate) struct VolCase {
+    /// The look-at camera (the frame's camera unless `engine` is set).
     pub(crate) camera: Camera,
+    /// An engine's camera, when the case has one: the frame's camera, the depth rendered with
+    /// it (its convention), and the reference cast through its rays ([`matrix_ray`]).
+    pub(crate) engine: Option<CameraMatrices>,
     pub(crate) light: VolLight,
     pub(crate) beta: f32,
     pub(crate) meshes: Vec<(Mesh, Mat4)>,
@@ -97,6 +105,9 @@ pub(crate) struct VolCase {
 #[derive(Clone, Debug)]
 pub(crate) struct EnvCase {
     pub(crate) scene: EnvSceneDesc,
+    /// An engine's camera, when the case has one: the frame's camera in place of
+    /// `scene.camera`, and the reference cast through its rays ([`matrix_ray`]).
+    pub(crate) engine: Option<CameraMatrices>,
     pub(crate) env: EnvironmentMap,
     pub(crate) config: EnvShadowConfig,
     pub(crate) method: EnvMethod,
@@ -255,6 +266,54 @@ fn mean_normalised(got: &[f64], want: &[f64]) -> (f64, f64, f64, f64) {
     (rel, max_rel, max_abs, mean)
 }
 
+/// The ray through the centre of pixel (i, j) of a `width × height` target seen by `camera`
+/// (j = 0 at the top), as the passes cast it: (origin, unit direction, the distance at which it
+/// reaches view depth `camera.far()`). For a look-at camera's matrices, [`Camera::ray`].
+pub fn matrix_ray(
+    camera: &CameraMatrices,
+    i: u32,
+    j: u32,
+    width: u32,
+    height: u32,
+) -> (Vec3, Vec3, f32) {
+    let ndc = Vec2::new(
+        2.0 * (i as f32 + 0.5) / width as f32 - 1.0,
+        1.0 - 2.0 * (j as f32 + 0.5) / height as f32,
+    );
+    let d = camera.ray_direction(ndc);
+    let len = d.length();
+    (camera.eye(), d / len, camera.far() * len)
+}
+
+/// An [`InscatterImage`] of `size` cast through `ray(i, j)` with `per_ray(origin, dir, t_far)`
+/// (the references' per-ray functions), rows in parallel.
+fn inscatter_for_rays(
+    size: (u32, u32),
+    ray: &(dyn Fn(u32, u32) -> (Vec3, Vec3, f32) + Sync),
+    per_ray: &(dyn Fn(Vec3, Vec3, f32) -> (Vec3, f32) + Sync),
+) -> InscatterImage {
+    let rows = parallel_rows(
+        size.1,
+        0,
+        |j| {
+            (0..size.0)
+                .map(|i| {
+                    let (o, d, t) = ray(i, j);
+                    per_ray(o, d, t)
+                })
+                .collect::<Vec<_>>()
+        },
+        &|_| {},
+    );
+    let (inscatter, ray_length) = rows.into_iter().flatten().unzip();
+    InscatterImage {
+        width: size.0,
+        height: size.1,
+        inscatter,
+        ray_length,
+    }
+}
+
 /// Runs one case: the GPU pass, the ground truth, the error and the NaN / Inf counts.
 pub fn run_case(ctx: &GpuContext, case: &Case) -> CaseResult {
     match &case.kind {
@@ -276,7 +335,15 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         });
         triangles.extend(m.world_triangles(t));
     }
-    let depth = render_depth(ctx, &v.camera, &triangles, size);
+    let depth = match &v.engine {
+        Some(m) => render_depth_as(ctx, m, &triangles, size, 1),
+        None => render_depth(ctx, &v.camera, &triangles, size),
+    };
+    let frame_camera: FrameCamera = v.engine.map_or(v.camera.into(), Into::into);
+    let ray = |i: u32, j: u32| match &v.engine {
+        Some(m) => matrix_ray(m, i, j, size.0, size.1),
+        None => v.camera.ray(i, j, size.0, size.1),
+    };
     let light = match v.light {
         VolLight::Point(p) => Light::Point(p),
         VolLight::Spot(s) => Light::Spot {
@@ -287,7 +354,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         },
     };
     let frame = VolumetricFrame {
-        camera: v.camera.into(),
+        camera: frame_camera,
         lights: light.into(),
         medium: Medium { beta: v.beta },
         occluders: &occluders,
@@ -325,21 +392,28 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
                 medium,
                 triangles,
             };
-            let img = render_inscatter(
-                &scene,
-                size.0,
-                size.1,
-                &ReferenceOptions {
-                    rel_tol: 1e-6,
-                    threads: 0,
-                },
-            )
-            .expect("reference");
+            let img = if v.engine.is_some() {
+                let bvh = Bvh::new(&scene.triangles);
+                inscatter_for_rays(size, &ray, &|o, d, t| {
+                    inscatter_along_ray(&scene, &bvh, o, d, t, 1e-6)
+                })
+            } else {
+                render_inscatter(
+                    &scene,
+                    size.0,
+                    size.1,
+                    &ReferenceOptions {
+                        rel_tol: 1e-6,
+                        threads: 0,
+                    },
+                )
+                .expect("reference")
+            };
             // The same rays unoccluded (the analytic airlight), for the leak of enclosed lights.
             let mut unoccluded = 0.0;
             for j in 0..size.1 {
                 for i in 0..size.0 {
-                    let (o, d, _) = v.camera.ray(i, j, size.0, size.1);
+                    let (o, d, _) = ray(i, j);
                     let to_light = light.position - o;
                     let l = to_light.normalize();
                     let gamma = f64::from(d.cross(l).length()).atan2(f64::from(d.dot(l)));
@@ -364,16 +438,23 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
                 medium,
                 triangles,
             };
-            let img = render_spot_inscatter(
-                &scene,
-                size.0,
-                size.1,
-                &ReferenceOptions {
-                    rel_tol: 1e-5,
-                    threads: 0,
-                },
-            )
-            .expect("reference");
+            let img = if v.engine.is_some() {
+                let bvh = Bvh::new(&scene.triangles);
+                inscatter_for_rays(size, &ray, &|o, d, t| {
+                    spot_inscatter_along_ray(&scene, &bvh, o, d, t, 1e-5)
+                })
+            } else {
+                render_spot_inscatter(
+                    &scene,
+                    size.0,
+                    size.1,
+                    &ReferenceOptions {
+                        rel_tol: 1e-5,
+                        threads: 0,
+                    },
+                )
+                .expect("reference")
+            };
             let truth = img
                 .inscatter
                 .iter()
@@ -413,7 +494,8 @@ fn run_env(ctx: &GpuContext, case: &Case, e: &EnvCase) -> CaseResult {
         .set_environment(&ctx.device, &ctx.queue, &e.env, to_world())
         .expect("set_environment");
     let targets = env_targets(ctx, size, e.config.color_format);
-    render_env_frame(ctx, &mut loaded, e.scene.camera, e.method, &targets, None).expect("frame");
+    let frame_camera: FrameCamera = e.engine.map_or(e.scene.camera.into(), Into::into);
+    render_env_frame(ctx, &mut loaded, frame_camera, e.method, &targets, None).expect("frame");
     let rgb = read_env_radiance(ctx, &targets);
     let gpu_seconds = t0.elapsed().as_secs_f64();
     let (nan_count, inf_count, pixels) = count_bad(&rgb, 3);
@@ -425,15 +507,16 @@ fn run_env(ctx: &GpuContext, case: &Case, e: &EnvCase) -> CaseResult {
         to_world: to_world(),
         objects: reference_objects(&e.scene.objects),
     };
-    let img = render_env_radiance(
-        &scene,
-        size.0,
-        size.1,
-        &EnvReferenceOptions {
-            samples: e.samples,
-            ..Default::default()
-        },
-    )
+    let options = EnvReferenceOptions {
+        samples: e.samples,
+        ..Default::default()
+    };
+    let img = match &e.engine {
+        Some(m) => render_env_radiance_for_rays(&scene, size.0, size.1, &options, &|i, j| {
+            matrix_ray(m, i, j, size.0, size.1)
+        }),
+        None => render_env_radiance(&scene, size.0, size.1, &options),
+    }
     .expect("reference");
     let reference_seconds = t1.elapsed().as_secs_f64();
     let lum = |r: f32, g: f32, b: f32| {

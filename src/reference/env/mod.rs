@@ -190,6 +190,36 @@ pub fn render_env_radiance_with_progress(
     options: &EnvReferenceOptions,
     progress: &(dyn Fn(u32) + Sync),
 ) -> Result<EnvImage, Error> {
+    render_env_radiance_inner(scene, width, height, options, progress, &|i, j| {
+        scene.camera.ray(i, j, width, height)
+    })
+}
+
+/// [`render_env_radiance`] with pixel (i, j)'s ray given by `ray(i, j)` (origin, unit
+/// direction, the distance at which it ends if it hits nothing) in place of
+/// [`Camera::ray`](crate::scene::Camera::ray): for cameras a look-at [`Camera`](crate::scene::Camera)
+/// cannot express (an engine's jittered or off-axis projection). `scene.camera` is validated
+/// but not otherwise read.
+///
+/// Errors: those of [`render_env_radiance`].
+pub fn render_env_radiance_for_rays(
+    scene: &EnvScene,
+    width: u32,
+    height: u32,
+    options: &EnvReferenceOptions,
+    ray: &(dyn Fn(u32, u32) -> (Vec3, Vec3, f32) + Sync),
+) -> Result<EnvImage, Error> {
+    render_env_radiance_inner(scene, width, height, options, &|_| {}, ray)
+}
+
+fn render_env_radiance_inner(
+    scene: &EnvScene,
+    width: u32,
+    height: u32,
+    options: &EnvReferenceOptions,
+    progress: &(dyn Fn(u32) + Sync),
+    ray: &(dyn Fn(u32, u32) -> (Vec3, Vec3, f32) + Sync),
+) -> Result<EnvImage, Error> {
     scene.validate()?;
     options.validate()?;
     if !(1..=MAX_SIDE).contains(&width) || !(1..=MAX_SIDE).contains(&height) {
@@ -201,7 +231,7 @@ pub fn render_env_radiance_with_progress(
     let integrator = EnvIntegrator::new(scene, &bvh, options.strategy)?;
     let locator = TriangleLocator::new(scene);
     let shade = |i: u32, j: u32| -> (Vec3, bool) {
-        let (origin, dir, t_far) = scene.camera.ray(i, j, width, height);
+        let (origin, dir, t_far) = ray(i, j);
         let Some((o, d)) = unit_ray(origin, dir) else {
             return (Vec3::ZERO, false);
         };
