@@ -68,6 +68,12 @@ impl FPrimeStage {
         }
     }
 
+    /// Sets the table's size to `size`: the next `prepare` makes the table again if its size
+    /// differs.
+    pub fn resize(&mut self, size: (u32, u32)) {
+        self.size = size;
+    }
+
     /// Makes the table and its pipeline, and uploads the parameters of β = `beta` and light
     /// distance `light_distance`.
     pub fn prepare(
@@ -81,10 +87,14 @@ impl FPrimeStage {
         self.prepare_pipeline(device, queue, beta, light_distance)
     }
 
-    /// Makes the table's texture if there is none (a directional light's march binds it and
-    /// never reads it: its airlight is closed form).
+    /// Makes the table's texture if there is none or its size is not the configured one (a
+    /// directional light's march binds it and never reads it: its airlight is closed form).
     pub fn ensure_target(&mut self, device: &wgpu::Device) {
-        if self.target.is_none() {
+        if self
+            .target
+            .as_ref()
+            .is_none_or(|t| (t.texture.width(), t.texture.height()) != self.size)
+        {
             let texture = texture_2d(
                 device,
                 "volumetric F′ table",
