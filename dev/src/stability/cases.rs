@@ -15,7 +15,8 @@ use crate::scenes::test_sphere_scene;
 use crepuscular::env::EnvMethod;
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::scene::{
-    Camera, CameraMatrices, DepthConvention, DirectionalLight, Material, PointLight, SpotLight,
+    Camera, CameraMatrices, ConeFalloff, DepthConvention, DirectionalLight, Material, PointLight,
+    SpotLight,
 };
 use crepuscular::volumetric::{Method, VolumetricShadowConfig};
 use glam::camera::rh::proj::directx as proj;
@@ -221,7 +222,9 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
         case(
             "γ → 0 then π: ray 1e-4 by the light",
             "light 1e-4 off the centre pixel's ray (in-scattering ∝ 1/distance: near-singular)",
-            Bound::RelRmse(0.02),
+            // One pixel is most of the mean here, so the rel RMSE is √pixels × its relative
+            // error (2.9e-2 at 64², from a relative error of 6.8e-4): bound every pixel instead.
+            Bound::MaxRel(0.01),
             with(&|c| point(c).position = o + 3.0 * d + 1e-4 * c.camera.up),
         ),
         case(
@@ -320,6 +323,22 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
             }),
         ),
         case(
+            "spotlight, near-step cone falloff",
+            "cone falloff from 19.9° to 20° of the axis (a smoothstep 0.1° wide) inside a 50° frustum, marched with 64 lit steps",
+            // The near-step edge aliases in the march as a hard cookie edge does: measured
+            // rel RMSE 1.9e-2 at 64².
+            Bound::RelRmse(0.04),
+            with(&|c| {
+                c.light = VolLight::Spot(SpotLight {
+                    falloff: Some(ConeFalloff {
+                        inner_deg: 19.9,
+                        outer_deg: 20.0,
+                    }),
+                    ..spot
+                });
+            }),
+        ),
+        case(
             "sun, grazing, thick medium",
             "directional light 3° above the horizon, β = 1, brute force 128 steps (the ground a receiver, not an occluder)",
             Bound::RelRmse(0.02),
@@ -390,16 +409,28 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
 }
 
 /// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the
-/// same bound): the light volume must be as stable as the hybrid on every extreme case but one.
-/// Left out: "spotlight, eye at the apex", where the light volume is wrong (measured: no NaN
+/// same bound): the light volume must be as stable as the hybrid on every extreme case it
+/// applies to (not a directional light, not a cone falloff: those are errors under it).
+/// Left out besides: "spotlight, eye at the apex", where the light volume is wrong (measured: no NaN
 /// or Inf, but rel RMSE 5.3 at 20×20): its frustum sides meet 1e-3 from the eye, inside the
 /// near plane, an open bug (see `docs/volumetric.md`, Known limits).
 fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
     let again: Vec<Case> = cases
         .iter()
-        // The light volume is built for a light at a point: a directional light's
-        // Method::LightVolume is an error.
-        .filter(|c| c.name != "spotlight, eye at the apex" && !c.name.starts_with("sun"))
+        // Method::LightVolume is an error for a directional light (the light volume is built
+        // for a light at a point) and for a spotlight's cone falloff (it does not integrate
+        // one).
+        .filter(|c| {
+            let applies = match &c.kind {
+                Kind::Vol(v) => match v.light {
+                    VolLight::Sun(_) => false,
+                    VolLight::Spot(s) => s.falloff.is_none(),
+                    VolLight::Point(_) => true,
+                },
+                Kind::Env(_) => true,
+            };
+            c.name != "spotlight, eye at the apex" && applies
+        })
         .map(|c| {
             let mut lv = c.clone();
             lv.name = Box::leak(format!("light volume: {}", c.name).into_boxed_str());

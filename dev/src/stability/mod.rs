@@ -66,6 +66,11 @@ pub enum PassKind {
 pub enum Bound {
     /// Relative RMSE at most this.
     RelRmse(f64),
+    /// Max per-pixel relative error, over the pixels above 1% of the reference's **median**,
+    /// at most this: for a near-singular case, where one pixel is so bright that it is most of
+    /// the mean, the relative RMSE grows as √pixels × that pixel's relative error and measures
+    /// the resolution, not the pass.
+    MaxRel(f64),
     /// The reference is 0 (light enclosed): mean(gpu)/mean(unoccluded) at most this.
     Leak(f64),
     /// The reference is 0 (black map): max |gpu − ref| at most this.
@@ -76,6 +81,7 @@ impl std::fmt::Display for Bound {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Bound::RelRmse(t) => write!(f, "rel RMSE ≤ {t}"),
+            Bound::MaxRel(t) => write!(f, "max rel (pixels > 1% of the median) ≤ {t}"),
             Bound::Leak(t) => write!(f, "leak ≤ {t}"),
             Bound::MaxAbs(t) => write!(f, "max abs ≤ {t}"),
         }
@@ -181,6 +187,8 @@ pub struct CaseResult {
     pub rel_rmse: f64,
     /// Max per-pixel relative error over pixels above 1% of the reference mean.
     pub max_rel: f64,
+    /// Max per-pixel relative error over pixels above 1% of the reference median.
+    pub max_rel_median: f64,
     /// Max per-pixel |gpu − ref|.
     pub max_abs: f64,
     /// The reference's mean (volumetric: over all pixels; env: luminance over hit pixels).
@@ -204,6 +212,7 @@ impl CaseResult {
     pub fn metric(&self) -> f64 {
         match self.bound {
             Bound::RelRmse(_) => self.rel_rmse,
+            Bound::MaxRel(_) => self.max_rel_median,
             Bound::Leak(_) => self.leak.unwrap_or(f64::NAN),
             Bound::MaxAbs(_) => self.max_abs,
         }
@@ -213,7 +222,7 @@ impl CaseResult {
     pub fn passed(&self) -> bool {
         let m = self.metric();
         let within = match self.bound {
-            Bound::RelRmse(t) | Bound::Leak(t) | Bound::MaxAbs(t) => m <= t,
+            Bound::RelRmse(t) | Bound::MaxRel(t) | Bound::Leak(t) | Bound::MaxAbs(t) => m <= t,
         };
         self.nan_count == 0 && self.inf_count == 0 && within
     }
@@ -224,6 +233,10 @@ impl CaseResult {
             Bound::RelRmse(t) => format!(
                 "rel RMSE {:.2e} (≤ {t}), max rel {:.2e}",
                 self.rel_rmse, self.max_rel
+            ),
+            Bound::MaxRel(t) => format!(
+                "max rel over pixels > 1% of the median {:.2e} (≤ {t}), rel RMSE {:.2e}",
+                self.max_rel_median, self.rel_rmse
             ),
             Bound::Leak(t) => format!(
                 "leak {:.2e} (≤ {t}), max abs {:.2e}",
@@ -248,6 +261,21 @@ fn count_bad(values: &[f32], channels: usize) -> (usize, usize, usize) {
         }
     }
     (nan, inf, values.len() / channels)
+}
+
+/// Max |got − want|/want over the pixels whose `want` is above 1% of its median.
+fn max_rel_over_median(got: &[f64], want: &[f64]) -> f64 {
+    let mut sorted: Vec<f64> = want.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+    got.iter()
+        .zip(want)
+        .filter(|(_, w)| **w > 0.01 * median && median > 0.0)
+        .map(|(g, w)| {
+            let e = (g - w).abs() / w;
+            if e.is_nan() { f64::INFINITY } else { e }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// (rel RMSE = RMSE/mean, max rel over pixels above 1% of the mean, max abs, mean).
@@ -490,6 +518,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
     };
     let reference_seconds = t1.elapsed().as_secs_f64();
     let (rel_rmse, max_rel, max_abs, reference_mean) = mean_normalised(&gpu, &truth);
+    let max_rel_median = max_rel_over_median(&gpu, &truth);
     CaseResult {
         name: case.name,
         extreme: case.extreme,
@@ -499,6 +528,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         caveat: case.caveat,
         rel_rmse,
         max_rel,
+        max_rel_median,
         max_abs,
         reference_mean,
         leak,
@@ -579,6 +609,10 @@ fn run_env(ctx: &GpuContext, case: &Case, e: &EnvCase) -> CaseResult {
         caveat: case.caveat,
         rel_rmse,
         max_rel,
+        max_rel_median: {
+            let (g, t): (Vec<f64>, Vec<f64>) = hits.iter().map(|&k| (gpu[k], truth[k])).unzip();
+            max_rel_over_median(&g, &t)
+        },
         max_abs,
         reference_mean,
         leak: None,
@@ -598,6 +632,10 @@ pub fn markdown_table(results: &[CaseResult]) -> String {
     for r in results {
         let error = match r.bound {
             Bound::RelRmse(_) => format!("rel RMSE {:.2e}, max rel {:.2e}", r.rel_rmse, r.max_rel),
+            Bound::MaxRel(_) => format!(
+                "max rel {:.2e} (pixels > 1% of the median), rel RMSE {:.2e}",
+                r.max_rel_median, r.rel_rmse
+            ),
             Bound::Leak(_) => format!(
                 "ref ≡ 0: leak {:.2e}, max abs {:.2e}",
                 r.metric(),
@@ -607,6 +645,7 @@ pub fn markdown_table(results: &[CaseResult]) -> String {
         };
         let bound = match r.bound {
             Bound::RelRmse(t) => format!("rel RMSE ≤ {t}"),
+            Bound::MaxRel(t) => format!("max rel ≤ {t}"),
             Bound::Leak(t) => format!("leak ≤ {t}"),
             Bound::MaxAbs(t) => format!("max abs ≤ {t}"),
         };
