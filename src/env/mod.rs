@@ -167,6 +167,11 @@ pub struct EnvShadowConfig {
     /// The caller's depth target format: `Depth32Float` or `Depth24Plus`. Depth is standard
     /// (0 near, 1 far, compare `Less`), as [`Camera::projection`](crate::scene::Camera::projection) gives.
     pub depth_format: wgpu::TextureFormat,
+    /// Samples per pixel of the caller's colour and depth targets: 1, or 4 for multisampled
+    /// targets, which the receivers are drawn into at 4 samples (the engine resolves them).
+    /// 4 needs an `Rgba16Float` colour format (WebGPU guarantees 4× multisampling for it, not
+    /// for `Rgba32Float`).
+    pub samples: u32,
 }
 
 impl Default for EnvShadowConfig {
@@ -181,6 +186,7 @@ impl Default for EnvShadowConfig {
             lighting_env_width: 64,
             color_format: wgpu::TextureFormat::Rgba16Float,
             depth_format: wgpu::TextureFormat::Depth32Float,
+            samples: 1,
         }
     }
 }
@@ -211,6 +217,21 @@ impl EnvShadowConfig {
                 format!(
                     "must be Depth32Float or Depth24Plus, got {:?}",
                     config.depth_format
+                ),
+            ));
+        }
+        if !matches!(config.samples, 1 | 4) {
+            return Err(invalid(
+                "samples",
+                format!("must be 1 or 4, got {}", config.samples),
+            ));
+        }
+        if config.samples == 4 && config.color_format != wgpu::TextureFormat::Rgba16Float {
+            return Err(invalid(
+                "samples",
+                format!(
+                    "4× multisampled targets need the Rgba16Float colour format (WebGPU does not guarantee multisampling for {:?})",
+                    config.color_format
                 ),
             ));
         }

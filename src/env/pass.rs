@@ -18,7 +18,7 @@ use super::{EnvFrame, EnvQuality, EnvShadowConfig, EnvTargets, EnvTextureId};
 use crate::Error;
 use crate::gpu::GpuTimer;
 use crate::gpu::slots::Slots;
-use crate::gpu::targets::check_target;
+use crate::gpu::targets::check_target_samples;
 use crate::gpu::timing::StageScopes;
 
 mod meshes;
@@ -479,19 +479,21 @@ impl EnvShadowPass {
 
     fn check_targets(&self, targets: &EnvTargets<'_>, size: (u32, u32)) -> Result<(), Error> {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        check_target(
+        check_target_samples(
             "color",
             targets.color.texture(),
             self.config.color_format,
             usage,
             size,
+            self.config.samples,
         )?;
-        check_target(
+        check_target_samples(
             "depth",
             targets.depth.texture(),
             self.config.depth_format,
             usage,
             size,
+            self.config.samples,
         )
     }
 

@@ -36,6 +36,8 @@ pub(crate) struct ShadeKey {
     pub depth_format: wgpu::TextureFormat,
     /// The caller's depth convention: the depth compare (`Less` or `Greater`).
     pub depth: DepthConvention,
+    /// Samples per pixel of the caller's targets.
+    pub samples: u32,
 }
 
 impl ShadeKey {
@@ -47,6 +49,7 @@ impl ShadeKey {
             color_format: config.color_format,
             depth_format: config.depth_format,
             depth,
+            samples: config.samples,
         }
     }
 }
@@ -476,7 +479,10 @@ fn build(
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState {
+                count: key.samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some(name),
