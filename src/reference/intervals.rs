@@ -44,19 +44,32 @@ pub(super) fn shadow_interval(
         return None;
     }
     let sign = det.signum();
-    let (mut lo, mut hi) = (0.0f64, t_end);
-    let rel = o - light;
-    // (plane normal m, a point on the plane relative to the light): inside ⇔ sign·m·(q − p) ≥ 0.
+    // (plane normal m, a point on the plane, both relative to the light): inside ⇔
+    // sign·m·(q − p) ≥ 0.
     let planes = [
         (a.cross(b), DVec3::ZERO),
         (b.cross(c), DVec3::ZERO),
         (c.cross(a), DVec3::ZERO),
         (n, a),
     ];
+    clip_to_half_spaces(o - light, d, t_end, planes.map(|(m, p)| (sign * m, p)))
+}
+
+/// The part of t ∈ [0, `t_end`] in which o + t·d lies in every half-space m·(q − p) ≥ 0 of
+/// `planes` (m, p), if it has positive length. Each half-space is linear in t, α·t + β₀ ≥ 0,
+/// and clips the interval from one side, or (α = 0) keeps or empties it: no division by zero;
+/// a NaN gives `None`. Shared by the point light's shadow cones ([`shadow_interval`]) and the
+/// sun's shadow prisms (`super::sun`).
+pub(super) fn clip_to_half_spaces(
+    o: DVec3,
+    d: DVec3,
+    t_end: f64,
+    planes: [(DVec3, DVec3); 4],
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (0.0f64, t_end);
     for (m, p) in planes {
-        let m = sign * m;
         let alpha = m.dot(d);
-        let beta0 = m.dot(rel - p);
+        let beta0 = m.dot(o - p);
         if alpha.is_nan() || beta0.is_nan() {
             return None;
         }

@@ -27,7 +27,7 @@
 //! Exact up to f64 rounding. A triangle seen edge-on by the light casts no shadow.
 
 use super::bvh::{Bvh, unit_ray};
-use super::intervals::merge_intervals;
+use super::intervals::{clip_to_half_spaces, merge_intervals};
 use super::volumetric::{
     InscatterImage, ReferenceOptions, check_medium_and_triangles, ray_prologue, render_image,
 };
@@ -77,33 +77,13 @@ pub fn sun_shadow_interval(
         return None;
     }
     // (normal m, a point on the plane): inside ⇔ m·(q − p) ≥ 0, m turned towards the inside.
-    let mut planes = Vec::with_capacity(4);
-    for k in 0..3 {
+    let edge = |k: usize| {
         let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
         let m = (b - a).cross(l);
-        let m = if m.dot(c - a) < 0.0 { -m } else { m };
-        planes.push((m, a));
-    }
-    planes.push((nl.signum() * n, tri[0]));
-    let (mut lo, mut hi) = (0.0f64, t_end);
-    for (m, p) in planes {
-        let alpha = m.dot(d);
-        let beta0 = m.dot(o - p);
-        if alpha.is_nan() || beta0.is_nan() {
-            return None;
-        }
-        if alpha > 0.0 {
-            lo = lo.max(-beta0 / alpha);
-        } else if alpha < 0.0 {
-            hi = hi.min(-beta0 / alpha);
-        } else if beta0 < 0.0 {
-            return None;
-        }
-        if lo >= hi {
-            return None;
-        }
-    }
-    Some((lo, hi))
+        (if m.dot(c - a) < 0.0 { -m } else { m }, a)
+    };
+    let planes = [edge(0), edge(1), edge(2), (nl.signum() * n, tri[0])];
+    clip_to_half_spaces(o, d, t_end, planes)
 }
 
 /// The shadowed part of origin + t·dir̂, t ∈ [0, `t_end`], for parallel light travelling along
