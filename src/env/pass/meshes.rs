@@ -50,11 +50,16 @@ impl EnvShadowPass {
     }
 
     fn insert(&mut self, device: &wgpu::Device, mesh: &EnvMesh, atlas: u32) -> EnvMeshId {
-        let (slot, generation) = self.slots.insert();
         let gpu = self.upload(device, mesh);
         let facts = self.facts(mesh, atlas);
+        self.place(gpu, facts, false)
+    }
+
+    /// Puts an uploaded mesh in a new slot (a freed one, or one more), and notes whether its
+    /// vertices are the engine's ([`insert_buffer_mesh`](Self::insert_buffer_mesh)).
+    fn place(&mut self, gpu: GpuMesh, facts: MeshFacts, engine_owned: bool) -> EnvMeshId {
+        let (slot, generation) = self.slots.insert();
         let s = slot as usize;
-        self.buffer_meshes.remove(&s);
         if s == self.meshes.len() {
             self.meshes.push(gpu);
             self.mesh_facts.push(facts);
@@ -63,6 +68,11 @@ impl EnvShadowPass {
             self.mesh_facts[s] = facts;
             // The plan's keys name meshes by slot: a reused slot must not match the old mesh.
             self.forget_geometry();
+        }
+        if engine_owned {
+            self.buffer_meshes.insert(s);
+        } else {
+            self.buffer_meshes.remove(&s);
         }
         EnvMeshId(slot, generation)
     }
@@ -135,7 +145,6 @@ impl EnvShadowPass {
         mesh: &EnvBufferMesh<'_>,
     ) -> Result<EnvMeshId, Error> {
         check_buffer_mesh(mesh)?;
-        let (slot, generation) = self.slots.insert();
         let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("env buffer-mesh indices"),
             contents: bytemuck::cast_slice(mesh.indices),
@@ -153,17 +162,7 @@ impl EnvShadowPass {
             vertex_count: mesh.vertex_count,
             atlas: 0,
         };
-        let s = slot as usize;
-        if s == self.meshes.len() {
-            self.meshes.push(gpu);
-            self.mesh_facts.push(facts);
-        } else {
-            self.meshes[s] = gpu;
-            self.mesh_facts[s] = facts;
-            self.forget_geometry();
-        }
-        self.buffer_meshes.insert(s);
-        Ok(EnvMeshId(slot, generation))
+        Ok(self.place(gpu, facts, true))
     }
 
     /// Says that the engine wrote new vertices into mesh `id`'s buffer (one inserted with
