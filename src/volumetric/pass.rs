@@ -14,7 +14,7 @@ use super::stages::march::{MarchBindings, MarchEntry, MarchKey, MarchStage};
 use super::stages::shadow_map::{MeshStore, ShadowDraws, ShadowMapStage};
 use super::stages::volumes::VolumesStage;
 use super::uniforms::{FilterKind, ShadowFaces, Specialisation, VolumetricUniforms};
-use super::validate::{validate_config, validate_frame};
+use super::validate::{Checks, validate_config, validate_frame};
 use super::volumes::VolumeGeometry;
 use super::{
     Decision, Light, LightFrame, MAX_LIGHTS, VolumetricFrame, VolumetricQuality,
@@ -208,22 +208,31 @@ impl VolumetricShadowPass {
             given
         };
         for (k, light) in lights.iter().enumerate() {
-            validate_frame(device, &frame.with_light(*light), &self.slots).map_err(|e| {
-                match e {
-                    // What is the light's own (not the camera's, the medium's, the occluders'
-                    // or the upsampling's) names the light.
-                    Error::InvalidArgument { name, reason }
-                        if lights.len() > 1
-                            && (name.contains("light") || name == "method" || name == "frame") =>
-                    {
-                        Error::InvalidArgument {
-                            name,
-                            reason: format!("light {k}: {reason}"),
+            let checks = if k == 0 {
+                Checks::All
+            } else {
+                Checks::LightOnly
+            };
+            validate_frame(device, &frame.with_light(*light), &self.slots, checks).map_err(
+                |e| {
+                    match e {
+                        // What is the light's own (not the camera's, the medium's, the occluders'
+                        // or the upsampling's) names the light.
+                        Error::InvalidArgument { name, reason }
+                            if lights.len() > 1
+                                && (name.contains("light")
+                                    || name == "method"
+                                    || name == "frame") =>
+                        {
+                            Error::InvalidArgument {
+                                name,
+                                reason: format!("light {k}: {reason}"),
+                            }
                         }
+                        e => e,
                     }
-                    e => e,
-                }
-            })?;
+                },
+            )?;
         }
         while self.lights.len() < lights.len() {
             let slot = self.lights[0].sibling(device);

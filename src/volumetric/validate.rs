@@ -86,22 +86,37 @@ pub(crate) fn validate_config(
     Ok(())
 }
 
+/// What [`validate_frame`] checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Checks {
+    /// Everything.
+    All,
+    /// Only what depends on the light (the light, the method for it, the scene's extent from
+    /// it): for a frame's further lights, once [`Checks::All`] passed for its first light, so a
+    /// frame of L lights does not check its camera and occluders L times.
+    LightOnly,
+}
+
 /// Checks a frame: camera, size (against `device`'s limits), light, medium, method,
 /// upsampling, occluders (each mesh live in `meshes`, each transform finite), and that the scene's extent
-/// stays representable in f32.
+/// stays representable in f32; with [`Checks::LightOnly`] only what depends on the light.
 pub(crate) fn validate_frame(
     device: &wgpu::Device,
     frame: &LightFrame<'_>,
     meshes: &Slots,
+    checks: Checks,
 ) -> Result<(), Error> {
+    let all = checks == Checks::All;
     let (w, h) = frame.size;
     let max_2d = device.limits().max_texture_dimension_2d;
-    if w == 0 || h == 0 || w > max_2d || h > max_2d {
+    if all && (w == 0 || h == 0 || w > max_2d || h > max_2d) {
         return Err(Error::InvalidSize(format!(
             "frame size {w}×{h} must be within 1..={max_2d}"
         )));
     }
-    frame.camera.matrices(w as f32 / h as f32)?;
+    if all {
+        frame.camera.matrices(w as f32 / h as f32)?;
+    }
     let (position, intensity) = (frame.light.position(), frame.light.intensity());
     if !position.is_finite() {
         return Err(invalid("light.position", "must be finite"));
@@ -140,7 +155,7 @@ pub(crate) fn validate_frame(
         }
     }
     let beta = frame.medium.beta;
-    if !(beta.is_finite() && beta >= 0.0) {
+    if all && !(beta.is_finite() && beta >= 0.0) {
         return Err(invalid(
             "medium.beta",
             format!("must be finite and ≥ 0, got {beta}"),
@@ -166,22 +181,24 @@ pub(crate) fn validate_frame(
                 "Method::LightVolume does not integrate a spotlight's cone falloff: use Method::Auto (the hybrid for spotlights with a falloff) or Method::Hybrid",
             ));
         }
-        if !device
-            .features()
-            .contains(wgpu::Features::FLOAT32_BLENDABLE)
+        if all
+            && !device
+                .features()
+                .contains(wgpu::Features::FLOAT32_BLENDABLE)
         {
             return Err(invalid(
                 "method",
                 "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (Method::Auto falls back to the hybrid without it)",
             ));
         }
-    } else if !(1..=4096).contains(&steps) {
+    } else if all && !(1..=4096).contains(&steps) {
         return Err(invalid(
             "method.steps",
             format!("must be in 1..=4096, got {steps}"),
         ));
     }
     match frame.upsample {
+        _ if !all => {}
         Upsample::DepthThreshold { relative } if !(relative.is_finite() && relative > 0.0) => {
             return Err(invalid("upsample.relative", "must be finite and > 0"));
         }
@@ -197,7 +214,7 @@ pub(crate) fn validate_frame(
         }
         _ => {}
     }
-    for o in frame.occluders {
+    for o in frame.occluders.iter().filter(|_| all) {
         meshes.check("occluders", o.mesh.0, o.mesh.1)?;
         if !o.transform.is_finite() {
             return Err(invalid("occluders", "every transform must be finite"));
