@@ -18,6 +18,7 @@
 //! | [`stability`] | the stability sweep: stiff and extreme cases of both passes against their references |
 //! | [`flip`] | the image regression tests' comparison: FLIP against a reference PNG |
 //! | [`airlight_cases`], [`reference_quad`] | the airlight tests' case table and their independent quadrature |
+//! | [`skinning`] | the skinning tests' stand-in for an engine's GPU skinning: a compute shader posing a mesh into an engine-owned vertex buffer |
 //! | [`rng`] | the tests' random rays and scenes, drawn from the library's `SplitMix64` |
 //! | [`image_io`] | linear EXR, tone-mapped PNG, raw f32 files |
 //! | [`metrics`] | relative RMSE, percentile and maximum relative errors, medians |
@@ -48,6 +49,7 @@ pub mod render;
 pub mod rng;
 pub mod scene_file;
 pub mod scenes;
+pub mod skinning;
 pub mod stability;
 pub mod targets;
 pub mod template;

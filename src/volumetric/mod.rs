@@ -82,11 +82,37 @@ use glam::{Mat4, Vec3};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MeshId(pub(crate) u32, pub(crate) u32);
 
+/// A shadow-casting mesh whose vertices are in a buffer **the engine owns and writes**, for
+/// [`VolumetricShadowPass::insert_buffer_mesh`] (e.g. the output of the engine's GPU skinning,
+/// the same buffer [`EnvShadowPass::insert_buffer_mesh`](crate::env::EnvShadowPass::insert_buffer_mesh)
+/// reads). The shadow maps draw from it; nothing is copied.
+#[derive(Clone, Copy, Debug)]
+pub struct VolumetricBufferMesh<'a> {
+    /// The vertices, with `VERTEX` usage (and whatever the engine writes it with).
+    pub vertices: &'a wgpu::Buffer,
+    /// The distance in bytes from one vertex to the next (a multiple of 4, at least 12):
+    /// 12 for packed positions, 32 for [`EnvVertex`](crate::env::EnvVertex).
+    pub stride: u32,
+    /// Where the first vertex's position (three `f32`, model space) starts in the buffer, in
+    /// bytes (a multiple of 4): 0 for packed positions and for `EnvVertex`.
+    pub position_offset: u32,
+    /// How many vertices the buffer holds.
+    pub vertex_count: u32,
+    /// u32 triangle indices, copied by the pass.
+    pub indices: &'a [u32],
+    /// A model-space box (min, max) that holds every pose the engine will write: a
+    /// directional light's orthographic map is fitted to it.
+    pub bounds: (Vec3, Vec3),
+}
+
 /// How the scattering integral along each eye ray is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
     /// The hybrid: only the stretch between the nearest and farthest shadow-volume crossing is
-    /// marched, with `steps` steps; the rest is analytic. The seed used 50 steps.
+    /// marched, with `steps` steps; the rest is analytic. The seed used 50 steps. Its shadow
+    /// volumes are built from triangles on the CPU: a frame with an occluder from
+    /// [`VolumetricShadowPass::insert_buffer_mesh`] runs the light volume or brute force
+    /// instead (the plan says which).
     Hybrid {
         /// Steps between the crossings (1..=4096).
         steps: u32,
@@ -130,8 +156,41 @@ impl Method {
     /// The method that runs under `light`, and why when it is not the one asked for: the light
     /// volume for an untextured light on a device that can blend into `R32Float`
     /// (`blendable`), the hybrid otherwise; brute force for a directional light under
-    /// [`Method::Auto`] or [`Method::Hybrid`].
-    pub(crate) fn chosen(self, light: &Light<'_>, blendable: bool) -> (Method, &'static str) {
+    /// [`Method::Auto`] or [`Method::Hybrid`]. Where an occluder's vertices are in the
+    /// engine's buffer (`triangles` false: the CPU cannot build its shadow volumes), the
+    /// hybrid gives way to the light volume where that can run, brute force otherwise.
+    pub(crate) fn chosen(
+        self,
+        light: &Light<'_>,
+        blendable: bool,
+        triangles: bool,
+    ) -> (Method, &'static str) {
+        let (method, why) = self.chosen_for_light(light, blendable);
+        let Method::Hybrid { steps } = method else {
+            return (method, why);
+        };
+        if triangles {
+            return (method, why);
+        }
+        let untextured = matches!(
+            uniforms::LightKind::of(light),
+            uniforms::LightKind::Point | uniforms::LightKind::Spot
+        );
+        if blendable && untextured {
+            (
+                Method::LightVolume,
+                "the light volume instead of the hybrid: an occluder's vertices are in the engine's buffer, and the hybrid builds its shadow volumes from triangles on the CPU",
+            )
+        } else {
+            (
+                Method::BruteForce { steps },
+                "brute force instead of the hybrid: an occluder's vertices are in the engine's buffer, the hybrid builds its shadow volumes from triangles on the CPU, and the light volume cannot run here (a textured or cone-falloff spotlight, or no FLOAT32_BLENDABLE)",
+            )
+        }
+    }
+
+    /// [`Method::chosen`] when every occluder's triangles are on the CPU.
+    fn chosen_for_light(self, light: &Light<'_>, blendable: bool) -> (Method, &'static str) {
         if let Light::Directional(_) = light {
             return match self {
                 Method::Hybrid { steps } => (

@@ -282,7 +282,7 @@ impl VolumetricShadowPass {
             queue.write_buffer(&slot.uniforms, 0, bytemuck::bytes_of(&uniforms));
             let mut p = prepare_stages(
                 slot,
-                (&mut self.composite, &self.config),
+                (&mut self.composite, &self.config, &self.meshes),
                 device,
                 queue,
                 &one,
@@ -681,7 +681,7 @@ impl VolumetricShadowPass {
 /// Each stage's prepare, for the stages light `slot`'s plan `decided` runs (or reuses).
 fn prepare_stages(
     slot: &mut LightSlot,
-    (composite_stage, config): (&mut CompositeStage, &VolumetricShadowConfig),
+    (composite_stage, config, meshes): (&mut CompositeStage, &VolumetricShadowConfig, &MeshStore),
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     frame: &LightFrame<'_>,
@@ -724,7 +724,7 @@ fn prepare_stages(
         slot.shadow_map.prepare(
             device,
             queue,
-            frame,
+            (frame, meshes),
             moments,
             g.shadow_near(),
             g.sun.as_ref(),

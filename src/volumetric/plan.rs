@@ -12,6 +12,7 @@ use super::{
 };
 pub use crate::plan::Decision;
 use crate::scene::Mesh;
+use glam::Vec3;
 use std::fmt;
 
 /// A stage of the volumetric pass, in recording order.
@@ -288,12 +289,48 @@ impl CompositeMode {
 }
 
 /// The CPU side of a mesh inserted into the pass: what [`decide`] needs to build the shadow
-/// volumes and to test whether the eye is in shadow.
-pub(crate) struct ShadowCaster {
-    /// The mesh's edges and the triangles adjacent to each.
-    pub adjacency: EdgeAdjacency,
-    /// The mesh.
-    pub mesh: Mesh,
+/// volumes, to test whether the eye is in shadow and to fit a directional light's map.
+pub(crate) enum ShadowCaster {
+    /// A mesh the pass holds ([`VolumetricShadowPass::insert_mesh`](super::VolumetricShadowPass::insert_mesh)).
+    Owned {
+        /// The mesh's edges and the triangles adjacent to each.
+        adjacency: EdgeAdjacency,
+        /// The mesh.
+        mesh: Mesh,
+    },
+    /// A mesh whose vertices are in the engine's buffer
+    /// ([`VolumetricShadowPass::insert_buffer_mesh`](super::VolumetricShadowPass::insert_buffer_mesh)):
+    /// the CPU knows only a model-space box that holds every pose.
+    Buffer {
+        /// Model-space (min, max).
+        bounds: (Vec3, Vec3),
+    },
+}
+
+impl ShadowCaster {
+    /// The caster of a mesh the pass holds.
+    pub fn owned(mesh: &Mesh) -> ShadowCaster {
+        ShadowCaster::Owned {
+            adjacency: EdgeAdjacency::new(mesh),
+            mesh: mesh.clone(),
+        }
+    }
+
+    /// Model-space points whose hull holds the mesh: its vertices, or its box's corners.
+    fn hull_points(&self) -> Vec<Vec3> {
+        match self {
+            ShadowCaster::Owned { mesh, .. } => mesh.positions().to_vec(),
+            ShadowCaster::Buffer { bounds: (lo, hi) } => (0..8)
+                .map(|k| {
+                    Vec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x },
+                        if k & 2 == 0 { lo.y } else { hi.y },
+                        if k & 4 == 0 { lo.z } else { hi.z },
+                    )
+                })
+                .collect(),
+        }
+    }
 }
 
 /// What a shadow map was rendered from, bit for bit: the same key, the same shadow map.
@@ -451,10 +488,9 @@ pub(crate) fn decide(
             sun.direction,
             frame.occluders.iter().flat_map(|o| {
                 casters[o.mesh.0 as usize]
-                    .mesh
-                    .positions()
-                    .iter()
-                    .map(move |p| o.transform.transform_point3(*p))
+                    .hull_points()
+                    .into_iter()
+                    .map(move |p| o.transform.transform_point3(p))
             }),
         );
     }
@@ -498,7 +534,11 @@ pub(crate) fn decide(
         return out;
     }
 
-    let (method, why) = frame.method.chosen(&frame.light, blendable);
+    let triangles = frame
+        .occluders
+        .iter()
+        .all(|o| matches!(casters[o.mesh.0 as usize], ShadowCaster::Owned { .. }));
+    let (method, why) = frame.method.chosen(&frame.light, blendable, triangles);
     let auto = |text: String| {
         if why.is_empty() {
             text
@@ -947,19 +987,24 @@ fn nothing_to_scatter(
 fn shadow_volumes(frame: &LightFrame<'_>, casters: &[ShadowCaster]) -> VolumeGeometry {
     let mut volume = VolumeGeometry::default();
     for o in frame.occluders {
-        let caster = &casters[o.mesh.0 as usize];
-        volume.add_instance(&caster.adjacency, &o.transform, frame.light.position());
+        // `decide` runs the hybrid only when every occluder is owned.
+        if let ShadowCaster::Owned { adjacency, .. } = &casters[o.mesh.0 as usize] {
+            volume.add_instance(adjacency, &o.transform, frame.light.position());
+        }
     }
     volume
 }
 
 /// Whether an occluder blocks the segment from the eye to the light.
 fn eye_in_shadow(frame: &LightFrame<'_>, casters: &[ShadowCaster]) -> bool {
-    let triangles = frame.occluders.iter().flat_map(|o| {
-        casters[o.mesh.0 as usize]
-            .mesh
-            .world_triangles(&o.transform)
-    });
+    let triangles = frame
+        .occluders
+        .iter()
+        .filter_map(|o| match &casters[o.mesh.0 as usize] {
+            ShadowCaster::Owned { mesh, .. } => Some(mesh.world_triangles(&o.transform)),
+            ShadowCaster::Buffer { .. } => None,
+        })
+        .flatten();
     segment_blocked(frame.camera.eye(), frame.light.position(), triangles)
 }
 

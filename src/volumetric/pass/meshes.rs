@@ -1,23 +1,27 @@
 //! The meshes an engine inserts, updates and removes in a [`VolumetricShadowPass`]: slot ids
 //! with generations (`gpu::slots`), the edge adjacency built once per upload, the GPU buffers
 //! rewritten in place when the sizes match, and, on an update, the plan's cached shadow map and
-//! shadow volumes forgotten (they were made from the old geometry under the same id). Per-frame motion needs
-//! none of this: an [`Occluder`](crate::volumetric::Occluder)'s transform is read every frame.
+//! shadow volumes forgotten (they were made from the old geometry under the same id); and
+//! meshes whose vertices are in the engine's buffer ([`VolumetricBufferMesh`]). Per-frame
+//! motion needs none of this: an [`Occluder`](crate::volumetric::Occluder)'s transform is read every frame.
 
 use super::VolumetricShadowPass;
 use crate::Error;
 use crate::scene::Mesh;
-use crate::volumetric::MeshId;
 use crate::volumetric::plan::ShadowCaster;
-use crate::volumetric::volumes::EdgeAdjacency;
+use crate::volumetric::{MeshId, VolumetricBufferMesh};
 use glam::Vec3;
 
 /// What a removed mesh's slot holds until it is reused: one degenerate triangle.
 fn placeholder() -> ShadowCaster {
     let mesh = Mesh::new(vec![Vec3::ZERO; 3], vec![0, 1, 2]).expect("one triangle is a mesh");
-    ShadowCaster {
-        adjacency: EdgeAdjacency::new(&mesh),
-        mesh,
+    ShadowCaster::owned(&mesh)
+}
+
+fn invalid(reason: impl Into<String>) -> Error {
+    Error::InvalidArgument {
+        name: "mesh",
+        reason: reason.into(),
     }
 }
 
@@ -25,19 +29,78 @@ impl VolumetricShadowPass {
     /// Uploads a shadow-casting mesh and builds its edge adjacency (once per upload). A slot
     /// freed by [`remove_mesh`](Self::remove_mesh) is reused, under a new id.
     pub fn insert_mesh(&mut self, device: &wgpu::Device, mesh: &Mesh) -> MeshId {
-        let (slot, generation) = self.slots.insert();
-        let caster = ShadowCaster {
-            adjacency: EdgeAdjacency::new(mesh),
-            mesh: mesh.clone(),
+        let (id, s) = self.place(ShadowCaster::owned(mesh));
+        self.meshes.put_mesh(device, s, mesh);
+        id
+    }
+
+    /// Inserts a shadow-casting mesh whose vertices live in a buffer **the engine owns and
+    /// writes** (skinning on the engine's side, e.g. a compute shader that poses the mesh every
+    /// frame): the shadow maps draw from it at its own stride, so nothing is copied; the pass
+    /// keeps a handle to the buffer and its own index buffer. One buffer can feed this pass and
+    /// [`EnvShadowPass::insert_buffer_mesh`](crate::env::EnvShadowPass::insert_buffer_mesh).
+    ///
+    /// The CPU never sees these vertices, so the hybrid, which builds its shadow volumes from
+    /// triangles on the CPU, cannot run on a frame that draws the mesh: such a frame uses the
+    /// light volume where it can run ([`Method::LightVolume`](crate::volumetric::Method), an
+    /// untextured light on a `FLOAT32_BLENDABLE` device), brute force otherwise, and its plan
+    /// says so. After it writes new vertices, the engine calls
+    /// [`vertices_changed`](Self::vertices_changed) before the next `prepare`, and records its
+    /// writes before the pass's `record`.
+    ///
+    /// Errors: a buffer without `VERTEX` usage or too small for `vertex_count` vertices at
+    /// `stride` from `position_offset`, a stride that is not a multiple of 4 of at least 12 (or
+    /// over the device's `max_vertex_buffer_array_stride`), an offset that is not a multiple of
+    /// 4, no vertices, an index count that is not a non-zero multiple of 3, an index ≥
+    /// `vertex_count`, or bounds that are not finite with min ≤ max.
+    pub fn insert_buffer_mesh(
+        &mut self,
+        device: &wgpu::Device,
+        mesh: &VolumetricBufferMesh<'_>,
+    ) -> Result<MeshId, Error> {
+        check_buffer_mesh(device, mesh)?;
+        let (id, s) = self.place(ShadowCaster::Buffer {
+            bounds: mesh.bounds,
+        });
+        self.meshes.put_buffer_mesh(device, s, mesh);
+        Ok(id)
+    }
+
+    /// Says that the engine wrote new vertices into mesh `id`'s buffer (one inserted with
+    /// [`insert_buffer_mesh`](Self::insert_buffer_mesh)), optionally with new bounds: the next
+    /// frame renders the shadow maps again, as after [`update_mesh`](Self::update_mesh).
+    ///
+    /// Errors: a removed or unknown id, a mesh the pass owns (use `update_mesh`), or bounds that
+    /// are not finite with min ≤ max.
+    pub fn vertices_changed(
+        &mut self,
+        id: MeshId,
+        bounds: Option<(Vec3, Vec3)>,
+    ) -> Result<(), Error> {
+        self.slots.check("mesh", id.0, id.1)?;
+        let ShadowCaster::Buffer { bounds: b } = &mut self.casters[id.0 as usize] else {
+            return Err(invalid(
+                "vertices_changed is for a mesh inserted with insert_buffer_mesh; the pass owns this one's vertices (use update_mesh)",
+            ));
         };
+        if let Some(new) = bounds {
+            check_bounds(new)?;
+            *b = new;
+        }
+        self.forget_geometry();
+        Ok(())
+    }
+
+    /// Takes a slot for `caster`: its id and index.
+    fn place(&mut self, caster: ShadowCaster) -> (MeshId, usize) {
+        let (slot, generation) = self.slots.insert();
         let s = slot as usize;
         if s == self.casters.len() {
             self.casters.push(caster);
         } else {
             self.casters[s] = caster;
         }
-        self.meshes.put_mesh(device, s, mesh);
-        MeshId(slot, generation)
+        (MeshId(slot, generation), s)
     }
 
     /// Replaces mesh `id`'s geometry (an animated or streamed mesh), keeping its id: the edge
@@ -45,7 +108,8 @@ impl VolumetricShadowPass {
     /// index counts are unchanged (nothing is allocated), replaced otherwise. The next frame
     /// rebuilds the shadow map and the shadow volumes.
     ///
-    /// Errors: an id that was removed or never inserted.
+    /// Errors: an id that was removed or never inserted, or a mesh whose vertices are in the
+    /// engine's buffer (use [`vertices_changed`](Self::vertices_changed)).
     pub fn update_mesh(
         &mut self,
         device: &wgpu::Device,
@@ -55,10 +119,12 @@ impl VolumetricShadowPass {
     ) -> Result<(), Error> {
         self.slots.check("mesh", id.0, id.1)?;
         let s = id.0 as usize;
-        self.casters[s] = ShadowCaster {
-            adjacency: EdgeAdjacency::new(mesh),
-            mesh: mesh.clone(),
-        };
+        if let ShadowCaster::Buffer { .. } = self.casters[s] {
+            return Err(invalid(
+                "this mesh's vertices are in the engine's buffer: write them there and call vertices_changed",
+            ));
+        }
+        self.casters[s] = ShadowCaster::owned(mesh);
         if !self.meshes.rewrite_mesh(queue, s, mesh) {
             self.meshes.put_mesh(device, s, mesh);
         }
@@ -98,4 +164,69 @@ impl VolumetricShadowPass {
     pub fn mesh_buffer_count(&self) -> usize {
         2 * self.meshes.mesh_buffer_count()
     }
+}
+
+/// A buffer mesh's buffer, layout, counts, indices and bounds (see
+/// [`VolumetricShadowPass::insert_buffer_mesh`]).
+fn check_buffer_mesh(device: &wgpu::Device, mesh: &VolumetricBufferMesh<'_>) -> Result<(), Error> {
+    let usage = mesh.vertices.usage();
+    if !usage.contains(wgpu::BufferUsages::VERTEX) {
+        return Err(invalid(format!(
+            "a buffer mesh's vertex buffer needs VERTEX usage, has {usage:?}"
+        )));
+    }
+    let max_stride = device.limits().max_vertex_buffer_array_stride;
+    if mesh.stride < 12 || !mesh.stride.is_multiple_of(4) || mesh.stride > max_stride {
+        return Err(invalid(format!(
+            "the stride must be a multiple of 4 from 12 (three f32) to the device's {max_stride}, got {}",
+            mesh.stride
+        )));
+    }
+    if !mesh.position_offset.is_multiple_of(4) {
+        return Err(invalid(format!(
+            "the position offset must be a multiple of 4, got {}",
+            mesh.position_offset
+        )));
+    }
+    let needed = (mesh.vertex_count > 0).then(|| {
+        u64::from(mesh.position_offset)
+            + u64::from(mesh.vertex_count - 1) * u64::from(mesh.stride)
+            + 12
+    });
+    match needed {
+        Some(n) if n <= mesh.vertices.size() => {}
+        _ => {
+            return Err(invalid(format!(
+                "{} vertices {} bytes apart from byte {} need {} bytes and at least one vertex; the buffer has {}",
+                mesh.vertex_count,
+                mesh.stride,
+                mesh.position_offset,
+                needed.unwrap_or(0),
+                mesh.vertices.size()
+            )));
+        }
+    }
+    if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
+        return Err(invalid(format!(
+            "the index count must be a non-zero multiple of 3, got {}",
+            mesh.indices.len()
+        )));
+    }
+    if let Some(i) = mesh.indices.iter().find(|&&i| i >= mesh.vertex_count) {
+        return Err(invalid(format!(
+            "index {i} is out of range for {} vertices",
+            mesh.vertex_count
+        )));
+    }
+    check_bounds(mesh.bounds)
+}
+
+/// Bounds must be finite, with min ≤ max on every axis.
+fn check_bounds((lo, hi): (Vec3, Vec3)) -> Result<(), Error> {
+    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
+        return Err(invalid(format!(
+            "bounds must be finite with min ≤ max, got {lo} .. {hi}"
+        )));
+    }
+    Ok(())
 }

@@ -34,10 +34,7 @@ fn frame<'a>(occluders: &'a [Occluder], light: Vec3, method: Method) -> LightFra
 
 fn sphere() -> Vec<ShadowCaster> {
     let mesh = Mesh::uv_sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, 16, 8);
-    vec![ShadowCaster {
-        adjacency: EdgeAdjacency::new(&mesh),
-        mesh,
-    }]
+    vec![ShadowCaster::owned(&mesh)]
 }
 
 /// The cache a decision leaves is what the next decision reuses; anything the shadow map

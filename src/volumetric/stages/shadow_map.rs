@@ -7,15 +7,15 @@
 //! through which the march reads them.
 
 use super::{
-    D2_ARRAY, POSITION_LAYOUT, SharedPipeline, UNFILTERED, depth_state, layout, missing,
-    pipeline_layout, storage_tex_entry, tex_entry, texture_2d, uniform_entry,
+    D2_ARRAY, POSITION_LAYOUT, SharedPipeline, SharedPipelines, UNFILTERED, depth_state, layout,
+    missing, pipeline_layout, storage_tex_entry, tex_entry, texture_2d, uniform_entry,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::scene::Mesh;
 use crate::volumetric::geometry::{SHADOW_CLEAR, SunMap};
 use crate::volumetric::uniforms::{FACE_STRIDE, FaceUniform, LightKind, ShadowFaces};
-use crate::volumetric::{LightFrame, MeshId};
+use crate::volumetric::{LightFrame, MeshId, VolumetricBufferMesh};
 use wgpu::util::DeviceExt;
 
 /// An occluder mesh on the GPU.
@@ -23,7 +23,16 @@ struct MeshBuffers {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    /// Bytes from one vertex to the next (12: the pass's packed positions).
+    stride: u32,
+    /// Where the first position starts in `vertices`.
+    offset: u64,
+    /// Whether `vertices` is the engine's (a [`VolumetricBufferMesh`]).
+    engine: bool,
 }
+
+/// The stride of the pass's own vertex buffers: packed `[f32; 3]` positions.
+const PACKED_STRIDE: u32 = 12;
 
 /// The occluder meshes' vertex and index buffers, indexed by the [`MeshId`]'s slot (`None` once
 /// removed): uploaded once, and drawn into the shadow map of every light.
@@ -44,7 +53,8 @@ impl MeshStore {
         let Some(Some(m)) = self.meshes.get(slot) else {
             return false;
         };
-        if m.vertices.size() != vertex_bytes.len() as u64
+        if m.engine
+            || m.vertices.size() != vertex_bytes.len() as u64
             || m.indices.size() != index_bytes.len() as u64
         {
             return false;
@@ -73,11 +83,55 @@ impl MeshStore {
             contents: index_bytes,
             usage: wgpu::BufferUsages::INDEX | usage,
         });
-        let buffers = Some(MeshBuffers {
-            vertices,
-            indices,
-            index_count: mesh.indices().len() as u32,
+        self.put(
+            slot,
+            MeshBuffers {
+                vertices,
+                indices,
+                index_count: mesh.indices().len() as u32,
+                stride: PACKED_STRIDE,
+                offset: 0,
+                engine: false,
+            },
+        );
+    }
+
+    /// Puts the engine's vertex buffer of `mesh` (checked by the caller) and a copy of its
+    /// indices at slot `slot`, as [`put_mesh`](Self::put_mesh) does.
+    pub fn put_buffer_mesh(
+        &mut self,
+        device: &wgpu::Device,
+        slot: usize,
+        mesh: &VolumetricBufferMesh<'_>,
+    ) {
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("volumetric buffer-mesh indices"),
+            contents: bytemuck::cast_slice(mesh.indices),
+            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
         });
+        self.put(
+            slot,
+            MeshBuffers {
+                vertices: mesh.vertices.clone(),
+                indices,
+                index_count: mesh.indices.len() as u32,
+                stride: mesh.stride,
+                offset: u64::from(mesh.position_offset),
+                engine: true,
+            },
+        );
+    }
+
+    /// The vertex stride of mesh `id` (one shadow-map pipeline per stride), if it is alive.
+    fn stride(&self, id: MeshId) -> Option<u32> {
+        self.meshes
+            .get(id.0 as usize)
+            .and_then(Option::as_ref)
+            .map(|m| m.stride)
+    }
+
+    fn put(&mut self, slot: usize, buffers: MeshBuffers) {
+        let buffers = Some(buffers);
         if slot == self.meshes.len() {
             self.meshes.push(buffers);
         } else {
@@ -136,7 +190,8 @@ pub(crate) struct ShadowMapStage {
     models: Option<(wgpu::Buffer, usize, wgpu::BindGroup)>,
     targets: Option<Targets>,
     /// Shared by every light slot's stage ([`ShadowMapStage::sibling`]), as is the next.
-    draw_pipeline: SharedPipeline<wgpu::RenderPipeline>,
+    /// One per vertex stride among the meshes drawn.
+    draw_pipelines: SharedPipelines<u32, wgpu::RenderPipeline>,
     moments_pipeline: SharedPipeline<wgpu::ComputePipeline>,
     /// The faces and near plane of the last prepared shadow map (for the CPU twins).
     last_faces: Option<ShadowFaces>,
@@ -199,7 +254,7 @@ impl ShadowMapStage {
             face_uniforms: buffer("volumetric face uniforms", 6 * FACE_STRIDE),
             models: None,
             targets: None,
-            draw_pipeline: SharedPipeline::new(),
+            draw_pipelines: SharedPipelines::new(),
             moments_pipeline: SharedPipeline::new(),
             last_faces: None,
             last_near: 0.0,
@@ -214,7 +269,7 @@ impl ShadowMapStage {
             draw_layout: self.draw_layout.clone(),
             moments_layout: self.moments_layout.clone(),
             read_layout: self.read_layout.clone(),
-            draw_pipeline: self.draw_pipeline.clone(),
+            draw_pipelines: self.draw_pipelines.clone(),
             moments_pipeline: self.moments_pipeline.clone(),
             ..fresh
         }
@@ -234,15 +289,18 @@ impl ShadowMapStage {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        frame: &LightFrame<'_>,
+        (frame, meshes): (&LightFrame<'_>, &MeshStore),
         moments: bool,
         near: f32,
         sun: Option<&SunMap>,
     ) -> Result<ShadowDraws, Error> {
         let (light, occluders) = (&frame.light, frame.occluders);
         self.ensure_targets(device);
-        self.draw_pipeline
-            .ensure(|| self.build_draw_pipeline(device))?;
+        for o in occluders {
+            let stride = meshes.stride(o.mesh).ok_or_else(missing)?;
+            self.draw_pipelines
+                .ensure(stride, |stride| self.build_draw_pipeline(device, stride))?;
+        }
         if moments {
             self.moments_pipeline.ensure(|| {
                 let module = create_shader_module(device, "volumetric/vsm.wgsl")?;
@@ -287,7 +345,16 @@ impl ShadowMapStage {
         })
     }
 
-    fn build_draw_pipeline(&self, device: &wgpu::Device) -> Result<wgpu::RenderPipeline, Error> {
+    /// The shadow-map pipeline for vertices `stride` bytes apart.
+    fn build_draw_pipeline(
+        &self,
+        device: &wgpu::Device,
+        stride: u32,
+    ) -> Result<wgpu::RenderPipeline, Error> {
+        let vertices = wgpu::VertexBufferLayout {
+            array_stride: u64::from(stride),
+            ..POSITION_LAYOUT
+        };
         let module = create_shader_module(device, "volumetric/shadow_cube.wgsl")?;
         let layout = pipeline_layout(device, "vs_shadow", &[Some(&self.draw_layout)]);
         Ok(
@@ -298,7 +365,7 @@ impl ShadowMapStage {
                     module: &module,
                     entry_point: Some("vs_shadow"),
                     compilation_options: Default::default(),
-                    buffers: &[Some(POSITION_LAYOUT)],
+                    buffers: &[Some(vertices)],
                 },
                 primitive: wgpu::PrimitiveState::default(),
                 depth_stencil: Some(depth_state(wgpu::CompareFunction::Greater)),
@@ -447,8 +514,18 @@ impl ShadowMapStage {
             "shadow_map -z",
         ];
         let targets = self.targets.as_ref().ok_or_else(missing)?;
-        let pipeline = self.draw_pipeline.get().ok_or_else(missing)?;
         let (_, _, group) = self.models.as_ref().ok_or_else(missing)?;
+        // Each draw's mesh and the pipeline of its stride, found before any pass begins.
+        let mut bound = Vec::with_capacity(draws.draws.len());
+        for &(mesh, instance) in &draws.draws {
+            let m = meshes
+                .meshes
+                .get(mesh.0 as usize)
+                .and_then(Option::as_ref)
+                .ok_or_else(missing)?;
+            let pipeline = self.draw_pipelines.get(&m.stride).ok_or_else(missing)?;
+            bound.push((m, pipeline, instance));
+        }
         for k in 0..draws.faces {
             let name = NAMES[k as usize];
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -479,15 +556,15 @@ impl ShadowMapStage {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, group, &[k * FACE_STRIDE as u32]);
-            for &(mesh, instance) in &draws.draws {
-                let m = meshes
-                    .meshes
-                    .get(mesh.0 as usize)
-                    .and_then(Option::as_ref)
-                    .ok_or_else(missing)?;
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
+            let mut stride = None;
+            for (m, pipeline, instance) in &bound {
+                let instance = *instance;
+                if stride != Some(m.stride) {
+                    pass.set_pipeline(pipeline);
+                    stride = Some(m.stride);
+                }
+                pass.set_vertex_buffer(0, m.vertices.slice(m.offset..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.index_count, 0, instance..instance + 1);
             }
@@ -522,15 +599,20 @@ impl ShadowMapStage {
 
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
-        let draw = self
-            .draw_pipeline
-            .is_built()
-            .then(|| "vs_shadow".to_string());
+        let mut strides = self.draw_pipelines.keys();
+        strides.sort_unstable();
+        let draw = strides.into_iter().map(|stride| {
+            if stride == PACKED_STRIDE {
+                "vs_shadow".to_string()
+            } else {
+                format!("vs_shadow (stride {stride})")
+            }
+        });
         let moments = self
             .moments_pipeline
             .is_built()
             .then(|| "build_moments".to_string());
-        draw.into_iter().chain(moments)
+        draw.chain(moments)
     }
 
     /// The shadow map (R32Float, six layers).
