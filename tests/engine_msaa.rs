@@ -9,7 +9,7 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::scene::CameraMatrices;
 use crepuscular::volumetric::cpu::depth_sample_zero;
 use crepuscular::volumetric::{
-    Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricShadowConfig,
+    Method, Occluder, Scale, Stage, Upsample, VolumetricFrame, VolumetricShadowConfig,
     VolumetricShadowPass,
 };
 use crepuscular_dev::flip::flip_stats;
@@ -172,13 +172,22 @@ fn fog_over_a_multisampled_depth_is_the_fog_of_its_sample_zero() {
     for (samples, depth_camera) in [(1, at_sample_zero), (SAMPLES, camera)] {
         let depth = render_depth_as(&ctx, &depth_camera, &scene.world_triangles(), SIZE, samples);
         let (mut pass, occluders) = pass_for(&ctx, &scene, samples);
-        let (_, color) = pass_frame(
+        let (plan, color) = pass_frame(
             &ctx,
             &mut pass,
             &frame(&scene, &occluders),
             &depth,
             [0.2, 0.3, 0.4, 1.0],
         );
+        // The plan says whether the sample-0 copy runs, and each light's plan leaves it to
+        // the frame's.
+        assert_eq!(plan.runs(Stage::DepthSample), samples > 1, "{plan}");
+        assert!(plan.reason(Stage::DepthSample).contains(if samples > 1 {
+            "sample 0 copied"
+        } else {
+            "single-sample depth"
+        }));
+        assert!(plan.lights.iter().all(|l| !l.runs(Stage::DepthSample)));
         images.push(rgba_to_rgb(&read_texels(&ctx, &color)));
     }
     let (single, msaa) = (&images[0], &images[1]);

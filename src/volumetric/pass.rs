@@ -254,7 +254,8 @@ impl VolumetricShadowPass {
                 )
             })
             .collect();
-        let plan = combine(&mut decided, given.is_empty());
+        let mut plan = combine(&mut decided, given.is_empty());
+        plan.set_depth_sample(self.config.depth_samples);
         let mut prepared = Prepared {
             plan: plan.clone(),
             full: frame.size,
@@ -264,7 +265,7 @@ impl VolumetricShadowPass {
             self.prepared = Some(prepared);
             return Ok(plan);
         }
-        if self.config.depth_samples > 1 {
+        if plan.runs(Stage::DepthSample) {
             self.depth_sample.prepare(device, frame.size)?;
         }
         for (k, (light, d)) in lights.iter().zip(&decided).enumerate() {
@@ -426,7 +427,7 @@ impl VolumetricShadowPass {
         self.check_targets(targets, prepared.full)?;
         let missing = super::stages::missing;
         // A multisampled depth is read at sample 0, through a single-sample copy.
-        let depth = if self.config.depth_samples > 1 {
+        let depth = if plan.runs(Stage::DepthSample) {
             scopes.begin(encoder, "DepthSample");
             let copy = self.depth_sample.encode(
                 &self.device,

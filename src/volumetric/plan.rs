@@ -18,6 +18,10 @@ use std::fmt;
 /// A stage of the volumetric pass, in recording order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// Once per frame, not per light: with `config.depth_samples` > 1, sample 0 of the engine's
+    /// multisampled depth copied into a single-sample texture that the later stages read. Each
+    /// light's plan ([`LightPlan`]) skips it; the frame's plan says whether it runs.
+    DepthSample,
     /// The light's shadow map (a cube for point lights, one face for spotlights, one
     /// orthographic face for directional lights), rendered from the occluders.
     ShadowMap,
@@ -41,7 +45,8 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in recording order.
-    pub const ALL: [Stage; 8] = [
+    pub const ALL: [Stage; 9] = [
+        Stage::DepthSample,
         Stage::ShadowMap,
         Stage::Moments,
         Stage::ShadowVolumes,
@@ -161,7 +166,31 @@ impl LightPlan {
     }
 }
 
+/// What a light's plan says of [`Stage::DepthSample`].
+const PER_FRAME: &str = "once per frame, not per light: the frame's plan says whether it runs";
+
 impl VolumetricPlan {
+    /// Says in the frame's plan whether [`Stage::DepthSample`] runs: only when something else
+    /// records and the depth is multisampled (`samples` > 1).
+    pub(crate) fn set_depth_sample(&mut self, samples: u32) {
+        let (decision, reason) = if self.records_nothing() {
+            (Decision::Skip, "the frame records nothing".to_string())
+        } else if samples > 1 {
+            (
+                Decision::Run,
+                format!(
+                    "the depth target has {samples} samples: sample 0 copied into a single-sample texture the stages read"
+                ),
+            )
+        } else {
+            (
+                Decision::Skip,
+                "single-sample depth: the stages read the engine's depth in place".to_string(),
+            )
+        };
+        self.set(Stage::DepthSample, decision, reason);
+    }
+
     /// The reason given for `stage`.
     pub fn reason(&self, stage: Stage) -> &str {
         self.stages
@@ -202,7 +231,11 @@ impl VolumetricPlan {
                 .map(|&stage| StagePlan {
                     stage,
                     decision: Decision::Skip,
-                    reason: reason.to_string(),
+                    reason: if stage == Stage::DepthSample {
+                        PER_FRAME.to_string()
+                    } else {
+                        reason.to_string()
+                    },
                 })
                 .collect(),
             scattering: ScatteringKind::None,
