@@ -9,6 +9,11 @@
 //! Writes `fog_sculpture.png`, `fog_sculpture_inscatter.exr`, `fog_sculpture_scene.json` and
 //! the OBJ files it names into the output folder.
 //!
+//! It renders with `FogSettings::paper("sculpture")`: the hybrid with 100 steps at full
+//! resolution and 1024² shadow-map faces, 1.8% relative RMSE from the exact reference at 512²
+//! (`tests/paper_defaults.rs`; the seed's hybrid 50 at half resolution is 4.4%, at about a
+//! third of the time: `docs/volumetric.md`, "The examples' defaults").
+//!
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
@@ -74,7 +79,7 @@ fn run(size: (u32, u32), out: &Path, mesh: Option<&Path>) -> Result<(), String> 
     let ctx = GpuContext::new().map_err(|e| e.to_string())?;
     let lights = [scene];
     let start = Instant::now();
-    let image = render_fog(&ctx, &lights, size, &FogSettings::default())?;
+    let image = render_fog(&ctx, &lights, size, &FogSettings::paper("sculpture"))?;
     print!("{}", image.plans[0]);
     println!(
         "GPU: {:.1} ms at {}×{}; the whole frame with set-up {:.0} ms",

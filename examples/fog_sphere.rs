@@ -7,7 +7,10 @@
 //! ```
 //!
 //! Writes `fog_sphere.png` (tone-mapped), `fog_sphere_inscatter.exr` (the linear in-scattering
-//! alone) and `fog_sphere_scene.json` (the scene, for other renderers) into the output folder.
+//! alone) and `fog_sphere_scene.json` (the scene and what it was rendered with, for other
+//! renderers) into the output folder. The seed's hybrid 50 at half resolution
+//! (`FogSettings::paper("sphere")`) is 0.2% relative RMSE from the exact reference at 512²
+//! (`tests/paper_defaults.rs`).
 //!
 //! # Step by step
 //!
@@ -71,7 +74,7 @@ fn run(size: (u32, u32), out: &std::path::Path) -> Result<(), String> {
     let ctx = GpuContext::new().map_err(|e| e.to_string())?;
     // Steps 2–5: scene, pass, prepare, record, submit, read back.
     let lights = [sphere_scene()];
-    let image = render_fog(&ctx, &lights, size, &FogSettings::default())?;
+    let image = render_fog(&ctx, &lights, size, &FogSettings::paper("sphere"))?;
     print!("{}", image.plans[0]);
     println!("GPU: {:.1} ms at {}×{}", image.gpu_ms[0], size.0, size.1);
     // Step 6: the files.

@@ -10,6 +10,11 @@
 //! in-scattering, summed), `fog_spotlights_scene.json` (all three lights) and the OBJ and
 //! texture files it names into the output folder.
 //!
+//! It renders with `FogSettings::paper("spotlights")`: the hybrid with 50 steps at full
+//! resolution, 1.6% relative RMSE from the exact reference at 512² (`tests/paper_defaults.rs`;
+//! at half resolution the upsampling smears the lights' apexes and frustum edges: 3.9%, at
+//! about half the time; `docs/volumetric.md`, "The examples' defaults").
+//!
 //! # Step by step
 //!
 //! The steps are those of `fog_sphere` (its docs walk through them; the code is `render_fog`
@@ -61,7 +66,7 @@ fn main() {
 fn run(size: (u32, u32), out: &Path) -> Result<(), String> {
     let ctx = GpuContext::new().map_err(|e| e.to_string())?;
     let lights = spotlights_scene("fog_spotlights");
-    let image = render_fog(&ctx, &lights, size, &FogSettings::default())?;
+    let image = render_fog(&ctx, &lights, size, &FogSettings::paper("spotlights"))?;
     for (k, (plan, ms)) in image.plans.iter().zip(&image.gpu_ms).enumerate() {
         let file = lights[k]
             .spot

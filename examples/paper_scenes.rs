@@ -56,13 +56,18 @@ fn run(size: (u32, u32), out: &Path) -> Result<(), String> {
     // (name, tone-mapped sRGB8 tile).
     let mut tiles: Vec<(String, Vec<u8>)> = Vec::new();
     let fog = [
-        ("fog_sphere", vec![sphere_scene()]),
-        ("fog_sculpture", vec![sculpture_scene()]),
-        ("fog_spotlights", spotlights_scene("fog_spotlights")),
+        ("fog_sphere", "sphere", vec![sphere_scene()]),
+        ("fog_sculpture", "sculpture", vec![sculpture_scene()]),
+        (
+            "fog_spotlights",
+            "spotlights",
+            spotlights_scene("fog_spotlights"),
+        ),
     ];
-    for (name, lights) in &fog {
+    for (name, paper, lights) in &fog {
         let start = Instant::now();
-        let image = render_fog(&ctx, lights, size, &FogSettings::default())?;
+        // Each example's own defaults (`FogSettings::paper`).
+        let image = render_fog(&ctx, lights, size, &FogSettings::paper(paper))?;
         write_fog_outputs(out, name, lights, &image)?;
         println!("{name}: {:.0} ms", start.elapsed().as_secs_f64() * 1e3);
         tiles.push((

@@ -7,7 +7,8 @@
 
 use crepuscular::gpu::GpuContext;
 use crepuscular::scene::Mesh;
-use crepuscular::volumetric::Method as FogMethod;
+use crepuscular::volumetric::{Method as FogMethod, Scale, ShadowFilter, Upsample};
+use crepuscular_dev::fog::FogSettings;
 use crepuscular_dev::scene_file::command::{RenderSceneArgs, render_scene};
 use crepuscular_dev::scene_file::{
     Method, RenderOptions, SPHERE_RINGS, SPHERE_SEGMENTS, SceneFile, paper_scene, render,
@@ -153,6 +154,75 @@ fn write_read_render_gives_the_same_image() {
     }
 }
 
+/// A fog file's `"render"` block keeps what the image was rendered with, through a write and a
+/// read, for every method, scale, filter and upsampling; a file without one reads as `None`
+/// (`render_scene` then uses its defaults); the paper scenes carry their examples' defaults.
+#[test]
+fn fog_files_keep_what_they_were_rendered_with() {
+    let base = FogSettings::default();
+    let cases = [
+        base,
+        FogSettings::paper("sculpture"),
+        FogSettings::paper("spotlights"),
+        FogSettings {
+            method: FogMethod::LightVolume,
+            scale: Scale::Quarter,
+            ..base
+        },
+        FogSettings {
+            method: FogMethod::BruteForce { steps: 300 },
+            shadow_filter: ShadowFilter::Vsm {
+                bleed_reduction: 0.25,
+            },
+            upsample: Upsample::Bilateral {
+                spatial_sigma: 1.5,
+                depth_sigma: 0.125,
+            },
+            lit_steps: 17,
+            shadow_map_size: 256,
+            ..base
+        },
+        FogSettings {
+            method: FogMethod::Auto { steps: 64 },
+            upsample: Upsample::DepthThreshold { relative: 0.3 },
+            ..base
+        },
+    ];
+    for (k, settings) in cases.into_iter().enumerate() {
+        let SceneFile::Fog { lights, size, .. } = paper_scene("sphere", SIZE).unwrap() else {
+            panic!("a fog scene")
+        };
+        let scene = SceneFile::Fog {
+            lights,
+            size,
+            render: Some(settings),
+        };
+        let SceneFile::Fog { render, .. } = round_trip(&scene, &format!("render_block_{k}")) else {
+            panic!("a fog scene")
+        };
+        assert_eq!(render, Some(settings), "case {k}: {}", settings.to_json());
+    }
+    let SceneFile::Fog { lights, size, .. } = paper_scene("sphere", SIZE).unwrap() else {
+        panic!("a fog scene")
+    };
+    let bare = SceneFile::Fog {
+        lights,
+        size,
+        render: None,
+    };
+    let SceneFile::Fog { render, .. } = round_trip(&bare, "render_block_none") else {
+        panic!("a fog scene")
+    };
+    assert_eq!(render, None);
+    for name in ["sphere", "sculpture", "spotlights"] {
+        let SceneFile::Fog { render, .. } = paper_scene(name, SIZE).unwrap() else {
+            panic!("a fog scene")
+        };
+        assert_eq!(render, Some(FogSettings::paper(name)), "{name}");
+    }
+    assert_ne!(FogSettings::paper("sculpture"), base);
+}
+
 /// The largest and smallest distance from `center`, in radii, over a grid of points on every
 /// triangle of `mesh`.
 fn radial_range(mesh: &Mesh, center: Vec3, radius: f32) -> (f32, f32) {
@@ -265,6 +335,27 @@ fn bad_files_are_clear_errors() {
             ),
             "beta",
         ),
+        (
+            &good.replace(
+                "\"medium\"",
+                "\"render\": { \"method\": \"magic\" }, \"medium\"",
+            ),
+            "render.method",
+        ),
+        (
+            &good.replace(
+                "\"medium\"",
+                "\"render\": { \"scale\": \"tiny\" }, \"medium\"",
+            ),
+            "render.scale",
+        ),
+        (
+            &good.replace(
+                "\"medium\"",
+                "\"render\": { \"upsample\": \"bilateral\" }, \"medium\"",
+            ),
+            "spatial_sigma",
+        ),
     ] {
         match SceneFile::parse(bad, &dir, "bad") {
             Ok(_) => panic!("accepted a bad file (wanted an error naming {wanted:?}):\n{bad}"),
@@ -337,8 +428,20 @@ fn render_scene_renders_a_file_against_the_reference() {
         report.plans
     );
     assert!(e.is_finite() && e < 0.1, "relative RMSE {e}");
-    // The file it wrote reads back.
-    SceneFile::read(&dir.join("out/sphere_scene.json")).expect("the written file reads back");
+    // The file it wrote reads back, with what this run rendered in its "render" block: the
+    // command line's method and scale over the file's own (the sphere's example defaults).
+    let back = SceneFile::read(&dir.join("out/sphere_scene.json")).expect("reads back");
+    let SceneFile::Fog { render, .. } = back else {
+        panic!("a fog scene")
+    };
+    assert_eq!(
+        render,
+        Some(FogSettings {
+            method: FogMethod::BruteForce { steps: 150 },
+            scale: Scale::Full,
+            ..FogSettings::paper("sphere")
+        })
+    );
     // A method of the other pass is a clear error, not a silent default.
     let wrong = RenderSceneArgs {
         method: Some(Method::parse("sun-and-sky", 1).unwrap()),

@@ -53,7 +53,7 @@ use crepuscular::volumetric::{
 use std::time::Instant;
 
 /// The pass's per-frame choices, the same for every light.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FogSettings {
     /// Hybrid or brute force, and the steps.
     pub method: Method,
@@ -65,6 +65,8 @@ pub struct FogSettings {
     pub lit_steps: u32,
     /// The shadow-map filter (PCF, or variance shadow maps).
     pub shadow_filter: ShadowFilter,
+    /// The side of each shadow-map face (`VolumetricShadowConfig::shadow_map_size`).
+    pub shadow_map_size: u32,
 }
 
 impl Default for FogSettings {
@@ -77,8 +79,81 @@ impl Default for FogSettings {
             upsample: Upsample::default(),
             lit_steps: 50,
             shadow_filter: VolumetricShadowConfig::default().shadow_filter,
+            shadow_map_size: VolumetricShadowConfig::default().shadow_map_size,
         }
     }
+}
+
+impl FogSettings {
+    /// The settings as a scene file's `"render"` block (`docs/scene_files.md`), one line.
+    pub fn to_json(&self) -> String {
+        let (method, steps) = match self.method {
+            Method::Hybrid { steps } => ("hybrid", steps),
+            Method::BruteForce { steps } => ("brute-force", steps),
+            Method::Auto { steps } => ("auto", steps),
+            Method::LightVolume => ("light-volume", 0),
+        };
+        let scale = match self.scale {
+            Scale::Full => "full",
+            Scale::Half => "half",
+            Scale::Quarter => "quarter",
+        };
+        let filter = match self.shadow_filter {
+            ShadowFilter::Pcf => "\"shadow_filter\": \"pcf\"".to_string(),
+            ShadowFilter::Vsm { bleed_reduction } => {
+                format!("\"shadow_filter\": \"vsm\", \"bleed_reduction\": {bleed_reduction}")
+            }
+        };
+        let upsample = match self.upsample {
+            Upsample::DepthThreshold { relative } => {
+                format!("\"upsample\": \"depth-threshold\", \"relative\": {relative}")
+            }
+            Upsample::Bilateral {
+                spatial_sigma,
+                depth_sigma,
+            } => format!(
+                "\"upsample\": \"bilateral\", \"spatial_sigma\": {spatial_sigma}, \"depth_sigma\": {depth_sigma}"
+            ),
+        };
+        format!(
+            "{{ \"method\": \"{method}\", \"steps\": {steps}, \"scale\": \"{scale}\", \"lit_steps\": {}, \"shadow_map_size\": {}, {filter}, {upsample} }}",
+            self.lit_steps, self.shadow_map_size
+        )
+    }
+
+    /// What each fog example renders its paper scene with by default (`sphere`, `sculpture`,
+    /// `spotlights`; anything else: [`FogSettings::default`]), chosen so that each is within
+    /// 2% relative RMSE of the exact reference at 512² (measured with `render_scene
+    /// --reference` on the files they write; the numbers are in `docs/volumetric.md`):
+    /// - `sphere`: the default, the seed's hybrid 50 at half resolution;
+    /// - `spotlights`: the same at full resolution (at half, the upsampling smears each light's
+    ///   bright apex and its frustum's edges, which no depth test can see);
+    /// - `sculpture`: the hybrid with 100 steps at full resolution and 1024² shadow-map faces
+    ///   (the louvre's thin sheets cast shafts a few texels wide).
+    pub fn paper(scene: &str) -> FogSettings {
+        let base = FogSettings::default();
+        match scene {
+            "spotlights" => FogSettings {
+                scale: Scale::Full,
+                ..base
+            },
+            "sculpture" => FogSettings {
+                method: Method::Hybrid { steps: 100 },
+                scale: Scale::Full,
+                shadow_map_size: 1024,
+                ..base
+            },
+            _ => base,
+        }
+    }
+}
+
+/// `json` (a fog scene file's text, ending in its closing brace) with `settings` as its
+/// `"render"` block before that brace.
+pub(crate) fn with_render_block(json: &str, settings: &FogSettings) -> String {
+    let body = json.trim_end();
+    let body = body.strip_suffix('}').unwrap_or(body).trim_end();
+    format!("{body},\n  \"render\": {} }}\n", settings.to_json())
 }
 
 /// A rendered fog frame: linear RGB, three values per pixel, row 0 at the top.
@@ -94,6 +169,8 @@ pub struct FogImage {
     /// Wall-clock milliseconds of each light's submission (scene render and the pass recorded
     /// twice), from submit until the device is idle.
     pub gpu_ms: Vec<f64>,
+    /// What it was rendered with (written into its scene file's `"render"` block).
+    pub settings: FogSettings,
 }
 
 /// Renders `lights` (scenes sharing a camera, medium and occluders, one light each) at `size`
@@ -125,6 +202,7 @@ pub fn render_fog_timed(
         inscatter: vec![0.0; n],
         plans: Vec::new(),
         gpu_ms: Vec::new(),
+        settings: *settings,
     };
     let depth = depth_target(ctx, size);
     let depth_view = depth.create_view(&Default::default());
@@ -151,6 +229,7 @@ pub fn render_fog_timed(
         let config = VolumetricShadowConfig {
             color_format: HDR_FORMAT,
             shadow_filter: settings.shadow_filter,
+            shadow_map_size: settings.shadow_map_size,
             ..Default::default()
         };
         let mut pass = VolumetricShadowPass::new(device, &config).map_err(|e| e.to_string())?;
@@ -259,7 +338,10 @@ pub fn write_fog_outputs(
     for light in lights {
         light.write_assets(dir)?;
     }
-    let json = scene.write_json_with_lights(dir, name, w, h, lights)?;
+    let json = dir.join(format!("{name}_scene.json"));
+    let text = scene.to_json_with_lights(w, h, lights);
+    std::fs::write(&json, with_render_block(&text, &image.settings))
+        .map_err(|e| format!("{}: {e}", json.display()))?;
     Ok(vec![png, exr, json])
 }
 

@@ -28,6 +28,11 @@ pub const OPTS: &[Opt] = &[
         help: "fog scattering resolution: full, half, quarter (default half)",
     },
     Opt {
+        name: "--shadow-map",
+        takes_value: true,
+        help: "fog: the side of each shadow-map face (default 512)",
+    },
+    Opt {
         name: "--directions",
         takes_value: true,
         help: "environment: shadow directions N (default 64)",
@@ -77,8 +82,14 @@ pub struct RenderSceneArgs {
     pub file: PathBuf,
     /// The method asked for (`None`: the pass's default); it must be the scene's pass's.
     pub method: Option<Method>,
-    /// How to render it (the method included).
+    /// How to render it (the method included). A fog file's `"render"` block replaces
+    /// `options.fog`, and then the fog flags given on the command line (`method`, `scale`,
+    /// `shadow_map_size`) override it.
     pub options: RenderOptions,
+    /// `--scale`, when given.
+    pub scale: Option<Scale>,
+    /// `--shadow-map`, when given.
+    pub shadow_map_size: Option<u32>,
     /// The output folder.
     pub out: PathBuf,
     /// Whether to compare with the exact reference.
@@ -119,14 +130,16 @@ impl RenderSceneArgs {
         if let Some(m) = method {
             options.set_method(m);
         }
-        if let Some(s) = get("--scale") {
-            options.fog.scale = match s.as_str() {
-                "full" => Scale::Full,
-                "half" => Scale::Half,
-                "quarter" => Scale::Quarter,
-                _ => return Err(format!("--scale: full, half or quarter, got {s:?}")),
-            };
-        }
+        let scale = match get("--scale").as_deref() {
+            None => None,
+            Some("full") => Some(Scale::Full),
+            Some("half") => Some(Scale::Half),
+            Some("quarter") => Some(Scale::Quarter),
+            Some(s) => return Err(format!("--scale: full, half or quarter, got {s:?}")),
+        };
+        let shadow_map_size = num("--shadow-map")?;
+        options.fog.scale = scale.unwrap_or(options.fog.scale);
+        options.fog.shadow_map_size = shadow_map_size.unwrap_or(options.fog.shadow_map_size);
         let c = &mut options.env_config;
         c.directions = num("--directions")?.unwrap_or(c.directions);
         c.bands = num("--bands")?.unwrap_or(c.bands);
@@ -149,6 +162,8 @@ impl RenderSceneArgs {
             file: PathBuf::from(file),
             method,
             options,
+            scale,
+            shadow_map_size,
             out: PathBuf::from(args.value("--out", "out/render_scene".to_string())),
             reference: args.flag("--reference"),
         }))
@@ -173,7 +188,20 @@ pub fn render_scene(
     args: &RenderSceneArgs,
     progress: &(dyn Fn(f32) + Sync),
 ) -> Result<RenderSceneReport, String> {
-    let scene = SceneFile::read(&args.file)?;
+    let mut scene = SceneFile::read(&args.file)?;
+    let mut options = args.options.clone();
+    if let SceneFile::Fog { render, .. } = &mut scene {
+        // What the file was rendered with, then what the command line asks for; the file
+        // written records what this run renders.
+        let mut fog = render.unwrap_or(options.fog);
+        if let Some(Method::Fog(m)) = args.method {
+            fog.method = m;
+        }
+        fog.scale = args.scale.unwrap_or(fog.scale);
+        fog.shadow_map_size = args.shadow_map_size.unwrap_or(fog.shadow_map_size);
+        options.fog = fog;
+        *render = Some(fog);
+    }
     match (args.method, scene.is_fog()) {
         (Some(Method::Env(m)), true) => {
             return Err(format!(
@@ -189,12 +217,12 @@ pub fn render_scene(
         }
         _ => {}
     }
-    let rendered = render(ctx, &scene, &args.options)?;
+    let rendered = render(ctx, &scene, &options)?;
     let stem = scene.name().to_string();
     let mut written = write_outputs(&args.out, &stem, &scene, &rendered)?;
     let mut rel_rmse = None;
     if args.reference {
-        let e = reference_error(&scene, &rendered, &args.options, progress)?;
+        let e = reference_error(&scene, &rendered, &options, progress)?;
         let (w, h) = rendered.size;
         let file =
             |suffix: &str| -> PathBuf { Path::new(&args.out).join(format!("{stem}_{suffix}")) };

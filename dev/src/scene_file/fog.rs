@@ -1,9 +1,12 @@
-//! Reads a fog scene file: its medium, lights and occluders, one [`SceneDesc`] per light.
+//! Reads a fog scene file: its medium, lights and occluders, one [`SceneDesc`] per light, and
+//! the settings it was rendered with (its optional `"render"` block).
 
 use super::json::Obj;
 use super::{SPHERE_RINGS, SPHERE_SEGMENTS};
+use crate::fog::FogSettings;
 use crate::scenes::{SceneDesc, SceneOccluder, Shape, SpotDesc, read_obj};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight};
+use crepuscular::volumetric::{Method, Scale, ShadowFilter, Upsample};
 use glam::{Mat4, Vec3};
 use std::path::Path;
 
@@ -157,4 +160,69 @@ fn occluder(v: &serde_json::Value, k: usize, dir: &Path) -> Result<SceneOccluder
         transform,
         albedo,
     })
+}
+
+/// The file's `"render"` block (what the image was rendered with), if it has one; absent
+/// fields keep [`FogSettings::default`]'s values.
+pub(super) fn render_settings(root: &Obj<'_>) -> Result<Option<FogSettings>, String> {
+    if root.opt("render").is_none() {
+        return Ok(None);
+    }
+    let r = root.obj("render")?;
+    let base = FogSettings::default();
+    let steps = r.u32_or("steps", 50)?;
+    let method = match r.opt("method").map(|_| r.str("method")).transpose()? {
+        None => base.method,
+        Some("hybrid") => Method::Hybrid { steps },
+        Some("brute-force") => Method::BruteForce { steps },
+        Some("auto") => Method::Auto { steps },
+        Some("light-volume") => Method::LightVolume,
+        Some(m) => {
+            return Err(format!(
+                "render.method: hybrid, brute-force, auto or light-volume, got {m:?}"
+            ));
+        }
+    };
+    let scale = match r.opt("scale").map(|_| r.str("scale")).transpose()? {
+        None => base.scale,
+        Some("full") => Scale::Full,
+        Some("half") => Scale::Half,
+        Some("quarter") => Scale::Quarter,
+        Some(x) => return Err(format!("render.scale: full, half or quarter, got {x:?}")),
+    };
+    let shadow_filter = match r
+        .opt("shadow_filter")
+        .map(|_| r.str("shadow_filter"))
+        .transpose()?
+    {
+        None => base.shadow_filter,
+        Some("pcf") => ShadowFilter::Pcf,
+        Some("vsm") => ShadowFilter::Vsm {
+            bleed_reduction: r.f32_or("bleed_reduction", 0.0)?,
+        },
+        Some(x) => return Err(format!("render.shadow_filter: pcf or vsm, got {x:?}")),
+    };
+    let upsample = match r.opt("upsample").map(|_| r.str("upsample")).transpose()? {
+        None => base.upsample,
+        Some("depth-threshold") => Upsample::DepthThreshold {
+            relative: r.f32("relative")?,
+        },
+        Some("bilateral") => Upsample::Bilateral {
+            spatial_sigma: r.f32("spatial_sigma")?,
+            depth_sigma: r.f32("depth_sigma")?,
+        },
+        Some(x) => {
+            return Err(format!(
+                "render.upsample: depth-threshold or bilateral, got {x:?}"
+            ));
+        }
+    };
+    Ok(Some(FogSettings {
+        method,
+        scale,
+        upsample,
+        lit_steps: r.u32_or("lit_steps", base.lit_steps)?,
+        shadow_filter,
+        shadow_map_size: r.u32_or("shadow_map_size", base.shadow_map_size)?,
+    }))
 }

@@ -42,6 +42,9 @@ pub enum SceneFile {
         lights: Vec<SceneDesc>,
         /// The image size the file was written for.
         size: (u32, u32),
+        /// What the image was rendered with (the file's `"render"` block), if the file says:
+        /// `render_scene`'s defaults.
+        render: Option<crate::fog::FogSettings>,
     },
     /// An environment-light scene.
     Env {
@@ -91,7 +94,12 @@ impl SceneFile {
             })
         } else {
             let lights = fog::read(&root, dir, name, camera)?;
-            Ok(SceneFile::Fog { lights, size })
+            let render = fog::render_settings(&root)?;
+            Ok(SceneFile::Fog {
+                lights,
+                size,
+                render,
+            })
         }
     }
 
@@ -100,11 +108,20 @@ impl SceneFile {
     pub fn write(&self, dir: &Path, stem: &str, size: (u32, u32)) -> Result<PathBuf, String> {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         match self {
-            SceneFile::Fog { lights, .. } => {
+            SceneFile::Fog { lights, render, .. } => {
                 for light in lights {
                     light.write_assets(dir)?;
                 }
-                lights[0].write_json_with_lights(dir, stem, size.0, size.1, lights)
+                match render {
+                    Some(settings) => {
+                        let path = dir.join(format!("{stem}_scene.json"));
+                        let text = lights[0].to_json_with_lights(size.0, size.1, lights);
+                        std::fs::write(&path, crate::fog::with_render_block(&text, settings))
+                            .map_err(|e| format!("{}: {e}", path.display()))?;
+                        Ok(path)
+                    }
+                    None => lights[0].write_json_with_lights(dir, stem, size.0, size.1, lights),
+                }
             }
             SceneFile::Env { setup, .. } => {
                 crate::env::write_env_assets(dir, setup)?;
@@ -162,7 +179,13 @@ impl SceneFile {
 /// `robot` (environment light), at `size`.
 pub fn paper_scene(name: &str, size: (u32, u32)) -> Result<SceneFile, String> {
     use crate::scenes::{sculpture_scene, sphere_scene, spotlights_scene};
-    let fog = |lights| Ok(SceneFile::Fog { lights, size });
+    let fog = |lights| {
+        Ok(SceneFile::Fog {
+            lights,
+            size,
+            render: Some(crate::fog::FogSettings::paper(name)),
+        })
+    };
     let env = |setup| {
         Ok(SceneFile::Env {
             setup: Box::new(setup),

@@ -312,7 +312,7 @@ impl ViewerState {
     pub fn frame_scene(&self) -> SceneFile {
         let mut scene = self.scene.clone();
         scene.set_camera(self.camera);
-        if let SceneFile::Fog { lights, size } = &mut scene {
+        if let SceneFile::Fog { lights, size, .. } = &mut scene {
             *size = self.size;
             for l in lights.iter_mut() {
                 l.medium.beta = self.beta;
