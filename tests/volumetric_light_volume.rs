@@ -545,3 +545,41 @@ fn light_volume_in_a_dense_medium_matches_the_exact_reference() {
     assert!(got.iter().all(|v| v.is_finite()));
     assert!(rmse <= 0.002, "β = 10: light volume rel RMSE {rmse}");
 }
+
+/// A spotlight whose apex is 1e-3 from the eye, pointing along the view (the stability sweep's
+/// "spotlight, eye at the apex"): its frustum's sides meet inside the camera's near plane, and
+/// the rays enter the frustum where most of their airlight is. Clipped at the camera's near
+/// plane, the light volume lost those entries (rel RMSE 4.14, the image 4× too bright); clipped
+/// at its own near plane it is 0.0007 from brute force 2000 (which integrates the frustum's path
+/// exactly from its entry).
+#[test]
+fn light_volume_with_the_eye_at_a_spotlights_apex() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    let scene = scenes().remove(0);
+    let cam = scene.camera;
+    let spot = SpotLight {
+        position: cam.eye + Vec3::new(1e-3, 0.0, 0.0),
+        direction: cam.target - cam.eye,
+        up: Vec3::Y,
+        fov_deg: 30.0,
+        intensity: Vec3::splat(60.0),
+        falloff: None,
+    };
+    let light = |_| Light::Spot {
+        light: spot,
+        texture: None,
+        lit_steps: 1,
+        placement: StepPlacement::Uniform,
+    };
+    let (_, got, plan, _) = run(&gpu, &scene, light(()), Method::LightVolume);
+    let (_, brute, _, _) = run(&gpu, &scene, light(()), Method::BruteForce { steps: 2000 });
+    let (rmse, mae) = relative_rmse_mae(&got, &brute);
+    write_png("apex_light_volume", &got, white(&brute));
+    write_png("apex_brute2000", &brute, white(&brute));
+    println!("eye at the apex: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
+    assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+    assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(rmse <= 0.03, "rel RMSE {rmse}");
+}

@@ -179,6 +179,18 @@ pub(crate) fn spot_view_proj(light: &SpotLight, near: f32) -> Mat4 {
     proj * view
 }
 
+/// The near plane the light volume is rasterised with, for a camera of near plane `near` at
+/// `eye` and a light at `light`: a thousandth of their distance, at most `near` (at least a
+/// millionth of it). The light volume draws with no depth test, so nothing ties it to the
+/// caller's near plane; and its crossings nearer than the camera's near plane are not small
+/// when the light is that near too: F′ there holds most of the airlight of a ray that passes
+/// close by the light (a spotlight's frustum sides that meet within the near plane of the eye,
+/// or a point light's shadow boundary there). What is left out, [0, near′], carries at most
+/// about near′/distance of the ray's airlight: 0.1%.
+pub(crate) fn light_volume_near(near: f32, eye: Vec3, light: Vec3) -> f32 {
+    (1e-3 * eye.distance(light)).min(near).max(1e-6 * near)
+}
+
 /// The camera's world → clip at the scattering resolution, for the shadow-volume passes: the
 /// camera's own x and y rows (so off-axis and jittered projections hold) with infinite
 /// reverse-Z depth (depth = near / view depth), shifted so that coarse texel (i, j) samples
@@ -188,6 +200,19 @@ pub(crate) fn volume_view_proj(
     full: (u32, u32),
     coarse: (u32, u32),
     s: u32,
+) -> Mat4 {
+    let near = camera.resolved(full.0 as f32 / full.1 as f32).near();
+    volume_view_proj_near(camera, full, coarse, s, near)
+}
+
+/// [`volume_view_proj`] clipped at `near` instead of the camera's near plane (the light
+/// volume's: [`light_volume_near`]).
+pub(crate) fn volume_view_proj_near(
+    camera: &FrameCamera,
+    full: (u32, u32),
+    coarse: (u32, u32),
+    s: u32,
+    near: f32,
 ) -> Mat4 {
     let (w, h) = (full.0 as f32, full.1 as f32);
     let (wc, hc) = (coarse.0 as f32, coarse.1 as f32);
@@ -211,7 +236,7 @@ pub(crate) fn volume_view_proj(
         Vec4::new(r0.x, r1.x, 0.0, 0.0),
         Vec4::new(r0.y, r1.y, 0.0, 0.0),
         Vec4::new(r0.z, r1.z, 0.0, -1.0),
-        Vec4::new(r0.w, r1.w, cam.near(), 0.0),
+        Vec4::new(r0.w, r1.w, near, 0.0),
     );
     shift * proj * cam.view()
 }

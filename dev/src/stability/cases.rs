@@ -411,25 +411,19 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
 /// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the
 /// same bound): the light volume must be as stable as the hybrid on every extreme case it
 /// applies to (not a directional light, not a cone falloff: those are errors under it).
-/// Left out besides: "spotlight, eye at the apex", where the light volume is wrong (measured: no NaN
-/// or Inf, but rel RMSE 5.3 at 20×20): its frustum sides meet 1e-3 from the eye, inside the
-/// near plane, an open bug (see `docs/volumetric.md`, Known limits).
 fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
     let again: Vec<Case> = cases
         .iter()
         // Method::LightVolume is an error for a directional light (the light volume is built
         // for a light at a point) and for a spotlight's cone falloff (it does not integrate
         // one).
-        .filter(|c| {
-            let applies = match &c.kind {
-                Kind::Vol(v) => match v.light {
-                    VolLight::Sun(_) => false,
-                    VolLight::Spot(s) => s.falloff.is_none(),
-                    VolLight::Point(_) => true,
-                },
-                Kind::Env(_) => true,
-            };
-            c.name != "spotlight, eye at the apex" && applies
+        .filter(|c| match &c.kind {
+            Kind::Vol(v) => match v.light {
+                VolLight::Sun(_) => false,
+                VolLight::Spot(s) => s.falloff.is_none(),
+                VolLight::Point(_) => true,
+            },
+            Kind::Env(_) => true,
         })
         .map(|c| {
             let mut lv = c.clone();

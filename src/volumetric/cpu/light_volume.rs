@@ -2,7 +2,7 @@
 //! same shadow map, vertex for vertex as `build_light_volume` builds it, tiled as the tile pass
 //! draws it ([`super::light_volume_tiles`]), then ray-cast (in place of the rasteriser) per coarse texel, each crossing adding ±F′(γ, min(t, t_surface)) as
 //! `fs_light_volume` does, and resolved as `resolve_light_volume` does. Crossings nearer than
-//! the camera's near plane are left out, as the GPU clips them.
+//! the light volume's near plane ([`clip_near`]) are left out, as the GPU clips them.
 
 use super::common::{camera_ray, view_depth_from_depth};
 use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
@@ -153,6 +153,16 @@ pub fn light_volume_triangles(inp: &LightVolumeInputs<'_>) -> Vec<[Vec3; 3]> {
     out
 }
 
+/// The near plane the GPU rasterises the light volume with: a thousandth of the eye's
+/// distance to the light, at most the camera's near plane (at least a millionth of it).
+pub fn clip_near(u: &VolumetricUniforms) -> f32 {
+    crate::volumetric::geometry::light_volume_near(
+        u.near,
+        Vec3::from_array(u.eye),
+        Vec3::from_array(u.light),
+    )
+}
+
 /// The in-scattering per coarse texel (rgb: the red channel's value for a grey light, as
 /// `u.intensity.x`), row-major: the light volume's signed F′ sums resolved.
 pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
@@ -163,20 +173,21 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
     let (right, up) = (Vec3::from_array(u.right), Vec3::from_array(u.up));
     let s = u.scale as u32;
     let mut sums = vec![0.0f32; (w * h) as usize];
+    let near = clip_near(u);
     // The coarse texels whose sample rays may cross `t`: its projected bounding box (the whole
     // view when it reaches behind the near plane).
     let texel_range = |t: &[Vec3; 3]| -> Option<(u32, u32, u32, u32)> {
         let mut lo = Vec2::splat(f32::INFINITY);
         let mut hi = Vec2::splat(f32::NEG_INFINITY);
         let depth = |p: &Vec3| (*p - eye).dot(forward);
-        if t.iter().all(|p| depth(p) < u.near) {
+        if t.iter().all(|p| depth(p) < near) {
             // Wholly nearer than the near plane: clipped.
             return None;
         }
         for p in t {
             let d = *p - eye;
             let z = d.dot(forward);
-            if z <= u.near {
+            if z <= near {
                 return Some((0, w - 1, 0, h - 1));
             }
             let sx = d.dot(right) / (z * right.length_squared());
@@ -214,7 +225,7 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
                 let Some(dist) = intersect(eye, ray.dir, &t) else {
                     continue;
                 };
-                if dist / ray.len < u.near {
+                if dist / ray.len < near {
                     continue;
                 }
                 let f = f_prime_at(inp, ray, dist.min(ray.t_end));

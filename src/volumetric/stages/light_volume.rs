@@ -14,7 +14,8 @@ use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::volumetric::LightFrame;
 use crate::volumetric::geometry::{
-    LightVolumeTiles, light_volume_indices, light_volume_tile_indices, volume_view_proj,
+    LightVolumeTiles, light_volume_indices, light_volume_near, light_volume_tile_indices,
+    volume_view_proj_near,
 };
 use crate::volumetric::plan::FramePlan;
 use crate::volumetric::uniforms::{LightKind, LightVolumeParams};
@@ -206,8 +207,15 @@ impl LightVolumeStage {
             // Never a directional light: `validate_frame` refuses the light volume for one.
             crate::volumetric::Light::Point(_) | crate::volumetric::Light::Directional(_) => 1.0,
         };
+        let aspect = frame.size.0 as f32 / frame.size.1 as f32;
+        let near = light_volume_near(
+            frame.camera.resolved(aspect).near(),
+            frame.camera.eye(),
+            frame.light.position(),
+        );
         let params = LightVolumeParams::new(
-            volume_view_proj(&frame.camera, frame.size, g.coarse, g.scale).to_cols_array(),
+            volume_view_proj_near(&frame.camera, frame.size, g.coarse, g.scale, near)
+                .to_cols_array(),
             g.ray_extent(),
             grid,
             faces,
