@@ -3,7 +3,7 @@
 //! all N shadow maps) over the number of directions N, and the SH band count, on the boxes
 //! (diffuse) and robot (glossy, textured) scenes, each against its ground truth
 //! (`reference::render_env_radiance`, cached). Writes images, the measurements as CSV and a
-//! Markdown report made from them (`docs/env_bench.md`).
+//! Markdown report made from them (the report's copy: `docs/report/<adapter>/env_bench.md`).
 //!
 //! ```text
 //! cargo run --release --example env_bench -- [--out DIR] [--width W] [--height H]

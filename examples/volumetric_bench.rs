@@ -4,7 +4,8 @@
 //! (point lights) and the sphere under a textured spotlight; where the textured hybrid stops
 //! paying off as the spotlight's frustum widens (the crossover sweep); and what variance shadow
 //! maps cost and save. Everything is measured against the exact CPU reference. Writes images, the measurements as CSV and a
-//! Markdown report made from them (see `docs/volumetric_bench.md`).
+//! Markdown report made from them (a full run writes `docs/volumetric_bench.md`; the report's copy is
+//! `docs/report/<adapter>/volumetric_bench.md`).
 //!
 //! ```text
 //! cargo run --release --example volumetric_bench -- [--out DIR] [--width W] [--height H]

@@ -440,7 +440,7 @@ pub enum StepPlacement {
     /// steps: `lit_steps`, the method's steps, `lit_steps`. Where the farthest crossing jumps
     /// from pixel to pixel, so do the sampling planes: under a textured light that shows as a
     /// crease. The default: on our measurements it is the more accurate at equal steps
-    /// (`docs/volumetric_bench.md`).
+    /// (`docs/report/llvmpipe-llvm-15-0-6-256-bits/volumetric_bench.md`).
     #[default]
     Uniform,
     /// The seed's sampling planes: one grid of steps of length Δ/N with Δ = 6·d·sin φ (d: the
@@ -448,7 +448,7 @@ pub enum StepPlacement {
     /// method's steps), anchored at the frustum entry, shadow-tested between the crossings.
     /// Continuous from pixel to pixel; some steps are wasted. Taken literally, the seed's Δ is
     /// long: at N = 150 a ray through our test frustum gets about 16 steps, so at equal N the
-    /// planes are less accurate than `Uniform` (`docs/volumetric_bench.md`); their gain is
+    /// planes are less accurate than `Uniform` (`docs/report/llvmpipe-llvm-15-0-6-256-bits/volumetric_bench.md`); their gain is
     /// the missing crease, small on our test scene.
     SeedPlanes,
 }
