@@ -111,6 +111,31 @@ fn every_stage_matches_its_cpu_twin() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
+    every_stage_matches_its_cpu_twin_on(ctx);
+}
+
+/// The same on a device with `FLOAT32_BLENDABLE`, where the shadow volumes are drawn in one
+/// pass, depth-tested against each texel's limit and blended into R32Float targets
+/// (`shadow_volume.wgsl`'s `fs_limit` and `fs_volume_both`) instead of two discarding
+/// depth-only passes.
+#[test]
+fn every_stage_matches_its_cpu_twin_with_blended_volumes() {
+    let Some(_) = GpuContext::for_tests() else {
+        return;
+    };
+    let ctx = crepuscular_dev::targets::context_with_float32_blending().expect("a device");
+    if !ctx
+        .device
+        .features()
+        .contains(wgpu::Features::FLOAT32_BLENDABLE)
+    {
+        eprintln!("skipped: the adapter has no FLOAT32_BLENDABLE");
+        return;
+    }
+    every_stage_matches_its_cpu_twin_on(ctx);
+}
+
+fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
     let config = VolumetricShadowConfig {
         shadow_map_size: 128,
         f_prime_size: (128, 256),
@@ -136,6 +161,20 @@ fn every_stage_matches_its_cpu_twin() {
         let fr = frame(&f, Method::Hybrid { steps: 24 }, scale, upsample);
         let (plan, color) = run(&ctx, &mut pass, &f, &fr, 0.25);
         assert_eq!(plan.scattering, ScatteringKind::Hybrid { steps: 24 });
+        let blended = ctx
+            .device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE);
+        let volume_pass = if blended {
+            "volume_both"
+        } else {
+            "volume_near"
+        };
+        assert!(
+            pass.built_pipelines().iter().any(|p| p == volume_pass),
+            "{:?}",
+            pass.built_pipelines()
+        );
         let u = pass.uniforms();
 
         // F′: the GPU table against the f32 twin of the same formula.

@@ -39,8 +39,10 @@
 // Variance shadow map moments (vsm.wgsl); read only when SHADOW_FILTER = 1.
 @group(1) @binding(2) var moments: texture_2d_array<f32>;
 
-@group(2) @binding(0) var volume_near: texture_depth_2d;
-@group(2) @binding(1) var volume_far: texture_depth_2d;
+// The crossing depths (shadow_volume.wgsl): Depth32Float targets, or R32Float ones where the
+// volumes are drawn in one blended pass; either is read as an unfilterable float.
+@group(2) @binding(0) var volume_near: texture_2d<f32>;
+@group(2) @binding(1) var volume_far: texture_2d<f32>;
 
 // The spotlight's projected texture (a 1×1 white texture when there is none).
 @group(3) @binding(0) var light_texture: texture_2d<f32>;
@@ -485,9 +487,9 @@ fn march_hybrid(@builtin(global_invocation_id) id: vec3<u32>) {
     // one stretch [0, t_end].
     var t_a = ray.t_end;
     var t_b = ray.t_end;
-    let near_depth = textureLoad(volume_near, id.xy, 0);
+    let near_depth = textureLoad(volume_near, id.xy, 0).r;
     if near_depth > 0.0 {
-        let far_depth = textureLoad(volume_far, id.xy, 0);
+        let far_depth = textureLoad(volume_far, id.xy, 0).r;
         t_a = u.near / near_depth * ray.len;
         t_b = u.near / max(far_depth, 1e-30) * ray.len;
     }

@@ -375,7 +375,8 @@ impl VolumetricShadowPass {
     }
 
     /// [`record`](Self::record), with each pass's GPU time measured into `timer` (scopes named
-    /// after the stages: `shadow_map`, `volume_near`, `volume_far`, `f_prime`,
+    /// after the stages: `shadow_map`, `volume_near`, `volume_far` (or, with
+    /// `FLOAT32_BLENDABLE`, `volume_limit` and `volume_both`), `f_prime`,
     /// `light_volume_build`, `light_volume`, `scattering`, `composite`). The same signature as
     /// [`EnvShadowPass::record_timed`](crate::env::EnvShadowPass::record_timed).
     pub fn record_timed(
@@ -631,8 +632,10 @@ impl VolumetricShadowPass {
         &self.first().last_volume
     }
 
-    /// The nearest and farthest shadow-volume depth textures (Depth32Float, reverse-Z,
-    /// `COPY_SRC`), at the scattering resolution, once a frame has run the shadow volumes.
+    /// The nearest and farthest shadow-volume depth textures (reverse-Z, `COPY_SRC`; R32Float
+    /// on a device with `FLOAT32_BLENDABLE`, where the volumes are drawn in one blended pass,
+    /// Depth32Float otherwise), at the scattering resolution, once a frame has run the shadow
+    /// volumes.
     pub fn volume_depth_textures(&self) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
         self.first().volumes.textures()
     }

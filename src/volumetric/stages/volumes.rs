@@ -1,13 +1,16 @@
 //! Stage 3 of the hybrid: the shadow-volume polygons (built on the CPU by
 //! [`crate::volumetric::volumes`], extruded to infinity) rasterised at the scattering
-//! resolution (`shaders/volumetric/shadow_volume.wgsl`), once for the nearest crossing of each
-//! eye ray in front of the caller's surface and once for the farthest. Owns the polygon vertex
-//! buffer (uploaded only when the polygons change), the projection uniform, the two depth
-//! targets, the two pipelines, and the bind group through which the march reads the depths.
+//! resolution (`shaders/volumetric/shadow_volume.wgsl`) into the nearest and the farthest
+//! crossing of each eye ray in front of the caller's surface: on a device that blends R32Float
+//! (`FLOAT32_BLENDABLE`) in one pass, depth-tested against each texel's limit (written first
+//! by a full-screen pass), into two R32Float targets blended with Max and Min; otherwise in two
+//! depth-only passes whose fragments discard behind the limit. Owns the polygon vertex buffer
+//! (uploaded only when the polygons change), the projection uniform, the targets, the
+//! pipelines, and the bind group through which the march reads the crossings.
 
 use super::{
-    D2, SharedPipelines, depth_state, layout, missing, pipeline_layout, tex_entry, texture_2d,
-    uniform_entry,
+    D2, SharedPipelines, UNFILTERED, depth_state, layout, missing, pipeline_layout, tex_entry,
+    texture_2d, uniform_entry,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
@@ -23,40 +26,53 @@ pub(crate) enum Crossing {
     Nearest,
     /// The farthest (depth compare Less, cleared to 1).
     Farthest,
+    /// The limit pass of the blended path (`fs_limit`).
+    Limit,
+    /// Both crossings in one blended pass (`fs_volume_both`).
+    Both,
 }
 
 impl Crossing {
-    const BOTH: [Crossing; 2] = [Crossing::Nearest, Crossing::Farthest];
+    const DEPTH_ONLY: [Crossing; 2] = [Crossing::Nearest, Crossing::Farthest];
 
     /// The pipeline's and the timer scope's name.
     fn name(self) -> &'static str {
         match self {
             Crossing::Nearest => "volume_near",
             Crossing::Farthest => "volume_far",
+            Crossing::Limit => "volume_limit",
+            Crossing::Both => "volume_both",
         }
     }
 
     fn compare(self) -> wgpu::CompareFunction {
         match self {
-            Crossing::Nearest => wgpu::CompareFunction::Greater,
+            Crossing::Nearest | Crossing::Both => wgpu::CompareFunction::Greater,
             Crossing::Farthest => wgpu::CompareFunction::Less,
+            Crossing::Limit => wgpu::CompareFunction::Always,
         }
     }
 
     fn clear(self) -> f32 {
         match self {
-            Crossing::Nearest => 0.0,
+            Crossing::Nearest | Crossing::Limit | Crossing::Both => 0.0,
             Crossing::Farthest => 1.0,
         }
     }
 }
 
-/// The two depth targets at one scattering resolution.
+/// The passes of each path, in order.
+const BLENDED: [Crossing; 2] = [Crossing::Limit, Crossing::Both];
+
+/// The crossing targets at one scattering resolution.
 struct Targets {
     full: (u32, u32),
     scale: u32,
+    /// Nearest and farthest: R32Float (blended path) or Depth32Float.
     textures: (wgpu::Texture, wgpu::Texture),
     views: (wgpu::TextureView, wgpu::TextureView),
+    /// The blended path's limit depth (Depth32Float).
+    limit: Option<wgpu::TextureView>,
     /// Group 2 of `march.wgsl`.
     read_group: wgpu::BindGroup,
 }
@@ -74,6 +90,8 @@ pub(crate) struct VolumesStage {
     targets: Option<Targets>,
     /// Shared by every light slot's stage ([`VolumesStage::sibling`]).
     pipelines: SharedPipelines<Crossing, wgpu::RenderPipeline>,
+    /// Whether the device blends R32Float: one depth-tested pass instead of two.
+    blended: bool,
 }
 
 impl VolumesStage {
@@ -98,10 +116,7 @@ impl VolumesStage {
             read_layout: layout(
                 device,
                 "volumetric march 2 (volume depths)",
-                &[
-                    tex_entry(0, wgpu::TextureSampleType::Depth, D2),
-                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
-                ],
+                &[tex_entry(0, UNFILTERED, D2), tex_entry(1, UNFILTERED, D2)],
             ),
             layout: layout_,
             uniform,
@@ -109,6 +124,9 @@ impl VolumesStage {
             vertex_count: 0,
             targets: None,
             pipelines: SharedPipelines::new(),
+            blended: device
+                .features()
+                .contains(wgpu::Features::FLOAT32_BLENDABLE),
         }
     }
 
@@ -128,6 +146,7 @@ impl VolumesStage {
             vertex_count: 0,
             targets: None,
             pipelines: self.pipelines.clone(),
+            blended: self.blended,
         }
     }
 
@@ -143,7 +162,7 @@ impl VolumesStage {
         (full, scale, coarse): ((u32, u32), u32, (u32, u32)),
         geometry: Option<&VolumeGeometry>,
     ) -> Result<u32, Error> {
-        for crossing in Crossing::BOTH {
+        for crossing in self.passes() {
             self.pipelines
                 .ensure(crossing, |c| build_pipeline(device, &self.layout, c))?;
         }
@@ -178,20 +197,29 @@ impl VolumesStage {
         {
             return;
         }
-        let depth = |label: &str| {
+        let target = |label: &str, format| {
             texture_2d(
                 device,
                 label,
                 coarse,
                 1,
-                wgpu::TextureFormat::Depth32Float,
+                format,
                 wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::COPY_SRC,
             )
         };
-        let near = depth("volumetric volume nearest");
-        let far = depth("volumetric volume farthest");
+        let format = if self.blended {
+            wgpu::TextureFormat::R32Float
+        } else {
+            wgpu::TextureFormat::Depth32Float
+        };
+        let near = target("volumetric volume nearest", format);
+        let far = target("volumetric volume farthest", format);
+        let limit = self.blended.then(|| {
+            target("volumetric volume limit", wgpu::TextureFormat::Depth32Float)
+                .create_view(&Default::default())
+        });
         let views = (
             near.create_view(&Default::default()),
             far.create_view(&Default::default()),
@@ -210,6 +238,7 @@ impl VolumesStage {
             scale,
             textures: (near, far),
             views,
+            limit,
             read_group,
         });
     }
@@ -253,7 +282,10 @@ impl VolumesStage {
                 wgpu::BindingResource::TextureView(depth),
             ],
         );
-        for (crossing, view) in Crossing::BOTH
+        if self.blended {
+            return self.encode_blended(encoder, (&group, buffer), vertex_count, timer);
+        }
+        for (crossing, view) in Crossing::DEPTH_ONLY
             .into_iter()
             .zip([&targets.views.0, &targets.views.1])
         {
@@ -282,6 +314,84 @@ impl VolumesStage {
         Ok(())
     }
 
+    /// The passes this device draws, in order.
+    fn passes(&self) -> [Crossing; 2] {
+        if self.blended {
+            BLENDED
+        } else {
+            Crossing::DEPTH_ONLY
+        }
+    }
+
+    /// The blended path: the limit pass, then both crossings in one depth-tested pass (timer
+    /// scopes `volume_limit` and `volume_both`).
+    fn encode_blended(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        (group, buffer): (&wgpu::BindGroup, &wgpu::Buffer),
+        vertex_count: u32,
+        mut timer: Option<&mut GpuTimer>,
+    ) -> Result<(), Error> {
+        let targets = self.targets.as_ref().ok_or_else(missing)?;
+        let limit = targets.limit.as_ref().ok_or_else(missing)?;
+        let depth = |load| {
+            Some(wgpu::RenderPassDepthStencilAttachment {
+                view: limit,
+                depth_ops: Some(wgpu::Operations {
+                    load,
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            })
+        };
+        {
+            let name = Crossing::Limit.name();
+            let pipeline = self.pipelines.get(&Crossing::Limit).ok_or_else(missing)?;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some(name),
+                color_attachments: &[],
+                depth_stencil_attachment: depth(wgpu::LoadOp::Clear(0.0)),
+                timestamp_writes: timer.as_deref_mut().and_then(|t| t.render_pass(name)),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        let name = Crossing::Both.name();
+        let pipeline = self.pipelines.get(&Crossing::Both).ok_or_else(missing)?;
+        let color = |view, clear: f64| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear,
+                        g: 0.0,
+                        b: 0.0,
+                        a: 0.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(name),
+            color_attachments: &[color(&targets.views.0, 0.0), color(&targets.views.1, 1.0)],
+            depth_stencil_attachment: depth(wgpu::LoadOp::Load),
+            timestamp_writes: timer.and_then(|t| t.render_pass(name)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, group, &[]);
+        pass.set_vertex_buffer(0, buffer.slice(..));
+        pass.draw(0..vertex_count, 0..1);
+        Ok(())
+    }
+
     /// Group 2 of the march, once the targets exist.
     pub fn read_group(&self) -> Option<&wgpu::BindGroup> {
         self.targets.as_ref().map(|t| &t.read_group)
@@ -295,7 +405,8 @@ impl VolumesStage {
             .map(|c| c.name().to_string())
     }
 
-    /// The nearest and farthest crossing depths (Depth32Float, reverse-Z).
+    /// The nearest and farthest crossing depths (reverse-Z; R32Float on the blended path,
+    /// Depth32Float otherwise).
     pub fn textures(&self) -> Option<(&wgpu::Texture, &wgpu::Texture)> {
         self.targets
             .as_ref()
@@ -323,24 +434,67 @@ fn build_pipeline(
     let module = create_shader_module(device, "volumetric/shadow_volume.wgsl")?;
     let name = crossing.name();
     let layout = pipeline_layout(device, name, &[Some(layout)]);
+    let blend = |operation| {
+        Some(wgpu::ColorTargetState {
+            format: wgpu::TextureFormat::R32Float,
+            blend: Some(wgpu::BlendState {
+                color: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::One,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation,
+                },
+                alpha: wgpu::BlendComponent::REPLACE,
+            }),
+            write_mask: wgpu::ColorWrites::RED,
+        })
+    };
+    let (vs, fs, buffers, targets, depth): (_, _, &[_], &[_], _) = match crossing {
+        Crossing::Nearest | Crossing::Farthest => (
+            "vs_volume",
+            "fs_volume",
+            &[Some(HOMOGENEOUS_LAYOUT)],
+            &[],
+            depth_state(crossing.compare()),
+        ),
+        Crossing::Limit => (
+            "vs_limit",
+            "fs_limit",
+            &[],
+            &[],
+            depth_state(crossing.compare()),
+        ),
+        Crossing::Both => (
+            "vs_volume",
+            "fs_volume_both",
+            &[Some(HOMOGENEOUS_LAYOUT)],
+            &[
+                blend(wgpu::BlendOperation::Max),
+                blend(wgpu::BlendOperation::Min),
+            ],
+            wgpu::DepthStencilState {
+                depth_write_enabled: Some(false),
+                ..depth_state(crossing.compare())
+            },
+        ),
+    };
     Ok(
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(name),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module: &module,
-                entry_point: Some("vs_volume"),
+                entry_point: Some(vs),
                 compilation_options: Default::default(),
-                buffers: &[Some(HOMOGENEOUS_LAYOUT)],
+                buffers,
             },
             primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(depth_state(crossing.compare())),
+            depth_stencil: Some(depth),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
-                entry_point: Some("fs_volume"),
+                entry_point: Some(fs),
                 compilation_options: Default::default(),
-                targets: &[],
+                targets,
             }),
             multiview_mask: None,
             cache: None,
