@@ -97,6 +97,8 @@ pub fn plot(
                 .configure_mesh()
                 .x_desc("time per frame (ms)")
                 .y_desc("relative RMSE")
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()
                 .map_err(|e| e.to_string())?;
         } else {
@@ -163,4 +165,14 @@ pub fn plot(
         .ok_or("plot buffer")?
         .save(path)
         .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A tick label: `v` to four significant digits, without trailing zeros (a log axis's
+/// 0.30000000000000004 reads 0.3, its 600.0 reads 600).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let scale = 10f64.powi(3 - v.abs().log10().floor() as i32);
+    format!("{}", (v * scale).round() / scale)
 }
