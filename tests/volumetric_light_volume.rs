@@ -286,21 +286,28 @@ fn light_volume_spotlight_matches_brute_force() {
         intensity: Vec3::splat(40.0),
         falloff: None,
     };
-    let light = |_| Light::Spot {
+    spot_against_brute_force(&gpu, &scene, spot, "spot");
+}
+
+/// Renders untextured `spot` over `scene` with the light volume and with brute force 2000
+/// (writing `STEM_light_volume.png` and `STEM_brute2000.png`), and holds the light volume within
+/// 3% rel RMSE of it, finite and non-negative.
+fn spot_against_brute_force(gpu: &Gpu, scene: &Scene, spot: SpotLight, stem: &str) {
+    let light = || Light::Spot {
         light: spot,
         texture: None,
         lit_steps: 1,
         placement: StepPlacement::Uniform,
     };
-    let (_, got, plan, _) = run(&gpu, &scene, light(()), Method::LightVolume);
-    let (_, brute, _, _) = run(&gpu, &scene, light(()), Method::BruteForce { steps: 2000 });
+    let (_, got, plan, _) = run(gpu, scene, light(), Method::LightVolume);
+    let (_, brute, _, _) = run(gpu, scene, light(), Method::BruteForce { steps: 2000 });
     let (rmse, mae) = relative_rmse_mae(&got, &brute);
-    write_png("spot_light_volume", &got, white(&brute));
-    write_png("spot_brute2000", &brute, white(&brute));
-    println!("spotlight: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
+    write_png(&format!("{stem}_light_volume"), &got, white(&brute));
+    write_png(&format!("{stem}_brute2000"), &brute, white(&brute));
+    println!("{stem}: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
     assert_eq!(plan.scattering, ScatteringKind::LightVolume);
     assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
-    assert!(rmse <= 0.03, "rel RMSE {rmse}");
+    assert!(rmse <= 0.03, "{stem}: rel RMSE {rmse}");
 }
 
 #[test]
@@ -567,19 +574,5 @@ fn light_volume_with_the_eye_at_a_spotlights_apex() {
         intensity: Vec3::splat(60.0),
         falloff: None,
     };
-    let light = |_| Light::Spot {
-        light: spot,
-        texture: None,
-        lit_steps: 1,
-        placement: StepPlacement::Uniform,
-    };
-    let (_, got, plan, _) = run(&gpu, &scene, light(()), Method::LightVolume);
-    let (_, brute, _, _) = run(&gpu, &scene, light(()), Method::BruteForce { steps: 2000 });
-    let (rmse, mae) = relative_rmse_mae(&got, &brute);
-    write_png("apex_light_volume", &got, white(&brute));
-    write_png("apex_brute2000", &brute, white(&brute));
-    println!("eye at the apex: light volume vs brute force 2000: rel RMSE {rmse:.4} MAE {mae:.4}");
-    assert_eq!(plan.scattering, ScatteringKind::LightVolume);
-    assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
-    assert!(rmse <= 0.03, "rel RMSE {rmse}");
+    spot_against_brute_force(&gpu, &scene, spot, "apex");
 }
