@@ -11,8 +11,8 @@
 //!
 //! It renders with `FogSettings::paper("sculpture")`: the hybrid with 100 steps at full
 //! resolution and 1024² shadow-map faces, 1.8% relative RMSE from the exact reference at 512²
-//! (`tests/paper_defaults.rs`; the seed's hybrid 50 at half resolution is 4.4%, at about a
-//! third of the time: `docs/volumetric.md`, "The examples' defaults").
+//! (`tests/paper_defaults.rs`; the seed's hybrid 50 at half resolution is 4.4%, in about a
+//! third of the time; `docs/volumetric.md`, "The examples' defaults").
 //!
 //! # Step by step
 //!
@@ -32,7 +32,6 @@
 //!   `prepare` takes longer than for the sphere, and the march, between the nearest and
 //!   farthest crossing only, covers more of each ray. An unchanged light reuses the shadow map.
 
-use crepuscular::gpu::GpuContext;
 use crepuscular_dev::args::{self, Args, Opt};
 use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
 use crepuscular_dev::scenes::{mesh_sculpture_scene, read_obj, sculpture_scene};
@@ -76,7 +75,9 @@ fn run(size: (u32, u32), out: &Path, mesh: Option<&Path>) -> Result<(), String> 
         }
     };
     println!("{} triangles in all", scene.triangle_count());
-    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    // With FLOAT32_BLENDABLE where the adapter has it: the hybrid's shadow volumes then
+    // take one depth-tested pass instead of two.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending()?;
     let lights = [scene];
     let start = Instant::now();
     let image = render_fog(&ctx, &lights, size, &FogSettings::paper("sculpture"))?;

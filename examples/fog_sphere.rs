@@ -19,6 +19,9 @@
 //!
 //! 1. **A GPU context.** `GpuContext::new()` picks a headless adapter (`WGPU_BACKEND`,
 //!    `WGPU_ADAPTER_NAME`) and gives `device` and `queue`; in an application, use your own.
+//!    Here `context_with_float32_blending` asks for `FLOAT32_BLENDABLE` too where the adapter
+//!    has it: the hybrid then draws its shadow volumes in one depth-tested pass instead of two
+//!    (the same result), and `Method::Auto` may pick the light volume.
 //! 2. **Your scene.** Render depth with `Camera::projection` into a `Depth32Float` texture with
 //!    `TEXTURE_BINDING`, and HDR colour into an `Rgba16Float` target with `RENDER_ATTACHMENT`
 //!    (here `SceneRenderer`: unshadowed Lambert surfaces under the same light).
@@ -51,7 +54,6 @@
 //!    target cleared to black gives the in-scattering alone (the EXR).
 //! 6. **Read back** (`read_texels`), tone-map and write the files (`write_fog_outputs`).
 
-use crepuscular::gpu::GpuContext;
 use crepuscular_dev::args::{self, Args, Opt};
 use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
 use crepuscular_dev::scenes::sphere_scene;
@@ -71,7 +73,9 @@ fn main() {
 
 fn run(size: (u32, u32), out: &std::path::Path) -> Result<(), String> {
     // Step 1: the context (prints the adapter it chose).
-    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    // With FLOAT32_BLENDABLE where the adapter has it: the hybrid's shadow volumes then
+    // take one depth-tested pass instead of two.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending()?;
     // Steps 2–5: scene, pass, prepare, record, submit, read back.
     let lights = [sphere_scene()];
     let image = render_fog(&ctx, &lights, size, &FogSettings::paper("sphere"))?;

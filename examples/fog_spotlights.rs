@@ -45,7 +45,6 @@
 //! with one attenuation; see `docs/engine.md`.) The module docs of `crepuscular_dev::fog` say
 //! the same with the details.
 
-use crepuscular::gpu::GpuContext;
 use crepuscular_dev::args::{self, Args, Opt};
 use crepuscular_dev::fog::{FogSettings, render_fog, write_fog_outputs};
 use crepuscular_dev::scenes::spotlights_scene;
@@ -64,7 +63,9 @@ fn main() {
 }
 
 fn run(size: (u32, u32), out: &Path) -> Result<(), String> {
-    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    // With FLOAT32_BLENDABLE where the adapter has it: the hybrid's shadow volumes then
+    // take one depth-tested pass instead of two.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending()?;
     let lights = spotlights_scene("fog_spotlights");
     let image = render_fog(&ctx, &lights, size, &FogSettings::paper("spotlights"))?;
     for (k, (plan, ms)) in image.plans.iter().zip(&image.gpu_ms).enumerate() {

@@ -12,7 +12,6 @@
 //! to right, top to bottom; the order is also written to `contact_sheet.txt`).
 
 use crepuscular::env::EnvMethod;
-use crepuscular::gpu::GpuContext;
 use crepuscular_dev::args::{self, Args, Opt};
 use crepuscular_dev::env::{
     boxes_setup, env_config, render_env_image, robot_setup, write_env_outputs,
@@ -50,7 +49,9 @@ fn main() {
 }
 
 fn run(size: (u32, u32), out: &Path) -> Result<(), String> {
-    let ctx = GpuContext::new().map_err(|e| e.to_string())?;
+    // With FLOAT32_BLENDABLE where the adapter has it: the hybrid's shadow volumes then
+    // take one depth-tested pass instead of two.
+    let ctx = crepuscular_dev::targets::context_with_float32_blending()?;
     println!("{}", ctx.describe());
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     // (name, tone-mapped sRGB8 tile).
