@@ -207,6 +207,53 @@ impl Mesh {
     }
 }
 
+/// The eight corners of the box (min, max), corner k taking max on axis i where bit i of k is
+/// set.
+pub(crate) fn box_corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
+    [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
+        Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+/// The mesh error of the passes' `insert_buffer_mesh` and `vertices_changed`.
+fn buffer_mesh_error(reason: String) -> Error {
+    Error::InvalidArgument {
+        name: "mesh",
+        reason,
+    }
+}
+
+/// A buffer mesh's indices (both passes' `insert_buffer_mesh`): a non-zero multiple of 3, each
+/// below `vertex_count`.
+pub(crate) fn check_buffer_indices(indices: &[u32], vertex_count: u32) -> Result<(), Error> {
+    if indices.is_empty() || !indices.len().is_multiple_of(3) {
+        return Err(buffer_mesh_error(format!(
+            "the index count must be a non-zero multiple of 3, got {}",
+            indices.len()
+        )));
+    }
+    if let Some(i) = indices.iter().find(|&&i| i >= vertex_count) {
+        return Err(buffer_mesh_error(format!(
+            "index {i} is out of range for {vertex_count} vertices"
+        )));
+    }
+    Ok(())
+}
+
+/// A buffer mesh's model-space bounds (both passes): finite, with min ≤ max on every axis.
+pub(crate) fn check_buffer_bounds((lo, hi): (Vec3, Vec3)) -> Result<(), Error> {
+    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
+        return Err(buffer_mesh_error(format!(
+            "bounds must be finite with min ≤ max, got {lo} .. {hi}"
+        )));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -30,3 +30,4 @@ pub(crate) use lights::cone_weight;
 pub use lights::{ConeFalloff, DirectionalLight, Medium, PointLight, SpotLight};
 pub use material::Material;
 pub use mesh::Mesh;
+pub(crate) use mesh::{box_corners, check_buffer_bounds, check_buffer_indices};

@@ -11,7 +11,7 @@ use super::{
     VolumetricShadowConfig,
 };
 pub use crate::plan::Decision;
-use crate::scene::Mesh;
+use crate::scene::{Mesh, box_corners};
 use glam::Vec3;
 use std::fmt;
 
@@ -349,20 +349,17 @@ impl ShadowCaster {
         }
     }
 
-    /// Model-space points whose hull holds the mesh: its vertices, or its box's corners.
-    fn hull_points(&self) -> Vec<Vec3> {
-        match self {
-            ShadowCaster::Owned { mesh, .. } => mesh.positions().to_vec(),
-            ShadowCaster::Buffer { bounds: (lo, hi) } => (0..8)
-                .map(|k| {
-                    Vec3::new(
-                        if k & 1 == 0 { lo.x } else { hi.x },
-                        if k & 2 == 0 { lo.y } else { hi.y },
-                        if k & 4 == 0 { lo.z } else { hi.z },
-                    )
-                })
-                .collect(),
-        }
+    /// Model-space points whose hull holds the mesh: its vertices, or its box's corners
+    /// (borrowed, not copied: a directional light's map is fitted to them every frame).
+    fn hull_points(&self) -> impl Iterator<Item = Vec3> + '_ {
+        let (vertices, corners) = match self {
+            ShadowCaster::Owned { mesh, .. } => (mesh.positions(), None),
+            ShadowCaster::Buffer { bounds } => (&[][..], Some(box_corners(*bounds))),
+        };
+        vertices
+            .iter()
+            .copied()
+            .chain(corners.into_iter().flatten())
     }
 }
 
@@ -522,7 +519,6 @@ pub(crate) fn decide(
             frame.occluders.iter().flat_map(|o| {
                 casters[o.mesh.0 as usize]
                     .hull_points()
-                    .into_iter()
                     .map(move |p| o.transform.transform_point3(p))
             }),
         );

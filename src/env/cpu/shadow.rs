@@ -70,14 +70,7 @@ pub fn caster_reaches(receiver: (Vec3, f32), caster: (Vec3, f32), dir: Vec3) -> 
 /// `t`, and the box's eight world corners: what [`caster_reaches`] tests and
 /// [`fit_shadow_map`] fits.
 pub fn bounding_sphere(bounds: (Vec3, Vec3), t: &Mat4) -> (Vec3, f32, [Vec3; 8]) {
-    let (lo, hi) = bounds;
-    let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
-        t.transform_point3(Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        ))
-    });
+    let corners = crate::scene::box_corners(bounds).map(|c| t.transform_point3(c));
     let (mut a, mut b) = (corners[0], corners[0]);
     for c in &corners {
         a = a.min(*c);

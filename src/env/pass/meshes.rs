@@ -10,6 +10,7 @@ use crate::Error;
 use crate::env::plan::MeshFacts;
 use crate::env::stages::GpuMesh;
 use crate::env::{EnvBufferMesh, EnvMesh, EnvMeshId, EnvVertex};
+use crate::scene::{check_buffer_bounds, check_buffer_indices};
 use wgpu::util::DeviceExt;
 
 /// What a removed mesh's slot holds until it is reused: nothing to draw.
@@ -186,7 +187,7 @@ impl EnvShadowPass {
             ));
         }
         if let Some(b) = bounds {
-            check_bounds(b)?;
+            check_buffer_bounds(b)?;
             self.mesh_facts[s].bounds = b;
         }
         self.forget_geometry();
@@ -314,34 +315,6 @@ fn check_buffer_mesh(mesh: &EnvBufferMesh<'_>) -> Result<(), Error> {
             ),
         ));
     }
-    if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
-        return Err(invalid(
-            "mesh",
-            format!(
-                "the index count must be a non-zero multiple of 3, got {}",
-                mesh.indices.len()
-            ),
-        ));
-    }
-    if let Some(i) = mesh.indices.iter().find(|&&i| i >= mesh.vertex_count) {
-        return Err(invalid(
-            "mesh",
-            format!(
-                "index {i} is out of range for {} vertices",
-                mesh.vertex_count
-            ),
-        ));
-    }
-    check_bounds(mesh.bounds)
-}
-
-/// Bounds must be finite, with min ≤ max on every axis.
-fn check_bounds((lo, hi): (glam::Vec3, glam::Vec3)) -> Result<(), Error> {
-    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
-        return Err(invalid(
-            "mesh",
-            format!("bounds must be finite with min ≤ max, got {lo} .. {hi}"),
-        ));
-    }
-    Ok(())
+    check_buffer_indices(mesh.indices, mesh.vertex_count)?;
+    check_buffer_bounds(mesh.bounds)
 }

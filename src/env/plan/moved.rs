@@ -338,15 +338,8 @@ pub(crate) fn fit_bound(corners: &[Vec3]) -> ([Vec3; 8], [u32; 6]) {
     if corners.is_empty() {
         (lo, hi) = (Vec3::ZERO, Vec3::ZERO);
     }
-    let box_corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
-        Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        )
-    });
     let bits = [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(f32::to_bits);
-    (box_corners, bits)
+    (crate::scene::box_corners((lo, hi)), bits)
 }
 
 /// A transform's sixteen floats, bit for bit (a key: any change, however small, is a change).

@@ -7,7 +7,7 @@
 
 use super::VolumetricShadowPass;
 use crate::Error;
-use crate::scene::Mesh;
+use crate::scene::{Mesh, check_buffer_bounds, check_buffer_indices};
 use crate::volumetric::plan::ShadowCaster;
 use crate::volumetric::{MeshId, VolumetricBufferMesh};
 use glam::Vec3;
@@ -84,7 +84,7 @@ impl VolumetricShadowPass {
             ));
         };
         if let Some(new) = bounds {
-            check_bounds(new)?;
+            check_buffer_bounds(new)?;
             *b = new;
         }
         self.forget_geometry();
@@ -206,27 +206,6 @@ fn check_buffer_mesh(device: &wgpu::Device, mesh: &VolumetricBufferMesh<'_>) -> 
             )));
         }
     }
-    if mesh.indices.is_empty() || !mesh.indices.len().is_multiple_of(3) {
-        return Err(invalid(format!(
-            "the index count must be a non-zero multiple of 3, got {}",
-            mesh.indices.len()
-        )));
-    }
-    if let Some(i) = mesh.indices.iter().find(|&&i| i >= mesh.vertex_count) {
-        return Err(invalid(format!(
-            "index {i} is out of range for {} vertices",
-            mesh.vertex_count
-        )));
-    }
-    check_bounds(mesh.bounds)
-}
-
-/// Bounds must be finite, with min ≤ max on every axis.
-fn check_bounds((lo, hi): (Vec3, Vec3)) -> Result<(), Error> {
-    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
-        return Err(invalid(format!(
-            "bounds must be finite with min ≤ max, got {lo} .. {hi}"
-        )));
-    }
-    Ok(())
+    check_buffer_indices(mesh.indices, mesh.vertex_count)?;
+    check_buffer_bounds(mesh.bounds)
 }
