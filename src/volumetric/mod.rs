@@ -172,11 +172,9 @@ impl Method {
         if triangles {
             return (method, why);
         }
-        let untextured = matches!(
-            uniforms::LightKind::of(light),
-            uniforms::LightKind::Point | uniforms::LightKind::Spot
-        );
-        if blendable && untextured {
+        // Where the light volume can run is `Method::Auto`'s rule.
+        let (auto, _) = Method::Auto { steps }.chosen_for_light(light, blendable);
+        if auto == Method::LightVolume {
             (
                 Method::LightVolume,
                 "the light volume instead of the hybrid: an occluder's vertices are in the engine's buffer, and the hybrid builds its shadow volumes from triangles on the CPU",

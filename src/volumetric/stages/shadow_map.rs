@@ -27,8 +27,6 @@ struct MeshBuffers {
     stride: u32,
     /// Where the first position starts in `vertices`.
     offset: u64,
-    /// Whether `vertices` is the engine's (a [`VolumetricBufferMesh`]).
-    engine: bool,
 }
 
 /// The stride of the pass's own vertex buffers: packed `[f32; 3]` positions.
@@ -43,7 +41,8 @@ pub(crate) struct MeshStore {
 
 impl MeshStore {
     /// Rewrites slot `slot`'s buffers with `mesh` in place when their sizes match (a deformed
-    /// mesh of fixed topology allocates nothing). Returns whether it did.
+    /// mesh of fixed topology allocates nothing). Returns whether it did. The slot holds a mesh
+    /// the pass owns: `update_mesh` refuses one in the engine's buffer before it gets here.
     pub fn rewrite_mesh(&mut self, queue: &wgpu::Queue, slot: usize, mesh: &Mesh) -> bool {
         let positions: Vec<[f32; 3]> = mesh.positions().iter().map(|p| p.to_array()).collect();
         let (vertex_bytes, index_bytes): (&[u8], &[u8]) = (
@@ -53,8 +52,7 @@ impl MeshStore {
         let Some(Some(m)) = self.meshes.get(slot) else {
             return false;
         };
-        if m.engine
-            || m.vertices.size() != vertex_bytes.len() as u64
+        if m.vertices.size() != vertex_bytes.len() as u64
             || m.indices.size() != index_bytes.len() as u64
         {
             return false;
@@ -91,7 +89,6 @@ impl MeshStore {
                 index_count: mesh.indices().len() as u32,
                 stride: PACKED_STRIDE,
                 offset: 0,
-                engine: false,
             },
         );
     }
@@ -117,7 +114,6 @@ impl MeshStore {
                 index_count: mesh.indices.len() as u32,
                 stride: mesh.stride,
                 offset: u64::from(mesh.position_offset),
-                engine: true,
             },
         );
     }

@@ -53,6 +53,9 @@ impl Crossing {
         }
     }
 
+    /// The value its target is cleared to: the nearest crossing (and the blended path's
+    /// limit) to 0, the farthest to 1. The blended pass (`Both`) loads the limit and clears
+    /// its two colour targets as `Nearest` and `Farthest`.
     fn clear(self) -> f32 {
         match self {
             Crossing::Nearest | Crossing::Limit | Crossing::Both => 0.0,
@@ -350,7 +353,7 @@ impl VolumesStage {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some(name),
                 color_attachments: &[],
-                depth_stencil_attachment: depth(wgpu::LoadOp::Clear(0.0)),
+                depth_stencil_attachment: depth(wgpu::LoadOp::Clear(Crossing::Limit.clear())),
                 timestamp_writes: timer.as_deref_mut().and_then(|t| t.render_pass(name)),
                 occlusion_query_set: None,
                 multiview_mask: None,
@@ -361,14 +364,14 @@ impl VolumesStage {
         }
         let name = Crossing::Both.name();
         let pipeline = self.pipelines.get(&Crossing::Both).ok_or_else(missing)?;
-        let color = |view, clear: f64| {
+        let color = |view, crossing: Crossing| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: clear,
+                        r: f64::from(crossing.clear()),
                         g: 0.0,
                         b: 0.0,
                         a: 0.0,
@@ -379,7 +382,10 @@ impl VolumesStage {
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(name),
-            color_attachments: &[color(&targets.views.0, 0.0), color(&targets.views.1, 1.0)],
+            color_attachments: &[
+                color(&targets.views.0, Crossing::Nearest),
+                color(&targets.views.1, Crossing::Farthest),
+            ],
             depth_stencil_attachment: depth(wgpu::LoadOp::Load),
             timestamp_writes: timer.and_then(|t| t.render_pass(name)),
             occlusion_query_set: None,
