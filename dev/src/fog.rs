@@ -93,11 +93,7 @@ impl FogSettings {
             Method::Auto { steps } => ("auto", steps),
             Method::LightVolume => ("light-volume", 0),
         };
-        let scale = match self.scale {
-            Scale::Full => "full",
-            Scale::Half => "half",
-            Scale::Quarter => "quarter",
-        };
+        let scale = scale_name(self.scale);
         let filter = match self.shadow_filter {
             ShadowFilter::Pcf => "\"shadow_filter\": \"pcf\"".to_string(),
             ShadowFilter::Vsm { bleed_reduction } => {
@@ -148,12 +144,42 @@ impl FogSettings {
     }
 }
 
-/// `json` (a fog scene file's text, ending in its closing brace) with `settings` as its
-/// `"render"` block before that brace.
-pub(crate) fn with_render_block(json: &str, settings: &FogSettings) -> String {
+/// The name of `scale` in scene files and on `render_scene`'s command line.
+pub fn scale_name(scale: Scale) -> &'static str {
+    match scale {
+        Scale::Full => "full",
+        Scale::Half => "half",
+        Scale::Quarter => "quarter",
+    }
+}
+
+/// The scale named `name` ([`scale_name`]'s inverse), if it is one.
+pub fn parse_scale(name: &str) -> Option<Scale> {
+    [Scale::Full, Scale::Half, Scale::Quarter]
+        .into_iter()
+        .find(|&s| scale_name(s) == name)
+}
+
+/// Writes `dir/STEM_scene.json` for the fog scene `lights` at `size`, with `render` as its
+/// `"render"` block when given (the files it names come from `SceneDesc::write_assets`).
+/// Returns its path.
+pub fn write_fog_scene_file(
+    dir: &std::path::Path,
+    stem: &str,
+    (w, h): (u32, u32),
+    lights: &[SceneDesc],
+    render: Option<&FogSettings>,
+) -> Result<std::path::PathBuf, String> {
+    let Some(settings) = render else {
+        return lights[0].write_json_with_lights(dir, stem, w, h, lights);
+    };
+    let path = dir.join(format!("{stem}_scene.json"));
+    let json = lights[0].to_json_with_lights(w, h, lights);
     let body = json.trim_end();
     let body = body.strip_suffix('}').unwrap_or(body).trim_end();
-    format!("{body},\n  \"render\": {} }}\n", settings.to_json())
+    let text = format!("{body},\n  \"render\": {} }}\n", settings.to_json());
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
 }
 
 /// A rendered fog frame: linear RGB, three values per pixel, row 0 at the top.
@@ -338,10 +364,7 @@ pub fn write_fog_outputs(
     for light in lights {
         light.write_assets(dir)?;
     }
-    let json = dir.join(format!("{name}_scene.json"));
-    let text = scene.to_json_with_lights(w, h, lights);
-    std::fs::write(&json, with_render_block(&text, &image.settings))
-        .map_err(|e| format!("{}: {e}", json.display()))?;
+    let json = write_fog_scene_file(dir, name, (w, h), lights, Some(&image.settings))?;
     Ok(vec![png, exr, json])
 }
 

@@ -4,6 +4,7 @@
 
 use super::{Method, RenderOptions, SceneFile, reference_error, render, write_outputs};
 use crate::args::{Args, Opt};
+use crate::fog::{FogSettings, parse_scale};
 use crate::image_io::{write_exr, write_png_tonemapped};
 use crepuscular::env::ShWindow;
 use crepuscular::gpu::GpuContext;
@@ -130,16 +131,14 @@ impl RenderSceneArgs {
         if let Some(m) = method {
             options.set_method(m);
         }
-        let scale = match get("--scale").as_deref() {
+        let scale = match get("--scale") {
             None => None,
-            Some("full") => Some(Scale::Full),
-            Some("half") => Some(Scale::Half),
-            Some("quarter") => Some(Scale::Quarter),
-            Some(s) => return Err(format!("--scale: full, half or quarter, got {s:?}")),
+            Some(s) => Some(
+                parse_scale(&s)
+                    .ok_or_else(|| format!("--scale: full, half or quarter, got {s:?}"))?,
+            ),
         };
         let shadow_map_size = num("--shadow-map")?;
-        options.fog.scale = scale.unwrap_or(options.fog.scale);
-        options.fog.shadow_map_size = shadow_map_size.unwrap_or(options.fog.shadow_map_size);
         let c = &mut options.env_config;
         c.directions = num("--directions")?.unwrap_or(c.directions);
         c.bands = num("--bands")?.unwrap_or(c.bands);
@@ -158,7 +157,7 @@ impl RenderSceneArgs {
             (Some(w), Some(h)) => Some((w, h)),
             _ => return Err("give both --width and --height, or neither".into()),
         };
-        Ok(Some(RenderSceneArgs {
+        let mut parsed = RenderSceneArgs {
             file: PathBuf::from(file),
             method,
             options,
@@ -166,7 +165,20 @@ impl RenderSceneArgs {
             shadow_map_size,
             out: PathBuf::from(args.value("--out", "out/render_scene".to_string())),
             reference: args.flag("--reference"),
-        }))
+        };
+        parsed.options.fog = parsed.fog_settings(parsed.options.fog);
+        Ok(Some(parsed))
+    }
+
+    /// `base` with the fog flags given on the command line (method, scale, shadow-map size).
+    pub fn fog_settings(&self, base: FogSettings) -> FogSettings {
+        let mut fog = base;
+        if let Some(Method::Fog(m)) = self.method {
+            fog.method = m;
+        }
+        fog.scale = self.scale.unwrap_or(fog.scale);
+        fog.shadow_map_size = self.shadow_map_size.unwrap_or(fog.shadow_map_size);
+        fog
     }
 }
 
@@ -193,12 +205,7 @@ pub fn render_scene(
     if let SceneFile::Fog { render, .. } = &mut scene {
         // What the file was rendered with, then what the command line asks for; the file
         // written records what this run renders.
-        let mut fog = render.unwrap_or(options.fog);
-        if let Some(Method::Fog(m)) = args.method {
-            fog.method = m;
-        }
-        fog.scale = args.scale.unwrap_or(fog.scale);
-        fog.shadow_map_size = args.shadow_map_size.unwrap_or(fog.shadow_map_size);
+        let fog = args.fog_settings(render.unwrap_or(options.fog));
         options.fog = fog;
         *render = Some(fog);
     }

@@ -1,12 +1,13 @@
 //! Reads a fog scene file: its medium, lights and occluders, one [`SceneDesc`] per light, and
 //! the settings it was rendered with (its optional `"render"` block).
 
+use super::Method;
 use super::json::Obj;
 use super::{SPHERE_RINGS, SPHERE_SEGMENTS};
-use crate::fog::FogSettings;
+use crate::fog::{FogSettings, parse_scale};
 use crate::scenes::{SceneDesc, SceneOccluder, Shape, SpotDesc, read_obj};
 use crepuscular::scene::{Camera, LightTexture, Medium, Mesh, PointLight};
-use crepuscular::volumetric::{Method, Scale, ShadowFilter, Upsample};
+use crepuscular::volumetric::{ShadowFilter, Upsample};
 use glam::{Mat4, Vec3};
 use std::path::Path;
 
@@ -171,30 +172,24 @@ pub(super) fn render_settings(root: &Obj<'_>) -> Result<Option<FogSettings>, Str
     let r = root.obj("render")?;
     let base = FogSettings::default();
     let steps = r.u32_or("steps", 50)?;
-    let method = match r.opt("method").map(|_| r.str("method")).transpose()? {
+    let method = match r.str_opt("method")? {
         None => base.method,
-        Some("hybrid") => Method::Hybrid { steps },
-        Some("brute-force") => Method::BruteForce { steps },
-        Some("auto") => Method::Auto { steps },
-        Some("light-volume") => Method::LightVolume,
-        Some(m) => {
-            return Err(format!(
-                "render.method: hybrid, brute-force, auto or light-volume, got {m:?}"
-            ));
-        }
+        Some(name) => match Method::parse(name, steps) {
+            Ok(Method::Fog(m)) => m,
+            Ok(Method::Env(m)) => {
+                return Err(format!(
+                    "render.method: {m:?} is an environment-light method"
+                ));
+            }
+            Err(e) => return Err(format!("render.method: {e}")),
+        },
     };
-    let scale = match r.opt("scale").map(|_| r.str("scale")).transpose()? {
+    let scale = match r.str_opt("scale")? {
         None => base.scale,
-        Some("full") => Scale::Full,
-        Some("half") => Scale::Half,
-        Some("quarter") => Scale::Quarter,
-        Some(x) => return Err(format!("render.scale: full, half or quarter, got {x:?}")),
+        Some(x) => parse_scale(x)
+            .ok_or_else(|| format!("render.scale: full, half or quarter, got {x:?}"))?,
     };
-    let shadow_filter = match r
-        .opt("shadow_filter")
-        .map(|_| r.str("shadow_filter"))
-        .transpose()?
-    {
+    let shadow_filter = match r.str_opt("shadow_filter")? {
         None => base.shadow_filter,
         Some("pcf") => ShadowFilter::Pcf,
         Some("vsm") => ShadowFilter::Vsm {
@@ -202,7 +197,7 @@ pub(super) fn render_settings(root: &Obj<'_>) -> Result<Option<FogSettings>, Str
         },
         Some(x) => return Err(format!("render.shadow_filter: pcf or vsm, got {x:?}")),
     };
-    let upsample = match r.opt("upsample").map(|_| r.str("upsample")).transpose()? {
+    let upsample = match r.str_opt("upsample")? {
         None => base.upsample,
         Some("depth-threshold") => Upsample::DepthThreshold {
             relative: r.f32("relative")?,

@@ -61,6 +61,11 @@ impl<'a> Obj<'a> {
             .ok_or_else(|| format!("{} must be a string", self.name(key)))
     }
 
+    /// The string `key`, or `None` when absent.
+    pub(super) fn str_opt(&self, key: &str) -> Result<Option<&'a str>, String> {
+        self.opt(key).map(|_| self.str(key)).transpose()
+    }
+
     /// The finite number `key`.
     pub(super) fn f32(&self, key: &str) -> Result<f32, String> {
         number(self.get(key)?, &self.name(key))

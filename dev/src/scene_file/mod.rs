@@ -112,16 +112,7 @@ impl SceneFile {
                 for light in lights {
                     light.write_assets(dir)?;
                 }
-                match render {
-                    Some(settings) => {
-                        let path = dir.join(format!("{stem}_scene.json"));
-                        let text = lights[0].to_json_with_lights(size.0, size.1, lights);
-                        std::fs::write(&path, crate::fog::with_render_block(&text, settings))
-                            .map_err(|e| format!("{}: {e}", path.display()))?;
-                        Ok(path)
-                    }
-                    None => lights[0].write_json_with_lights(dir, stem, size.0, size.1, lights),
-                }
+                crate::fog::write_fog_scene_file(dir, stem, size, lights, render.as_ref())
             }
             SceneFile::Env { setup, .. } => {
                 crate::env::write_env_assets(dir, setup)?;
