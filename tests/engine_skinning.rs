@@ -7,7 +7,7 @@ use crepuscular::Error;
 use crepuscular::env::{EnvBufferMesh, EnvMethod};
 use crepuscular::gpu::GpuContext;
 use crepuscular_dev::env::{EnvSetup, LoadedEnv, boxes_setup, env_config, load_env, render_frame};
-use crepuscular_dev::skinning::{Skinning, assert_moved, pose, posed_on_cpu};
+use crepuscular_dev::skinning::{Skinning, assert_moved, blank_buffer, pose, posed_on_cpu};
 use glam::Vec3;
 
 const SIZE: (u32, u32) = (64, 48);
@@ -100,14 +100,7 @@ fn bad_buffer_meshes_are_errors() {
     let mut loaded = load_env(&ctx, &env_config(16, 2), &base).unwrap();
     let device = &ctx.device;
     let bytes = std::mem::size_of_val(mesh.vertices()) as u64;
-    let buffer = |usage, size| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size,
-            usage,
-            mapped_at_creation: false,
-        })
-    };
+    let buffer = |usage, size| blank_buffer(device, usage, size);
     let both = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
     let good = buffer(both, bytes);
     let count = mesh.vertices().len() as u32;

@@ -21,7 +21,7 @@ use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::metrics::relative_rmse_mae;
 use crepuscular_dev::reference::point_light_inscatter;
 use crepuscular_dev::render::render_depth;
-use crepuscular_dev::skinning::{Skinning, assert_moved, pose, posed_on_cpu};
+use crepuscular_dev::skinning::{Skinning, assert_moved, blank_buffer, pose, posed_on_cpu};
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
@@ -363,14 +363,7 @@ fn bad_volumetric_buffer_meshes_are_errors() {
     let mesh = Mesh::cuboid(Vec3::ZERO, Vec3::ONE);
     let count = mesh.positions().len() as u32;
     let bytes = u64::from(count) * 12;
-    let buffer = |usage, size| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size,
-            usage,
-            mapped_at_creation: false,
-        })
-    };
+    let buffer = |usage, size| blank_buffer(device, usage, size);
     let good = buffer(wgpu::BufferUsages::VERTEX, bytes);
     let b = bounds(&mesh);
     let idx = mesh.indices();

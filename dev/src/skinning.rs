@@ -165,3 +165,14 @@ pub fn assert_moved(k: usize, now: &[f32], before: &[f32], peak: f32) {
         "pose {k}: the shadows did not move ({moved})"
     );
 }
+
+/// An unlabelled buffer of `size` bytes with `usage`, never written: what the skinning tests'
+/// bad-input cases hand to `insert_buffer_mesh`.
+pub fn blank_buffer(device: &wgpu::Device, usage: wgpu::BufferUsages, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
