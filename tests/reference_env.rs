@@ -49,6 +49,7 @@ fn lambert(albedo: f32) -> Material {
 fn object(triangles: Vec<[Vec3; 3]>, material: Material) -> EnvObject {
     EnvObject {
         triangles,
+        normals: Vec::new(),
         material,
     }
 }

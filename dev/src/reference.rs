@@ -342,8 +342,14 @@ pub fn env_cache_key(
                 floats.extend(v.to_array());
             }
         }
+        floats.push(o.normals.len() as f32);
+        for t in &o.normals {
+            for v in t {
+                floats.extend(v.to_array());
+            }
+        }
     }
-    let mut h = fnv1a(b"crepuscular env reference v1", 0xcbf2_9ce4_8422_2325);
+    let mut h = fnv1a(b"crepuscular env reference v2", 0xcbf2_9ce4_8422_2325);
     for v in [width, height, options.samples] {
         h = fnv1a(&v.to_le_bytes(), h);
     }

@@ -318,22 +318,31 @@ fn nearest(t: &LightTexture, uv: Vec2) -> Vec3 {
     t.texels()[(y.min(t.height() - 1) * t.width() + x.min(t.width() - 1)) as usize]
 }
 
-/// The ground-truth objects of `objects`: world triangles grouped by their (textured) material.
+/// The ground-truth objects of `objects`: world triangles grouped by their (textured) material,
+/// with the meshes' vertex normals as shading normals.
 pub fn reference_objects(objects: &[SceneObject]) -> Vec<EnvObject> {
     let mut out: Vec<EnvObject> = Vec::new();
     for o in objects {
         let tris = o.mesh.world_triangles(&o.transform);
         let v = o.mesh.vertices();
+        // World normals, as the pass's vertex shader gives them (the inverse transpose).
+        let normal_matrix = Mat3::from_mat4(o.transform).inverse().transpose();
+        let world_normal = |i: u32| normal_matrix * Vec3::from(v[i as usize].normal);
         for (k, t) in o.mesh.indices().chunks_exact(3).enumerate() {
             let uv = (Vec2::from(v[t[0] as usize].uv)
                 + Vec2::from(v[t[1] as usize].uv)
                 + Vec2::from(v[t[2] as usize].uv))
                 / 3.0;
             let m = triangle_material(o, uv);
+            let normals = [0, 1, 2].map(|j| world_normal(t[j]));
             match out.iter_mut().find(|e| e.material == m) {
-                Some(e) => e.triangles.push(tris[k]),
+                Some(e) => {
+                    e.triangles.push(tris[k]);
+                    e.normals.push(normals);
+                }
                 None => out.push(EnvObject {
                     triangles: vec![tris[k]],
+                    normals: vec![normals],
                     material: m,
                 }),
             }

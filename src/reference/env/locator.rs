@@ -1,5 +1,5 @@
-//! Which triangle (and object) a hit of the reference's [`Bvh`] belongs to, and its
-//! geometric normal.
+//! Which triangle (and object) a hit of the reference's [`Bvh`] belongs to, its geometric
+//! normal and its shading normal.
 
 use super::scene::EnvScene;
 use crate::reference::bvh::moller_trumbore;
@@ -17,6 +17,9 @@ use glam::DVec3;
 pub(super) struct TriangleLocator {
     /// (triangle, object index), in cluster order.
     triangles: Vec<([DVec3; 3], usize)>,
+    /// The vertex normals of `triangles[k]` ([`EnvObject::normals`](super::EnvObject::normals)),
+    /// `None` for a flat one.
+    normals: Vec<Option<[DVec3; 3]>>,
     /// (min, max, range into `triangles`).
     clusters: Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
 }
@@ -26,27 +29,39 @@ const CLUSTER_SIZE: usize = 16;
 
 impl TriangleLocator {
     pub(super) fn new(scene: &EnvScene) -> TriangleLocator {
-        let mut triangles: Vec<([DVec3; 3], usize)> = scene
+        // (triangle, (object, index in the object)) while clustering.
+        let mut items: Vec<([DVec3; 3], (usize, usize))> = scene
             .objects
             .iter()
             .enumerate()
             .flat_map(|(k, o)| {
                 o.triangles
                     .iter()
-                    .map(move |t| (t.map(|v| v.as_dvec3()), k))
+                    .enumerate()
+                    .map(move |(i, t)| (t.map(|v| v.as_dvec3()), (k, i)))
             })
             .filter(|(t, _)| t.iter().all(|v| v.is_finite()))
             .collect();
         let mut clusters = Vec::new();
-        Self::split(&mut triangles, 0, &mut clusters);
+        Self::split(&mut items, 0, &mut clusters);
+        let normals = items
+            .iter()
+            .map(|(_, (k, i))| {
+                scene.objects[*k]
+                    .normals
+                    .get(*i)
+                    .map(|n| n.map(|v| v.as_dvec3()))
+            })
+            .collect();
         TriangleLocator {
-            triangles,
+            triangles: items.into_iter().map(|(t, (k, _))| (t, k)).collect(),
+            normals,
             clusters,
         }
     }
 
-    fn split(
-        items: &mut [([DVec3; 3], usize)],
+    fn split<T>(
+        items: &mut [([DVec3; 3], T)],
         offset: usize,
         clusters: &mut Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
     ) {
@@ -78,10 +93,13 @@ impl TriangleLocator {
         Self::split(right, offset + mid, clusters);
     }
 
-    /// The object and the unit geometric normal (v₁ − v₀) × (v₂ − v₀) of the triangle that the
-    /// ray o + t·d (d unit) hits at `t`: the triangle whose hit distance is closest to `t`
-    /// (equal, for the triangle the [`Bvh`] found), the first in cluster order on ties.
-    pub(super) fn find(&self, o: DVec3, d: DVec3, t: f64) -> (usize, DVec3) {
+    /// The object, the unit geometric normal (v₁ − v₀) × (v₂ − v₀) and the unit shading
+    /// normal of the triangle that the ray o + t·d (d unit) hits at `t`: the triangle whose hit
+    /// distance is closest to `t` (equal, for the triangle the [`Bvh`] found), the first in
+    /// cluster order on ties. The shading normal is its vertex normals interpolated at the hit
+    /// point's barycentric coordinates and turned to the geometric normal's side, or the
+    /// geometric normal for a flat triangle (or where the interpolation vanishes).
+    pub(super) fn find(&self, o: DVec3, d: DVec3, t: f64) -> Hit {
         let p = o + t * d;
         // (gap to `t`, index) of the closest hit so far.
         let consider = |best: Option<(f64, usize)>, k: usize| match moller_trumbore(
@@ -104,10 +122,47 @@ impl TriangleLocator {
         }
         let k = best.map_or(0, |(_, k)| k);
         let Some(([a, b, c], object)) = self.triangles.get(k).copied() else {
-            return (0, DVec3::Z);
+            return Hit {
+                object: 0,
+                geometric: DVec3::Z,
+                shading: DVec3::Z,
+            };
         };
-        (object, (b - a).cross(c - a).normalize_or(DVec3::Z))
+        let cross = (b - a).cross(c - a);
+        let geometric = cross.normalize_or(DVec3::Z);
+        let shading = self.normals[k]
+            .and_then(|[na, nb, nc]| {
+                // Barycentrics of the hit point from the sub-triangles' areas.
+                let area2 = cross.length_squared();
+                if area2 <= 0.0 || !area2.is_finite() {
+                    return None;
+                }
+                let q = p;
+                let wb = (q - a).cross(c - a).dot(cross) / area2;
+                let wc = (b - a).cross(q - a).dot(cross) / area2;
+                let wa = 1.0 - wb - wc;
+                let n = wa * na + wb * nb + wc * nc;
+                let n = n.try_normalize()?;
+                Some(if n.dot(geometric) < 0.0 { -n } else { n })
+            })
+            .unwrap_or(geometric);
+        Hit {
+            object,
+            geometric,
+            shading,
+        }
     }
+}
+
+/// What [`TriangleLocator::find`] finds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Hit {
+    /// The object's index.
+    pub object: usize,
+    /// The triangle's unit geometric normal.
+    pub geometric: DVec3,
+    /// The unit shading normal, on the geometric normal's side.
+    pub shading: DVec3,
 }
 
 #[cfg(test)]
@@ -122,7 +177,8 @@ mod tests {
 
     #[test]
     fn the_locator_finds_the_triangle_the_bvh_hits() {
-        // Many small triangles in two objects; every hit must come back with its own normal.
+        // Many small triangles in two objects; every hit must come back with its own normal, and
+        // the second object's (which has vertex normals) with its interpolated shading normal.
         let mut state = SplitMix64::new(17);
         state.next_u64();
         let mut objects = Vec::new();
@@ -135,8 +191,18 @@ mod tests {
                 };
                 triangles.push([v(&mut state), v(&mut state), v(&mut state)]);
             }
+            let normals = if k == 1 {
+                let mut n = || {
+                    Vec3::new(state.next_f64() as f32, 1.0, state.next_f64() as f32 - 0.5)
+                        .normalize()
+                };
+                (0..triangles.len()).map(|_| [n(), n(), n()]).collect()
+            } else {
+                Vec::new()
+            };
             objects.push(EnvObject {
                 triangles,
+                normals,
                 material: Material::Lambert {
                     albedo: Vec3::splat(0.1 * k as f32),
                 },
@@ -180,9 +246,28 @@ mod tests {
                     .unwrap();
                 let [a, b, c] = all[k].map(|v| v.as_dvec3());
                 let normal = (b - a).cross(c - a).normalize();
-                let (object, found) = locator.find(o, d, t);
-                assert_eq!(object, k / 300);
+                let hit = locator.find(o, d, t);
+                assert_eq!(hit.object, k / 300);
+                let found = hit.geometric;
                 assert!(found.cross(normal).length() < 1e-9, "{found} vs {normal}");
+                let want = if k < 300 {
+                    normal
+                } else {
+                    // p = a + u·(b − a) + v·(c − a), solved by the normal equations.
+                    let (e1, e2, q) = (b - a, c - a, o + t * d - a);
+                    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+                    let det = g11 * g22 - g12 * g12;
+                    let u = (g22 * q.dot(e1) - g12 * q.dot(e2)) / det;
+                    let v = (g11 * q.dot(e2) - g12 * q.dot(e1)) / det;
+                    let [na, nb, nc] = scene.objects[1].normals[k - 300].map(|n| n.as_dvec3());
+                    let n = ((1.0 - u - v) * na + u * nb + v * nc).normalize();
+                    if n.dot(normal) < 0.0 { -n } else { n }
+                };
+                assert!(
+                    (hit.shading - want).length() < 1e-6,
+                    "{} vs {want}",
+                    hit.shading
+                );
             }
         }
         assert!(hits > 100, "{hits}");

@@ -7,7 +7,8 @@
 //! # The integral
 //! A pixel's ray ([`Camera::ray`], through the pixel's centre) ends at its first hit p on any
 //! object's triangle (either face, within the camera's far distance), where n is the triangle's
-//! geometric normal turned to face the viewer and ωo = −(ray direction). A ray that hits
+//! shading normal ([`EnvObject::normals`] interpolated at p; its geometric normal where the
+//! object has none) turned to the viewer's side of the triangle, and ωo = −(ray direction). A ray that hits
 //! nothing is black (no background) and marked in [`EnvImage::hit`]. The reflected radiance is
 //!
 //! ```text
@@ -238,8 +239,9 @@ fn render_env_radiance_inner(
         let Some(t) = bvh.first_hit_f64(o, d, f64::from(t_far)) else {
             return (Vec3::ZERO, false);
         };
-        let (object, normal) = locator.find(o, d, t);
-        let n = if normal.dot(d) > 0.0 { -normal } else { normal };
+        let hit = locator.find(o, d, t);
+        let (object, n) = (hit.object, hit.shading);
+        let n = if hit.geometric.dot(d) > 0.0 { -n } else { n };
         let index = u64::from(j) * u64::from(width) + u64::from(i);
         let rng_state = SplitMix64::hash(options.seed ^ SplitMix64::hash(index));
         let material = &scene.objects[object].material;

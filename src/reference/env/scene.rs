@@ -21,6 +21,13 @@ const ROTATION_TOLERANCE: f32 = 1e-3;
 pub struct EnvObject {
     /// World-space triangles; either face can be hit, and every triangle blocks light.
     pub triangles: Vec<[Vec3; 3]>,
+    /// Shading normals: per triangle, its three vertices' world normals, interpolated at a hit
+    /// by its barycentric coordinates (what a rasteriser's interpolated vertex normal gives), or
+    /// empty for the geometric normal of every triangle (flat shading). When not empty it has one
+    /// entry per triangle; where the interpolated normal has (almost) zero length the triangle
+    /// is shaded flat. Shadow rays start off the surface along the shading normal; light from
+    /// below the triangle's own plane is then, as a rule, blocked by the triangle itself.
+    pub normals: Vec<[Vec3; 3]>,
     /// The BRDF of every triangle of the object.
     pub material: Material,
 }
@@ -46,8 +53,9 @@ pub struct EnvScene {
 
 impl EnvScene {
     /// Checks the camera, that `to_world` is a rotation (see its docs), that every texel is
-    /// finite and ≥ 0, that every material is valid ([`Material::validate`]) and that every
-    /// vertex is finite.
+    /// finite and ≥ 0, that every material is valid ([`Material::validate`]), that every
+    /// vertex is finite, and that an object's normals are finite and one triple per triangle
+    /// (or none).
     pub fn validate(&self) -> Result<(), Error> {
         self.camera.validate()?;
         let r = self.to_world;
@@ -84,6 +92,26 @@ impl EnvScene {
                 return Err(Error::InvalidArgument {
                     name: "objects",
                     reason: format!("triangle {t} of object {k} has a non-finite vertex"),
+                });
+            }
+            if !object.normals.is_empty() && object.normals.len() != object.triangles.len() {
+                return Err(Error::InvalidArgument {
+                    name: "objects",
+                    reason: format!(
+                        "object {k} has {} triangles but {} normal triples (need as many, or none)",
+                        object.triangles.len(),
+                        object.normals.len()
+                    ),
+                });
+            }
+            if let Some(t) = object
+                .normals
+                .iter()
+                .position(|t| !t.iter().all(|v| v.is_finite()))
+            {
+                return Err(Error::InvalidArgument {
+                    name: "objects",
+                    reason: format!("normal triple {t} of object {k} is not finite"),
                 });
             }
         }
