@@ -7,6 +7,8 @@ use crepuscular::env::*;
 use crepuscular::envmap::EnvironmentMap;
 use crepuscular::gpu::GpuContext;
 use crepuscular_dev::env::{default_config, load_scene, render_frame, to_world};
+use crepuscular_dev::flip::{Thresholds, flip_stats};
+use crepuscular_dev::image_io::tone_map_srgb8;
 use crepuscular_dev::metrics::relative_rmse;
 use crepuscular_dev::reference::env_reference;
 use crepuscular_dev::scenes::env as scenes;
@@ -306,7 +308,6 @@ fn the_sun_term_equals_its_cpu_twin() {
     let layer = (side * side) as usize;
     let dirs = loaded.pass.directions().to_vec();
     let fits = loaded.pass.shadow_fits().to_vec();
-    let coeffs: Vec<f32> = ctx.read_buffer(loaded.pass.coefficients_buffer()).unwrap();
     let stored: Vec<[f32; 4]> = ctx.read_buffer(loaded.pass.irradiance_buffer()).unwrap();
     let sun = cpu::find_sun(&dirs).expect("a sun");
     let level = cpu::lighting_level(&env, cfg.lighting_env_width);
@@ -314,21 +315,53 @@ fn the_sun_term_equals_its_cpu_twin() {
     let albedo = Vec3::splat(0.5);
     let n = Vec3::Y;
     let lighting = cpu::lighting_lookup(&table, cfg.lighting_table_size, b, n);
-    // What the visibility stage stores per ground vertex: its twin from the GPU's coefficients.
-    let vertices = ((subdivisions + 1) * (subdivisions + 1)) as usize;
+    let lit = |k: usize, q: Vec3| {
+        cpu::shadow_lit(
+            &maps[k * layer..(k + 1) * layer],
+            side,
+            &fits[k].view_proj,
+            q,
+        )
+    };
+    let texels: Vec<f32> = fits.iter().map(|f| f.texel).collect();
+    // What the visibility stage stores per ground vertex (the radiance-weighted irradiance of
+    // the directions outside the sun, and 1), against its twin from the read-back maps.
+    let ground = &scene.objects[0];
+    let vertices = ground.mesh.vertices();
+    assert_eq!(
+        vertices.len(),
+        ((subdivisions + 1) * (subdivisions + 1)) as usize
+    );
     let mut twin_stored = Vec::new();
-    let mut worst_stored: f32 = 0.0;
-    for k in 0..vertices {
-        let want = cpu::stored_irradiance(&coeffs[k * b2..(k + 1) * b2], b, &lighting, sun.mean);
+    let (mut worst_stored, mut blocked): (f32, usize) = (0.0, 0);
+    for (k, v) in vertices.iter().enumerate() {
+        let p = ground.transform.transform_point3(Vec3::from(v.position));
+        let want = cpu::radiance_weighted_irradiance(
+            &lighting,
+            p,
+            n,
+            &dirs,
+            &texels,
+            |j| sun.members.contains(&j),
+            lit,
+        );
         let got = glam::Vec4::from(stored[k]);
         let scale = want.truncate().max_element().max(1e-3);
         worst_stored = worst_stored
             .max((got.truncate() - want.truncate()).abs().max_element() / scale)
             .max((got.w - want.w).abs());
+        let unshadowed = lighting[0] * (2.0 * std::f32::consts::PI.sqrt());
+        if want.truncate().max_element() < 0.98 * unshadowed.max_element() {
+            blocked += 1;
+        }
         twin_stored.extend(want.to_array());
     }
-    println!("stored irradiance: worst difference {worst_stored:.2e}");
+    println!(
+        "stored irradiance: worst difference {worst_stored:.2e}; {blocked} of {} vertices lose sky light",
+        vertices.len()
+    );
     assert!(worst_stored < 1e-4, "{worst_stored}");
+    assert!(blocked > 0, "the boxes take sky light from some vertices");
     let (mut diffs, mut shadowed) = (Vec::new(), 0);
     for j in 0..size.1 {
         for i in 0..size.0 {
@@ -341,13 +374,7 @@ fn the_sun_term_equals_its_cpu_twin() {
             let e = ground_values(&twin_stored, 4, subdivisions, 3.0, p);
             let e_sh = Vec3::new(e[0], e[1], e[2]);
             let sun_e = cpu::sun_term(e[3], &sun, &dirs, n, |k| {
-                let q = cpu::biased_point(p, n, dirs[k].dir, fits[k].texel);
-                cpu::shadow_lit(
-                    &maps[k * layer..(k + 1) * layer],
-                    side,
-                    &fits[k].view_proj,
-                    q,
-                )
+                lit(k, cpu::biased_point(p, n, dirs[k].dir, fits[k].texel))
             });
             if sun_e.max_element() < -0.2 * e_sh.max_element() {
                 shadowed += 1;
@@ -370,6 +397,24 @@ fn the_sun_term_equals_its_cpu_twin() {
         "the sun shadows part of the ground: {shadowed}"
     );
     assert!(median < 1e-4 && p99 < 1e-2, "{median} {p99}");
+
+    // The paper's method stores Σ v_i·T_i(n) and V_SH at +y instead (it plans no sun): its twin
+    // from the GPU's coefficients (the same maps: only the visibility stage runs again).
+    let (plan, _) = render_frame(&ctx, &mut loaded, &scene, EnvMethod::ShVisibility, size);
+    assert_eq!(plan.decision(EnvStage::Visibility), Decision::Run, "{plan}");
+    let coeffs: Vec<f32> = ctx.read_buffer(loaded.pass.coefficients_buffer()).unwrap();
+    let stored: Vec<[f32; 4]> = ctx.read_buffer(loaded.pass.irradiance_buffer()).unwrap();
+    let mut worst: f32 = 0.0;
+    for k in 0..vertices.len() {
+        let want = cpu::stored_irradiance(&coeffs[k * b2..(k + 1) * b2], b, &lighting, Vec3::Y);
+        let got = glam::Vec4::from(stored[k]);
+        let scale = want.truncate().max_element().max(1e-3);
+        worst = worst
+            .max((got.truncate() - want.truncate()).abs().max_element() / scale)
+            .max((got.w - want.w).abs());
+    }
+    println!("the paper's stored irradiance: worst difference {worst:.2e}");
+    assert!(worst < 1e-4, "{worst}");
 }
 
 #[test]
@@ -490,4 +535,42 @@ fn the_default_keeps_the_sun_shadow_of_the_reference() {
     let (sun, sh, brute) = (images[0].0, images[1].0, images[2].0);
     assert!(sun < 0.6 * sh, "{sun} vs SH {sh}");
     assert!(sun < 2.0 * brute, "{sun} vs brute force {brute}");
+    // And by FLIP against the reference (tone-mapped as the image tests do, exposure 1).
+    let srgb = |img: &[Vec3]| {
+        let rgb: Vec<f32> = img.iter().flat_map(|c| c.to_array()).collect();
+        tone_map_srgb8(&rgb, 1.0)
+    };
+    let truth8 = srgb(&truth);
+    let flips: Vec<_> = images
+        .iter()
+        .map(|(_, img)| flip_stats(&truth8, &srgb(img), size))
+        .collect();
+    for (name, f) in ["sun", "sh", "brute"].iter().zip(&flips) {
+        println!(
+            "{name}: FLIP against the reference mean {:.4}, p99 {:.4}",
+            f.mean, f.p99
+        );
+    }
+    let (sun, sh, brute) = (flips[0], flips[1], flips[2]);
+    assert!(
+        sun.mean <= FLIP_AGAINST_REFERENCE.mean && sun.p99 <= FLIP_AGAINST_REFERENCE.p99,
+        "{sun:?}"
+    );
+    assert!(
+        sh.mean > FLIP_AGAINST_REFERENCE.mean && sh.p99 > FLIP_AGAINST_REFERENCE.p99,
+        "the paper's method fails it: {sh:?}"
+    );
+    assert!(
+        sun.mean <= 1.5 * brute.mean,
+        "{sun:?} vs brute force {brute:?}"
+    );
 }
+
+/// What the default may differ from the exact reference by in FLIP (boxes under the sky, 48²,
+/// mean / p99), about twice what it measures on lavapipe (Mesa 22.3.6): SunAndSky 0.0153 /
+/// 0.104, ShVisibility 0.066 / 0.406 (no sun shadows: fails both), brute force N = 64
+/// 0.0242 / 0.136 (its own noise).
+const FLIP_AGAINST_REFERENCE: Thresholds = Thresholds {
+    mean: 0.03,
+    p99: 0.2,
+};

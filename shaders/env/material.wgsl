@@ -188,9 +188,9 @@ fn crepuscular_env_lobe_visibility(
     return clamp(sh_dot(&c, axis), 0.0, 1.0);
 }
 
-// The 2×2 PCF test of map k for world point p with unit normal n (1 without casters).
-fn lit_by(k: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let d = dirs[k];
+// The 2×2 PCF test of map k, whose direction is `d`, for world point p with unit normal n
+// (1 without casters).
+fn lit_by(k: u32, d: Direction, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let t = shadow_coords(d.view_proj, biased_point(p, n, d.dir, d.texel));
     if fu.has_shadows == 1u && in_map(t) {
         return textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
@@ -208,12 +208,12 @@ fn sun_term(v_sh: f32, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var sum = vec3<f32>(0.0);
     for (var r = 0u; r < fu.sun_count; r++) {
         let light = fu.sun[r];
-        let k = u32(light.w);
-        let c = dot(n, dirs[k].dir);
+        let d = fu.sun_maps[r];
+        let c = dot(n, d.dir);
         if c <= 0.0 {
             continue;
         }
-        sum += light.xyz * (c * (lit_by(k, p, n) - v_sh));
+        sum += light.xyz * (c * (lit_by(u32(light.w), d, p, n) - v_sh));
     }
     return sum;
 }

@@ -60,6 +60,12 @@ struct VisParams {
     // centre xyz, radius w), the others keep theirs.
     changed_count: u32,
     changed: array<vec4<f32>, 8>,
+    // Bit k of sun_members[k / 128][(k / 32) % 4]: direction k belongs to the sun.
+    sun_members: array<vec4<u32>, 2>,
+    // 1: store the radiance-weighted irradiance E_unshadowed(n) − Σ_{k ∉ sun}
+    // (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k) and V_SH(ω̄) = 1 (EnvMethod::SunAndSky);
+    // 0: Σ v_i·T_i(n) and V_SH(ω̄) (the paper's).
+    radiance_weighted: u32,
 }
 
 // What every draw of a frame shares (uniform). Rust: FrameUniform.
@@ -91,6 +97,10 @@ struct FrameUniform {
     lobe_visibility: u32,
     // The representatives: R_r in xyz, the index of its direction (and map) in w.
     sun: array<vec4<f32>, 8>,
+    // The representatives' directions (copies of dirs[u32(sun[r].w)]): per pixel the sun term
+    // reads its maps' transforms from here, since uniform loads are far cheaper than storage
+    // loads on some devices (llvmpipe).
+    sun_maps: array<Direction, 8>,
 }
 
 // One receiver's draw (uniform, at dynamic offsets). Rust: DrawUniform.

@@ -6,7 +6,11 @@
 // 2×2 PCF test of map k, then the ringing window per band. With the coefficients it stores the
 // point's diffuse irradiance clamp(Σ v_i·T_i(n), 0, E_unshadowed(n)) from the lighting table
 // and V_SH(ω̄) = clamp(Σ v_i·y_i(ω̄), 0, 1) at the sun's mean direction (CPU twin:
-// env::cpu::stored_irradiance), so that shading costs the same at every band count. When
+// env::cpu::stored_irradiance), so that shading costs the same at every band count; or, with
+// params.radiance_weighted (EnvMethod::SunAndSky), the radiance-weighted irradiance
+// clamp(E_unshadowed(n) − Σ_{k ∉ sun} (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k), 0, E_unshadowed(n))
+// and 1 in place of V_SH(ω̄) (the sun's directions are shadowed per pixel by the shade stage;
+// CPU twin: env::cpu::radiance_weighted_irradiance). When
 // only some casters changed since the coefficients were made (params.changed_count > 0), a
 // point none of their spheres can shadow keeps what it holds (CPU twin: env::cpu::point_reached).
 
@@ -27,8 +31,15 @@
 @group(2) @binding(0) var atlas_position: texture_2d<f32>;
 @group(2) @binding(1) var atlas_normal: texture_2d<f32>;
 
-// The windowed visibility coefficients of world point p with unit normal n.
-fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
+// Whether direction k belongs to the sun (params.sun_members).
+fn in_sun(k: u32) -> bool {
+    return ((params.sun_members[k / 128u][(k / 32u) % 4u] >> (k % 32u)) & 1u) == 1u;
+}
+
+// The windowed visibility coefficients of world point p with unit normal n; `occluded` gets
+// the light the point's shadow tests take away from the directions outside the sun,
+// Σ_{k ∉ sun} (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k).
+fn visibility_at(p: vec3<f32>, n: vec3<f32>, occluded: ptr<function, vec3<f32>>) -> array<f32, 36> {
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
     for (var k = 0u; k < params.direction_count; k++) {
@@ -47,6 +58,9 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>) -> array<f32, 36> {
             let y = sh_basis(w);
             for (var i = 0u; i < count; i++) {
                 v[i] -= d.weight * occlusion * y[i];
+            }
+            if !in_sun(k) {
+                *occluded += d.radiance * (occlusion * dot(n, w));
             }
         }
     }
@@ -89,7 +103,7 @@ fn reached(p: vec3<f32>, n: vec3<f32>) -> bool {
     return false;
 }
 
-fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>) {
+fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>, occluded: vec3<f32>) {
     var v = v_in;
     let count = BANDS * BANDS;
     let out = params.out_offset + index * count;
@@ -109,7 +123,11 @@ fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>) {
     }
     let unshadowed = max(t0 * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
     let v_sun = clamp(sh_dot(&v, params.sun_mean), 0.0, 1.0);
-    irradiance[params.out_offset / count + index] = vec4<f32>(clamp(e, vec3<f32>(0.0), unshadowed), v_sun);
+    var stored = vec4<f32>(clamp(e, vec3<f32>(0.0), unshadowed), v_sun);
+    if params.radiance_weighted == 1u {
+        stored = vec4<f32>(clamp(unshadowed - occluded, vec3<f32>(0.0), unshadowed), 1.0);
+    }
+    irradiance[params.out_offset / count + index] = stored;
 }
 
 @compute @workgroup_size(64)
@@ -125,7 +143,9 @@ fn visibility(@builtin(global_invocation_id) id: vec3<u32>) {
     if !reached(p, n) {
         return;
     }
-    store(vi, visibility_at(p, n), n);
+    var occluded = vec3<f32>(0.0);
+    let v = visibility_at(p, n, &occluded);
+    store(vi, v, n, occluded);
 }
 
 // One atlas texel. Texels no triangle covers take the nearest covered texel within 2 (so that
@@ -157,7 +177,7 @@ fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
     if best.x < 0 {
         var free: array<f32, 36>;
         free[0] = 2.0 * sqrt(ENV_PI);
-        store(id.x, free, vec3<f32>(0.0, 1.0, 0.0));
+        store(id.x, free, vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0));
         return;
     }
     let p = textureLoad(atlas_position, best, 0).xyz;
@@ -165,5 +185,7 @@ fn visibility_texel(@builtin(global_invocation_id) id: vec3<u32>) {
     if !reached(p, n) {
         return;
     }
-    store(id.x, visibility_at(p, n), n);
+    var occluded = vec3<f32>(0.0);
+    let v = visibility_at(p, n, &occluded);
+    store(id.x, v, n, occluded);
 }

@@ -435,6 +435,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             offset: job.offset,
             maps,
             casters: caster_states.clone(),
+            radiance_weighted: frame.method == EnvMethod::SunAndSky,
         };
         let held = cache
             .visibility_key

@@ -114,6 +114,16 @@ pub(crate) struct VisParams {
     pub changed_count: u32,
     /// The changed casters' bounding spheres: centre xyz, radius w.
     pub changed: [[f32; 4]; MAX_CHANGED],
+    /// Bit k (of word k / 32, `[k / 128][(k / 32) % 4]`): direction k belongs to the sun
+    /// (its light is shadowed per pixel, not in the stored irradiance).
+    pub sun_members: [[u32; 4]; 2],
+    /// 1: the stored irradiance is radiance-weighted, E_unshadowed(n) − Σ_{k ∉ sun}
+    /// (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k), and V_SH(ω̄) is stored as 1
+    /// ([`cpu::radiance_weighted_irradiance`]; [`EnvMethod::SunAndSky`](super::EnvMethod::SunAndSky));
+    /// 0: Σ v_i·T_i(n) and V_SH(ω̄) ([`cpu::stored_irradiance`]; the paper's).
+    pub radiance_weighted: u32,
+    /// WGSL's implicit padding of the struct to 16 bytes.
+    pub _tail: [u32; 3],
 }
 
 /// The most changed casters a visibility dispatch can test per point (more: every point is
@@ -148,6 +158,23 @@ impl VisParams {
             sun_mean: [0.0, 1.0, 0.0],
             changed_count: 0,
             changed: [[0.0; 4]; MAX_CHANGED],
+            sun_members: [[0; 4]; 2],
+            radiance_weighted: 0,
+            _tail: [0; 3],
+        }
+    }
+
+    /// The same dispatch storing the radiance-weighted irradiance, without the light of the
+    /// directions `sun_members` (indices below 256) lists.
+    pub fn radiance_weighted(self, sun_members: &[usize]) -> VisParams {
+        let mut bits = [[0u32; 4]; 2];
+        for &k in sun_members.iter().filter(|&&k| k < 256) {
+            bits[k / 128][(k / 32) % 4] |= 1 << (k % 32);
+        }
+        VisParams {
+            sun_members: bits,
+            radiance_weighted: 1,
+            ..self
         }
     }
 
@@ -211,6 +238,9 @@ pub(crate) struct FrameUniform {
     pub lobe_visibility: u32,
     /// The sun's representatives: R_r in xyz, the index of its direction in w.
     pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
+    /// The representatives' directions (copies of their entries of the direction buffer;
+    /// [`pack`] fills them), read per pixel by the sun term.
+    pub sun_maps: [DirectionUniform; cpu::sun::SUN_LIGHTS],
 }
 
 /// The environment as [`FrameUniform`] needs it.
@@ -261,6 +291,7 @@ impl FrameUniform {
             sun_mean,
             lobe_visibility: 0,
             sun: lights,
+            sun_maps: [bytemuck::Zeroable::zeroed(); cpu::sun::SUN_LIGHTS],
         }
     }
 }
@@ -395,24 +426,44 @@ pub(crate) fn pack(
         .map(|d| cpu::fit_shadow_map(d.dir, &plan.caster_corners, config.shadow_map_size))
         .collect();
     let window = config.window.factors(config.bands as usize);
+    let direction_uniforms: Vec<DirectionUniform> = directions
+        .iter()
+        .zip(&fits)
+        .map(|(d, f)| DirectionUniform::new(d, f, n))
+        .collect();
+    let mut frame_uniform = FrameUniform {
+        lobe_visibility: u32::from(frame.method == super::EnvMethod::SunAndSky),
+        ..FrameUniform::new(
+            &frame.camera,
+            frame.size,
+            map,
+            config,
+            n,
+            plan.has_shadows,
+            plan.sun.as_ref(),
+        )
+    };
+    if let Some(sun) = &plan.sun {
+        for (slot, light) in frame_uniform.sun_maps.iter_mut().zip(&sun.lights) {
+            if let Some(d) = direction_uniforms.get(light.index) {
+                *slot = *d;
+            }
+        }
+    }
     Packed {
         models: frame
             .instances
             .iter()
             .map(|i| ModelUniform::new(i.transform))
             .collect(),
-        directions: directions
-            .iter()
-            .zip(&fits)
-            .map(|(d, f)| DirectionUniform::new(d, f, n))
-            .collect(),
+        directions: direction_uniforms,
         visibility: plan
             .visibility
             .iter()
             .zip(&plan.rerun_where)
             .map(|(job, spheres)| {
                 let mesh = &meshes[job.mesh];
-                VisParams::new(
+                let p = VisParams::new(
                     job.instance as u32,
                     mesh.vertex_count,
                     job.offset,
@@ -423,8 +474,13 @@ pub(crate) fn pack(
                 .with_lighting(
                     config.lighting_table_size,
                     plan.sun.as_ref().map_or(glam::Vec3::Y, |s| s.mean),
-                )
-                .only_where(spheres)
+                );
+                let p = if frame.method == super::EnvMethod::SunAndSky {
+                    p.radiance_weighted(plan.sun.as_ref().map_or(&[], |s| &s.members))
+                } else {
+                    p
+                };
+                p.only_where(spheres)
             })
             .collect(),
         draws: plan
@@ -447,18 +503,7 @@ pub(crate) fn pack(
             }
             r
         },
-        frame: FrameUniform {
-            lobe_visibility: u32::from(frame.method == super::EnvMethod::SunAndSky),
-            ..FrameUniform::new(
-                &frame.camera,
-                frame.size,
-                map,
-                config,
-                n,
-                plan.has_shadows,
-                plan.sun.as_ref(),
-            )
-        },
+        frame: frame_uniform,
         fits,
     }
 }
@@ -477,8 +522,8 @@ fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
 const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
-const _: () = assert!(std::mem::size_of::<VisParams>() == 208);
-const _: () = assert!(std::mem::size_of::<FrameUniform>() == 304);
+const _: () = assert!(std::mem::size_of::<VisParams>() == 256);
+const _: () = assert!(std::mem::size_of::<FrameUniform>() == 1072);
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 48);
 const _: () = assert!(std::mem::size_of::<ReceiverUniform>() == 16);
 
@@ -543,7 +588,9 @@ mod tests {
                 table_size,
                 sun_mean,
                 changed_count,
-                changed
+                changed,
+                sun_members,
+                radiance_weighted
             ]
         );
         check!(
@@ -562,7 +609,8 @@ mod tests {
                 sun_count,
                 sun_mean,
                 lobe_visibility,
-                sun
+                sun,
+                sun_maps
             ]
         );
         check!(

@@ -9,7 +9,7 @@
 //! | shared functions | `env/common.wgsl` | [`common`]: [`sh_basis_f32`], [`shadow_lit`], [`biased_point`] |
 //! | shadow-map fit | `env/shadow.wgsl` | [`shadow`]: [`fit_shadow_map`], [`bounding_sphere`], [`caster_reaches`] |
 //! | UV atlas | `env/atlas.wgsl` | [`atlas`]: [`rasterize_atlas`] |
-//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`], [`point_reached`] |
+//! | visibility | `env/visibility.wgsl` | [`visibility`]: [`vertex_visibility`], [`texel_visibility`], [`stored_irradiance`], [`radiance_weighted_irradiance`], [`point_reached`] |
 //! | lighting table | (CPU only, at `set_environment`) | [`lighting`]: [`lighting_table`]; [`lighting_lookup`] is `env/material.wgsl`'s lookup |
 //! | environment upload | (texture upload, sampled by `env/shade.wgsl`) | [`environment`]: [`EnvMips`] |
 //! | shading | `env/shade.wgsl` (its diffuse, visibility and lookups: `env/material.wgsl`) | [`shade`](mod@shade): [`shade()`], [`shade_with`], [`lobe_visibility`], [`shade_brute_force`] |
@@ -42,5 +42,6 @@ pub use shade::{
 pub use shadow::{ShadowFit, bounding_sphere, caster_reaches, fit_shadow_map};
 pub use sun::{SunCluster, SunLight, find_sun, sun_term};
 pub use visibility::{
-    atlas_source, point_reached, stored_irradiance, texel_visibility, vertex_visibility,
+    atlas_source, point_reached, radiance_weighted_irradiance, stored_irradiance, texel_visibility,
+    vertex_visibility,
 };

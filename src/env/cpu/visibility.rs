@@ -132,6 +132,45 @@ pub fn stored_irradiance(v: &[f32], bands: usize, lighting: &[Vec3], sun_mean: V
     e.extend(super::visibility_in(v, bands, sun_mean))
 }
 
+/// The twin of the radiance-weighted `store` in `shaders/env/visibility.wgsl`
+/// ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)): what the visibility stage
+/// stores for a point at `p` with unit normal `n` and lighting coefficients `lighting` (T_i(n)
+/// at its normal): in xyz the unshadowed irradiance E_u(n) = 2√π·T_0(n) less the light that the
+/// point's shadow tests take from the directions outside the sun,
+/// clamp(E_u − Σ_{k ∉ sun} (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k), 0, E_u), and 1 in w (the sun's
+/// directions are shadowed per pixel, [`sun_term`](super::sun_term), against a stored
+/// visibility of 1). A control variate: E_u is exact (the lighting table's), and only the
+/// blocked light is estimated from the N directions, so an unshadowed point is exact.
+/// `in_sun(k)`: direction k belongs to the sun; `lit(k, q)` and `texels` as in
+/// [`vertex_visibility`].
+#[allow(clippy::too_many_arguments)]
+pub fn radiance_weighted_irradiance(
+    lighting: &[Vec3],
+    p: Vec3,
+    n: Vec3,
+    directions: &[SampledDirection],
+    texels: &[f32],
+    in_sun: impl Fn(usize) -> bool,
+    lit: impl Fn(usize, Vec3) -> f32,
+) -> Vec4 {
+    let count = directions.len() as f32;
+    let unshadowed = (lighting[0] * (2.0 * PI.sqrt())).max(Vec3::ZERO);
+    let mut occluded = Vec3::ZERO;
+    for (k, d) in directions.iter().enumerate() {
+        let c = n.dot(d.dir);
+        if c <= 0.0 || in_sun(k) {
+            continue;
+        }
+        let occlusion = 1.0 - lit(k, biased_point(p, n, d.dir, texels[k]));
+        if occlusion > 0.0 {
+            occluded += d.radiance / (count * d.pdf) * (occlusion * c);
+        }
+    }
+    (unshadowed - occluded)
+        .clamp(Vec3::ZERO, unshadowed)
+        .extend(1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

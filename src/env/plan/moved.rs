@@ -92,6 +92,9 @@ pub(crate) struct ReceiverState {
     pub maps: MapsKey,
     /// The casters those maps held.
     pub casters: Vec<CasterState>,
+    /// Whether its stored irradiance is the radiance-weighted one
+    /// ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) or the paper's Σ v_i·T_i(n).
+    pub radiance_weighted: bool,
 }
 
 /// What the shadow-map stage draws this frame (instance indices).
@@ -291,6 +294,9 @@ pub(crate) fn keeps_visibility<'a>(
     }
     if held.maps != now.maps {
         return all("the maps' fit changed");
+    }
+    if held.radiance_weighted != now.radiance_weighted {
+        return all("the method stores another irradiance");
     }
     let changed = held
         .casters

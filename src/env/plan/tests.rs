@@ -166,6 +166,33 @@ fn a_static_frame_runs_once_then_reuses() {
     // A new map runs the table and the maps again.
     let fresh = decide_with(&f, &dirs, 2, &again.next);
     assert!(fresh.plan.runs(EnvStage::LightingTable) && fresh.run_shadow_maps);
+
+    // Another method over the same maps: the default stores the radiance-weighted irradiance,
+    // so the receiver's visibility runs again (the maps are kept), and once more on the way
+    // back; the same method again reuses it.
+    let sun = decide_with(
+        &frame(&instances, EnvMethod::SunAndSky),
+        &dirs,
+        1,
+        &again.next,
+    );
+    assert!(!sun.run_shadow_maps && sun.run_visibility, "{}", sun.plan);
+    assert!(
+        sun.plan.objects[0]
+            .reason
+            .contains("the method stores another irradiance"),
+        "{}",
+        sun.plan
+    );
+    let sun_again = decide_with(
+        &frame(&instances, EnvMethod::SunAndSky),
+        &dirs,
+        1,
+        &sun.next,
+    );
+    assert!(!sun_again.run_visibility, "{}", sun_again.plan);
+    let back = decide_with(&f, &dirs, 1, &sun_again.next);
+    assert!(back.run_visibility, "{}", back.plan);
 }
 
 #[test]
