@@ -164,3 +164,29 @@ fn mismatched_targets_are_errors() {
         );
     }
 }
+
+#[test]
+fn a_device_with_downlevel_limits_is_an_error_for_the_env_pass() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    // wgpu's downlevel limits allow 16 KiB uniform bindings; the directions' block is 24 KiB.
+    let (device, _queue) =
+        pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("downlevel"),
+            required_limits: wgpu::Limits::downlevel_defaults(),
+            ..Default::default()
+        }))
+        .expect("a downlevel device");
+    assert!(device.limits().max_uniform_buffer_binding_size < 24576);
+    match crepuscular::EnvShadowPass::new(&device, &env_config(64, 4)) {
+        Err(e) => {
+            println!("downlevel device: {e}");
+            assert!(
+                e.to_string().contains("max_uniform_buffer_binding_size"),
+                "{e}"
+            );
+        }
+        Ok(_) => panic!("downlevel device: accepted"),
+    }
+}

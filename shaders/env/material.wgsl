@@ -37,7 +37,10 @@
 @group(0) @binding(3) var<storage, read> table: array<vec4<f32>>;
 @group(0) @binding(4) var env_map: texture_2d<f32>;
 @group(0) @binding(5) var env_sampler: sampler;
-@group(0) @binding(6) var<storage, read> dirs: array<Direction>;
+// Every direction (the first direction_count used), as one uniform block: per point the loops
+// over the directions read each map's transform, and uniform loads cost far less than storage
+// loads on some devices (llvmpipe).
+@group(0) @binding(6) var<uniform> dirs: array<Direction, 256>;
 @group(0) @binding(7) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(8) var shadow_sampler: sampler_comparison;
 // Per vertex or atlas texel: Σ v_i·T_i(n) (xyz) and V_SH(ω̄) (w), at irradiance_offset + index.

@@ -18,7 +18,10 @@
 
 @group(0) @binding(0) var<uniform> params: VisParams;
 @group(0) @binding(1) var<storage, read> models: array<Model>;
-@group(0) @binding(2) var<storage, read> dirs: array<Direction>;
+// Every direction (the first direction_count used), as one uniform block: per point the loops
+// over the directions read each map's transform, and uniform loads cost far less than storage
+// loads on some devices (llvmpipe).
+@group(0) @binding(2) var<uniform> dirs: array<Direction, 256>;
 @group(0) @binding(3) var shadow_maps: texture_depth_2d_array;
 @group(0) @binding(4) var shadow_sampler: sampler_comparison;
 @group(0) @binding(5) var<storage, read_write> coeffs: array<f32>;

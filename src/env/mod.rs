@@ -191,8 +191,17 @@ impl Default for EnvShadowConfig {
     }
 }
 
+/// The most directions N a pass takes.
+const MAX_DIRECTIONS: u64 = 256;
+/// The directions' uniform block (`array<Direction, 256>` in `shaders/env/visibility.wgsl` and
+/// `material.wgsl`): the visibility stage and brute force read every direction's map transform
+/// per point, and on llvmpipe uniform loads cost far less than storage loads (brute force's
+/// shade stage at N = 64, 512²: 1316 → 331 ms; visibility 45 → 25 ms).
+pub(crate) const DIRECTIONS_UNIFORM_BYTES: u64 = MAX_DIRECTIONS * 96;
+
 impl EnvShadowConfig {
-    /// Checks the formats and sizes against the documented ranges and the device's `limits`.
+    /// Checks the formats and sizes against the documented ranges and the device's `limits`
+    /// (among them a uniform binding of [`DIRECTIONS_UNIFORM_BYTES`]).
     pub(crate) fn check(&self, limits: &wgpu::Limits) -> Result<(), Error> {
         let config = self;
         let invalid = |name: &'static str, reason: String| Error::InvalidArgument { name, reason };
@@ -243,6 +252,19 @@ impl EnvShadowConfig {
                 format!(
                     "must be in 1..=256 and ≤ the device's {} array layers, got {}",
                     limits.max_texture_array_layers, config.directions
+                ),
+            ));
+        }
+        if limits.max_uniform_buffer_binding_size < DIRECTIONS_UNIFORM_BYTES {
+            return Err(invalid(
+                "device",
+                format!(
+                    "its max_uniform_buffer_binding_size is {} bytes; the pass binds the {} \
+                     directions' shadow-map transforms as one uniform block of {} bytes \
+                     (wgpu's default limits allow 65536; its downlevel limits do not)",
+                    limits.max_uniform_buffer_binding_size,
+                    MAX_DIRECTIONS,
+                    DIRECTIONS_UNIFORM_BYTES
                 ),
             ));
         }

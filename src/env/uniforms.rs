@@ -521,6 +521,9 @@ fn mat3_columns(m: Mat3) -> [[f32; 4]; 3] {
 // `uniform_sizes_match_the_wgsl` checks them against naga).
 const _: () = assert!(std::mem::size_of::<ModelUniform>() == 112);
 const _: () = assert!(std::mem::size_of::<DirectionUniform>() == 96);
+const _: () = assert!(
+    crate::env::DIRECTIONS_UNIFORM_BYTES == 256 * std::mem::size_of::<DirectionUniform>() as u64
+);
 const _: () = assert!(std::mem::size_of::<LayerUniform>() == 64);
 const _: () = assert!(std::mem::size_of::<VisParams>() == 256);
 const _: () = assert!(std::mem::size_of::<FrameUniform>() == 1072);

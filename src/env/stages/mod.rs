@@ -48,7 +48,14 @@ impl FrameBuffers {
         let st = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         FrameBuffers {
             models: Grow::new(device, "env models", st, 4096),
-            directions: Grow::new(device, "env directions", st, 96 * 256),
+            // Bound whole as the shaders' uniform `array<Direction, 256>` (at most 256
+            // directions, so it never grows).
+            directions: Grow::new(
+                device,
+                "env directions",
+                st | wgpu::BufferUsages::UNIFORM,
+                crate::env::DIRECTIONS_UNIFORM_BYTES,
+            ),
             shadow_sampler: device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("env shadow"),
                 address_mode_u: wgpu::AddressMode::ClampToEdge,

@@ -419,7 +419,7 @@ pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
                 vf,
                 wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
             ),
-            entry(6, vf, storage(true)),
+            entry(6, vf, uniform(false)),
             entry(
                 7,
                 vf,

@@ -73,7 +73,7 @@ impl VisibilityStage {
                 &[
                     entry(0, S::COMPUTE, uniform(true)),
                     entry(1, S::COMPUTE, storage(true)),
-                    entry(2, S::COMPUTE, storage(true)),
+                    entry(2, S::COMPUTE, uniform(false)),
                     entry(
                         3,
                         S::COMPUTE,
