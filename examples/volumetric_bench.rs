@@ -1,7 +1,8 @@
 //! Time and error of `VolumetricShadowPass` on the current adapter: brute force against the
 //! hybrid, full against reduced resolution, and the hybrid's speed-up at equal error, on the
 //! issue's sphere scene, a self-shadowing sculpture, the canopy and the eye under the louvre
-//! (point lights) and the sphere under a textured spotlight; where the textured hybrid stops
+//! (point lights), the sphere under a textured spotlight and under the same spotlight untextured
+//! (`spotlights_plain`, where the light volume applies); where the textured hybrid stops
 //! paying off as the spotlight's frustum widens (the crossover sweep); and what variance shadow
 //! maps cost and save. Everything is measured against the exact CPU reference. Writes images, the measurements as CSV and a
 //! Markdown report made from them (a full run writes `docs/volumetric_bench.md`; the report's copy is
@@ -10,7 +11,7 @@
 //! ```text
 //! cargo run --release --example volumetric_bench -- [--out DIR] [--width W] [--height H]
 //!     [--frames N] [--crossover-frames N]
-//!     [--scene sphere,sculpture,canopy,louvre_eye,spotlights,crossover]
+//!     [--scene sphere,sculpture,canopy,louvre_eye,spotlights,spotlights_plain,crossover]
 //!     [--verbose] [--docs PATH] [--csv PATH] [--quick] [--report-only]
 //! ```
 //!
@@ -142,7 +143,7 @@ const OPTS: &[Opt] = &[
     Opt {
         name: "--scene",
         takes_value: true,
-        help: "only these, comma-separated: sphere, sculpture, canopy, louvre_eye, spotlights, crossover (default all; docs/ is then not written unless --docs)",
+        help: "only these, comma-separated: sphere, sculpture, canopy, louvre_eye, spotlights, spotlights_plain, crossover (default all; docs/ is then not written unless --docs)",
     },
     Opt {
         name: "--verbose",
@@ -606,11 +607,15 @@ fn run_scene(
         ),
     }
     scene.write_assets(bench.out)?;
-    if let Some(spot) = &scene.spot {
+    if let Some((spot, texture)) = scene
+        .spot
+        .as_ref()
+        .and_then(|s| s.texture.as_ref().map(|t| (s, t)))
+    {
         // The scene file's texture must be the one measured, texel for texel.
         let path = bench.out.join(&spot.texture_file);
         let back = LightTexture::load(&path).map_err(|e| e.to_string())?;
-        if back != spot.texture {
+        if back != *texture {
             return Err(format!(
                 "{}: does not read back as the texture it was written from",
                 path.display()
@@ -700,9 +705,11 @@ fn run_scene(
             .collect();
         passes.push(pass);
     }
-    let light_view = scene.spot.as_ref().map(|s| {
-        create_light_texture(&ctx.device, &ctx.queue, &s.texture).create_view(&Default::default())
-    });
+    let light_view = scene
+        .spot
+        .as_ref()
+        .and_then(|s| s.texture.as_ref())
+        .map(|t| create_light_texture(&ctx.device, &ctx.queue, t).create_view(&Default::default()));
     let mut gpu = SceneGpu {
         passes,
         occluders,
@@ -760,12 +767,13 @@ fn run_scene(
 }
 
 /// The scene groups `--scene` accepts.
-const SCENE_GROUPS: [&str; 6] = [
+const SCENE_GROUPS: [&str; 7] = [
     "sphere",
     "sculpture",
     "canopy",
     "louvre_eye",
     "spotlights",
+    "spotlights_plain",
     "crossover",
 ];
 
@@ -902,6 +910,15 @@ fn run(args: &Args, options: &Options, started: Instant) -> Result<(), String> {
             spotlight_scene("spotlights", SPOT_FOV),
             Setup::spot(quick, frames),
         ));
+    }
+    if wanted("spotlights_plain") {
+        // The spotlights scene without its texture: what the light volume can render, measured
+        // as the point-light scenes are (brute force, the hybrid, the light volume).
+        let mut scene = spotlight_scene("spotlights_plain", SPOT_FOV);
+        if let Some(spot) = &mut scene.spot {
+            spot.texture = None;
+        }
+        jobs.push((scene, Setup::point(quick, frames, Vec::new())));
     }
     if wanted("crossover") {
         for fov in crossover_fovs(quick) {

@@ -84,6 +84,31 @@ fn fog_files_describe_the_meshes_drawn() {
 }
 
 #[test]
+fn an_untextured_spotlight_is_written_without_a_texture_and_read_back_as_one() {
+    let mut scene = paper_scene("spotlights", SIZE).unwrap();
+    let SceneFile::Fog { lights, .. } = &mut scene else {
+        panic!("the spotlights are a fog scene");
+    };
+    for l in lights.iter_mut() {
+        l.spot.as_mut().expect("a spotlight").texture = None;
+    }
+    let dir = tmp("spotlights_plain");
+    let path = scene.write(&dir, "spotlights_plain", SIZE).expect("write");
+    let text = std::fs::read_to_string(&path).expect("the scene file");
+    assert!(!text.contains("\"texture\""), "no texture named:\n{text}");
+    let back = SceneFile::read(&path).expect("read back");
+    let SceneFile::Fog { lights, .. } = &back else {
+        panic!("read back as an environment scene");
+    };
+    assert!(
+        lights
+            .iter()
+            .all(|l| l.spot.as_ref().is_some_and(|s| s.texture.is_none())),
+        "every spotlight untextured"
+    );
+}
+
+#[test]
 fn env_files_describe_the_meshes_drawn() {
     for name in ["boxes", "robot"] {
         let scene = paper_scene(name, SIZE).unwrap();

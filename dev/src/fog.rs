@@ -270,7 +270,8 @@ pub fn render_fog_timed(
         let texture = scene
             .spot
             .as_ref()
-            .map(|s| create_light_texture(device, queue, &s.texture));
+            .and_then(|s| s.texture.as_ref())
+            .map(|t| create_light_texture(device, queue, t));
         let texture_view = texture.as_ref().map(|t| t.create_view(&Default::default()));
         let light = match spot {
             Some(light) => Light::Spot {

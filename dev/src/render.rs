@@ -151,7 +151,11 @@ impl SceneRenderer {
             }
         }
         let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
-        let texture = scene.spot.as_ref().map_or(&white, |s| &s.texture);
+        let texture = scene
+            .spot
+            .as_ref()
+            .and_then(|s| s.texture.as_ref())
+            .unwrap_or(&white);
         Self::build(
             ctx,
             &data,

@@ -72,8 +72,15 @@ fn light(l: &Obj<'_>, dir: &Path) -> Result<(PointLight, Option<SpotDesc>), Stri
                     "spotlight frustum {frustum:?}: only \"square\" exists"
                 ));
             }
-            let texture_file = l.str("texture")?.to_string();
-            let texture = read_light_texture(&dir.join(&texture_file))?;
+            // No "texture": an untextured spotlight.
+            let texture_file = match l.opt("texture") {
+                Some(_) => l.str("texture")?.to_string(),
+                None => String::new(),
+            };
+            let texture = match texture_file.is_empty() {
+                false => Some(read_light_texture(&dir.join(&texture_file))?),
+                true => None,
+            };
             Ok((
                 light,
                 Some(SpotDesc {

@@ -24,13 +24,16 @@ impl SceneDesc {
                 vec3(l.intensity)
             ),
             Some(spot) => format!(
-                "{{ \"kind\": \"spot\", \"position\": {}, \"direction\": {}, \"up\": {}, \"fov_deg\": {}, \"frustum\": \"square\", \"intensity\": {}, \"texture\": \"{}\" }}",
+                "{{ \"kind\": \"spot\", \"position\": {}, \"direction\": {}, \"up\": {}, \"fov_deg\": {}, \"frustum\": \"square\", \"intensity\": {}{} }}",
                 vec3(l.position),
                 vec3(spot.direction),
                 vec3(spot.up),
                 spot.fov_deg,
                 vec3(l.intensity),
-                spot.texture_file
+                match spot.texture {
+                    Some(_) => format!(", \"texture\": \"{}\"", spot.texture_file),
+                    None => String::new(),
+                }
             ),
         }
     }
@@ -115,8 +118,11 @@ impl SceneDesc {
                 Shape::Plane { .. } => {}
             }
         }
-        if let Some(spot) = &self.spot {
-            let t = &spot.texture;
+        if let Some((spot, t)) = self
+            .spot
+            .as_ref()
+            .and_then(|s| s.texture.as_ref().map(|t| (s, t)))
+        {
             let rgb: Vec<f32> = t.texels().iter().flat_map(|v| v.to_array()).collect();
             write_exr(&dir.join(&spot.texture_file), t.width(), t.height(), &rgb)?;
         }

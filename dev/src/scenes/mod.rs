@@ -103,10 +103,11 @@ pub struct SpotDesc {
     pub up: Vec3,
     /// Full field of view of the square frustum, degrees.
     pub fov_deg: f32,
-    /// The projected texture (linear RGB).
-    pub texture: LightTexture,
+    /// The projected texture (linear RGB); `None`: an untextured spotlight (its intensity over
+    /// the whole frustum), which the light volume can render.
+    pub texture: Option<LightTexture>,
     /// The texture's file name, relative to the scene file (written by
-    /// [`SceneDesc::write_assets`]).
+    /// [`SceneDesc::write_assets`]; not used without a texture).
     pub texture_file: String,
 }
 

@@ -317,7 +317,7 @@ impl ViewerState {
             for l in lights.iter_mut() {
                 l.medium.beta = self.beta;
                 if let (Some(spot), Some(t)) = (&mut l.spot, self.light_texture.texture()) {
-                    spot.texture = t;
+                    spot.texture = Some(t);
                 }
             }
         }

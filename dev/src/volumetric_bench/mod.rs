@@ -502,7 +502,7 @@ pub struct SceneSummary {
 pub struct SpotSummary {
     /// The frustum's full angle, degrees.
     pub fov_deg: f32,
-    /// The texture's width in texels.
+    /// The texture's width in texels (0: untextured).
     pub texture_side: u32,
     /// The texture's file, next to the scene files.
     pub texture_file: String,
@@ -518,7 +518,7 @@ impl SceneSummary {
             beta: scene.medium.beta,
             spot: scene.spot.as_ref().map(|s| SpotSummary {
                 fov_deg: s.fov_deg,
-                texture_side: s.texture.width(),
+                texture_side: s.texture.as_ref().map_or(0, |t| t.width()),
                 texture_file: s.texture_file.clone(),
             }),
         }
