@@ -22,7 +22,7 @@
 //! # What is measured
 //!
 //! - **Rows**: for N ∈ {8, 16, 32, 64, 128, 256} the SH method with 4 bands and brute force;
-//!   for bands ∈ {2, 3, 4, 5, 6} the SH method with N = 64. Each row is a pass of its own
+//!   for bands ∈ {2, 3, 4, 5, 6} the SH method and the default with N = 64. Each row is a pass of its own
 //!   (N and the bands are part of `EnvShadowConfig`), with its own `set_environment`.
 //! - **Time**: one untimed frame (which also gives the image), then `--frames` timed frames
 //!   with `record_timed` and a `GpuTimer`. Before every timed frame one box's transform
@@ -293,6 +293,7 @@ fn bench_scene(
     for &b in BANDS.iter().filter(|&&b| !quick || b == 2) {
         if b != 4 {
             configs.push((EnvMethod::ShVisibility, 64, b, false));
+            configs.push((EnvMethod::SunAndSky, 64, b, false));
         }
     }
     let targets = env_targets(ctx, size, COLOR_FORMAT);

@@ -119,22 +119,31 @@ pub fn markdown(m: &Measurements) -> String {
                 b.wall_ms / a.wall_ms
             );
         }
-        let _ = writeln!(s, "\n{}", T.text("bands"));
-        for &b in &BANDS {
-            let Some(a) = r.get(EnvMethod::ShVisibility, 64, b) else {
+        for (method, section) in [
+            (EnvMethod::ShVisibility, "bands"),
+            (EnvMethod::SunAndSky, "bands_sun"),
+        ] {
+            let Some(two) = r.get(method, 64, 2) else {
                 continue;
             };
-            let _ = writeln!(
-                s,
-                "| {b} | {} | {} / {} / {} | {} | {:.4} | {:.4} |",
-                b * b,
-                ms(a.shadow_ms),
-                ms(a.visibility_ms),
-                ms(a.shade_ms),
-                ms(a.wall_ms),
-                a.errors.rel_rmse,
-                a.errors.p99_abs
-            );
+            let _ = writeln!(s, "\n{}", T.text(section));
+            for &b in &BANDS {
+                let Some(a) = r.get(method, 64, b) else {
+                    continue;
+                };
+                let _ = writeln!(
+                    s,
+                    "| {b} | {} | {} / {} / {} | ×{:.2} | {} | {:.4} | {:.4} |",
+                    b * b,
+                    ms(a.shadow_ms),
+                    ms(a.visibility_ms),
+                    ms(a.shade_ms),
+                    a.shade_ms / two.shade_ms.max(1e-9),
+                    ms(a.wall_ms),
+                    a.errors.rel_rmse,
+                    a.errors.p99_abs
+                );
+            }
         }
         let _ = writeln!(s, "\n{}\n", T.text("equal_error"));
         for &n in &DIRECTIONS {

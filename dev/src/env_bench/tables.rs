@@ -173,11 +173,11 @@ pub fn read(dir: &Path) -> Result<Measurements, String> {
 }
 
 /// One line per point of a curve, for `examples/report.rs`: scene, curve ("SH N sweep",
-/// "SH bands sweep (N = 64)", "brute force N sweep", "sun + SH N sweep" and "sun + SH N
-/// sweep, one box moving"), param (N or bands), time per frame
+/// "SH bands sweep (N = 64)", "brute force N sweep", "sun + SH N sweep", "sun + SH N
+/// sweep, one box moving" and "sun + SH bands sweep (N = 64)"), param (N or bands), time per frame
 /// (wall-clock on a CPU adapter, whose timestamps miss work; else the stages' timestamps), the
 /// relative RMSE, the p99 absolute error, the image and the reference EXR in `out`. The row
-/// N = 64, 4 bands belongs to both SH curves.
+/// N = 64, 4 bands belongs to both curves of its method.
 pub fn curves_table(m: &Measurements, out: &Path) -> Table {
     let mut table = Table::new(&[
         "scene",
@@ -206,6 +206,9 @@ pub fn curves_table(m: &Measurements, out: &Path) -> Table {
                         curves.push(("sun + SH N sweep, one box moving", row.directions));
                     } else if row.bands == 4 {
                         curves.push(("sun + SH N sweep", row.directions));
+                    }
+                    if row.directions == 64 && !row.moving {
+                        curves.push(("sun + SH bands sweep (N = 64)", row.bands));
                     }
                 }
                 EnvMethod::ShVisibility => {
