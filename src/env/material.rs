@@ -35,8 +35,9 @@
 //! Every module-scope name of the module starts with `crepuscular_` (the helpers and structs
 //! it shares with the pass's own shaders are renamed so), so it cannot collide with the
 //! engine's names; the override `crepuscular_BANDS` defaults to the pass's band count. The
-//! group holds ten bindings (0–9), each visible to the vertex and fragment stages: one
-//! uniform buffer, five read-only storage buffers, two textures and two samplers. An engine
+//! group holds ten bindings (0–9), each visible to the vertex and fragment stages: two
+//! uniform buffers (the frame's, and the directions' 24 KiB block), four read-only storage
+//! buffers, two textures and two samplers. An engine
 //! whose own groups use storage buffers in the same stage needs room for them within
 //! `max_storage_buffers_per_shader_stage` (8 by default).
 //!
