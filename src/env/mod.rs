@@ -124,12 +124,15 @@ impl ShWindow {
 /// How shadowed lighting is computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum EnvMethod {
-    /// The default: the paper's SH visibility for the sky, plus per-pixel shadows for the
-    /// map's sun (its compact, bright cluster of sampled directions, [`cpu::find_sun`]): a few
-    /// representative directions of the cluster, each tested against its own shadow map at
-    /// every pixel, replace the sun's share of the SH irradiance ([`cpu::sun_term`]). The SH
-    /// projection weighs directions by solid angle, so on its own it loses a small sun's
-    /// shadow; with no sun in the map this is [`EnvMethod::ShVisibility`].
+    /// The default: per-pixel shadows for the map's sun (its compact, bright cluster of
+    /// sampled directions, [`cpu::find_sun`]: a few representative directions of the cluster,
+    /// each tested against its own shadow map at every pixel, [`cpu::sun_term`]), and for the
+    /// rest of the map a diffuse irradiance stored per vertex (or atlas texel) by radiance: the
+    /// unshadowed irradiance less the light the other directions' shadow maps block
+    /// ([`cpu::radiance_weighted_irradiance`]). Glossy lobes take the SH visibility convolved
+    /// with the lobe, once per pixel ([`cpu::lobe_visibility`]). The paper's SH projection
+    /// weighs directions by solid angle, so on its own it loses a small sun's shadow
+    /// ([`EnvMethod::ShVisibility`]); with no sun in the map there is no per-pixel term.
     #[default]
     SunAndSky,
     /// The paper's method: per-vertex SH visibility, SH diffuse, filtered importance sampling

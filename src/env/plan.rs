@@ -229,7 +229,8 @@ pub(crate) struct FramePlan {
 /// - The **draws** pick their shader from the method and the material. Under
 ///   [`EnvMethod::SunAndSky`] the map's **sun** ([`cpu::find_sun`]: the compact cluster of
 ///   the densest sampled directions, if the map has one) is shadowed per pixel by at most
-///   [`cpu::sun::SUN_LIGHTS`] of its directions' maps, and the SH term keeps the rest.
+///   [`cpu::sun::SUN_LIGHTS`] of its directions' maps, and the stored irradiance (by
+///   radiance, [`cpu::radiance_weighted_irradiance`]) holds the rest.
 ///
 /// Pure: no GPU, and `cache` is only read; the cache after this frame is
 /// [`FramePlan::next`]. (Resources a stage reallocates cannot hold stale outputs the plan

@@ -6,15 +6,18 @@
 //! Why: the SH projection weighs each direction by its solid angle 1/p_k, so the many
 //! directions that land in a small sun (21 of 64 in the boxes' 3° sun) together weigh less
 //! than the sun's disk (0.0077 sr): an occluded sun barely lowers the projected visibility,
-//! although it brings half the irradiance. The sun's light is therefore taken out of the SH
-//! visibility and put back shadowed per pixel:
+//! although it brings half the irradiance. The sun is therefore shadowed per pixel:
 //!
-//! E(p, n) = Σ_i v_i·T_i(n) + Σ_r R_r·max(0, n·ω_r)·(V_r(p) − V_SH(ω̄)),
+//! E(p, n) = E_stored(p, n) + Σ_r R_r·max(0, n·ω_r)·(V_r(p) − v),
 //!
 //! with ω_r a few representatives of the cluster, R_r = Σ_{k→r} L_k/(N·p_k) the light of the
 //! cluster's members nearest to each (the brute-force estimate of the same light), V_r the 2×2
-//! PCF test of representative r's shadow map, and V_SH(ω̄) = clamp(Σ_i v_i·y_i(ω̄), 0, 1) the SH
-//! visibility at the cluster's mean direction: what the SH term already gave the sun.
+//! PCF test of representative r's shadow map, and E_stored and v what the visibility stage
+//! stored: the radiance-weighted irradiance, which holds the sun's unshadowed light and none of
+//! its shadow, and v = 1 ([`radiance_weighted_irradiance`](super::radiance_weighted_irradiance)).
+//! (The first version kept the SH irradiance Σ_i v_i·T_i(n) with v = V_SH(ω̄) =
+//! clamp(Σ_i v_i·y_i(ω̄), 0, 1), the SH visibility at the cluster's mean direction: what the SH
+//! term had given the sun.)
 
 use super::SampledDirection;
 use glam::Vec3;
@@ -109,10 +112,12 @@ pub fn find_sun(directions: &[SampledDirection]) -> Option<SunCluster> {
 }
 
 /// The twin of `sun_term` in `shaders/env/material.wgsl`: the per-pixel correction
-/// Σ_r R_r·max(0, n·ω_r)·(V_r − V_SH(ω̄)) added to the SH irradiance of a receiver with unit
-/// normal `n`, where `v_sh` is V_SH(ω̄) (stored per vertex by the visibility stage,
-/// [`stored_irradiance`](super::stored_irradiance), and interpolated); `lit(k)` is the PCF
-/// test of map k at the pixel (1 where the map holds no caster).
+/// Σ_r R_r·max(0, n·ω_r)·(V_r − v) added to the stored irradiance of a receiver with unit
+/// normal `n`, where `v` (`v_sh`) is the sun's stored visibility, interpolated: 1 under
+/// [`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky), whose stored irradiance holds
+/// the sun's unshadowed light ([`radiance_weighted_irradiance`](super::radiance_weighted_irradiance)),
+/// or V_SH(ω̄) after an SH store ([`stored_irradiance`](super::stored_irradiance)); `lit(k)`
+/// is the PCF test of map k at the pixel (1 where the map holds no caster).
 pub fn sun_term(
     v_sh: f32,
     sun: &SunCluster,
