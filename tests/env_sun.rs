@@ -362,6 +362,18 @@ fn the_sun_term_equals_its_cpu_twin() {
     );
     assert!(worst_stored < 1e-4, "{worst_stored}");
     assert!(blocked > 0, "the boxes take sky light from some vertices");
+    // The Lambert ground's SH coefficients are not projected under the default (nothing reads
+    // them): V ≡ 1, P(1) windowed.
+    let coeffs: Vec<f32> = ctx.read_buffer(loaded.pass.coefficients_buffer()).unwrap();
+    let w0 = cfg.window.factors(b)[0] as f32;
+    let p1 = 2.0 * std::f32::consts::PI.sqrt() * w0;
+    for k in 0..vertices.len() {
+        let v = &coeffs[k * b2..(k + 1) * b2];
+        assert!(
+            (v[0] - p1).abs() < 1e-6 && v[1..].iter().all(|c| *c == 0.0),
+            "vertex {k}: {v:?}"
+        );
+    }
     let (mut diffs, mut shadowed) = (Vec::new(), 0);
     for j in 0..size.1 {
         for i in 0..size.0 {

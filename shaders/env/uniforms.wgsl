@@ -66,6 +66,9 @@ struct VisParams {
     // (1 − V_k)·L_k·max(0, n·ω_k)/(N·p_k) and V_SH(ω̄) = 1 (EnvMethod::SunAndSky);
     // 0: Σ v_i·T_i(n) and V_SH(ω̄) (the paper's).
     radiance_weighted: u32,
+    // 1: project the SH coefficients; 0: leave them at V ≡ 1 (P(1), windowed): nothing reads
+    // them (a Lambert receiver under the radiance-weighted store).
+    project_sh: u32,
 }
 
 // What every draw of a frame shares (uniform). Rust: FrameUniform.

@@ -58,9 +58,11 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>, occluded: ptr<function, vec3<f32>>)
         let lit = textureSampleCompareLevel(shadow_maps, shadow_sampler, t.xy, k, t.z);
         let occlusion = 1.0 - lit;
         if occlusion > 0.0 {
-            let y = sh_basis(w);
-            for (var i = 0u; i < count; i++) {
-                v[i] -= d.weight * occlusion * y[i];
+            if params.project_sh == 1u {
+                let y = sh_basis(w);
+                for (var i = 0u; i < count; i++) {
+                    v[i] -= d.weight * occlusion * y[i];
+                }
             }
             if !in_sun(k) {
                 *occluded += d.radiance * (occlusion * dot(n, w));
@@ -110,11 +112,19 @@ fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>, occluded: vec3<f32>) {
     var v = v_in;
     let count = BANDS * BANDS;
     let out = params.out_offset + index * count;
-    let c = table_cells(n, params.table_size);
-    var e = vec3<f32>(0.0);
-    var t0 = vec3<f32>(0.0);
     for (var i = 0u; i < count; i++) {
         coeffs[out + i] = v[i];
+    }
+    let c = table_cells(n, params.table_size);
+    // The radiance-weighted store needs only T_0 (the unshadowed irradiance); the paper's
+    // reads every coefficient of the table.
+    var terms = count;
+    if params.radiance_weighted == 1u {
+        terms = 1u;
+    }
+    var e = vec3<f32>(0.0);
+    var t0 = vec3<f32>(0.0);
+    for (var i = 0u; i < terms; i++) {
         let t = table[c.index.x * count + i].xyz * c.weight.x
             + table[c.index.y * count + i].xyz * c.weight.y
             + table[c.index.z * count + i].xyz * c.weight.z
@@ -125,10 +135,12 @@ fn store(index: u32, v_in: array<f32, 36>, n: vec3<f32>, occluded: vec3<f32>) {
         e += t * v[i];
     }
     let unshadowed = max(t0 * (2.0 * sqrt(ENV_PI)), vec3<f32>(0.0));
-    let v_sun = clamp(sh_dot(&v, params.sun_mean), 0.0, 1.0);
-    var stored = vec4<f32>(clamp(e, vec3<f32>(0.0), unshadowed), v_sun);
+    var stored = vec4<f32>(0.0);
     if params.radiance_weighted == 1u {
         stored = vec4<f32>(clamp(unshadowed - occluded, vec3<f32>(0.0), unshadowed), 1.0);
+    } else {
+        let v_sun = clamp(sh_dot(&v, params.sun_mean), 0.0, 1.0);
+        stored = vec4<f32>(clamp(e, vec3<f32>(0.0), unshadowed), v_sun);
     }
     irradiance[params.out_offset / count + index] = stored;
 }

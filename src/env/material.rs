@@ -45,6 +45,11 @@
 //! [`EnvMethod::BruteForce`](crate::env::EnvMethod::BruteForce) (which computes no
 //! visibility), reads V ≡ 1: the unshadowed irradiance. Under
 //! [`EnvMethod::ShVisibility`](crate::env::EnvMethod::ShVisibility) there is no sun term.
+//! Under the default [`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky) a receiver
+//! whose material is Lambert gets no SH coefficients (its `crepuscular_env_vertex_coefficients`
+//! are V ≡ 1; its irradiance is shadowed): nothing of the pass reads them, and projecting them
+//! was most of the visibility stage. Give the instance a Phong or GGX material where the
+//! engine's own shader reads them.
 //!
 //! The group is valid for the frame last prepared; it must be bound after the pass's
 //! `record` (which computes the visibility it reads) in the same or a later submission, and

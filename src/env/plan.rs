@@ -164,6 +164,10 @@ pub(crate) struct VisibilityJob {
     pub mesh: usize,
     /// Where its coefficients start in the coefficient buffer (floats).
     pub offset: u32,
+    /// Whether its SH coefficients are projected: always, except for a Lambert receiver
+    /// under [`EnvMethod::SunAndSky`], which reads only the radiance-weighted irradiance
+    /// (its coefficients stay at V ≡ 1).
+    pub sh: bool,
 }
 
 /// One receiver's draw.
@@ -420,8 +424,16 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             instance: i,
             mesh: inst.mesh.0 as usize,
             offset: total as u32,
+            sh: frame.method != EnvMethod::SunAndSky
+                || !matches!(inst.material.brdf, crate::scene::Material::Lambert { .. }),
         });
         total += u64::from(mesh(i).visibility_points()) * u64::from(b2);
+    }
+    for job in visibility.iter().filter(|j| !j.sh) {
+        if let Some(o) = plan.objects.iter_mut().find(|o| o.instance == job.instance) {
+            o.reason
+                .push_str("; radiance only (a Lambert receiver reads no SH coefficients)");
+        }
     }
     let grows = total > cache.coefficient_capacity;
     let mut rerun = Vec::new();
@@ -437,6 +449,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             maps,
             casters: caster_states.clone(),
             radiance_weighted: frame.method == EnvMethod::SunAndSky,
+            sh: job.sh,
         };
         let held = cache
             .visibility_key

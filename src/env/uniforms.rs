@@ -122,8 +122,12 @@ pub(crate) struct VisParams {
     /// ([`cpu::radiance_weighted_irradiance`]; [`EnvMethod::SunAndSky`](super::EnvMethod::SunAndSky));
     /// 0: Σ v_i·T_i(n) and V_SH(ω̄) ([`cpu::stored_irradiance`]; the paper's).
     pub radiance_weighted: u32,
+    /// 1: the SH coefficients are projected; 0: they are left at V ≡ 1 (P(1), windowed), for
+    /// a receiver whose coefficients nothing reads (a Lambert receiver under the
+    /// radiance-weighted store).
+    pub project_sh: u32,
     /// WGSL's implicit padding of the struct to 16 bytes.
-    pub _tail: [u32; 3],
+    pub _tail: [u32; 2],
 }
 
 /// The most changed casters a visibility dispatch can test per point (more: every point is
@@ -160,7 +164,16 @@ impl VisParams {
             changed: [[0.0; 4]; MAX_CHANGED],
             sun_members: [[0; 4]; 2],
             radiance_weighted: 0,
-            _tail: [0; 3],
+            project_sh: 1,
+            _tail: [0; 2],
+        }
+    }
+
+    /// The same dispatch with the SH projection on (`true`, what `new` gives) or off.
+    pub fn projecting_sh(self, project: bool) -> VisParams {
+        VisParams {
+            project_sh: u32::from(project),
+            ..self
         }
     }
 
@@ -480,7 +493,7 @@ pub(crate) fn pack(
                 } else {
                     p
                 };
-                p.only_where(spheres)
+                p.projecting_sh(job.sh).only_where(spheres)
             })
             .collect(),
         draws: plan
@@ -593,7 +606,8 @@ mod tests {
                 changed_count,
                 changed,
                 sun_members,
-                radiance_weighted
+                radiance_weighted,
+                project_sh
             ]
         );
         check!(

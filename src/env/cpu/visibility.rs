@@ -10,7 +10,9 @@ use std::f32::consts::PI;
 /// The visibility coefficients of one vertex at world position `p`, unit normal `n`:
 /// v = P(1) − Σ_k w_k·(1 − V_k)·y(ω_k) over directions above the horizon, windowed. `lit(k, q)`
 /// is the PCF test of map k at point q ([`shadow_lit`](super::shadow_lit) on read-back maps), `texels[k]` map k's
-/// texel size.
+/// texel size. (A dispatch that does not project, a Lambert receiver under
+/// [`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky), leaves P(1), windowed: what this
+/// gives with every test lit.)
 pub fn vertex_visibility(
     bands: usize,
     window: &[f64],

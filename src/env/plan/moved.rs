@@ -95,6 +95,8 @@ pub(crate) struct ReceiverState {
     /// Whether its stored irradiance is the radiance-weighted one
     /// ([`EnvMethod::SunAndSky`](crate::env::EnvMethod::SunAndSky)) or the paper's Σ v_i·T_i(n).
     pub radiance_weighted: bool,
+    /// Whether its SH coefficients were projected ([`VisibilityJob::sh`](super::VisibilityJob::sh)).
+    pub sh: bool,
 }
 
 /// What the shadow-map stage draws this frame (instance indices).
@@ -297,6 +299,9 @@ pub(crate) fn keeps_visibility<'a>(
     }
     if held.radiance_weighted != now.radiance_weighted {
         return all("the method stores another irradiance");
+    }
+    if now.sh && !held.sh {
+        return all("its material now needs its SH coefficients");
     }
     let changed = held
         .casters

@@ -128,7 +128,8 @@ fn a_static_frame_runs_once_then_reuses() {
         vec![VisibilityJob {
             instance: 0,
             mesh: 2,
-            offset: 0
+            offset: 0,
+            sh: true
         }]
     );
     assert_eq!(first.coefficient_floats, 16 * 16 * 16);
@@ -193,6 +194,35 @@ fn a_static_frame_runs_once_then_reuses() {
     assert!(!sun_again.run_visibility, "{}", sun_again.plan);
     let back = decide_with(&f, &dirs, 1, &sun_again.next);
     assert!(back.run_visibility, "{}", back.plan);
+    // Under the default the Lambert ground's SH coefficients are not projected (nothing reads
+    // them); made glossy, it needs them, and its visibility runs again.
+    assert!(!sun.visibility[0].sh && back.visibility[0].sh);
+    assert!(
+        sun.plan.objects[0].reason.contains("radiance only"),
+        "{}",
+        sun.plan
+    );
+    let mut glossy = instances;
+    glossy[0].material = Material::Ggx {
+        albedo: Vec3::splat(0.5),
+        f0: Vec3::splat(0.04),
+        roughness: 0.5,
+    }
+    .into();
+    let g = decide_with(
+        &frame(&glossy, EnvMethod::SunAndSky),
+        &dirs,
+        1,
+        &sun_again.next,
+    );
+    assert!(g.visibility[0].sh && g.run_visibility, "{}", g.plan);
+    assert!(
+        g.plan.objects[0]
+            .reason
+            .contains("its material now needs its SH coefficients"),
+        "{}",
+        g.plan
+    );
 }
 
 #[test]
