@@ -251,8 +251,8 @@ pub(crate) struct FrameUniform {
     pub lobe_visibility: u32,
     /// The sun's representatives: R_r in xyz, the index of its direction in w.
     pub sun: [[f32; 4]; cpu::sun::SUN_LIGHTS],
-    /// The representatives' directions (copies of their entries of the direction buffer;
-    /// [`pack`] fills them), read per pixel by the sun term.
+    /// The representatives' directions (copies of their entries of the direction buffer),
+    /// read per pixel by the sun term.
     pub sun_maps: [DirectionUniform; cpu::sun::SUN_LIGHTS],
 }
 
@@ -268,23 +268,27 @@ pub(crate) struct MapInfo {
 }
 
 impl FrameUniform {
-    /// The frame seen by `camera` into targets of `size`, lit by `map` through `direction_count`
-    /// directions.
+    /// The frame seen by `camera` into targets of `size`, lit by `map` through `directions`
+    /// (the sun's representatives' entries are copied into `sun_maps`).
     pub fn new(
         camera: &FrameCamera,
         size: (u32, u32),
         map: &MapInfo,
         config: &EnvShadowConfig,
-        direction_count: u32,
+        directions: &[DirectionUniform],
         has_shadows: bool,
         sun: Option<&cpu::SunCluster>,
     ) -> FrameUniform {
         let mut lights = [[0.0f32; 4]; cpu::sun::SUN_LIGHTS];
+        let mut sun_maps = [bytemuck::Zeroable::zeroed(); cpu::sun::SUN_LIGHTS];
         let mut sun_count = 0;
         let mut sun_mean = [0.0, 1.0, 0.0];
         if let Some(s) = sun {
-            for (slot, l) in lights.iter_mut().zip(&s.lights) {
+            for ((slot, map), l) in lights.iter_mut().zip(&mut sun_maps).zip(&s.lights) {
                 *slot = [l.radiance.x, l.radiance.y, l.radiance.z, l.index as f32];
+                if let Some(d) = directions.get(l.index) {
+                    *map = *d;
+                }
                 sun_count += 1;
             }
             sun_mean = s.mean.into();
@@ -296,7 +300,7 @@ impl FrameUniform {
             glossy_samples: config.glossy_samples,
             env_size: [map.size.0 as f32, map.size.1 as f32],
             max_level: (map.levels - 1) as f32,
-            direction_count,
+            direction_count: directions.len() as u32,
             to_map: mat3_columns(map.to_world.transpose()),
             table_size: [config.lighting_table_size.0, config.lighting_table_size.1],
             has_shadows: u32::from(has_shadows),
@@ -304,7 +308,7 @@ impl FrameUniform {
             sun_mean,
             lobe_visibility: 0,
             sun: lights,
-            sun_maps: [bytemuck::Zeroable::zeroed(); cpu::sun::SUN_LIGHTS],
+            sun_maps,
         }
     }
 }
@@ -444,25 +448,18 @@ pub(crate) fn pack(
         .zip(&fits)
         .map(|(d, f)| DirectionUniform::new(d, f, n))
         .collect();
-    let mut frame_uniform = FrameUniform {
+    let frame_uniform = FrameUniform {
         lobe_visibility: u32::from(frame.method == super::EnvMethod::SunAndSky),
         ..FrameUniform::new(
             &frame.camera,
             frame.size,
             map,
             config,
-            n,
+            &direction_uniforms,
             plan.has_shadows,
             plan.sun.as_ref(),
         )
     };
-    if let Some(sun) = &plan.sun {
-        for (slot, light) in frame_uniform.sun_maps.iter_mut().zip(&sun.lights) {
-            if let Some(d) = direction_uniforms.get(light.index) {
-                *slot = *d;
-            }
-        }
-    }
     Packed {
         models: frame
             .instances

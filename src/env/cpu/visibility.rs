@@ -24,16 +24,10 @@ pub fn vertex_visibility(
 ) -> Vec<f32> {
     let count = bands * bands;
     let mut v = vec![0.0f32; count];
-    for (k, d) in directions.iter().enumerate() {
-        if n.dot(d.dir) <= 0.0 {
-            continue;
-        }
-        let occlusion = 1.0 - lit(k, biased_point(p, n, d.dir, texels[k]));
-        if occlusion > 0.0 {
-            let y = sh_basis_f32(bands, d.dir);
-            for i in 0..count {
-                v[i] -= d.weight * occlusion * y[i];
-            }
+    for (_, d, occlusion) in blocked(p, n, directions, texels, lit) {
+        let y = sh_basis_f32(bands, d.dir);
+        for i in 0..count {
+            v[i] -= d.weight * occlusion * y[i];
         }
     }
     v[0] += 2.0 * PI.sqrt();
@@ -43,6 +37,24 @@ pub fn vertex_visibility(
         }
     }
     v
+}
+
+/// The directions above the horizon of the point `p` with unit normal `n` whose shadow test
+/// blocks some light: (k, direction k, occlusion 1 − V_k > 0), in order, as the loop of
+/// `visibility_at` in `shaders/env/visibility.wgsl` visits them.
+fn blocked<'a>(
+    p: Vec3,
+    n: Vec3,
+    directions: &'a [SampledDirection],
+    texels: &'a [f32],
+    lit: impl Fn(usize, Vec3) -> f32 + 'a,
+) -> impl Iterator<Item = (usize, &'a SampledDirection, f32)> + 'a {
+    directions
+        .iter()
+        .enumerate()
+        .filter(move |(_, d)| n.dot(d.dir) > 0.0)
+        .map(move |(k, d)| (k, d, 1.0 - lit(k, biased_point(p, n, d.dir, texels[k]))))
+        .filter(|(_, _, occlusion)| *occlusion > 0.0)
 }
 
 /// How near (in texels of map k) a changed caster's bounding sphere must come to the ray from
@@ -145,7 +157,6 @@ pub fn stored_irradiance(v: &[f32], bands: usize, lighting: &[Vec3], sun_mean: V
 /// blocked light is estimated from the N directions, so an unshadowed point is exact.
 /// `in_sun(k)`: direction k belongs to the sun; `lit(k, q)` and `texels` as in
 /// [`vertex_visibility`].
-#[allow(clippy::too_many_arguments)]
 pub fn radiance_weighted_irradiance(
     lighting: &[Vec3],
     p: Vec3,
@@ -157,17 +168,10 @@ pub fn radiance_weighted_irradiance(
 ) -> Vec4 {
     let count = directions.len() as f32;
     let unshadowed = (lighting[0] * (2.0 * PI.sqrt())).max(Vec3::ZERO);
-    let mut occluded = Vec3::ZERO;
-    for (k, d) in directions.iter().enumerate() {
-        let c = n.dot(d.dir);
-        if c <= 0.0 || in_sun(k) {
-            continue;
-        }
-        let occlusion = 1.0 - lit(k, biased_point(p, n, d.dir, texels[k]));
-        if occlusion > 0.0 {
-            occluded += d.radiance / (count * d.pdf) * (occlusion * c);
-        }
-    }
+    let occluded: Vec3 = blocked(p, n, directions, texels, lit)
+        .filter(|(k, _, _)| !in_sun(*k))
+        .map(|(_, d, occlusion)| d.radiance / (count * d.pdf) * (occlusion * n.dot(d.dir)))
+        .sum();
     (unshadowed - occluded)
         .clamp(Vec3::ZERO, unshadowed)
         .extend(1.0)
