@@ -566,6 +566,20 @@ fn bad_scenes_and_options_are_errors() {
     assert!(fails(&with(&|s| {
         s.environment = EnvironmentMap::constant(4, 2, Vec3::splat(f32::INFINITY))
     })));
+    // Shading normals: one triple per triangle (or none), finite.
+    let flat_up = |s: &mut EnvScene| {
+        let count = s.objects[0].triangles.len();
+        s.objects[0].normals = vec![[Vec3::Y; 3]; count];
+    };
+    assert!(with(&flat_up).validate().is_ok());
+    assert!(fails(&with(&|s| {
+        flat_up(s);
+        s.objects[0].normals.pop();
+    })));
+    assert!(fails(&with(&|s| {
+        flat_up(s);
+        s.objects[0].normals[0][2].y = f32::NAN;
+    })));
     for material in [
         Material::Lambert {
             albedo: Vec3::splat(1.5),

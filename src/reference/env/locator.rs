@@ -15,53 +15,43 @@ use glam::DVec3;
 /// Möller–Trumbore the [`Bvh`] runs, so the hit triangle reproduces the hit distance bit for
 /// bit.
 pub(super) struct TriangleLocator {
-    /// (triangle, object index), in cluster order.
-    triangles: Vec<([DVec3; 3], usize)>,
-    /// The vertex normals of `triangles[k]` ([`EnvObject::normals`](super::EnvObject::normals)),
-    /// `None` for a flat one.
-    normals: Vec<Option<[DVec3; 3]>>,
+    /// (triangle, its owner), in cluster order.
+    triangles: Vec<([DVec3; 3], Owner)>,
     /// (min, max, range into `triangles`).
     clusters: Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
 }
+
+/// A triangle's object index and its vertex normals
+/// ([`EnvObject::normals`](super::EnvObject::normals); `None` for a flat triangle).
+type Owner = (usize, Option<[DVec3; 3]>);
 
 /// Triangles per [`TriangleLocator`] cluster.
 const CLUSTER_SIZE: usize = 16;
 
 impl TriangleLocator {
     pub(super) fn new(scene: &EnvScene) -> TriangleLocator {
-        // (triangle, (object, index in the object)) while clustering.
-        let mut items: Vec<([DVec3; 3], (usize, usize))> = scene
+        let mut triangles: Vec<([DVec3; 3], Owner)> = scene
             .objects
             .iter()
             .enumerate()
             .flat_map(|(k, o)| {
-                o.triangles
-                    .iter()
-                    .enumerate()
-                    .map(move |(i, t)| (t.map(|v| v.as_dvec3()), (k, i)))
+                o.triangles.iter().enumerate().map(move |(i, t)| {
+                    let normals = o.normals.get(i).map(|n| n.map(|v| v.as_dvec3()));
+                    (t.map(|v| v.as_dvec3()), (k, normals))
+                })
             })
             .filter(|(t, _)| t.iter().all(|v| v.is_finite()))
             .collect();
         let mut clusters = Vec::new();
-        Self::split(&mut items, 0, &mut clusters);
-        let normals = items
-            .iter()
-            .map(|(_, (k, i))| {
-                scene.objects[*k]
-                    .normals
-                    .get(*i)
-                    .map(|n| n.map(|v| v.as_dvec3()))
-            })
-            .collect();
+        Self::split(&mut triangles, 0, &mut clusters);
         TriangleLocator {
-            triangles: items.into_iter().map(|(t, (k, _))| (t, k)).collect(),
-            normals,
+            triangles,
             clusters,
         }
     }
 
-    fn split<T>(
-        items: &mut [([DVec3; 3], T)],
+    fn split(
+        items: &mut [([DVec3; 3], Owner)],
         offset: usize,
         clusters: &mut Vec<(DVec3, DVec3, std::ops::Range<usize>)>,
     ) {
@@ -121,7 +111,7 @@ impl TriangleLocator {
             best = (0..self.triangles.len()).fold(None, consider);
         }
         let k = best.map_or(0, |(_, k)| k);
-        let Some(([a, b, c], object)) = self.triangles.get(k).copied() else {
+        let Some(([a, b, c], (object, normals))) = self.triangles.get(k).copied() else {
             return Hit {
                 object: 0,
                 geometric: DVec3::Z,
@@ -130,16 +120,15 @@ impl TriangleLocator {
         };
         let cross = (b - a).cross(c - a);
         let geometric = cross.normalize_or(DVec3::Z);
-        let shading = self.normals[k]
+        let shading = normals
             .and_then(|[na, nb, nc]| {
                 // Barycentrics of the hit point from the sub-triangles' areas.
                 let area2 = cross.length_squared();
                 if area2 <= 0.0 || !area2.is_finite() {
                     return None;
                 }
-                let q = p;
-                let wb = (q - a).cross(c - a).dot(cross) / area2;
-                let wc = (b - a).cross(q - a).dot(cross) / area2;
+                let wb = (p - a).cross(c - a).dot(cross) / area2;
+                let wc = (b - a).cross(p - a).dot(cross) / area2;
                 let wa = 1.0 - wb - wc;
                 let n = wa * na + wb * nb + wc * nc;
                 let n = n.try_normalize()?;

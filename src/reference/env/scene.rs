@@ -82,37 +82,34 @@ impl EnvScene {
                 reason: "every texel must be finite and ≥ 0".into(),
             });
         }
+        let objects = |reason: String| Error::InvalidArgument {
+            name: "objects",
+            reason,
+        };
+        // The first triple with a non-finite vector.
+        let non_finite = |triples: &[[Vec3; 3]]| {
+            triples
+                .iter()
+                .position(|t| !t.iter().all(|v| v.is_finite()))
+        };
         for (k, object) in self.objects.iter().enumerate() {
             object.material.validate()?;
-            if let Some(t) = object
-                .triangles
-                .iter()
-                .position(|t| !t.iter().all(|v| v.is_finite()))
-            {
-                return Err(Error::InvalidArgument {
-                    name: "objects",
-                    reason: format!("triangle {t} of object {k} has a non-finite vertex"),
-                });
+            if let Some(t) = non_finite(&object.triangles) {
+                return Err(objects(format!(
+                    "triangle {t} of object {k} has a non-finite vertex"
+                )));
             }
             if !object.normals.is_empty() && object.normals.len() != object.triangles.len() {
-                return Err(Error::InvalidArgument {
-                    name: "objects",
-                    reason: format!(
-                        "object {k} has {} triangles but {} normal triples (need as many, or none)",
-                        object.triangles.len(),
-                        object.normals.len()
-                    ),
-                });
+                return Err(objects(format!(
+                    "object {k} has {} triangles but {} normal triples (need as many, or none)",
+                    object.triangles.len(),
+                    object.normals.len()
+                )));
             }
-            if let Some(t) = object
-                .normals
-                .iter()
-                .position(|t| !t.iter().all(|v| v.is_finite()))
-            {
-                return Err(Error::InvalidArgument {
-                    name: "objects",
-                    reason: format!("normal triple {t} of object {k} is not finite"),
-                });
+            if let Some(t) = non_finite(&object.normals) {
+                return Err(objects(format!(
+                    "normal triple {t} of object {k} is not finite"
+                )));
             }
         }
         Ok(())
