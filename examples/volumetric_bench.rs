@@ -607,13 +607,9 @@ fn run_scene(
         ),
     }
     scene.write_assets(bench.out)?;
-    if let Some((spot, texture)) = scene
-        .spot
-        .as_ref()
-        .and_then(|s| s.texture.as_ref().map(|t| (s, t)))
-    {
+    if let Some((texture, file)) = scene.spot_texture() {
         // The scene file's texture must be the one measured, texel for texel.
-        let path = bench.out.join(&spot.texture_file);
+        let path = bench.out.join(file);
         let back = LightTexture::load(&path).map_err(|e| e.to_string())?;
         if back != *texture {
             return Err(format!(
@@ -705,11 +701,9 @@ fn run_scene(
             .collect();
         passes.push(pass);
     }
-    let light_view = scene
-        .spot
-        .as_ref()
-        .and_then(|s| s.texture.as_ref())
-        .map(|t| create_light_texture(&ctx.device, &ctx.queue, t).create_view(&Default::default()));
+    let light_view = scene.spot_texture().map(|(t, _)| {
+        create_light_texture(&ctx.device, &ctx.queue, t).create_view(&Default::default())
+    });
     let mut gpu = SceneGpu {
         passes,
         occluders,

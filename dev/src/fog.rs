@@ -268,10 +268,8 @@ pub fn render_fog_timed(
             })
             .collect();
         let texture = scene
-            .spot
-            .as_ref()
-            .and_then(|s| s.texture.as_ref())
-            .map(|t| create_light_texture(device, queue, t));
+            .spot_texture()
+            .map(|(t, _)| create_light_texture(device, queue, t));
         let texture_view = texture.as_ref().map(|t| t.create_view(&Default::default()));
         let light = match spot {
             Some(light) => Light::Spot {

@@ -51,7 +51,7 @@ pub fn spot_scene(scene: &SceneDesc) -> Option<SpotScene> {
     Some(SpotScene {
         camera: scene.camera,
         light: scene.spot_light()?,
-        texture: scene.spot.as_ref().and_then(|s| s.texture.clone()),
+        texture: scene.spot_texture().map(|(t, _)| t.clone()),
         medium: scene.medium,
         triangles: scene.world_triangles(),
     })

@@ -151,11 +151,7 @@ impl SceneRenderer {
             }
         }
         let white = LightTexture::new(1, 1, vec![Vec3::ONE]).expect("a 1×1 texture is valid");
-        let texture = scene
-            .spot
-            .as_ref()
-            .and_then(|s| s.texture.as_ref())
-            .unwrap_or(&white);
+        let texture = scene.spot_texture().map_or(&white, |(t, _)| t);
         Self::build(
             ctx,
             &data,

@@ -73,13 +73,12 @@ fn light(l: &Obj<'_>, dir: &Path) -> Result<(PointLight, Option<SpotDesc>), Stri
                 ));
             }
             // No "texture": an untextured spotlight.
-            let texture_file = match l.opt("texture") {
-                Some(_) => l.str("texture")?.to_string(),
-                None => String::new(),
-            };
-            let texture = match texture_file.is_empty() {
-                false => Some(read_light_texture(&dir.join(&texture_file))?),
-                true => None,
+            let (texture, texture_file) = match l.opt("texture") {
+                Some(_) => {
+                    let file = l.str("texture")?.to_string();
+                    (Some(read_light_texture(&dir.join(&file))?), file)
+                }
+                None => (None, String::new()),
             };
             Ok((
                 light,

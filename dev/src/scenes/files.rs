@@ -30,10 +30,10 @@ impl SceneDesc {
                 vec3(spot.up),
                 spot.fov_deg,
                 vec3(l.intensity),
-                match spot.texture {
-                    Some(_) => format!(", \"texture\": \"{}\"", spot.texture_file),
-                    None => String::new(),
-                }
+                self.spot_texture()
+                    .map_or(String::new(), |(_, file)| format!(
+                        ", \"texture\": \"{file}\""
+                    ))
             ),
         }
     }
@@ -118,13 +118,9 @@ impl SceneDesc {
                 Shape::Plane { .. } => {}
             }
         }
-        if let Some((spot, t)) = self
-            .spot
-            .as_ref()
-            .and_then(|s| s.texture.as_ref().map(|t| (s, t)))
-        {
+        if let Some((t, file)) = self.spot_texture() {
             let rgb: Vec<f32> = t.texels().iter().flat_map(|v| v.to_array()).collect();
-            write_exr(&dir.join(&spot.texture_file), t.width(), t.height(), &rgb)?;
+            write_exr(&dir.join(file), t.width(), t.height(), &rgb)?;
         }
         Ok(())
     }

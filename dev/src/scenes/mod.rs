@@ -156,4 +156,12 @@ impl SceneDesc {
             falloff: None,
         })
     }
+
+    /// The spotlight's texture and its file name, or `None` for a point light or an
+    /// untextured spotlight.
+    pub fn spot_texture(&self) -> Option<(&LightTexture, &str)> {
+        self.spot
+            .as_ref()
+            .and_then(|s| s.texture.as_ref().map(|t| (t, s.texture_file.as_str())))
+    }
 }
