@@ -332,6 +332,13 @@ fn the_sun_term_equals_its_cpu_twin() {
         vertices.len(),
         ((subdivisions + 1) * (subdivisions + 1)) as usize
     );
+    // A stored value's difference from its twin: relative in xyz, absolute in w.
+    let difference = |got: [f32; 4], want: glam::Vec4| {
+        let got = glam::Vec4::from(got);
+        let scale = want.truncate().max_element().max(1e-3);
+        ((got.truncate() - want.truncate()).abs().max_element() / scale).max((got.w - want.w).abs())
+    };
+    let unshadowed = lighting[0] * (2.0 * std::f32::consts::PI.sqrt());
     let mut twin_stored = Vec::new();
     let (mut worst_stored, mut blocked): (f32, usize) = (0.0, 0);
     for (k, v) in vertices.iter().enumerate() {
@@ -345,12 +352,7 @@ fn the_sun_term_equals_its_cpu_twin() {
             |j| sun.members.contains(&j),
             lit,
         );
-        let got = glam::Vec4::from(stored[k]);
-        let scale = want.truncate().max_element().max(1e-3);
-        worst_stored = worst_stored
-            .max((got.truncate() - want.truncate()).abs().max_element() / scale)
-            .max((got.w - want.w).abs());
-        let unshadowed = lighting[0] * (2.0 * std::f32::consts::PI.sqrt());
+        worst_stored = worst_stored.max(difference(stored[k], want));
         if want.truncate().max_element() < 0.98 * unshadowed.max_element() {
             blocked += 1;
         }
@@ -419,11 +421,7 @@ fn the_sun_term_equals_its_cpu_twin() {
     let mut worst: f32 = 0.0;
     for k in 0..vertices.len() {
         let want = cpu::stored_irradiance(&coeffs[k * b2..(k + 1) * b2], b, &lighting, Vec3::Y);
-        let got = glam::Vec4::from(stored[k]);
-        let scale = want.truncate().max_element().max(1e-3);
-        worst = worst
-            .max((got.truncate() - want.truncate()).abs().max_element() / scale)
-            .max((got.w - want.w).abs());
+        worst = worst.max(difference(stored[k], want));
     }
     println!("the paper's stored irradiance: worst difference {worst:.2e}");
     assert!(worst < 1e-4, "{worst}");

@@ -171,12 +171,10 @@ fn a_static_frame_runs_once_then_reuses() {
     // Another method over the same maps: the default stores the radiance-weighted irradiance,
     // so the receiver's visibility runs again (the maps are kept), and once more on the way
     // back; the same method again reuses it.
-    let sun = decide_with(
-        &frame(&instances, EnvMethod::SunAndSky),
-        &dirs,
-        1,
-        &again.next,
-    );
+    let under_sun = |instances: &[EnvInstance], cache: &PlanCache| {
+        decide_with(&frame(instances, EnvMethod::SunAndSky), &dirs, 1, cache)
+    };
+    let sun = under_sun(&instances, &again.next);
     assert!(!sun.run_shadow_maps && sun.run_visibility, "{}", sun.plan);
     assert!(
         sun.plan.objects[0]
@@ -185,12 +183,7 @@ fn a_static_frame_runs_once_then_reuses() {
         "{}",
         sun.plan
     );
-    let sun_again = decide_with(
-        &frame(&instances, EnvMethod::SunAndSky),
-        &dirs,
-        1,
-        &sun.next,
-    );
+    let sun_again = under_sun(&instances, &sun.next);
     assert!(!sun_again.run_visibility, "{}", sun_again.plan);
     let back = decide_with(&f, &dirs, 1, &sun_again.next);
     assert!(back.run_visibility, "{}", back.plan);
@@ -209,12 +202,7 @@ fn a_static_frame_runs_once_then_reuses() {
         roughness: 0.5,
     }
     .into();
-    let g = decide_with(
-        &frame(&glossy, EnvMethod::SunAndSky),
-        &dirs,
-        1,
-        &sun_again.next,
-    );
+    let g = under_sun(&glossy, &sun_again.next);
     assert!(g.visibility[0].sh && g.run_visibility, "{}", g.plan);
     assert!(
         g.plan.objects[0]
