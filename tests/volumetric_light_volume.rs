@@ -249,13 +249,15 @@ fn light_volume_matches_the_exact_reference() {
         assert!(plan.runs(Stage::LightVolume));
         assert!(!plan.runs(Stage::ShadowVolumes));
         assert!(got.iter().all(|v| v.is_finite() && *v >= 0.0));
-        // Measured on lavapipe at 96×64 with a 512² shadow cube: rel RMSE 0.0003 (sphere),
-        // 0.0009 (box grid), 0.073 (canopy). The canopy misses the 2%: its eye rays
-        // cross the shadow's boundary plane at 3–4°, so the light volume's half-texel offset
-        // of the shadow edge (about 0.09 units at 45 units from the light) moves each crossing
-        // by about 1.5 units along the ray; that error is the shadow map's, not the sums'.
+        // Measured on lavapipe at 96×64 with a 512² shadow cube: rel RMSE 0.0002 (sphere),
+        // 0.0005 (box grid), 0.044 (canopy; 0.073 while the wall across a silhouette leaned
+        // from one texel centre to the next). The canopy misses the 2%: its eye rays
+        // cross the shadow's boundary plane at 3–4°, and its edge lies 0.4 texel inside the
+        // texel edge where the light volume (and PCF) put it, about 0.07 units at 45 units from
+        // the light, which moves each crossing by about 1 unit along the ray; that error is the
+        // shadow map's resolution, not the sums'.
         let (max_rmse, max_mae) = if scene.name == "canopy" {
-            (0.08, 0.03)
+            (0.055, 0.025)
         } else {
             (0.02, 0.01)
         };

@@ -7,8 +7,9 @@
 // mesh: per shadow-map face a grid of (N + 2)² vertices, one at each texel centre (that
 // texel's distance) and a ring on the face's edges (the adjacent texel's), each displaced
 // along its direction to d(v); for a spotlight one face plus the frustum's four sides, fanned
-// to the apex. Vertices at texel centres put a shadow's edge, seen from far beyond its
-// occluder, half a texel outside the occluded texels (where PCF puts it too, at its middle).
+// to the apex. A vertex next to a silhouette (a step in distance between neighbouring texels)
+// is moved to its texel's edge, so that the wall across the silhouette is radial and the
+// shadow's boundary lies on the texel edge, where PCF puts its middle (`moved_vertex`).
 //   build_light_volume   (compute) writes the displaced vertices into a vertex buffer;
 //   vs/fs_light_volume   rasterise that mesh, no culling, no depth test, additively into an
 //                        R32Float target: each fragment adds ±F′(γ, min(t, t_surface)), − where
@@ -29,6 +30,9 @@
 //!include "airlight.wgsl"
 //!include "volumetric/light_volume_params.wgsl"
 //!include "volumetric/ray.wgsl"
+
+// LIGHT_VOLUME_STEP in src/volumetric/geometry.rs.
+const LIGHT_VOLUME_STEP: f32 = 0.25;
 
 @group(0) @binding(0) var<uniform> u: VolumetricUniforms;
 @group(0) @binding(1) var scene_depth: texture_depth_2d;
@@ -110,27 +114,111 @@ fn grid_coord(k: u32) -> f32 {
     return f32(2 * i32(k) - 1 - i32(params.grid)) / f32(params.grid);
 }
 
-// Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v) (xyz), and
-// d(v) (w, which the tile pass reads).
-fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec4<f32> {
-    let a = grid_coord(i);
-    let b = -grid_coord(j);
+// The distance of texel (x, y) of layer `layer`, or `far_radius` where nothing is within
+// `radius` (texel_distance's value, by index).
+fn texel_at(x: i32, y: i32, layer: u32) -> f32 {
+    let d = textureLoad(shadow_map, vec2<i32>(x, y), i32(layer), 0).r;
+    return select(d, params.far_radius, d >= params.radius);
+}
+
+// Whether two neighbouring texels' distances belong to different surfaces (a silhouette seen
+// from the light): more than LIGHT_VOLUME_STEP apart, relative to the nearer.
+fn is_step(d0: f32, d1: f32) -> bool {
+    return abs(d0 - d1) > LIGHT_VOLUME_STEP * min(d0, d1);
+}
+
+// Along one axis of an interior vertex's texel (distance d0; its neighbours' lo and hi, each
+// where it is a texel of this face): the move toward a step on exactly one side, in texels
+// (x: −½, 0 or +½), the opposite neighbour's distance (y), which continues d0's surface, and
+// the weight of that continuation (z: ½ where the vertex moves and that neighbour exists).
+fn axis_move(d0: f32, lo: f32, has_lo: bool, hi: f32, has_hi: bool) -> vec3<f32> {
+    let step_lo = has_lo && is_step(d0, lo);
+    let step_hi = has_hi && is_step(d0, hi);
+    if step_hi && !step_lo {
+        return vec3<f32>(0.5, lo, select(0.0, 0.5, has_lo));
+    }
+    if step_lo && !step_hi {
+        return vec3<f32>(-0.5, hi, select(0.0, 0.5, has_hi));
+    }
+    return vec3<f32>(0.0, d0, 0.0);
+}
+
+// The length of the unnormalised direction at face coordinates (a, b): 1/z = |v|/d is affine
+// in (a, b) over a plane.
+fn direction_length(a: f32, b: f32) -> f32 {
     if params.faces == 1u {
         let t = u.tan_half_fov;
+        return sqrt(1.0 + t * t * (a * a + b * b));
+    }
+    return sqrt(1.0 + a * a + b * b);
+}
+
+// An interior vertex (texel (x, y) of `layer`, at face coordinates (a, b)) moved to its
+// texel's edge where a neighbour along an axis is a step and the other is not, so that the
+// two vertices either side of a silhouette meet on the texels' shared edge and the wall
+// between them is radial: a shadow's boundary then lies on the texel edge (where PCF puts its
+// middle) at every distance from the light, where a wall between the two texel centres leans
+// across the texel, from the occluder's texel at its own distance to the neighbour's. Its
+// distance continues its own surface (1/z extrapolated from the opposite neighbour, exact for
+// a plane); a far texel stays at `far_radius`. Returns (a′, b′, d′).
+fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
+    let n = i32(params.grid);
+    let d0 = texel_at(x, y, layer);
+    let lo_x = texel_at(max(x - 1, 0), y, layer);
+    let hi_x = texel_at(min(x + 1, n - 1), y, layer);
+    let lo_y = texel_at(x, max(y - 1, 0), layer);
+    let hi_y = texel_at(x, min(y + 1, n - 1), layer);
+    let mx = axis_move(d0, lo_x, x > 0, hi_x, x + 1 < n);
+    let my = axis_move(d0, lo_y, y > 0, hi_y, y + 1 < n);
+    let texel = 2.0 / f32(params.grid);
+    // x runs with a, y against b (rows go down).
+    let a1 = a + mx.x * texel;
+    let b1 = b - my.x * texel;
+    if d0 >= params.radius || (mx.x == 0.0 && my.x == 0.0) {
+        return vec3<f32>(a1, b1, d0);
+    }
+    let w0 = direction_length(a, b) / d0;
+    let wx = direction_length(a - sign(mx.x) * texel, b) / mx.y;
+    let wy = direction_length(a, b + sign(my.x) * texel) / my.y;
+    let w1 = w0 + mx.z * (w0 - wx) + my.z * (w0 - wy);
+    let d1 = direction_length(a1, b1) / w1;
+    // A surface that turns away within half a texel: keep the texel's own distance.
+    let ok = w1 > 0.0 && d1 < params.radius && d1 > 0.5 * d0 && d1 < 2.0 * d0;
+    return vec3<f32>(a1, b1, select(d0, d1, ok));
+}
+
+// Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v) (xyz), and
+// d(v) (w, which the tile pass reads). An interior vertex next to a silhouette is moved to its
+// texel's edge (`moved_vertex`).
+fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec4<f32> {
+    let interior = i > 0u && j > 0u && i <= params.grid && j <= params.grid;
+    if params.faces == 1u {
+        let t = u.tan_half_fov;
+        var a = grid_coord(i);
+        var b = -grid_coord(j);
+        var d: f32;
+        if interior {
+            let m = moved_vertex(i32(i) - 1, i32(j) - 1, 0u, a, b);
+            a = m.x;
+            b = m.y;
+            d = m.z;
+        } else {
+            d = texel_distance(a, b, 0u);
+        }
         let v = u.spot_forward + t * (a * u.spot_right + b * u.spot_up);
-        let d = texel_distance(a, b, 0u);
         return vec4<f32>(u.light + normalize(v) * d, d);
     }
     let axes = face_axes(face);
-    let v = axes.forward + a * axes.right + b * axes.up;
-    if i > 0u && j > 0u && i <= params.grid && j <= params.grid {
+    if interior {
         // Inside the face: v's own face is this one, and dot(v, right) = a, dot(v, up) = b
-        // exactly (axis vectors), so this is the general case below, without its lookups.
-        let d = texel_distance(a, b, face);
-        return vec4<f32>(u.light + normalize(v) * d, d);
+        // exactly (axis vectors), so its texel is (i − 1, j − 1) of this face.
+        let m = moved_vertex(i32(i) - 1, i32(j) - 1, face, grid_coord(i), -grid_coord(j));
+        let v = axes.forward + m.x * axes.right + m.y * axes.up;
+        return vec4<f32>(u.light + normalize(v) * m.z, m.z);
     }
     // On the face's edge: the texel found again on v's own face, the same from every face that
     // shares v.
+    let v = axes.forward + grid_coord(i) * axes.right - grid_coord(j) * axes.up;
     let home = cube_face(v);
     let h = face_axes(home);
     let d = texel_distance(dot(v, h.right), dot(v, h.up), home);

@@ -294,6 +294,13 @@ pub(crate) const LIGHT_VOLUME_TILE: u32 = 16;
 /// rounding of the distances a planar occluder leaves in it.
 pub const LIGHT_VOLUME_PLANAR_TOL: f32 = 1e-4;
 
+/// How far apart, relative to the nearer, two neighbouring texels' distances must be for the
+/// light volume to treat them as different surfaces (a silhouette seen from the light) and
+/// move the vertices either side to the texels' shared edge (`light_volume.wgsl`'s
+/// `moved_vertex`): above the change of a smooth surface's distance over one texel, below the
+/// jump from an occluder to what lies behind it.
+pub const LIGHT_VOLUME_STEP: f32 = 0.25;
+
 /// How the light volume's face grids are cut into tiles (`light_volume_params.wgsl`'s
 /// `tile_start`): along each side of a face of N + 1 quads, a one-quad strip at each edge (the
 /// half-texel ring), and between them tiles of [`LIGHT_VOLUME_TILE`] quads, the last one

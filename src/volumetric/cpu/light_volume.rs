@@ -7,6 +7,7 @@
 use super::common::{camera_ray, view_depth_from_depth};
 use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
 use crate::airlight::AIRLIGHT_F32_MIN_SIN;
+use crate::volumetric::geometry::LIGHT_VOLUME_STEP;
 use crate::volumetric::uniforms::VolumetricUniforms;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::f32::consts::PI;
@@ -89,20 +90,116 @@ fn grid_coord(k: u32, n: u32) -> f32 {
     (2 * k as i32 - 1 - n as i32) as f32 / n as f32
 }
 
+/// `texel_at`: the distance of texel (x, y) of `layer`, or `far_radius` where nothing is
+/// within the radius.
+fn texel_at(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> f32 {
+    let u = inp.uniforms;
+    let nn = u.shadow_map_size as usize;
+    let d = inp.shadow_map[(layer * nn + y as usize) * nn + x as usize];
+    if d >= u.vsm_range {
+        inp.tile_inputs().far_radius().0
+    } else {
+        d
+    }
+}
+
+/// `is_step`: two neighbouring texels' distances on different surfaces.
+fn is_step(d0: f32, d1: f32) -> bool {
+    (d0 - d1).abs() > LIGHT_VOLUME_STEP * d0.min(d1)
+}
+
+/// `axis_move`: (move in texels, the opposite neighbour's distance, its weight).
+fn axis_move(d0: f32, lo: f32, has_lo: bool, hi: f32, has_hi: bool) -> [f32; 3] {
+    let step_lo = has_lo && is_step(d0, lo);
+    let step_hi = has_hi && is_step(d0, hi);
+    let weight = |has: bool| if has { 0.5 } else { 0.0 };
+    if step_hi && !step_lo {
+        [0.5, lo, weight(has_lo)]
+    } else if step_lo && !step_hi {
+        [-0.5, hi, weight(has_hi)]
+    } else {
+        [0.0, d0, 0.0]
+    }
+}
+
+/// `direction_length`: |v| at face coordinates (a, b).
+fn direction_length(inp: &LightVolumeInputs<'_>, faces: u32, a: f32, b: f32) -> f32 {
+    if faces == 1 {
+        let t = inp.uniforms.tan_half_fov;
+        (1.0 + t * t * (a * a + b * b)).sqrt()
+    } else {
+        (1.0 + a * a + b * b).sqrt()
+    }
+}
+
+/// `moved_vertex`: an interior vertex (texel (x, y) of `layer`, at face coordinates (a, b))
+/// moved to its texel's edge toward a step on one side of an axis; (a′, b′, d′).
+fn moved_vertex(
+    inp: &LightVolumeInputs<'_>,
+    faces: u32,
+    (x, y): (i32, i32),
+    layer: usize,
+    (a, b): (f32, f32),
+) -> [f32; 3] {
+    let u = inp.uniforms;
+    let n = u.shadow_map_size as i32;
+    let at = |x: i32, y: i32| texel_at(inp, x, y, layer);
+    let d0 = at(x, y);
+    let mx = axis_move(
+        d0,
+        at((x - 1).max(0), y),
+        x > 0,
+        at((x + 1).min(n - 1), y),
+        x + 1 < n,
+    );
+    let my = axis_move(
+        d0,
+        at(x, (y - 1).max(0)),
+        y > 0,
+        at(x, (y + 1).min(n - 1)),
+        y + 1 < n,
+    );
+    let texel = 2.0 / u.shadow_map_size as f32;
+    let a1 = a + mx[0] * texel;
+    let b1 = b - my[0] * texel;
+    if d0 >= u.vsm_range || (mx[0] == 0.0 && my[0] == 0.0) {
+        return [a1, b1, d0];
+    }
+    let len = |a: f32, b: f32| direction_length(inp, faces, a, b);
+    let w0 = len(a, b) / d0;
+    let wx = len(a - mx[0].signum() * texel, b) / mx[1];
+    let wy = len(a, b + my[0].signum() * texel) / my[1];
+    let w1 = w0 + mx[2] * (w0 - wx) + my[2] * (w0 - wy);
+    let d1 = len(a1, b1) / w1;
+    let ok = w1 > 0.0 && d1 < u.vsm_range && d1 > 0.5 * d0 && d1 < 2.0 * d0;
+    [a1, b1, if ok { d1 } else { d0 }]
+}
+
 /// `light_volume_vertex`: vertex (i, j) of face `face`, and its distance in w.
 fn vertex(inp: &LightVolumeInputs<'_>, faces: u32, face: usize, i: u32, j: u32) -> Vec4 {
     let u = inp.uniforms;
     let n = u.shadow_map_size;
     let (a, b) = (grid_coord(i, n), -grid_coord(j, n));
     let light = Vec3::from_array(u.light);
+    let interior = i > 0 && j > 0 && i <= n && j <= n;
+    let texel = (i as i32 - 1, j as i32 - 1);
     if faces == 1 {
         let t = u.tan_half_fov;
+        let [a, b, d] = if interior {
+            moved_vertex(inp, faces, texel, 0, (a, b))
+        } else {
+            [a, b, texel_distance(inp, a, b, 0)]
+        };
         let v = Vec3::from_array(u.spot_forward)
             + t * (a * Vec3::from_array(u.spot_right) + b * Vec3::from_array(u.spot_up));
-        let d = texel_distance(inp, a, b, 0);
         return (light + v.normalize() * d).extend(d);
     }
     let axes = face_axes(face);
+    if interior {
+        let [a, b, d] = moved_vertex(inp, faces, texel, face, (a, b));
+        let v = axes[2] + a * axes[0] + b * axes[1];
+        return (light + v.normalize() * d).extend(d);
+    }
     let v = axes[2] + a * axes[0] + b * axes[1];
     let home = super::cube_face(v);
     let h = face_axes(home);
@@ -429,6 +526,72 @@ mod tests {
         // Outward: the signed volume (divergence theorem) is positive.
         let volume: f32 = tris.iter().map(|t| t[0].dot(t[1].cross(t[2])) / 6.0).sum();
         assert!(volume > 0.0, "signed volume {volume}");
+    }
+
+    /// Across a silhouette the two vertices either side meet on the texels' shared edge, so
+    /// that the wall between them is radial (the shadow's boundary is the texel edge at every
+    /// distance from the light, not a wall leaning across a texel), and the occluder's vertex
+    /// stays on the occluder's plane; vertices away from the step are not moved.
+    #[test]
+    fn vertices_either_side_of_a_silhouette_meet_on_the_texel_edge() {
+        let n = 8u32;
+        let light = Vec3::new(0.0, 4.0, 0.0);
+        let u = VolumetricUniforms {
+            light: light.to_array(),
+            shadow_map_size: n,
+            light_kind: 1,
+            vsm_range: 30.0,
+            spot_right: [1.0, 0.0, 0.0],
+            spot_up: [0.0, 0.0, -1.0],
+            spot_forward: [0.0, -1.0, 0.0],
+            tan_half_fov: 0.5,
+            ..Default::default()
+        };
+        // The plane y = 3 (one unit below the light) over the left half of the frustum
+        // (texel columns 0..3), nothing in the way over the right half.
+        let dir = |tx: f32, ty: f32| {
+            let a = (tx + 0.5) / n as f32 * 2.0 - 1.0;
+            let b = 1.0 - (ty + 0.5) / n as f32 * 2.0;
+            Vec3::new(0.5 * a, -1.0, -0.5 * b).normalize()
+        };
+        let shadow: Vec<f32> = (0..n * n)
+            .map(|k| {
+                let (tx, ty) = ((k % n) as f32, (k / n) as f32);
+                if tx < 4.0 {
+                    1.0 / -dir(tx, ty).y
+                } else {
+                    3.0e38
+                }
+            })
+            .collect();
+        let inp = mesh_inputs(&u, &shadow);
+        let verts = light_volume_vertices(&inp);
+        let side = (n + 2) as usize;
+        let at = |i: usize, j: usize| verts[j * side + i];
+        for j in 1..=n as usize {
+            // Vertex i sits on texel i − 1: texel 3 is the plane's last, texel 4 the first far.
+            let (near, far) = (at(4, j), at(5, j));
+            let (dn, df) = (
+                (near.truncate() - light).normalize(),
+                (far.truncate() - light).normalize(),
+            );
+            assert!(dn.abs_diff_eq(df, 1e-6), "row {j}: {dn} and {df} differ");
+            // On the texel edge a = 0: no component along spot_right.
+            assert!(dn.x.abs() < 1e-6, "row {j}: {dn} is not on the texel edge");
+            assert!(
+                (near.y - 3.0).abs() < 1e-5,
+                "row {j}: {near} is off the plane"
+            );
+            assert!(far.w >= u.vsm_range, "row {j}: {far}");
+            // One texel from the step, nothing moves: vertex 3 stays at its texel's centre.
+            let centre = dir(2.0, (j - 1) as f32);
+            let got = (at(3, j).truncate() - light).normalize();
+            assert!(
+                got.abs_diff_eq(centre, 1e-6),
+                "row {j}: {got} moved from {centre}"
+            );
+        }
+        assert_closed(&light_volume_triangles(&inp));
     }
 
     /// With a ground plane under the light and an occluder's step in it, most tiles of a
