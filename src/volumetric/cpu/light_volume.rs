@@ -429,6 +429,22 @@ mod tests {
         }
     }
 
+    /// A spotlight at (0, 4, 0) looking down (right +x, up −z, tan ½fov = 0.5) with an n² map
+    /// and radius 30, as the mesh reads it.
+    fn spot_uniforms(n: u32) -> VolumetricUniforms {
+        VolumetricUniforms {
+            light: [0.0, 4.0, 0.0],
+            shadow_map_size: n,
+            light_kind: 1,
+            vsm_range: 30.0,
+            spot_right: [1.0, 0.0, 0.0],
+            spot_up: [0.0, 0.0, -1.0],
+            spot_forward: [0.0, -1.0, 0.0],
+            tan_half_fov: 0.5,
+            ..Default::default()
+        }
+    }
+
     /// The inputs that building the mesh reads (no F′ table, no depth, no culling).
     fn mesh_inputs<'a>(u: &'a VolumetricUniforms, shadow: &'a [f32]) -> LightVolumeInputs<'a> {
         LightVolumeInputs {
@@ -492,24 +508,8 @@ mod tests {
         let shadow: Vec<f32> = (0..n * n)
             .map(|k| if k % 2 == 0 { 3.0e38 } else { 2.0 })
             .collect();
-        let u = VolumetricUniforms {
-            light: [0.0, 4.0, 0.0],
-            shadow_map_size: n,
-            light_kind: 1,
-            vsm_range: 30.0,
-            spot_right: [1.0, 0.0, 0.0],
-            spot_up: [0.0, 0.0, -1.0],
-            spot_forward: [0.0, -1.0, 0.0],
-            tan_half_fov: 0.5,
-            ..Default::default()
-        };
-        let inp = LightVolumeInputs {
-            uniforms: &u,
-            shadow_map: &shadow,
-            f_prime: (&[], 2, 2),
-            depth: &[],
-            view_proj: None,
-        };
+        let u = spot_uniforms(n);
+        let inp = mesh_inputs(&u, &shadow);
         let tris = light_volume_triangles(&inp);
         let key = |p: Vec3| p.to_array().map(f32::to_bits);
         let mut edges = std::collections::HashMap::new();
@@ -535,18 +535,8 @@ mod tests {
     #[test]
     fn vertices_either_side_of_a_silhouette_meet_on_the_texel_edge() {
         let n = 8u32;
-        let light = Vec3::new(0.0, 4.0, 0.0);
-        let u = VolumetricUniforms {
-            light: light.to_array(),
-            shadow_map_size: n,
-            light_kind: 1,
-            vsm_range: 30.0,
-            spot_right: [1.0, 0.0, 0.0],
-            spot_up: [0.0, 0.0, -1.0],
-            spot_forward: [0.0, -1.0, 0.0],
-            tan_half_fov: 0.5,
-            ..Default::default()
-        };
+        let u = spot_uniforms(n);
+        let light = Vec3::from_array(u.light);
         // The plane y = 3 (one unit below the light) over the left half of the frustum
         // (texel columns 0..3), nothing in the way over the right half.
         let dir = |tx: f32, ty: f32| {
