@@ -31,9 +31,12 @@
 //!    grid):
 //!    ```ignore
 //!    let ground = pass.insert_mesh(&device, &EnvMesh::plane(Vec3::ZERO, Vec3::Y, 3.0, 48));
+//!    let ground_proxy = pass.insert_mesh(&device, &EnvMesh::plane(Vec3::ZERO, Vec3::Y, 3.0, 1));
 //!    let instances = [EnvInstance { mesh: ground, transform: Mat4::IDENTITY,
 //!        material: Material::Lambert { albedo: Vec3::splat(0.5) }.into(),
-//!        casts: true, receives: true }, /* the boxes */];
+//!        casts: true, receives: true,
+//!        // Its shadow is a quad's: the maps draw 2 triangles, not 4608.
+//!        shadow_mesh: Some(ground_proxy) }, /* the boxes */];
 //!    ```
 //! 4. **The environment**, whenever it changes: draws the N directions ∝ luminance, uploads the
 //!    mip-mapped map and tabulates the SH diffuse lighting on the CPU. `to_world` places the

@@ -31,6 +31,7 @@
 //!         gloss_texture: Some(gloss),    // multiplies the roughness (Phong: the exponent)
 //!     },
 //!     casts: true, receives: true,
+//!     shadow_mesh: None, // the body casts its own shadow
 //! };
 //! ```
 //!

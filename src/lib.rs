@@ -84,9 +84,10 @@
 //! // Every frame: where things are, then prepare and record.
 //! let grey = EnvMaterial::from(Material::Lambert { albedo: Vec3::splat(0.5) });
 //! let instances = [
-//!     EnvInstance { mesh: ground, transform: Mat4::IDENTITY, material: grey, casts: true, receives: true },
+//!     EnvInstance { mesh: ground, transform: Mat4::IDENTITY, material: grey, casts: true,
+//!                   receives: true, shadow_mesh: None },
 //!     EnvInstance { mesh: cube, transform: Mat4::from_translation(Vec3::new(-0.5, 0.0, -0.5)),
-//!                   material: grey, casts: true, receives: true },
+//!                   material: grey, casts: true, receives: true, shadow_mesh: None },
 //! ];
 //! let camera = Camera { eye: Vec3::new(3.0, 3.0, 4.0), target: Vec3::ZERO, up: Vec3::Y,
 //!                       fov_y_deg: 40.0, near: 0.1, far: 50.0 };

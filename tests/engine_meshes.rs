@@ -159,6 +159,13 @@ fn removed_ids_are_errors() {
     instances[0].transform.w_axis.x = f32::NAN;
     let r = loaded.pass.prepare(device, queue, &env_frame(&instances));
     assert!(stale(r.map(|_| ())), "NaN in an env transform");
+    // A removed shadow mesh in a frame.
+    let mut instances: Vec<_> = loaded.instances.clone();
+    instances.remove(1);
+    let proxy = instances[0].shadow_mesh.expect("the ground casts a proxy");
+    loaded.pass.remove_mesh(device, proxy).unwrap();
+    let r = loaded.pass.prepare(device, queue, &env_frame(&instances));
+    assert!(stale(r.map(|_| ())), "a removed shadow mesh in a frame");
 }
 
 /// `mesh` with its positions moved by `deform` (normals by its inverse transpose): a skinned
@@ -278,6 +285,8 @@ fn a_deforming_mesh_casts_the_env_shadows_of_its_pose() {
     let config = env_config(32, 3);
     let mut loaded = load_env(&ctx, &config, &base).unwrap();
     let moving = 1;
+    // A deforming mesh casts itself: a proxy of its rest shape would not follow the pose.
+    loaded.instances[moving].shadow_mesh = None;
     let render = |loaded: &mut crepuscular_dev::env::LoadedEnv, setup: &EnvSetup| {
         render_frame(&ctx, loaded, &setup.scene, EnvMethod::default(), SIZE).1
     };
@@ -298,6 +307,7 @@ fn a_deforming_mesh_casts_the_env_shadows_of_its_pose() {
             .unwrap();
         let updated = flat(render(&mut loaded, &posed));
         let mut fresh_loaded = load_env(&ctx, &config, &posed).unwrap();
+        fresh_loaded.instances[moving].shadow_mesh = None;
         let fresh = flat(render(&mut fresh_loaded, &posed));
         let peak = fresh.iter().fold(0.0f32, |m, v| m.max(*v));
         let (d, moved) = (max_diff(&updated, &fresh), max_diff(&updated, &previous));

@@ -50,6 +50,8 @@ fn a_mesh_skinned_in_the_engines_buffer_casts_the_env_shadows_of_its_pose() {
         )
         .unwrap();
     loaded.instances[moving].mesh = id;
+    // The skinned mesh casts itself (a proxy of its rest shape would not follow the pose).
+    loaded.instances[moving].shadow_mesh = None;
     let mut previous: Option<Vec<f32>> = None;
     for k in 0..3 {
         let mut posed = base.clone();
@@ -63,6 +65,7 @@ fn a_mesh_skinned_in_the_engines_buffer_casts_the_env_shadows_of_its_pose() {
             .unwrap();
         let skinned = render(&ctx, &mut loaded, &posed);
         let mut fresh_loaded = load_env(&ctx, &config, &posed).unwrap();
+        fresh_loaded.instances[moving].shadow_mesh = None;
         let fresh = render(&ctx, &mut fresh_loaded, &posed);
         let peak = fresh.iter().fold(0.0f32, |m, v| m.max(*v));
         let d = max_diff(&skinned, &fresh);

@@ -396,6 +396,7 @@ fn the_plan_leaves_out_what_the_scene_does_not_need() {
         .into(),
         casts: true,
         receives: true,
+        shadow_mesh: None,
     };
     let cam = scene.camera;
     let frame = |instances| frame_of(cam, instances, size);

@@ -254,3 +254,75 @@ fn the_reach_test_is_conservative_and_ignores_casters_behind_the_point() {
     // No changed caster: every point is computed.
     assert!(cpu::point_reached(Vec3::ZERO, -up, &dirs, &texel, &[]));
 }
+
+/// The boxes scene's casters draw their shapes' fewest triangles into the maps
+/// (`EnvInstance::shadow_mesh`, from `Shape::shadow_proxy`): the same shadows as their
+/// subdivided meshes, and what a shadow mesh is, not the mesh, is what casts.
+#[test]
+fn a_shadow_mesh_casts_in_place_of_the_mesh() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    let scene = scenes::boxes(24);
+    let size = (64, 64);
+    for method in [EnvMethod::SunAndSky, EnvMethod::BruteForce] {
+        let mut proxied = loaded(&ctx, &scene);
+        assert!(
+            proxied.instances.iter().all(|i| i.shadow_mesh.is_some()),
+            "the ground and the boxes cast proxies"
+        );
+        let (_, with_proxies) = render_frame(&ctx, &mut proxied, &scene, method, size);
+        let mut full = loaded(&ctx, &scene);
+        for i in &mut full.instances {
+            i.shadow_mesh = None;
+        }
+        let (_, with_meshes) = render_frame(&ctx, &mut full, &scene, method, size);
+        let mean = with_meshes.iter().map(|p| p.x).sum::<f32>() / with_meshes.len() as f32;
+        let worst = with_proxies
+            .iter()
+            .zip(&with_meshes)
+            .map(|(p, q)| (*p - *q).abs().max_element())
+            .fold(0.0f32, f32::max);
+        println!(
+            "{method:?}: proxies against full meshes, largest difference {worst:e} (mean {mean:e})"
+        );
+        assert!(worst <= 1e-3 * mean, "{method:?}: {worst}");
+
+        // The tall box (instance 3, 0.6 × 1.6 × 0.6 at (0.2, 0.8, −1.3)) casting a 0.02-wide
+        // cube at its foot instead: its shadow leaves the ground, which is then what the box not
+        // casting at all gives (the ground, ±3, still sets the maps' fit).
+        let c = Vec3::new(0.2, 0.01, -1.3);
+        let far = proxied.pass.insert_mesh(
+            &ctx.device,
+            &EnvMesh::cuboid(c - Vec3::splat(0.01), c + Vec3::splat(0.01), 1),
+        );
+        let mut elsewhere = proxied;
+        elsewhere.instances[3].shadow_mesh = Some(far);
+        let (plan, moved_away) = render_frame(&ctx, &mut elsewhere, &scene, method, size);
+        assert_eq!(plan.decision(EnvStage::ShadowMaps), Decision::Run, "{plan}");
+        let mut silent = loaded(&ctx, &scene);
+        silent.instances[3].casts = false;
+        let (_, not_casting) = render_frame(&ctx, &mut silent, &scene, method, size);
+        let changed = |a: &[Vec3], b: &[Vec3]| {
+            a.iter()
+                .zip(b)
+                .filter(|(p, q)| (**p - **q).abs().max_element() > 0.02 * mean)
+                .count()
+        };
+        let (vs_silent, vs_full) = (
+            changed(&moved_away, &not_casting),
+            changed(&moved_away, &with_proxies),
+        );
+        println!(
+            "{method:?}: a tiny shadow mesh: {vs_silent} pixels off the non-casting box's image, {vs_full} off the scene's"
+        );
+        assert!(
+            vs_full > 50,
+            "{method:?}: the box's shadow did not leave ({vs_full})"
+        );
+        assert!(
+            vs_silent * 20 < vs_full,
+            "{method:?}: {vs_silent} of {vs_full}"
+        );
+    }
+}

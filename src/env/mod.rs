@@ -391,6 +391,22 @@ pub struct EnvInstance {
     pub casts: bool,
     /// Whether it is drawn (shaded) into the caller's targets.
     pub receives: bool,
+    /// What is drawn into the shadow maps in its place when it casts (with the same
+    /// transform): a simpler mesh of the same shape, as engines give shadow casters a lower
+    /// level of detail. A receiver is subdivided for where its visibility is computed (its
+    /// vertices, or atlas texels), which its shadow does not need: a ground subdivided 48 × 48
+    /// casts the shadow of its 2-triangle quad, a box subdivided per face that of its 12
+    /// triangles, and the maps cost in proportion to the triangles drawn. `None`: `mesh` itself.
+    /// The maps are fitted to this mesh's bounds, and the caster's reach is tested with them.
+    pub shadow_mesh: Option<EnvMeshId>,
+}
+
+impl EnvInstance {
+    /// The mesh drawn into the shadow maps: [`shadow_mesh`](Self::shadow_mesh), else
+    /// [`mesh`](Self::mesh).
+    pub fn caster_mesh(&self) -> EnvMeshId {
+        self.shadow_mesh.unwrap_or(self.mesh)
+    }
 }
 
 /// Everything one frame needs.

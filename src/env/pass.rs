@@ -198,6 +198,9 @@ impl EnvShadowPass {
         frame.camera.matrices(w as f32 / h as f32)?;
         for (i, inst) in frame.instances.iter().enumerate() {
             self.slots.check("instances", inst.mesh.0, inst.mesh.1)?;
+            if let Some(proxy) = inst.shadow_mesh {
+                self.slots.check("instances", proxy.0, proxy.1)?;
+            }
             let det = Mat3::from_mat4(inst.transform).determinant();
             if !(inst.transform.is_finite() && det.is_finite() && det.abs() > 1e-12) {
                 return Err(invalid(

@@ -260,7 +260,19 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
     let casters: Vec<usize> = (0..frame.instances.len())
         .filter(|&i| frame.instances[i].casts)
         .collect();
-    let caster_corners: Vec<Vec3> = casters.iter().flat_map(|&i| spheres[i].2).collect();
+    // A caster's shadow is its caster mesh's (a proxy's bounds may differ from its mesh's).
+    let cast_spheres: Vec<(Vec3, f32, [Vec3; 8])> = (0..frame.instances.len())
+        .map(|i| {
+            let inst = &frame.instances[i];
+            match inst.shadow_mesh {
+                Some(proxy) if inst.casts => {
+                    cpu::bounding_sphere(input.meshes[proxy.0 as usize].bounds, &inst.transform)
+                }
+                _ => spheres[i],
+            }
+        })
+        .collect();
+    let caster_corners: Vec<Vec3> = casters.iter().flat_map(|&i| cast_spheres[i].2).collect();
 
     let mut plan = EnvShadowPlan::new(n, bands);
     let new_map = generation != cache.generation;
@@ -330,8 +342,8 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         .zip(&caster_keys)
         .map(|(&i, &key)| CasterState {
             key,
-            center: spheres[i].0,
-            radius: spheres[i].1,
+            center: cast_spheres[i].0,
+            radius: cast_spheres[i].1,
         })
         .collect();
     let has_shadows = n > 0 && !casters.is_empty();
@@ -372,13 +384,18 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             (Skip, "no shadow maps: V ≡ 1".to_string())
         } else {
             let m = mesh(i);
-            let own = inst.casts && !m.convex;
+            // Its own shadow is its caster mesh's: convex only if both are.
+            let convex = m.convex
+                && inst
+                    .shadow_mesh
+                    .is_none_or(|p| input.meshes[p.0 as usize].convex);
+            let own = inst.casts && !convex;
             let other = casters.iter().any(|&c| {
                 c != i
                     && directions.iter().any(|d| {
                         cpu::caster_reaches(
                             (spheres[i].0, spheres[i].1),
-                            (spheres[c].0, spheres[c].1),
+                            (cast_spheres[c].0, cast_spheres[c].1),
                             d.dir,
                         )
                     })
@@ -398,7 +415,7 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
             } else {
                 (
                     Skip,
-                    if inst.casts && m.convex {
+                    if inst.casts && convex {
                         "convex, and no other caster reaches it in any sampled direction: V ≡ 1"
                     } else {
                         "no caster reaches it in any sampled direction: V ≡ 1"

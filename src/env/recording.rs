@@ -73,7 +73,7 @@ impl Recording {
             let draws = |casters: &[usize]| -> Vec<(usize, u32)> {
                 casters
                     .iter()
-                    .map(|&i| (frame.instances[i].mesh.0 as usize, i as u32))
+                    .map(|&i| (frame.instances[i].caster_mesh().0 as usize, i as u32))
                     .collect()
             };
             ShadowDraws {

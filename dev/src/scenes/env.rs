@@ -42,6 +42,29 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// The fewest triangles of this shape, for the shadow maps ([`EnvInstance::shadow_mesh`]):
+    /// a plane's 2, a box's 12; `None` for a sphere (its tessellation is its shadow's shape).
+    pub fn shadow_proxy(&self) -> Option<EnvMesh> {
+        match *self {
+            Shape::Box {
+                center,
+                half_extents,
+            } => Some(EnvMesh::cuboid(
+                center - half_extents,
+                center + half_extents,
+                1,
+            )),
+            Shape::Plane {
+                point,
+                normal,
+                half_size,
+            } => Some(EnvMesh::plane(point, normal, half_size, 1)),
+            Shape::Sphere { .. } => None,
+        }
+    }
+}
+
 /// One object of a scene.
 #[derive(Clone, Debug)]
 pub struct SceneObject {
@@ -71,7 +94,10 @@ pub struct EnvSceneDesc {
 
 impl EnvSceneDesc {
     /// Inserts every object's mesh and textures into `pass` and returns the instances of the
-    /// scene, in object order (every object casts and receives).
+    /// scene, in object order (every object casts and receives). A box or a plane casts with
+    /// its shape's fewest triangles ([`Shape::shadow_proxy`], where its mesh spans the same
+    /// bounds): its mesh is subdivided for where visibility is computed, which its shadow
+    /// does not need.
     pub fn insert_into(
         &self,
         pass: &mut EnvShadowPass,
@@ -87,6 +113,15 @@ impl EnvSceneDesc {
                 };
                 let (albedo_texture, gloss_texture) =
                     (texture(&o.albedo_texture), texture(&o.gloss_texture));
+                let same_bounds = |p: &EnvMesh| {
+                    let ((a, b), (c, d)) = (p.bounds(), o.mesh.bounds());
+                    a.abs_diff_eq(c, 1e-5) && b.abs_diff_eq(d, 1e-5)
+                };
+                let shadow_mesh = o
+                    .shape
+                    .shadow_proxy()
+                    .filter(same_bounds)
+                    .map(|p| pass.insert_mesh(device, &p));
                 EnvInstance {
                     mesh,
                     transform: o.transform,
@@ -97,6 +132,7 @@ impl EnvSceneDesc {
                     },
                     casts: true,
                     receives: true,
+                    shadow_mesh,
                 }
             })
             .collect()

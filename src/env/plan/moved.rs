@@ -20,7 +20,7 @@ use glam::{Mat4, Vec3};
 pub(crate) struct CasterKey {
     /// Index into the frame's instances.
     pub instance: u32,
-    /// Its mesh id.
+    /// The mesh drawn into the maps ([`EnvInstance::caster_mesh`]).
     pub mesh: u32,
     /// Its transform's sixteen floats, bit for bit.
     pub transform: [u32; 16],
@@ -31,7 +31,7 @@ impl CasterKey {
     pub fn of(index: usize, instance: &EnvInstance) -> CasterKey {
         CasterKey {
             instance: index as u32,
-            mesh: instance.mesh.0,
+            mesh: instance.caster_mesh().0,
             transform: transform_bits(&instance.transform),
         }
     }

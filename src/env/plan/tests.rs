@@ -34,6 +34,7 @@ fn instance(mesh: u32, at: Vec3, material: Material) -> EnvInstance {
         material: material.into(),
         casts: true,
         receives: true,
+        shadow_mesh: None,
     }
 }
 
@@ -422,4 +423,64 @@ fn a_moving_caster_is_drawn_over_the_static_maps_and_only_receivers_it_reaches_r
         out.plan
     );
     assert_eq!(out.rerun, [true, true, true]);
+}
+
+#[test]
+fn a_shadow_mesh_is_what_casts() {
+    let dirs = directions();
+    // A convex box alone: it cannot shadow itself.
+    let plain = [instance(0, Vec3::ZERO, lambert())];
+    let first = decide_with(
+        &frame(&plain, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &PlanCache::default(),
+    );
+    assert_eq!(first.plan.object(0), Decision::Skip, "{}", first.plan);
+    assert!(
+        first
+            .caster_corners
+            .iter()
+            .all(|c| c.abs().max_element() <= 0.5 + 1e-6)
+    );
+    // The same box casting a non-convex mesh's shadow can shadow itself, and changing what it
+    // casts renders the maps again (they are not kept for the old caster mesh).
+    let mut proxied = plain;
+    proxied[0].shadow_mesh = Some(EnvMeshId(1, 0));
+    let second = decide_with(
+        &frame(&proxied, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &first.next,
+    );
+    assert!(second.run_shadow_maps, "{}", second.plan);
+    assert_eq!(second.plan.object(0), Decision::Run, "{}", second.plan);
+    assert!(
+        second.plan.objects[0]
+            .reason
+            .contains("it can shadow itself")
+    );
+    let again = decide_with(
+        &frame(&proxied, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &second.next,
+    );
+    assert!(!again.run_shadow_maps, "{}", again.plan);
+    // The maps are fitted to the caster mesh's bounds: the 10-wide ground as the box's shadow
+    // mesh widens them to ±5.
+    proxied[0].shadow_mesh = Some(EnvMeshId(2, 0));
+    let wide = decide_with(
+        &frame(&proxied, EnvMethod::ShVisibility),
+        &dirs,
+        1,
+        &again.next,
+    );
+    assert!(wide.run_shadow_maps);
+    let reach = wide
+        .caster_corners
+        .iter()
+        .map(|c| c.x.abs())
+        .fold(0.0, f32::max);
+    assert!((reach - 5.0).abs() < 1e-4, "{:?}", wide.caster_corners);
 }
