@@ -8,8 +8,9 @@
 // texel's distance) and a ring on the face's edges (the adjacent texel's), each displaced
 // along its direction to d(v); for a spotlight one face plus the frustum's four sides, fanned
 // to the apex. A vertex next to a silhouette (a step in distance between neighbouring texels)
-// is moved to its texel's edge, so that the wall across the silhouette is radial and the
-// shadow's boundary lies on the texel edge, where PCF puts its middle (`moved_vertex`).
+// is moved toward it, onto the midpoint contour between the two surfaces' texel centres, so
+// that the wall across the silhouette is radial and the shadow's boundary lies where PCF puts
+// its middle (`moved_vertex`).
 //   build_light_volume   (compute) writes the displaced vertices into a vertex buffer;
 //   vs/fs_light_volume   rasterise that mesh, no culling, no depth test, additively into an
 //                        R32Float target: each fragment adds ±F′(γ, min(t, t_surface)), − where
@@ -127,22 +128,6 @@ fn is_step(d0: f32, d1: f32) -> bool {
     return abs(d0 - d1) > LIGHT_VOLUME_STEP * min(d0, d1);
 }
 
-// Along one axis of an interior vertex's texel (distance d0; its neighbours' lo and hi, each
-// where it is a texel of this face): the move toward a step on exactly one side, in texels
-// (x: −½, 0 or +½), the opposite neighbour's distance (y), which continues d0's surface, and
-// the weight of that continuation (z: ½ where the vertex moves and that neighbour exists).
-fn axis_move(d0: f32, lo: f32, has_lo: bool, hi: f32, has_hi: bool) -> vec3<f32> {
-    let step_lo = has_lo && is_step(d0, lo);
-    let step_hi = has_hi && is_step(d0, hi);
-    if step_hi && !step_lo {
-        return vec3<f32>(0.5, lo, select(0.0, 0.5, has_lo));
-    }
-    if step_lo && !step_hi {
-        return vec3<f32>(-0.5, hi, select(0.0, 0.5, has_hi));
-    }
-    return vec3<f32>(0.0, d0, 0.0);
-}
-
 // The length of the unnormalised direction at face coordinates (a, b): 1/z = |v|/d is affine
 // in (a, b) over a plane.
 fn direction_length(a: f32, b: f32) -> f32 {
@@ -153,14 +138,18 @@ fn direction_length(a: f32, b: f32) -> f32 {
     return sqrt(1.0 + a * a + b * b);
 }
 
-// An interior vertex (texel (x, y) of `layer`, at face coordinates (a, b)) moved to its
-// texel's edge where a neighbour along an axis is a step and the other is not, so that the
-// two vertices either side of a silhouette meet on the texels' shared edge and the wall
-// between them is radial: a shadow's boundary then lies on the texel edge (where PCF puts its
-// middle) at every distance from the light, where a wall between the two texel centres leans
-// across the texel, from the occluder's texel at its own distance to the neighbour's. Its
-// distance continues its own surface (1/z extrapolated from the opposite neighbour, exact for
-// a plane); a far texel stays at `far_radius`. Returns (a′, b′, d′).
+// An interior vertex (texel (x, y) of `layer`, at face coordinates (a, b)) moved toward the
+// neighbours (of its four) that are steps, by half a texel times the mean of the unit vectors
+// toward them: so that the vertices either side of a silhouette meet on the midpoint contour
+// between the two surfaces' texel centres, and the wall between them lies on the radial
+// surface through it. One step: onto the shared texel edge; two at a right angle (a corner of
+// a diagonal silhouette): a quarter texel along each axis, on the straight line through the
+// two edge midpoints, where the texel corner would make a staircase; steps on both sides of an
+// axis cancel on it. A wall between two texel centres would lean across the texel instead,
+// from the occluder's texel at its own distance to the neighbour's, and light up to a texel of
+// the shadow next to the occluder, where the air is brightest. Its distance continues its own
+// surface (1/z extrapolated from the opposite neighbour along each axis it moves on, which is
+// no step; exact for a plane); a far texel stays at `far_radius`. Returns (a′, b′, d′).
 fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
     let n = i32(params.grid);
     let d0 = texel_at(x, y, layer);
@@ -168,19 +157,35 @@ fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
     let hi_x = texel_at(min(x + 1, n - 1), y, layer);
     let lo_y = texel_at(x, max(y - 1, 0), layer);
     let hi_y = texel_at(x, min(y + 1, n - 1), layer);
-    let mx = axis_move(d0, lo_x, x > 0, hi_x, x + 1 < n);
-    let my = axis_move(d0, lo_y, y > 0, hi_y, y + 1 < n);
+    let has = vec4<bool>(x > 0, x + 1 < n, y > 0, y + 1 < n);
+    let step = vec4<bool>(
+        has.x && is_step(d0, lo_x),
+        has.y && is_step(d0, hi_x),
+        has.z && is_step(d0, lo_y),
+        has.w && is_step(d0, hi_y),
+    );
+    let count = dot(select(vec4<f32>(0.0), vec4<f32>(1.0), step), vec4<f32>(1.0));
+    let toward = vec2<f32>(
+        select(0.0, 1.0, step.y) - select(0.0, 1.0, step.x),
+        select(0.0, 1.0, step.w) - select(0.0, 1.0, step.z),
+    );
+    // In texels, x with a, y against b (rows go down).
+    let m = 0.5 * toward / max(count, 1.0);
     let texel = 2.0 / f32(params.grid);
-    // x runs with a, y against b (rows go down).
-    let a1 = a + mx.x * texel;
-    let b1 = b - my.x * texel;
-    if d0 >= params.radius || (mx.x == 0.0 && my.x == 0.0) {
+    let a1 = a + m.x * texel;
+    let b1 = b - m.y * texel;
+    if d0 >= params.radius || (m.x == 0.0 && m.y == 0.0) {
         return vec3<f32>(a1, b1, d0);
     }
+    // The opposite neighbour along each axis the vertex moves on, where it exists.
+    let opp_x = select(hi_x, lo_x, m.x > 0.0);
+    let opp_y = select(hi_y, lo_y, m.y > 0.0);
+    let weight_x = select(0.0, abs(m.x), select(has.y, has.x, m.x > 0.0));
+    let weight_y = select(0.0, abs(m.y), select(has.w, has.z, m.y > 0.0));
     let w0 = direction_length(a, b) / d0;
-    let wx = direction_length(a - sign(mx.x) * texel, b) / mx.y;
-    let wy = direction_length(a, b + sign(my.x) * texel) / my.y;
-    let w1 = w0 + mx.z * (w0 - wx) + my.z * (w0 - wy);
+    let wx = direction_length(a - sign(m.x) * texel, b) / opp_x;
+    let wy = direction_length(a, b + sign(m.y) * texel) / opp_y;
+    let w1 = w0 + weight_x * (w0 - wx) + weight_y * (w0 - wy);
     let d1 = direction_length(a1, b1) / w1;
     // A surface that turns away within half a texel: keep the texel's own distance.
     let ok = w1 > 0.0 && d1 < params.radius && d1 > 0.5 * d0 && d1 < 2.0 * d0;
@@ -188,8 +193,8 @@ fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
 }
 
 // Vertex (i, j) of face `face` (i right, j down): its direction displaced to d(v) (xyz), and
-// d(v) (w, which the tile pass reads). An interior vertex next to a silhouette is moved to its
-// texel's edge (`moved_vertex`).
+// d(v) (w, which the tile pass reads). An interior vertex next to a silhouette is moved toward
+// it (`moved_vertex`).
 fn light_volume_vertex(face: u32, i: u32, j: u32) -> vec4<f32> {
     let interior = i > 0u && j > 0u && i <= params.grid && j <= params.grid;
     if params.faces == 1u {

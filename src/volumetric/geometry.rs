@@ -296,7 +296,7 @@ pub const LIGHT_VOLUME_PLANAR_TOL: f32 = 1e-4;
 
 /// How far apart, relative to the nearer, two neighbouring texels' distances must be for the
 /// light volume to treat them as different surfaces (a silhouette seen from the light) and
-/// move the vertices either side to the texels' shared edge (`light_volume.wgsl`'s
+/// move the vertices either side onto the midpoint contour between them (`light_volume.wgsl`'s
 /// `moved_vertex`): above the change of a smooth surface's distance over one texel, below the
 /// jump from an occluder to what lies behind it.
 pub const LIGHT_VOLUME_STEP: f32 = 0.25;

@@ -108,20 +108,6 @@ fn is_step(d0: f32, d1: f32) -> bool {
     (d0 - d1).abs() > LIGHT_VOLUME_STEP * d0.min(d1)
 }
 
-/// `axis_move`: (move in texels, the opposite neighbour's distance, its weight).
-fn axis_move(d0: f32, lo: f32, has_lo: bool, hi: f32, has_hi: bool) -> [f32; 3] {
-    let step_lo = has_lo && is_step(d0, lo);
-    let step_hi = has_hi && is_step(d0, hi);
-    let weight = |has: bool| if has { 0.5 } else { 0.0 };
-    if step_hi && !step_lo {
-        [0.5, lo, weight(has_lo)]
-    } else if step_lo && !step_hi {
-        [-0.5, hi, weight(has_hi)]
-    } else {
-        [0.0, d0, 0.0]
-    }
-}
-
 /// `direction_length`: |v| at face coordinates (a, b).
 fn direction_length(inp: &LightVolumeInputs<'_>, faces: u32, a: f32, b: f32) -> f32 {
     if faces == 1 {
@@ -133,7 +119,8 @@ fn direction_length(inp: &LightVolumeInputs<'_>, faces: u32, a: f32, b: f32) -> 
 }
 
 /// `moved_vertex`: an interior vertex (texel (x, y) of `layer`, at face coordinates (a, b))
-/// moved to its texel's edge toward a step on one side of an axis; (a′, b′, d′).
+/// moved toward its neighbours that are steps, by half a texel times the mean of the unit
+/// vectors toward them; (a′, b′, d′).
 fn moved_vertex(
     inp: &LightVolumeInputs<'_>,
     faces: u32,
@@ -145,34 +132,56 @@ fn moved_vertex(
     let n = u.shadow_map_size as i32;
     let at = |x: i32, y: i32| texel_at(inp, x, y, layer);
     let d0 = at(x, y);
-    let mx = axis_move(
-        d0,
-        at((x - 1).max(0), y),
-        x > 0,
-        at((x + 1).min(n - 1), y),
-        x + 1 < n,
-    );
-    let my = axis_move(
-        d0,
-        at(x, (y - 1).max(0)),
-        y > 0,
-        at(x, (y + 1).min(n - 1)),
-        y + 1 < n,
-    );
+    let (lo_x, hi_x) = (at((x - 1).max(0), y), at((x + 1).min(n - 1), y));
+    let (lo_y, hi_y) = (at(x, (y - 1).max(0)), at(x, (y + 1).min(n - 1)));
+    let has = [x > 0, x + 1 < n, y > 0, y + 1 < n];
+    let step = [
+        has[0] && is_step(d0, lo_x),
+        has[1] && is_step(d0, hi_x),
+        has[2] && is_step(d0, lo_y),
+        has[3] && is_step(d0, hi_y),
+    ];
+    let one = |s: bool| if s { 1.0f32 } else { 0.0 };
+    let count = step.iter().map(|&s| one(s)).sum::<f32>();
+    let toward = Vec2::new(one(step[1]) - one(step[0]), one(step[3]) - one(step[2]));
+    let m = 0.5 * toward / count.max(1.0);
     let texel = 2.0 / u.shadow_map_size as f32;
-    let a1 = a + mx[0] * texel;
-    let b1 = b - my[0] * texel;
-    if d0 >= u.vsm_range || (mx[0] == 0.0 && my[0] == 0.0) {
+    let a1 = a + m.x * texel;
+    let b1 = b - m.y * texel;
+    if d0 >= u.vsm_range || (m.x == 0.0 && m.y == 0.0) {
         return [a1, b1, d0];
     }
+    let (opp_x, has_x) = if m.x > 0.0 {
+        (lo_x, has[0])
+    } else {
+        (hi_x, has[1])
+    };
+    let (opp_y, has_y) = if m.y > 0.0 {
+        (lo_y, has[2])
+    } else {
+        (hi_y, has[3])
+    };
+    let weight_x = if has_x { m.x.abs() } else { 0.0 };
+    let weight_y = if has_y { m.y.abs() } else { 0.0 };
     let len = |a: f32, b: f32| direction_length(inp, faces, a, b);
     let w0 = len(a, b) / d0;
-    let wx = len(a - mx[0].signum() * texel, b) / mx[1];
-    let wy = len(a, b + my[0].signum() * texel) / my[1];
-    let w1 = w0 + mx[2] * (w0 - wx) + my[2] * (w0 - wy);
+    let wx = len(a - sign(m.x) * texel, b) / opp_x;
+    let wy = len(a, b + sign(m.y) * texel) / opp_y;
+    let w1 = w0 + weight_x * (w0 - wx) + weight_y * (w0 - wy);
     let d1 = len(a1, b1) / w1;
     let ok = w1 > 0.0 && d1 < u.vsm_range && d1 > 0.5 * d0 && d1 < 2.0 * d0;
     [a1, b1, if ok { d1 } else { d0 }]
+}
+
+/// WGSL's `sign`: −1, 0 or 1 (Rust's `signum` gives 1 for +0).
+fn sign(v: f32) -> f32 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
 
 /// `light_volume_vertex`: vertex (i, j) of face `face`, and its distance in w.
@@ -581,6 +590,53 @@ mod tests {
                 "row {j}: {got} moved from {centre}"
             );
         }
+        assert_closed(&light_volume_triangles(&inp));
+    }
+
+    /// A diagonal silhouette (texels with x + y ≤ 7 on the plane, the rest far): the vertices
+    /// either side of it meet on the straight line through the midpoints of the grid edges
+    /// that cross it (x + y = 7.5 in texel-centre units), not on a staircase of texel corners.
+    #[test]
+    fn a_diagonal_silhouette_is_straight() {
+        let n = 8u32;
+        let u = spot_uniforms(n);
+        let light = Vec3::from_array(u.light);
+        let shadow: Vec<f32> = (0..n * n)
+            .map(|k| {
+                let (tx, ty) = (k % n, k / n);
+                if tx + ty <= 7 {
+                    let a = (tx as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+                    let b = 1.0 - (ty as f32 + 0.5) / n as f32 * 2.0;
+                    Vec3::new(0.5 * a, -1.0, -0.5 * b).length()
+                } else {
+                    3.0e38
+                }
+            })
+            .collect();
+        let inp = mesh_inputs(&u, &shadow);
+        let verts = light_volume_vertices(&inp);
+        let side = (n + 2) as usize;
+        let mut on_line = 0;
+        for j in 1..=n as usize {
+            for i in 1..=n as usize {
+                let (tx, ty) = (i - 1, j - 1);
+                if tx + ty != 7 && tx + ty != 8 {
+                    continue;
+                }
+                let v = verts[j * side + i].truncate() - light;
+                // Face coordinates back from the direction (forward −y, right +x, up −z).
+                let a = v.x / (0.5 * -v.y);
+                let b = -v.z / (0.5 * -v.y);
+                let x = (a + 1.0) * 0.5 * n as f32 - 0.5;
+                let y = (1.0 - b) * 0.5 * n as f32 - 0.5;
+                assert!(
+                    (x + y - 7.5).abs() < 1e-4,
+                    "texel ({tx}, {ty}): vertex at ({x}, {y}), off the line x + y = 7.5"
+                );
+                on_line += 1;
+            }
+        }
+        assert_eq!(on_line, 15);
         assert_closed(&light_volume_triangles(&inp));
     }
 
