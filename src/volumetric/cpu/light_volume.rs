@@ -537,6 +537,28 @@ mod tests {
         assert!(volume > 0.0, "signed volume {volume}");
     }
 
+    /// The unnormalised direction of texel (tx, ty) of `spot_uniforms(n)`'s map (y = −1).
+    fn texel_direction(n: u32, tx: f32, ty: f32) -> Vec3 {
+        let a = (tx + 0.5) / n as f32 * 2.0 - 1.0;
+        let b = 1.0 - (ty + 0.5) / n as f32 * 2.0;
+        Vec3::new(0.5 * a, -1.0, -0.5 * b)
+    }
+
+    /// A map of `spot_uniforms(n)`: the plane y = 3 (one unit below the light) where
+    /// `covered(tx, ty)`, nothing in the way elsewhere.
+    fn plane_map(n: u32, covered: impl Fn(u32, u32) -> bool) -> Vec<f32> {
+        (0..n * n)
+            .map(|k| {
+                let (tx, ty) = (k % n, k / n);
+                if covered(tx, ty) {
+                    texel_direction(n, tx as f32, ty as f32).length()
+                } else {
+                    3.0e38
+                }
+            })
+            .collect()
+    }
+
     /// Across a silhouette the two vertices either side meet on the texels' shared edge, so
     /// that the wall between them is radial (the shadow's boundary is the texel edge at every
     /// distance from the light, not a wall leaning across a texel), and the occluder's vertex
@@ -548,21 +570,8 @@ mod tests {
         let light = Vec3::from_array(u.light);
         // The plane y = 3 (one unit below the light) over the left half of the frustum
         // (texel columns 0..3), nothing in the way over the right half.
-        let dir = |tx: f32, ty: f32| {
-            let a = (tx + 0.5) / n as f32 * 2.0 - 1.0;
-            let b = 1.0 - (ty + 0.5) / n as f32 * 2.0;
-            Vec3::new(0.5 * a, -1.0, -0.5 * b).normalize()
-        };
-        let shadow: Vec<f32> = (0..n * n)
-            .map(|k| {
-                let (tx, ty) = ((k % n) as f32, (k / n) as f32);
-                if tx < 4.0 {
-                    1.0 / -dir(tx, ty).y
-                } else {
-                    3.0e38
-                }
-            })
-            .collect();
+        let dir = |tx: f32, ty: f32| texel_direction(n, tx, ty).normalize();
+        let shadow = plane_map(n, |tx, _| tx < 4);
         let inp = mesh_inputs(&u, &shadow);
         let verts = light_volume_vertices(&inp);
         let side = (n + 2) as usize;
@@ -601,18 +610,7 @@ mod tests {
         let n = 8u32;
         let u = spot_uniforms(n);
         let light = Vec3::from_array(u.light);
-        let shadow: Vec<f32> = (0..n * n)
-            .map(|k| {
-                let (tx, ty) = (k % n, k / n);
-                if tx + ty <= 7 {
-                    let a = (tx as f32 + 0.5) / n as f32 * 2.0 - 1.0;
-                    let b = 1.0 - (ty as f32 + 0.5) / n as f32 * 2.0;
-                    Vec3::new(0.5 * a, -1.0, -0.5 * b).length()
-                } else {
-                    3.0e38
-                }
-            })
-            .collect();
+        let shadow = plane_map(n, |tx, ty| tx + ty <= 7);
         let inp = mesh_inputs(&u, &shadow);
         let verts = light_volume_vertices(&inp);
         let side = (n + 2) as usize;
