@@ -233,9 +233,12 @@ fn crepuscular_env_irradiance(
     n: vec3<f32>,
 ) -> vec3<f32> {
     let r = receivers[instance];
-    var e = vec4<f32>(unshadowed_irradiance(n), 1.0);
+    // The table lookup only where nothing is stored (a uniform branch: one instance per draw).
+    var e: vec4<f32>;
     if r.vis_offset != NO_VISIBILITY {
         e = stored_irradiance(r, stored, uv);
+    } else {
+        e = vec4<f32>(unshadowed_irradiance(n), 1.0);
     }
     return max(e.xyz + sun_term(e.w, position, n), vec3<f32>(0.0));
 }
