@@ -232,7 +232,18 @@ fn crepuscular_env_irradiance(
     position: vec3<f32>,
     n: vec3<f32>,
 ) -> vec3<f32> {
-    let r = receivers[instance];
+    return receiver_irradiance(receivers[instance], stored, uv, position, n);
+}
+
+// crepuscular_env_irradiance of receiver `r` (the built-in shading passes its draw's copy,
+// which saves a storage-buffer load per pixel).
+fn receiver_irradiance(
+    r: Receiver,
+    stored: vec4<f32>,
+    uv: vec2<f32>,
+    position: vec3<f32>,
+    n: vec3<f32>,
+) -> vec3<f32> {
     // The table lookup only where nothing is stored (a uniform branch: one instance per draw).
     var e: vec4<f32>;
     if r.vis_offset != NO_VISIBILITY {

@@ -107,7 +107,10 @@ fn sample_visibility(v: ptr<function, array<f32, 36>>, wi: vec3<f32>, lobe: f32)
 
 // The diffuse irradiance of a pixel (the module's: stored SH term plus the sun's shadow).
 fn diffuse_irradiance(in: VsOut, n: vec3<f32>) -> vec3<f32> {
-    return crepuscular_env_irradiance(draw.instance, in.irr, in.uv, in.world, n);
+    // The draw's copy of the instance's entry of `receivers` (irradiance_offset = vis_offset /
+    // L², as ReceiverUniform has it): a uniform read, not a storage load per pixel.
+    let r = Receiver(draw.vis_offset, draw.atlas_size, draw.vis_offset / (BANDS * BANDS), 0u);
+    return receiver_irradiance(r, in.irr, in.uv, in.world, n);
 }
 
 fn lobe_point(i: u32, m: u32) -> vec2<f32> {
