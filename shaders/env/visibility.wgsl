@@ -46,6 +46,11 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>, occluded: ptr<function, vec3<f32>>)
     var v: array<f32, 36>;
     let count = BANDS * BANDS;
     for (var k = 0u; k < params.direction_count; k++) {
+        // A sun direction adds nothing when no coefficients are projected (the sun is shadowed
+        // per pixel): its test is left out.
+        if params.project_sh == 0u && in_sun(k) {
+            continue;
+        }
         let d = dirs[k];
         let w = d.dir;
         if dot(n, w) <= 0.0 {
