@@ -92,6 +92,13 @@ fn cube_face(v: vec3<f32>) -> u32 {
     return select(5u, 4u, v.z > 0.0);
 }
 
+// The distance of texel (x, y) of layer `layer`, or `far_radius` where nothing is within
+// `radius`.
+fn texel_at(x: i32, y: i32, layer: u32) -> f32 {
+    let d = textureLoad(shadow_map, vec2<i32>(x, y), i32(layer), 0).r;
+    return select(d, params.far_radius, d >= params.radius);
+}
+
 // The distance of the texel of face `layer` that holds face coordinates (x, y) ∈ [−1, 1]²
 // (x right, y up; the edges clamp to the edge texels), or `far_radius` where nothing is within
 // `radius`.
@@ -99,8 +106,7 @@ fn texel_distance(x: f32, y: f32, layer: u32) -> f32 {
     let n = f32(params.grid);
     let last = vec2<i32>(i32(params.grid) - 1);
     let texel = clamp(vec2<i32>(floor(vec2<f32>(x + 1.0, 1.0 - y) * 0.5 * n)), vec2<i32>(0), last);
-    let d = textureLoad(shadow_map, texel, i32(layer), 0).r;
-    return select(d, params.far_radius, d >= params.radius);
+    return texel_at(texel.x, texel.y, layer);
 }
 
 // The grid coordinate of vertex k ∈ [0, N + 1]: −1, the texel centres (2k − 1 − N)/N, +1;
@@ -113,13 +119,6 @@ fn grid_coord(k: u32) -> f32 {
         return 1.0;
     }
     return f32(2 * i32(k) - 1 - i32(params.grid)) / f32(params.grid);
-}
-
-// The distance of texel (x, y) of layer `layer`, or `far_radius` where nothing is within
-// `radius` (texel_distance's value, by index).
-fn texel_at(x: i32, y: i32, layer: u32) -> f32 {
-    let d = textureLoad(shadow_map, vec2<i32>(x, y), i32(layer), 0).r;
-    return select(d, params.far_radius, d >= params.radius);
 }
 
 // Whether two neighbouring texels' distances belong to different surfaces (a silhouette seen

@@ -68,15 +68,9 @@ fn texel_distance(inp: &LightVolumeInputs<'_>, x: f32, y: f32, layer: usize) -> 
     let u = inp.uniforms;
     let n = u.shadow_map_size as f32;
     let last = u.shadow_map_size as i32 - 1;
-    let tx = (((x + 1.0) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
-    let ty = (((1.0 - y) * 0.5 * n).floor() as i32).clamp(0, last) as usize;
-    let nn = u.shadow_map_size as usize;
-    let d = inp.shadow_map[(layer * nn + ty) * nn + tx];
-    if d >= u.vsm_range {
-        inp.tile_inputs().far_radius().0
-    } else {
-        d
-    }
+    let tx = (((x + 1.0) * 0.5 * n).floor() as i32).clamp(0, last);
+    let ty = (((1.0 - y) * 0.5 * n).floor() as i32).clamp(0, last);
+    texel_at(inp, tx, ty, layer)
 }
 
 /// `grid_coord`: −1, (2k − 1 − N)/N, +1.
