@@ -48,7 +48,8 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>, occluded: ptr<function, vec3<f32>>)
     for (var k = 0u; k < params.direction_count; k++) {
         // A sun direction adds nothing when no coefficients are projected (the sun is shadowed
         // per pixel): its test is left out.
-        if params.project_sh == 0u && in_sun(k) {
+        let sun = in_sun(k);
+        if params.project_sh == 0u && sun {
             continue;
         }
         let d = dirs[k];
@@ -69,7 +70,7 @@ fn visibility_at(p: vec3<f32>, n: vec3<f32>, occluded: ptr<function, vec3<f32>>)
                     v[i] -= d.weight * occlusion * y[i];
                 }
             }
-            if !in_sun(k) {
+            if !sun {
                 *occluded += d.radiance * (occlusion * dot(n, w));
             }
         }
