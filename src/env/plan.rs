@@ -265,10 +265,10 @@ pub(crate) fn decide(input: &FrameInput<'_>, cache: &PlanCache) -> FramePlan {
         .map(|i| {
             let inst = &frame.instances[i];
             match inst.shadow_mesh {
-                Some(proxy) if inst.casts => {
+                Some(proxy) => {
                     cpu::bounding_sphere(input.meshes[proxy.0 as usize].bounds, &inst.transform)
                 }
-                _ => spheres[i],
+                None => spheres[i],
             }
         })
         .collect();

@@ -428,14 +428,12 @@ fn a_moving_caster_is_drawn_over_the_static_maps_and_only_receivers_it_reaches_r
 #[test]
 fn a_shadow_mesh_is_what_casts() {
     let dirs = directions();
+    let decide_sh = |instances: &[EnvInstance], cache: &PlanCache| {
+        decide_with(&frame(instances, EnvMethod::ShVisibility), &dirs, 1, cache)
+    };
     // A convex box alone: it cannot shadow itself.
     let plain = [instance(0, Vec3::ZERO, lambert())];
-    let first = decide_with(
-        &frame(&plain, EnvMethod::ShVisibility),
-        &dirs,
-        1,
-        &PlanCache::default(),
-    );
+    let first = decide_sh(&plain, &PlanCache::default());
     assert_eq!(first.plan.object(0), Decision::Skip, "{}", first.plan);
     assert!(
         first
@@ -447,12 +445,7 @@ fn a_shadow_mesh_is_what_casts() {
     // casts renders the maps again (they are not kept for the old caster mesh).
     let mut proxied = plain;
     proxied[0].shadow_mesh = Some(EnvMeshId(1, 0));
-    let second = decide_with(
-        &frame(&proxied, EnvMethod::ShVisibility),
-        &dirs,
-        1,
-        &first.next,
-    );
+    let second = decide_sh(&proxied, &first.next);
     assert!(second.run_shadow_maps, "{}", second.plan);
     assert_eq!(second.plan.object(0), Decision::Run, "{}", second.plan);
     assert!(
@@ -460,22 +453,12 @@ fn a_shadow_mesh_is_what_casts() {
             .reason
             .contains("it can shadow itself")
     );
-    let again = decide_with(
-        &frame(&proxied, EnvMethod::ShVisibility),
-        &dirs,
-        1,
-        &second.next,
-    );
+    let again = decide_sh(&proxied, &second.next);
     assert!(!again.run_shadow_maps, "{}", again.plan);
     // The maps are fitted to the caster mesh's bounds: the 10-wide ground as the box's shadow
     // mesh widens them to ±5.
     proxied[0].shadow_mesh = Some(EnvMeshId(2, 0));
-    let wide = decide_with(
-        &frame(&proxied, EnvMethod::ShVisibility),
-        &dirs,
-        1,
-        &again.next,
-    );
+    let wide = decide_sh(&proxied, &again.next);
     assert!(wide.run_shadow_maps);
     let reach = wide
         .caster_corners
