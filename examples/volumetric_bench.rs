@@ -89,7 +89,7 @@ use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture};
 use crepuscular::reference::{Bvh, frustum_interval};
 use crepuscular::scene::{LightTexture, PointLight, SpotLight};
 use crepuscular::volumetric::{
-    Decision, Light, Method, Occluder, ShadowFilter, Stage, StepPlacement, Upsample,
+    Decision, HybridEdges, Light, Method, Occluder, ShadowFilter, Stage, StepPlacement, Upsample,
     VolumetricFrame, VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass,
     VolumetricTargets,
 };
@@ -683,10 +683,14 @@ fn run_scene(
         },
         ..*config
     };
+    // ... and one with aprons on the hybrid's volumes (`HybridEdges::Aprons`).
+    let aprons_config = VolumetricShadowConfig {
+        hybrid_edges: HybridEdges::Aprons,
+        ..*config
+    };
     let mut configs = vec![config; 3];
-    if !setup.vsm_steps.is_empty() {
-        configs.push(&vsm_config);
-    }
+    configs.push(&vsm_config);
+    configs.push(&aprons_config);
     let mut passes = Vec::new();
     let mut occluders = Vec::new();
     for c in configs {

@@ -5,8 +5,9 @@ use crepuscular::gpu::{GpuContext, create_light_texture};
 use crepuscular::scene::{Camera, ConeFalloff, LightTexture, Medium, Mesh, PointLight, SpotLight};
 use crepuscular::volumetric::cpu::{self, CompositeMode, MarchInputs};
 use crepuscular::volumetric::{
-    Decision, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage, StepPlacement,
-    Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, VolumetricTargets,
+    Decision, HybridEdges, Light, Method, Occluder, Scale, ScatteringKind, ShadowFilter, Stage,
+    StepPlacement, Upsample, VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass,
+    VolumetricTargets,
 };
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::render::render_depth;
@@ -111,7 +112,9 @@ fn every_stage_matches_its_cpu_twin() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
-    every_stage_matches_its_cpu_twin_on(ctx);
+    for edges in [HybridEdges::Clipped, HybridEdges::Aprons] {
+        every_stage_matches_its_cpu_twin_on(&ctx, edges);
+    }
 }
 
 /// The same on a device with `FLOAT32_BLENDABLE`, where the shadow volumes are drawn in one
@@ -132,16 +135,21 @@ fn every_stage_matches_its_cpu_twin_with_blended_volumes() {
         eprintln!("skipped: the adapter has no FLOAT32_BLENDABLE");
         return;
     }
-    every_stage_matches_its_cpu_twin_on(ctx);
+    for edges in [HybridEdges::Clipped, HybridEdges::Aprons] {
+        every_stage_matches_its_cpu_twin_on(&ctx, edges);
+    }
 }
 
-fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
+/// With `HybridEdges::Aprons` the polygons gain the aprons (the twin ray-casts the same
+/// polygons) and the march's last stretch its second lookup (`last_stretch_visibility`).
+fn every_stage_matches_its_cpu_twin_on(ctx: &GpuContext, hybrid_edges: HybridEdges) {
     let config = VolumetricShadowConfig {
         shadow_map_size: 128,
         f_prime_size: (128, 256),
+        hybrid_edges,
         ..Default::default()
     };
-    let (mut pass, f) = fixture(&ctx, &config);
+    let (mut pass, f) = fixture(ctx, &config);
     for (scale, upsample, mode) in [
         (
             Scale::Half,
@@ -159,8 +167,17 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
         (Scale::Full, Upsample::default(), CompositeMode::Direct),
     ] {
         let fr = frame(&f, Method::Hybrid { steps: 24 }, scale, upsample);
-        let (plan, color) = run(&ctx, &mut pass, &f, &fr, 0.25);
+        let (plan, color) = run(ctx, &mut pass, &f, &fr, 0.25);
         assert_eq!(plan.scattering, ScatteringKind::Hybrid { steps: 24 });
+        assert_eq!(
+            plan.to_string().contains("aprons of"),
+            hybrid_edges == HybridEdges::Aprons,
+            "{plan}"
+        );
+        assert_eq!(
+            pass.volume_geometry().aprons > 0,
+            hybrid_edges == HybridEdges::Aprons
+        );
         let blended = ctx
             .device
             .features()
@@ -178,14 +195,14 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
         let u = pass.uniforms();
 
         // F′: the GPU table against the f32 twin of the same formula.
-        let fp_gpu = read_texels(&ctx, pass.f_prime_texture().unwrap());
+        let fp_gpu = read_texels(ctx, pass.f_prime_texture().unwrap());
         let d_light = (light().position - f.camera.eye).length();
         let fp_cpu = cpu::f_prime_table(0.05, d_light, 128, 256);
         let a = agreement(&fp_gpu, &fp_cpu, 1e-4, 1e-30);
         assert!(a == 1.0, "F′ agreement {a}");
 
         // Shadow map: rasterised against ray-cast texel centres (every 5th texel).
-        let sm = read_texels(&ctx, pass.shadow_map_texture().unwrap());
+        let sm = read_texels(ctx, pass.shadow_map_texture().unwrap());
         let (mut ok, mut n) = (0, 0);
         for face in 0..6 {
             for y in (0..128).step_by(5) {
@@ -217,8 +234,8 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
 
         // Shadow-volume depths: rasterised against ray-cast.
         let (vn, vf) = pass.volume_depth_textures().unwrap();
-        let (vn_gpu, vf_gpu) = (read_texels(&ctx, vn), read_texels(&ctx, vf));
-        let scene_depth = read_texels(&ctx, &f.depth);
+        let (vn_gpu, vf_gpu) = (read_texels(ctx, vn), read_texels(ctx, vf));
+        let scene_depth = read_texels(ctx, &f.depth);
         let (vn_cpu, vf_cpu) = cpu::volume_depths(&u, &scene_depth, pass.volume_geometry());
         let (an, af) = (
             agreement(&vn_gpu, &vn_cpu, 1e-3, 1e-6),
@@ -241,7 +258,7 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
             light_texture: None,
         };
         let scatter_cpu = cpu::march(&inputs, plan.scattering);
-        let scatter_gpu = rgba(&read_texels(&ctx, pass.scattering_texture().unwrap()));
+        let scatter_gpu = rgba(&read_texels(ctx, pass.scattering_texture().unwrap()));
         let flat = |v: &[[f32; 4]]| v.iter().flatten().copied().collect::<Vec<f32>>();
         let peak = scatter_cpu.iter().map(|p| p[0]).fold(0.0f32, f32::max);
         let a = agreement(&flat(&scatter_gpu), &flat(&scatter_cpu), 2e-3, 1e-3 * peak);
@@ -250,7 +267,7 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
         // Composite (with the blend): the twin on the GPU's coarse image, f16 output.
         let bg = vec![[0.25f32, 0.25, 0.25, 1.0]; (SIZE.0 * SIZE.1) as usize];
         let out_cpu = cpu::composite(&u, &scene_depth, &scatter_gpu, mode, &bg);
-        let out_gpu = read_texels(&ctx, &color);
+        let out_gpu = read_texels(ctx, &color);
         let out_cpu_flat = flat(&out_cpu);
         let mut shown = 0;
         for (k, (g, c)) in out_gpu.iter().zip(&out_cpu_flat).enumerate() {
@@ -268,7 +285,7 @@ fn every_stage_matches_its_cpu_twin_on(ctx: GpuContext) {
         let a = agreement(&out_gpu, &out_cpu_flat, 4e-3, 1e-3);
         assert!(a > 0.995, "composite agreement {a} at scale {scale:?}");
         println!(
-            "{}: stages agree with their CPU twins at {scale:?}",
+            "{}: stages agree with their CPU twins at {scale:?}, {hybrid_edges:?}",
             ctx.describe()
         );
     }

@@ -8,8 +8,8 @@ use crepuscular::gpu::GpuContext;
 use crepuscular::reference::{Bvh, ReferenceOptions, VolumetricScene, render_inscatter};
 use crepuscular::scene::Medium;
 use crepuscular::volumetric::{
-    Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricPlan, VolumetricShadowConfig,
-    VolumetricShadowPass,
+    HybridEdges, Method, Occluder, Scale, Upsample, VolumetricFrame, VolumetricPlan,
+    VolumetricShadowConfig, VolumetricShadowPass,
 };
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::render::render_depth;
@@ -28,8 +28,21 @@ struct Run {
 }
 
 fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
+    run_at(ctx, scene, method, 1024, SIZE, HybridEdges::default())
+}
+
+/// [`run`] with `shadow_map_size` and `hybrid_edges`, at `size`.
+fn run_at(
+    ctx: &GpuContext,
+    scene: &SceneDesc,
+    method: Method,
+    shadow_map_size: u32,
+    size: (u32, u32),
+    hybrid_edges: HybridEdges,
+) -> Run {
     let config = VolumetricShadowConfig {
-        shadow_map_size: 1024,
+        shadow_map_size,
+        hybrid_edges,
         f_prime_size: (512, 1024),
         ..Default::default()
     };
@@ -42,7 +55,7 @@ fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
             transform: o.transform,
         })
         .collect();
-    let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), SIZE);
+    let depth = render_depth(ctx, &scene.camera, &scene.world_triangles(), size);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),
         lights: scene.light.into(),
@@ -51,7 +64,7 @@ fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
         method,
         scale: Scale::Full,
         upsample: Upsample::default(),
-        size: SIZE,
+        size,
     };
     let (plan, _) = pass_frame(ctx, &mut pass, &frame, &depth, [0.0; 4]);
     let s = read_texels(ctx, pass.scattering_texture().unwrap());
@@ -68,6 +81,11 @@ fn run(ctx: &GpuContext, scene: &SceneDesc, method: Method) -> Run {
 
 /// The exact in-scattering (red channel) and each pixel's ray length.
 fn reference(scene: &SceneDesc) -> (Vec<f32>, Vec<f32>) {
+    reference_at(scene, SIZE)
+}
+
+/// [`reference`] at `size`.
+fn reference_at(scene: &SceneDesc, size: (u32, u32)) -> (Vec<f32>, Vec<f32>) {
     let s = VolumetricScene {
         camera: scene.camera,
         light: scene.light,
@@ -80,7 +98,7 @@ fn reference(scene: &SceneDesc) -> (Vec<f32>, Vec<f32>) {
         rel_tol: 1e-6,
         threads: 0,
     };
-    let img = render_inscatter(&s, SIZE.0, SIZE.1, &options).unwrap();
+    let img = render_inscatter(&s, size.0, size.1, &options).unwrap();
     (img.inscatter.iter().map(|v| v.x).collect(), img.ray_length)
 }
 
@@ -312,4 +330,89 @@ fn brute_force_converges_under_the_canopy() {
         "canopy: brute force 600 {}",
         errors[2].0
     );
+}
+
+/// Issue 11: the shadow map's shadow reaches up to a texel or two past the exact boundary (its
+/// texels, its filter's ramp). With `HybridEdges::Clipped` the hybrid marches only between the
+/// exact shadow volumes' crossings and takes the rest as lit, so it draws the intersection of
+/// the two shadows: too bright along soft shadow edges (rel RMSE 0.00073 on the sphere, where
+/// brute force 300 has 0.00017). With `HybridEdges::Aprons` the map's edge lies inside the
+/// marched stretch, and a last stretch that ends inside an apron is marched too: brute force
+/// 300's error, and no bias. At the bench's 512² with its 512² shadow map (3 s on lavapipe);
+/// the bias is the mean signed error over the texels where any method is off by more than 0.1%
+/// of the image's mean (the edges), relative to that mean.
+#[test]
+fn aprons_take_the_bias_off_the_hybrid_s_shadow_edges() {
+    let Some(ctx) = GpuContext::for_tests() else {
+        return;
+    };
+    const EDGE_SIZE: (u32, u32) = (512, 512);
+    let scene = sphere_scene();
+    let (truth, _) = reference_at(&scene, EDGE_SIZE);
+    let mean = truth.iter().map(|&v| f64::from(v)).sum::<f64>() / truth.len() as f64;
+    let hybrid = |edges| {
+        run_at(
+            &ctx,
+            &scene,
+            Method::Hybrid { steps: 50 },
+            512,
+            EDGE_SIZE,
+            edges,
+        )
+    };
+    let (clipped, aprons) = (hybrid(HybridEdges::Clipped), hybrid(HybridEdges::Aprons));
+    let brute = run_at(
+        &ctx,
+        &scene,
+        Method::BruteForce { steps: 300 },
+        512,
+        EDGE_SIZE,
+        HybridEdges::Clipped,
+    );
+    let all = || 0..truth.len();
+    let runs = [&clipped, &aprons, &brute];
+    let edges: Vec<usize> = all()
+        .filter(|&k| {
+            let t = f64::from(truth[k]);
+            runs.iter()
+                .any(|r| (f64::from(r.inscatter[k]) - t).abs() > 1e-3 * mean)
+        })
+        .collect();
+    let bias = |r: &Run| {
+        edges
+            .iter()
+            .map(|&k| f64::from(r.inscatter[k]) - f64::from(truth[k]))
+            .sum::<f64>()
+            / edges.len().max(1) as f64
+            / mean
+    };
+    let [ec, ea, eb] = runs.map(|r| rel_rmse(&r.inscatter, &truth, all()));
+    let [bc, ba, bb] = runs.map(bias);
+    println!(
+        "{}: sphere rel RMSE hybrid 50 clipped {ec:.5}, with aprons {ea:.5}, brute force 300 {eb:.5}; on the {} edge texels, mean signed error / mean: {bc:+.5}, {ba:+.5}, {bb:+.5}\n{}",
+        ctx.describe(),
+        edges.len(),
+        aprons.plan
+    );
+    assert!(
+        runs.iter()
+            .all(|r| r.inscatter.iter().all(|v| v.is_finite()))
+    );
+    assert!(
+        aprons.plan.to_string().contains("aprons of"),
+        "{}",
+        aprons.plan
+    );
+    // Measured on lavapipe: clipped 0.00073, +0.0008 on the edges against brute force's
+    // −0.0007; with aprons 0.00014, −0.0009.
+    assert!(
+        ea <= 1.1 * eb,
+        "hybrid 50 with aprons {ea} against brute force 300 {eb}"
+    );
+    assert!(
+        ba - bb <= 5e-4,
+        "edge bias: with aprons {ba}, brute force {bb}: the hybrid is brighter on the edges"
+    );
+    // What the aprons are for: without them the edges are brighter than brute force's.
+    assert!(ec > 2.0 * eb && bc - bb > 1e-3, "clipped: {ec}, bias {bc}");
 }

@@ -8,8 +8,8 @@ use crepuscular::Error;
 use crepuscular::gpu::GpuContext;
 use crepuscular::scene::{Camera, Medium, PointLight, SpotLight};
 use crepuscular::volumetric::{
-    Decision, Light, Method, Occluder, Scale, ShadowFilter, Stage, StepPlacement, Upsample,
-    VolumetricFrame, VolumetricPlan, VolumetricQuality, VolumetricShadowConfig,
+    Decision, HybridEdges, Light, Method, Occluder, Scale, ShadowFilter, Stage, StepPlacement,
+    Upsample, VolumetricFrame, VolumetricPlan, VolumetricQuality, VolumetricShadowConfig,
     VolumetricShadowPass, VolumetricTargets,
 };
 use crepuscular_dev::render::render_depth;
@@ -31,6 +31,7 @@ fn quality_a() -> VolumetricQuality {
         shadow_map_size: 32,
         f_prime_size: (16, 16),
         shadow_filter: ShadowFilter::Pcf,
+        hybrid_edges: HybridEdges::Clipped,
     }
 }
 
@@ -41,6 +42,7 @@ fn quality_b() -> VolumetricQuality {
         shadow_filter: ShadowFilter::Vsm {
             bleed_reduction: 0.2,
         },
+        hybrid_edges: HybridEdges::Aprons,
     }
 }
 

@@ -67,6 +67,11 @@ struct VolumetricUniforms {
     // which make the smoothstep 1 everywhere).
     cos_inner: f32,
     cos_outer: f32,
+    // 1: the hybrid's volumes have aprons (HybridEdges::Aprons), else 0.
+    aprons: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 
 // The six faces of the light's cube shadow map: world → clip of each face (reverse-Z, infinite).

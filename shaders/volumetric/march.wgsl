@@ -369,7 +369,8 @@ fn lit_segment(ray: Ray, a: f32, b: f32) -> vec3<f32> {
 // on the entry point and the path's length, never on the crossings, so the sampling planes do
 // not crease where the farthest crossing jumps (as uniform subdivision of [t_a, t_b] does).
 // Between N and 8N steps: a longer stretch gets longer steps.
-// The visibilities v.x of [lo, t_a] and v.y of [t_b, hi] scale the steps outside [t_a, t_b].
+// The visibilities v.x of [lo, t_a] and v.y of [t_b, hi] scale the steps outside [t_a, t_b]
+// (a `MIXED_STRETCH` one is shadow-tested step by step).
 fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
     let steps = max(u.steps, 1u);
     let d0 = length(u.eye + lo * ray.dir - u.light);
@@ -387,9 +388,9 @@ fn march_planes(ray: Ray, lo: f32, hi: f32, t_a: f32, t_b: f32, v: vec2<f32>) ->
         let mid = 0.5 * (x0 + x1);
         let p = u.eye + mid * ray.dir;
         var w = emission(p);
-        if mid < t_a {
+        if mid < t_a && v.x >= 0.0 {
             w *= v.x;
-        } else if mid > t_b {
+        } else if mid > t_b && v.y >= 0.0 {
             w *= v.y;
         } else {
             w *= light_visibility(p);
@@ -409,15 +410,47 @@ fn stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
     return light_visibility(u.eye + (0.5 * (a + b)) * ray.dir);
 }
 
+// The same for the stretch after the last crossing, [t_b, surface]. With aprons
+// (HybridEdges::Aprons, u.aprons = 1): two lookups, at its middle and at the middle of its
+// last of `u.steps` equal steps. No boundary crosses it, so they agree unless the surface lies
+// inside an apron (`VolumeGeometry::add_instance_with_apron`), where the shadow map's own edge
+// can reach a texel or two beyond the exact boundary: then the stretch is `MIXED_STRETCH` and
+// is marched. (The stretch before the first crossing keeps one lookup: it ends on that
+// crossing, and with the eye in a shadow that is the exact boundary, where the map's edge may
+// err either way.)
+const MIXED_STRETCH: f32 = -1.0;
+
+fn last_stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
+    if u.aprons < 0.5 {
+        return stretch_visibility(ray, a, b);
+    }
+    if empty_stretch(a, b) {
+        return 1.0;
+    }
+    let h = 0.5 / f32(max(u.steps, 1u));
+    let v0 = light_visibility(u.eye + (0.5 * (a + b)) * ray.dir);
+    let v1 = light_visibility(u.eye + mix(a, b, 1.0 - h) * ray.dir);
+    return select(MIXED_STRETCH, 0.5 * (v0 + v1), abs(v1 - v0) <= 1e-3);
+}
+
+// A stretch outside [t_a, t_b] with visibility v: v times its airlight, or marched where it is
+// `MIXED_STRETCH`.
+fn outer_stretch(ray: Ray, a: f32, b: f32, v: f32) -> vec3<f32> {
+    if v < 0.0 {
+        return march_shadowed(ray, a, b, u.steps);
+    }
+    return v * lit_segment(ray, a, b);
+}
+
 // The ray within the light's reach, marched with shadows over [t_a, t_b]; the stretches before
 // and after have the constant visibilities v.x and v.y (1: lit; see `scatter_split`).
 fn scatter_between(ray: Ray, reach: vec2<f32>, t_a: f32, t_b: f32, v: vec2<f32>) -> vec3<f32> {
     if LIGHT_KIND == 2u && u.seed_planes > 0.5 {
         return march_planes(ray, reach.x, reach.y, t_a, t_b, v);
     }
-    var sum = v.x * lit_segment(ray, reach.x, t_a);
+    var sum = outer_stretch(ray, reach.x, t_a, v.x);
     sum += march_shadowed(ray, t_a, t_b, u.steps);
-    sum += v.y * lit_segment(ray, t_b, reach.y);
+    sum += outer_stretch(ray, t_b, reach.y, v.y);
     return sum;
 }
 
@@ -442,7 +475,7 @@ fn scatter_split(ray: Ray, t_a_in: f32, t_b_in: f32) -> vec3<f32> {
     }
     let t_a = clamp(t_a_in, reach.x, reach.y);
     let t_b = clamp(t_b_in, t_a, reach.y);
-    let v = vec2<f32>(stretch_visibility(ray, reach.x, t_a), stretch_visibility(ray, t_b, reach.y));
+    let v = vec2<f32>(stretch_visibility(ray, reach.x, t_a), last_stretch_visibility(ray, t_b, reach.y));
     return scatter_between(ray, reach, t_a, t_b, v);
 }
 

@@ -302,6 +302,31 @@ pub enum ShadowFilter {
     },
 }
 
+/// How the hybrid ([`Method::Hybrid`]) draws the edges of shadows, where the shadow map and the
+/// exact shadow volumes disagree: the map's shadow reaches up to a texel or two past the exact
+/// boundary (its texels, its filter's ramp), or falls short of it. See docs/volumetric.md,
+/// "The hybrid's edges".
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HybridEdges {
+    /// The march runs only between the exact volumes' nearest and farthest crossings and takes
+    /// the rest of the ray as lit or shadowed throughout, so the volumes clip the map's shadow
+    /// to the exact one: where the map's shadow reaches past the boundary (a wide occluder seen
+    /// at a grazing angle: the canopy) that is exact, but the half of a soft edge's ramp that
+    /// falls inside the exact shadow is marched and the half outside is not, so soft edges are
+    /// a little too bright (the sphere at 512²: rel RMSE 0.00073 against brute force 300's
+    /// 0.00017). The cheapest.
+    #[default]
+    Clipped,
+    /// Beside every edge quad of the volumes, on the side away from its occluder, an **apron**
+    /// turned outwards by 1.5 texels of the shadow map (2.5 with variance shadow maps), closed
+    /// toward the edge: the map's whole edge lies between the crossings and is marched, and a
+    /// last stretch that ends inside an apron (two lookups disagree) is marched too. Soft edges
+    /// are then as brute force draws them, with no bias (the sphere: 0.00015; the canopy
+    /// 0.0006), at the cost of twice the edge quads' fragments and the steps of the aprons
+    /// (×1.5–2 on the many-edged sculpture, for no gain there).
+    Aprons,
+}
+
 /// Construction-time options of a [`VolumetricShadowPass`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VolumetricShadowConfig {
@@ -331,6 +356,8 @@ pub struct VolumetricShadowConfig {
     pub min_radiance: f32,
     /// The shadow-map query of the march.
     pub shadow_filter: ShadowFilter,
+    /// How the hybrid draws the edges of shadows (ignored by the other methods).
+    pub hybrid_edges: HybridEdges,
 }
 
 impl Default for VolumetricShadowConfig {
@@ -344,6 +371,7 @@ impl Default for VolumetricShadowConfig {
             shadow_bias: 0.004,
             min_radiance: 0.0,
             shadow_filter: ShadowFilter::Pcf,
+            hybrid_edges: HybridEdges::Clipped,
         }
     }
 }
@@ -359,6 +387,8 @@ pub struct VolumetricQuality {
     pub f_prime_size: (u32, u32),
     /// The march's shadow-map query ([`VolumetricShadowConfig::shadow_filter`]).
     pub shadow_filter: ShadowFilter,
+    /// The hybrid's shadow edges ([`VolumetricShadowConfig::hybrid_edges`]).
+    pub hybrid_edges: HybridEdges,
 }
 
 impl Default for VolumetricQuality {
@@ -374,6 +404,7 @@ impl VolumetricShadowConfig {
             shadow_map_size: self.shadow_map_size,
             f_prime_size: self.f_prime_size,
             shadow_filter: self.shadow_filter,
+            hybrid_edges: self.hybrid_edges,
         }
     }
 
@@ -383,6 +414,7 @@ impl VolumetricShadowConfig {
             shadow_map_size: quality.shadow_map_size,
             f_prime_size: quality.f_prime_size,
             shadow_filter: quality.shadow_filter,
+            hybrid_edges: quality.hybrid_edges,
             ..*self
         }
     }

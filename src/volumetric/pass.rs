@@ -317,8 +317,8 @@ impl VolumetricShadowPass {
         }
     }
 
-    /// Changes the quality (shadow-map size, F′ table size, shadow filter) without rebuilding
-    /// the pass: the meshes, the layouts and the pipelines already built are kept, and in every
+    /// Changes the quality (shadow-map size, F′ table size, shadow filter, hybrid edges) without
+    /// rebuilding the pass: the meshes, the layouts and the pipelines already built are kept, and in every
     /// light slot only what the change affects is made again:
     ///
     /// | changed | at the next [`prepare`](Self::prepare) of each light slot |
@@ -326,6 +326,7 @@ impl VolumetricShadowPass {
     /// | `shadow_map_size` | the shadow map, its depth buffer and moments reallocated at the new size and rendered (the moments with `Vsm`); the light volume's mesh made for the new grid ([`Method::LightVolume`](super::Method::LightVolume)); the F′ table kept |
     /// | `f_prime_size` | the F′ table reallocated at the new size and built; the shadow map kept |
     /// | `shadow_filter` | nothing reallocated: the shadow map and F′ table kept, the march's pipeline for the new filter built (once, as any pipeline); with `Vsm`, the moments of the kept shadow map computed where they are not up to date |
+    /// | `hybrid_edges` | nothing reallocated: the hybrid's shadow volumes made again (with or without aprons) |
     ///
     /// Nothing is reallocated by `set_quality` itself, so a change undone before the next
     /// `prepare` costs nothing (the old textures are freed when their replacements are made).

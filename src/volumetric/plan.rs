@@ -7,7 +7,7 @@ use super::geometry::{FrameGeometry, SunMap, spot_misses_view};
 use super::uniforms::LightKind;
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
 use super::{
-    Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricQuality,
+    HybridEdges, Light, LightFrame, MeshId, Method, ShadowFilter, Upsample, VolumetricQuality,
     VolumetricShadowConfig,
 };
 pub use crate::plan::Decision;
@@ -459,6 +459,10 @@ impl QualityChange {
                     "shadow filter {:?} → {:?}",
                     a.shadow_filter, b.shadow_filter
                 )),
+                "hybrid_edges" if a.hybrid_edges != b.hybrid_edges => Some(format!(
+                    "hybrid edges {:?} → {:?}",
+                    a.hybrid_edges, b.hybrid_edges
+                )),
                 _ => None,
             })
             .collect();
@@ -475,6 +479,8 @@ pub(crate) struct VolumeCounts {
     pub caps: usize,
     /// Edge quads.
     pub edge_quads: usize,
+    /// Aprons beside them ([`HybridEdges::Aprons`]).
+    pub aprons: usize,
 }
 
 /// Everything [`decide`] decided for a frame: the public plan, and what the stages need of it.
@@ -704,15 +710,19 @@ pub(crate) fn decide(
             Method::Hybrid { .. } => {
                 // The polygons depend on the light and the occluders only (they reach
                 // infinity), so a frame that changed neither reuses those already uploaded.
-                let key = ShadowMapKey::of(frame, 0);
+                // (Their aprons follow the shadow map's texel: the key's size is the apron's
+                // angle, bit for bit.)
+                let apron = apron_angle(frame, config);
+                let key = ShadowMapKey::of(frame, apron.to_bits());
                 let (counts, reused) = match &cache.volumes {
                     Some((k, counts)) if *k == key => (*counts, true),
                     _ => {
-                        let volume = shadow_volumes(frame, casters);
+                        let volume = shadow_volumes(frame, casters, apron);
                         let counts = VolumeCounts {
                             triangles: volume.triangle_count(),
                             caps: volume.caps,
                             edge_quads: volume.edge_quads,
+                            aprons: volume.aprons,
                         };
                         out.volume = Some(volume);
                         (counts, false)
@@ -730,10 +740,19 @@ pub(crate) fn decide(
                     Stage::ShadowVolumes,
                     Decision::Run,
                     format!(
-                        "{} triangles ({} near caps, {} edge quads to infinity){}",
+                        "{} triangles ({} near caps, {} edge quads to infinity{}){}",
                         counts.triangles,
                         counts.caps,
                         counts.edge_quads,
+                        if counts.aprons > 0 {
+                            format!(
+                                ", {} aprons of {:.2} mrad beside them",
+                                counts.aprons,
+                                1e3 * apron
+                            )
+                        } else {
+                            String::new()
+                        },
                         if reused {
                             ", reused: the light and the occluders did not change"
                         } else {
@@ -1012,13 +1031,39 @@ fn nothing_to_scatter(
     }
 }
 
-/// The shadow-volume polygons of every occluder, extruded to infinity.
-fn shadow_volumes(frame: &LightFrame<'_>, casters: &[ShadowCaster]) -> VolumeGeometry {
+/// Texels of the shadow map by which its shadow can reach beyond the exact one, at most: half
+/// a texel from rasterising the occluder's edge at texel centres, and the filter's reach (PCF's
+/// bilinear ramp: half a texel; the variance moments' 3 × 3 box: one and a half), with half a
+/// texel to spare.
+fn apron_texels(filter: ShadowFilter) -> f32 {
+    match filter {
+        ShadowFilter::Pcf => 1.5,
+        ShadowFilter::Vsm { .. } => 2.5,
+    }
+}
+
+/// The angle of the hybrid's aprons ([`VolumeGeometry::add_instance_with_apron`]):
+/// [`apron_texels`] times the largest angle a shadow-map texel spans (at a face's centre: 2/N
+/// for a cube face, 2·tan(φ/2)/N for a spotlight's).
+fn apron_angle(frame: &LightFrame<'_>, config: &VolumetricShadowConfig) -> f32 {
+    if config.hybrid_edges == HybridEdges::Clipped {
+        return 0.0;
+    }
+    let half_extent = match frame.light {
+        Light::Spot { light, .. } => (0.5 * light.fov_deg.to_radians()).tan(),
+        Light::Point(_) | Light::Directional(_) => 1.0,
+    };
+    apron_texels(config.shadow_filter) * 2.0 * half_extent / config.shadow_map_size as f32
+}
+
+/// The shadow-volume polygons of every occluder, extruded to infinity, with aprons of `apron`
+/// radians.
+fn shadow_volumes(frame: &LightFrame<'_>, casters: &[ShadowCaster], apron: f32) -> VolumeGeometry {
     let mut volume = VolumeGeometry::default();
     for o in frame.occluders {
         // `decide` runs the hybrid only when every occluder is owned.
         if let ShadowCaster::Owned { adjacency, .. } = &casters[o.mesh.0 as usize] {
-            volume.add_instance(adjacency, &o.transform, frame.light.position());
+            volume.add_instance_with_apron(adjacency, &o.transform, frame.light.position(), apron);
         }
     }
     volume

@@ -12,7 +12,9 @@
 use super::geometry::{
     FrameGeometry, LightVolumeTiles, SunMap, cube_face_view_proj, spot_view_proj,
 };
-use super::{Light, LightFrame, ShadowFilter, StepPlacement, Upsample, VolumetricShadowConfig};
+use super::{
+    HybridEdges, Light, LightFrame, ShadowFilter, StepPlacement, Upsample, VolumetricShadowConfig,
+};
 use glam::{Mat4, Vec3};
 
 /// The light, as the scattering shader is specialised for it (`LIGHT_KIND`).
@@ -181,6 +183,15 @@ pub struct VolumetricUniforms {
     pub cos_inner: f32,
     /// cos of its outer angle (−2 without a falloff: the smoothstep is then 1 everywhere).
     pub cos_outer: f32,
+    /// 1 with [`HybridEdges::Aprons`](crate::volumetric::HybridEdges::Aprons): the hybrid's
+    /// last stretch is looked up twice and marched where the two disagree; else 0.
+    pub aprons: f32,
+    /// Padding to 16 bytes.
+    pub _pad0: f32,
+    /// Padding.
+    pub _pad1: f32,
+    /// Padding.
+    pub _pad2: f32,
 }
 
 /// How far in front of the caller's surface, relative to its view depth, a shadow-volume
@@ -245,6 +256,7 @@ impl VolumetricUniforms {
             ndc_offset: offset.to_array(),
             cos_inner: -1.0,
             cos_outer: -2.0,
+            aprons: f32::from(u8::from(config.hybrid_edges == HybridEdges::Aprons)),
             ..Default::default()
         };
         if let Light::Spot {
@@ -473,7 +485,8 @@ mod tests {
                 depth_threshold, bilateral_depth_sigma, bilateral_spatial_sigma, vsm_range,
                 scattering_size, shadow_map_size, light_kind, spot_right, seed_planes, spot_up,
                 sin_fov, spot_forward, tan_half_fov, lit_steps, shadow_filter,
-                vsm_bleed_reduction, inv_depth_slope, ndc_offset, cos_inner, cos_outer),
+                vsm_bleed_reduction, inv_depth_slope, ndc_offset, cos_inner, cos_outer, aprons,
+                _pad0, _pad1, _pad2),
         );
         assert_eq!(span as usize, size_of::<VolumetricUniforms>());
         let span = check(

@@ -24,6 +24,18 @@
 //! or more faces) — keeps its quad. A near cap is kept for every triangle. For a closed mesh
 //! this is the classic silhouette volume plus front caps; for an open one it is still exact.
 //!
+//! # Aprons
+//! The march reads the shadow map, whose shadow is not the exact one: it reaches up to a texel
+//! or two past the exact boundary (the texels' centres, the filter's ramp) or falls short of
+//! it. With [`HybridEdges::Aprons`](super::HybridEdges::Aprons) every kept edge quad gets an
+//! apron on the side away from its occluder ([`VolumeGeometry::add_instance_with_apron`]): the
+//! quad turned outwards about the line through the light along the edge, by 1.5 texels of the
+//! map (2.5 with variance shadow maps), and a thin quad joining the two finite edges. With the
+//! edge quad they close a wedge, so a ray through it has crossings on both sides and the map's
+//! edge is marched; without them ([`HybridEdges::Clipped`](super::HybridEdges::Clipped)) the
+//! exact volumes clip the map's shadow. Aprons add polygons but take nothing away, so the
+//! property above still holds.
+//!
 //! # Why on the CPU
 //! Silhouette extraction is a pass over the edge list per instance per frame (microseconds for
 //! the paper's scenes, milliseconds for 100k triangles), and output size varies with the view
@@ -32,7 +44,7 @@
 //! exact position, so seams with duplicated vertices do not turn into boundary edges.
 
 use crate::scene::Mesh;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Quat, Vec3, Vec4};
 use std::collections::HashMap;
 
 /// The undirected edges of a mesh with the triangles adjacent to each (built once per mesh).
@@ -117,6 +129,9 @@ pub struct VolumeGeometry {
     pub edge_quads: usize,
     /// Caps (near caps only: the far caps lie at infinity).
     pub caps: usize,
+    /// Aprons beside the edge quads ([`VolumeGeometry::add_instance_with_apron`]), two quads
+    /// each.
+    pub aprons: usize,
 }
 
 impl VolumeGeometry {
@@ -125,6 +140,27 @@ impl VolumeGeometry {
     /// docs). Triangles and edges with a vertex within 1e-6 of the light are skipped (their
     /// shadow is not defined).
     pub fn add_instance(&mut self, adj: &EdgeAdjacency, transform: &Mat4, light: Vec3) {
+        self.add_instance_with_apron(adj, transform, light, 0.0);
+    }
+
+    /// [`add_instance`](Self::add_instance), and beside every kept edge quad, on the side away
+    /// from the occluder, an **apron**: the quad turned outwards by `apron` radians about the
+    /// line through the light along the edge, and the thin quad joining the two finite edges,
+    /// so that with the edge quad they close a wedge around the outside of the shadow's
+    /// boundary. A ray through the wedge crosses its walls on both sides, so its stretch there
+    /// lies between its nearest and farthest crossings and is marched. The shadow map's shadow
+    /// reaches up to a texel or two beyond the exact boundary (its texels, its filter); without
+    /// the apron the hybrid marches only inside the exact shadow, treats that overhang as lit,
+    /// and so draws the intersection of the two shadows: too bright along every edge (issue 11).
+    /// `0` adds no apron. An edge whose triangles lie on both sides of its plane (non-manifold)
+    /// gets one on each side.
+    pub fn add_instance_with_apron(
+        &mut self,
+        adj: &EdgeAdjacency,
+        transform: &Mat4,
+        light: Vec3,
+        apron: f32,
+    ) {
         let world: Vec<Vec3> = adj
             .welded
             .iter()
@@ -178,6 +214,50 @@ impl VolumeGeometry {
             let (pa, pb) = (finite(*a), finite(*b));
             self.vertices.extend_from_slice(&[pa, pb, fb, pa, fb, fa]);
             self.edge_quads += 1;
+            if apron > 0.0 {
+                let (wa, wb) = (world[*a as usize], world[*b as usize]);
+                // Which sides of the plane through the light and the edge the triangles lie on.
+                let n = (wa - light).cross(wb - light);
+                let (mut below, mut above) = (false, false);
+                for &t in tris {
+                    for &c in adj.corners[t as usize]
+                        .iter()
+                        .filter(|&&c| c != *a && c != *b)
+                    {
+                        let side = n.dot(world[c as usize] - light);
+                        below |= side < 0.0;
+                        above |= side > 0.0;
+                    }
+                }
+                let axis = (wb - wa).normalize_or_zero();
+                if axis == Vec3::ZERO {
+                    continue;
+                }
+                // Turning by +apron about `axis` moves the edge toward +n.
+                let toward_n = axis.cross((wa + wb) * 0.5 - light).dot(n) > 0.0;
+                let mut turn = |angle: f32| {
+                    let q = Quat::from_axis_angle(axis, angle);
+                    let qa = (light + q * (wa - light)).extend(1.0);
+                    let qb = (light + q * (wb - light)).extend(1.0);
+                    let (ga, gb) = (
+                        (q * fa.truncate()).extend(0.0),
+                        (q * fb.truncate()).extend(0.0),
+                    );
+                    self.vertices
+                        .extend_from_slice(&[qa, qb, gb, qa, gb, ga, pa, pb, qb, pa, qb, qa]);
+                    self.aprons += 1;
+                };
+                let sign = if toward_n { 1.0 } else { -1.0 };
+                // The occluder's side gets none; an edge with triangles on both sides, or on
+                // neither (all in the plane), gets one on each.
+                let both = above == below;
+                if !above || both {
+                    turn(sign * apron);
+                }
+                if !below || both {
+                    turn(-sign * apron);
+                }
+            }
         }
     }
 
@@ -337,6 +417,47 @@ mod tests {
                 assert!((v.truncate().length() - 1.0).abs() < 1e-6 && v.y < 0.0);
             }
         }
+    }
+
+    #[test]
+    fn aprons_turn_outwards_by_their_angle() {
+        let mesh = Mesh::quad(Vec3::ZERO, Vec3::Y, 1.0);
+        let adj = EdgeAdjacency::new(&mesh);
+        let light = Vec3::new(0.2, 5.0, -0.1);
+        let angle = 0.01;
+        let mut g = VolumeGeometry::default();
+        g.add_instance_with_apron(&adj, &Mat4::IDENTITY, light, angle);
+        assert_eq!((g.edge_quads, g.aprons), (4, 4));
+        // Two near caps, then per edge: its quad (6 vertices), the turned quad (6) and the
+        // quad joining the two finite edges (6).
+        assert_eq!(g.vertices.len(), 6 + 4 * 18);
+        for edge in g.vertices[6..].chunks_exact(18) {
+            let (quad, turned, joint) = (&edge[..6], &edge[6..12], &edge[12..]);
+            for (p, q) in [(quad[0], turned[0]), (quad[1], turned[1])] {
+                assert!(p.w == 1.0 && q.w == 1.0);
+                let (p, q) = (p.truncate(), q.truncate());
+                // Turned about the line through the light: the same distance from it.
+                assert!(((p - light).length() - (q - light).length()).abs() < 1e-5);
+                // Outwards: away from the quad's centre.
+                let out = |v: Vec3| Vec3::new(v.x, 0.0, v.z).length();
+                assert!(out(q) > out(p), "{p} → {q} turns inwards");
+            }
+            // The turned quad's plane (through the light) is `angle` from the edge quad's.
+            let normal = |a: Vec4, b: Vec4| (a.truncate() - light).cross(b.truncate() - light);
+            let dihedral = normal(quad[0], quad[1]).angle_between(normal(turned[0], turned[1]));
+            assert!((dihedral - angle).abs() < 1e-4, "{dihedral}");
+            // The far vertices are the turned directions, at infinity.
+            for v in [turned[2], turned[5]] {
+                assert!(v.w == 0.0 && (v.truncate().length() - 1.0).abs() < 1e-5);
+            }
+            // The joint spans the two finite edges.
+            assert_eq!(joint[0], quad[0]);
+            assert_eq!(joint[2], turned[1]);
+        }
+        // No apron at angle 0 (HybridEdges::Clipped).
+        let mut plain = VolumeGeometry::default();
+        plain.add_instance_with_apron(&adj, &Mat4::IDENTITY, light, 0.0);
+        assert_eq!((plain.aprons, plain.vertices.len()), (0, 6 + 4 * 6));
     }
 
     #[test]

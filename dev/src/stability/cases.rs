@@ -18,7 +18,7 @@ use crepuscular::scene::{
     Camera, CameraMatrices, ConeFalloff, DepthConvention, DirectionalLight, Material, PointLight,
     SpotLight,
 };
-use crepuscular::volumetric::{Method, VolumetricShadowConfig};
+use crepuscular::volumetric::{HybridEdges, Method, VolumetricShadowConfig};
 use glam::camera::rh::proj::directx as proj;
 use glam::{Mat4, Vec2, Vec3};
 
@@ -405,7 +405,30 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
             ));
         }),
     ));
-    with_light_volume(cases)
+    with_aprons(with_light_volume(cases))
+}
+
+/// `cases`, then each that runs the hybrid under a point light or a spotlight again with
+/// `HybridEdges::Aprons` (named "aprons: …", held to the same bound).
+fn with_aprons(cases: Vec<Case>) -> Vec<Case> {
+    let again: Vec<Case> = cases
+        .iter()
+        .filter(|c| match &c.kind {
+            Kind::Vol(v) => {
+                matches!(v.method, Method::Hybrid { .. }) && !matches!(v.light, VolLight::Sun(_))
+            }
+            Kind::Env(_) => false,
+        })
+        .map(|c| {
+            let mut a = c.clone();
+            a.name = Box::leak(format!("aprons: {}", c.name).into_boxed_str());
+            if let Kind::Vol(v) = &mut a.kind {
+                v.config.hybrid_edges = HybridEdges::Aprons;
+            }
+            a
+        })
+        .collect();
+    cases.into_iter().chain(again).collect()
 }
 
 /// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the

@@ -31,6 +31,8 @@ pub struct Variant {
     /// Under a textured spotlight: the seed's sampling planes (`StepPlacement::SeedPlanes`)
     /// rather than equal steps (`Uniform`). Point lights ignore it.
     pub planes: bool,
+    /// The hybrid with `HybridEdges::Aprons`: a pass of its own.
+    pub aprons: bool,
 }
 
 impl Variant {
@@ -43,6 +45,7 @@ impl Variant {
             scale: Scale::Full,
             vsm: false,
             planes: false,
+            aprons: false,
         }
     }
 
@@ -63,6 +66,7 @@ impl Variant {
             scale,
             vsm: false,
             planes: true,
+            aprons: false,
         }
     }
 
@@ -73,6 +77,7 @@ impl Variant {
             scale: Scale::Full,
             vsm: false,
             planes: false,
+            aprons: false,
         }
     }
 
@@ -84,6 +89,15 @@ impl Variant {
         }
     }
 
+    /// The hybrid with `steps` steps at full resolution, with `HybridEdges::Aprons` (under a
+    /// textured spotlight, with the seed's sampling planes).
+    pub const fn hybrid_aprons(steps: u32) -> Variant {
+        Variant {
+            aprons: true,
+            ..Variant::hybrid(steps, Scale::Full)
+        }
+    }
+
     /// The name in tables.
     pub fn label(&self) -> &'static str {
         match self.method {
@@ -91,15 +105,23 @@ impl Variant {
             Some(Method::BruteForce { .. }) if self.planes => "brute force, planes",
             Some(Method::BruteForce { .. }) => "brute force",
             Some(Method::Hybrid { .. }) if self.vsm => "hybrid, VSM",
+            Some(Method::Hybrid { .. }) if self.aprons => "hybrid, aprons",
             Some(Method::Hybrid { .. }) => "hybrid",
             Some(Method::LightVolume) => "light volume",
             Some(Method::Auto { .. }) => "auto",
         }
     }
 
-    /// Which of [`SceneGpu::passes`] measures it: one per scale with PCF, then the VSM pass.
+    /// Which of [`SceneGpu::passes`] measures it: one per scale with PCF, then the VSM pass,
+    /// then the pass with aprons.
     pub fn pass_index(&self) -> usize {
-        if self.vsm { 3 } else { scale_index(self.scale) }
+        if self.vsm {
+            3
+        } else if self.aprons {
+            4
+        } else {
+            scale_index(self.scale)
+        }
     }
 
     /// The step count (`None` without the pass).
@@ -132,6 +154,7 @@ impl Variant {
         };
         let base = match (self.vsm, self.planes, self.method) {
             (true, _, _) => format!("{base}_vsm"),
+            (false, _, _) if self.aprons => format!("{base}_aprons"),
             (false, true, Some(Method::BruteForce { .. })) => format!("{base}_planes"),
             _ => base,
         };
@@ -157,6 +180,9 @@ impl Variant {
         let (rest, vsm) = rest
             .strip_suffix("_vsm")
             .map_or((rest, false), |r| (r, true));
+        let (rest, aprons) = rest
+            .strip_suffix("_aprons")
+            .map_or((rest, false), |r| (r, true));
         let (rest, planes) = rest
             .strip_suffix("_planes")
             .map_or((rest, false), |r| (r, true));
@@ -171,6 +197,7 @@ impl Variant {
             let n = rest.strip_prefix("hybrid")?.parse().ok()?;
             Variant {
                 vsm,
+                aprons,
                 ..Variant::hybrid(n, Scale::Full)
             }
         };
@@ -334,6 +361,7 @@ pub const NO_FOG: Variant = Variant {
     scale: Scale::Full,
     vsm: false,
     planes: false,
+    aprons: false,
 };
 /// The seed's brute force: what every speed-up is relative to.
 pub const BASELINE: Variant = Variant::brute(150);
@@ -386,6 +414,11 @@ impl Setup {
                 .iter()
                 .copied()
                 .chain([Variant::light_volume()])
+                .chain(if quick {
+                    vec![Variant::hybrid_aprons(50)]
+                } else {
+                    vec![Variant::hybrid_aprons(50), Variant::hybrid_aprons(100)]
+                })
                 .collect(),
             seed_hybrid: Variant::hybrid(50, Scale::Full),
             sweep: if quick {
@@ -408,6 +441,7 @@ impl Setup {
                 BASELINE,
                 Variant::brute_planes(150),
                 TEXTURED_HYBRID,
+                Variant::hybrid_aprons(150),
             ],
             seed_hybrid: TEXTURED_HYBRID,
             sweep: if quick {

@@ -424,9 +424,9 @@ fn march_planes(
         let mid = 0.5 * (x0 + x1);
         let p = eye + mid * ray.dir;
         let mut w = emission(inp, p);
-        if mid < t_a {
+        if mid < t_a && v.x >= 0.0 {
             w *= v.x;
-        } else if mid > t_b {
+        } else if mid > t_b && v.y >= 0.0 {
             w *= v.y;
         } else {
             w *= light_visibility(inp, p);
@@ -447,6 +447,34 @@ fn stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> f32 {
     )
 }
 
+/// `MIXED_STRETCH` of march.wgsl: a last stretch whose two lookups disagree, marched.
+const MIXED_STRETCH: f32 = -1.0;
+
+fn last_stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> f32 {
+    if inp.uniforms.aprons < 0.5 {
+        return stretch_visibility(inp, ray, a, b);
+    }
+    if empty_stretch(a, b) {
+        return 1.0;
+    }
+    let h = 0.5 / inp.uniforms.steps.max(1) as f32;
+    let eye = Vec3::from_array(inp.uniforms.eye);
+    let v0 = light_visibility(inp, eye + (0.5 * (a + b)) * ray.dir);
+    let v1 = light_visibility(inp, eye + (a + (b - a) * (1.0 - h)) * ray.dir);
+    if (v1 - v0).abs() <= 1e-3 {
+        0.5 * (v0 + v1)
+    } else {
+        MIXED_STRETCH
+    }
+}
+
+fn outer_stretch(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, v: f32) -> Vec3 {
+    if v < 0.0 {
+        return march_segment(inp, ray, a, b, inp.uniforms.steps, true);
+    }
+    v * lit_segment(inp, ray, a, b)
+}
+
 fn scatter_between(
     inp: &MarchInputs<'_>,
     ray: &Ray,
@@ -458,9 +486,9 @@ fn scatter_between(
     if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 && inp.uniforms.seed_planes > 0.5 {
         return march_planes(inp, ray, reach, t_a, t_b, v);
     }
-    let mut sum = v.x * lit_segment(inp, ray, reach.0, t_a);
+    let mut sum = outer_stretch(inp, ray, reach.0, t_a, v.x);
     sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.steps, true);
-    sum += v.y * lit_segment(inp, ray, t_b, reach.1);
+    sum += outer_stretch(inp, ray, t_b, reach.1, v.y);
     sum
 }
 
@@ -483,7 +511,7 @@ fn scatter_split(inp: &MarchInputs<'_>, ray: &Ray, t_a_in: f32, t_b_in: f32) -> 
     let t_b = t_b_in.clamp(t_a, hi);
     let v = Vec2::new(
         stretch_visibility(inp, ray, lo, t_a),
-        stretch_visibility(inp, ray, t_b, hi),
+        last_stretch_visibility(inp, ray, t_b, hi),
     );
     scatter_between(inp, ray, (lo, hi), t_a, t_b, v)
 }
