@@ -173,7 +173,7 @@ fn texels_differing(a: &[f32], b: &[f32]) -> usize {
 
 const HYBRID: Method = Method::Hybrid { steps: 16 };
 
-/// For each field alone, and for all three: built with A, rendered, moved to B and rendered
+/// For each field alone, and for all four: built with A, rendered, moved to B and rendered
 /// is bit-identical to built with B and rendered; and moved back to A, to A. Both lights
 /// (both slots) are in every frame.
 #[test]
@@ -201,7 +201,14 @@ fn a_pass_moved_to_a_quality_renders_what_a_pass_built_with_it_renders() {
                 ..a
             },
         ),
-        ("all three", b),
+        (
+            "hybrid_edges",
+            VolumetricQuality {
+                hybrid_edges: b.hybrid_edges,
+                ..a
+            },
+        ),
+        ("all four", b),
     ];
     for method in [HYBRID, Method::LightVolume] {
         let Some(mut moved) = setup(a) else {
@@ -227,8 +234,8 @@ fn a_pass_moved_to_a_quality_renders_what_a_pass_built_with_it_renders() {
             );
             assert!(scale > 0.1);
             assert_eq!(after, at_to, "{method:?}, {name}: moved differs from built");
-            if method == HYBRID || name != "shadow_filter" {
-                // The light volume reads distances, not the filter.
+            if method == HYBRID || !matches!(name, "shadow_filter" | "hybrid_edges") {
+                // The light volume reads distances, not the filter, and has no shadow volumes.
                 assert!(
                     quality_matters > 1e-4 * scale,
                     "{method:?}, {name}: the field must change the image"
@@ -320,6 +327,24 @@ fn only_what_a_quality_change_affects_runs_again() {
     let (plan, _) = s.render(HYBRID);
     assert_eq!(decision(&plan, 0, Stage::Moments), Reuse);
     assert!(!reason(&plan, 0, Stage::Scattering).contains("set_quality"));
+
+    // The hybrid's edges: its shadow volumes again, with aprons; maps and tables kept.
+    q.hybrid_edges = HybridEdges::Aprons;
+    s.set(q);
+    let (plan, _) = s.render(HYBRID);
+    println!("hybrid edges:\n{plan}");
+    for k in 0..2 {
+        assert_eq!(decision(&plan, k, Stage::ShadowMap), Reuse);
+        assert_eq!(decision(&plan, k, Stage::FPrimeTable), Reuse);
+        let why = reason(&plan, k, Stage::ShadowVolumes);
+        assert!(
+            why.contains("aprons of") && why.contains("set_quality: hybrid edges Clipped → Aprons"),
+            "{why}"
+        );
+    }
+    assert_eq!(s.pass.shadow_map_texture(), Some(&map));
+    let (plan, _) = s.render(HYBRID);
+    assert!(reason(&plan, 0, Stage::ShadowVolumes).contains("reused"));
 
     // The map size: the shadow maps (and moments) reallocated and rendered, the tables kept.
     q.shadow_map_size = 64;

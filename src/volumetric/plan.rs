@@ -754,9 +754,12 @@ pub(crate) fn decide(
                             String::new()
                         },
                         if reused {
-                            ", reused: the light and the occluders did not change"
+                            ", reused: the light and the occluders did not change".to_string()
                         } else {
-                            ""
+                            cache
+                                .quality
+                                .and_then(|q| q.note(&["hybrid_edges"]))
+                                .map_or(String::new(), |n| format!(", {n}"))
                         }
                     ),
                 );
