@@ -421,14 +421,11 @@ fn stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
 const MIXED_STRETCH: f32 = -1.0;
 
 fn last_stretch_visibility(ray: Ray, a: f32, b: f32) -> f32 {
-    if u.aprons < 0.5 {
-        return stretch_visibility(ray, a, b);
-    }
-    if empty_stretch(a, b) {
-        return 1.0;
+    let v0 = stretch_visibility(ray, a, b);
+    if u.aprons < 0.5 || empty_stretch(a, b) {
+        return v0;
     }
     let h = 0.5 / f32(max(u.steps, 1u));
-    let v0 = light_visibility(u.eye + (0.5 * (a + b)) * ray.dir);
     let v1 = light_visibility(u.eye + mix(a, b, 1.0 - h) * ray.dir);
     return select(MIXED_STRETCH, 0.5 * (v0 + v1), abs(v1 - v0) <= 1e-3);
 }

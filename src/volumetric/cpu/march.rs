@@ -451,15 +451,12 @@ fn stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> f32 {
 const MIXED_STRETCH: f32 = -1.0;
 
 fn last_stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> f32 {
-    if inp.uniforms.aprons < 0.5 {
-        return stretch_visibility(inp, ray, a, b);
-    }
-    if empty_stretch(a, b) {
-        return 1.0;
+    let v0 = stretch_visibility(inp, ray, a, b);
+    if inp.uniforms.aprons < 0.5 || empty_stretch(a, b) {
+        return v0;
     }
     let h = 0.5 / inp.uniforms.steps.max(1) as f32;
     let eye = Vec3::from_array(inp.uniforms.eye);
-    let v0 = light_visibility(inp, eye + (0.5 * (a + b)) * ray.dir);
     let v1 = light_visibility(inp, eye + (a + (b - a) * (1.0 - h)) * ray.dir);
     if (v1 - v0).abs() <= 1e-3 {
         0.5 * (v0 + v1)
