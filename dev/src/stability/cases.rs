@@ -411,53 +411,54 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
 /// `cases`, then each that runs the hybrid under a point light or a spotlight again with
 /// `HybridEdges::Aprons` (named "aprons: …", held to the same bound).
 fn with_aprons(cases: Vec<Case>) -> Vec<Case> {
-    let again: Vec<Case> = cases
-        .iter()
-        .filter(|c| match &c.kind {
-            Kind::Vol(v) => {
-                matches!(v.method, Method::Hybrid { .. }) && !matches!(v.light, VolLight::Sun(_))
-            }
-            Kind::Env(_) => false,
-        })
-        .map(|c| {
-            let mut a = c.clone();
-            a.name = Box::leak(format!("aprons: {}", c.name).into_boxed_str());
-            if let Kind::Vol(v) = &mut a.kind {
-                v.config.hybrid_edges = HybridEdges::Aprons;
-            }
-            a
-        })
-        .collect();
-    cases.into_iter().chain(again).collect()
+    again(
+        cases,
+        "aprons",
+        |v| matches!(v.method, Method::Hybrid { .. }) && !matches!(v.light, VolLight::Sun(_)),
+        |v| v.config.hybrid_edges = HybridEdges::Aprons,
+    )
 }
 
 /// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the
 /// same bound): the light volume must be as stable as the hybrid on every extreme case it
 /// applies to (not a directional light, not a cone falloff: those are errors under it).
 fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
-    let again: Vec<Case> = cases
-        .iter()
+    again(
+        cases,
+        "light volume",
         // Method::LightVolume is an error for a directional light (the light volume is built
         // for a light at a point) and for a spotlight's cone falloff (it does not integrate
         // one).
-        .filter(|c| match &c.kind {
-            Kind::Vol(v) => match v.light {
-                VolLight::Sun(_) => false,
-                VolLight::Spot(s) => s.falloff.is_none(),
-                VolLight::Point(_) => true,
-            },
-            Kind::Env(_) => true,
-        })
+        |v| match v.light {
+            VolLight::Sun(_) => false,
+            VolLight::Spot(s) => s.falloff.is_none(),
+            VolLight::Point(_) => true,
+        },
+        |v| v.method = Method::LightVolume,
+    )
+}
+
+/// `cases`, then each volumetric case that `applies` to again, changed by `change` and named
+/// "`prefix`: …".
+fn again(
+    cases: Vec<Case>,
+    prefix: &str,
+    applies: impl Fn(&VolCase) -> bool,
+    change: impl Fn(&mut VolCase),
+) -> Vec<Case> {
+    let copies: Vec<Case> = cases
+        .iter()
+        .filter(|c| matches!(&c.kind, Kind::Vol(v) if applies(v)))
         .map(|c| {
-            let mut lv = c.clone();
-            lv.name = Box::leak(format!("light volume: {}", c.name).into_boxed_str());
-            if let Kind::Vol(v) = &mut lv.kind {
-                v.method = Method::LightVolume;
+            let mut copy = c.clone();
+            copy.name = Box::leak(format!("{prefix}: {}", c.name).into_boxed_str());
+            if let Kind::Vol(v) = &mut copy.kind {
+                change(v);
             }
-            lv
+            copy
         })
         .collect();
-    cases.into_iter().chain(again).collect()
+    cases.into_iter().chain(copies).collect()
 }
 
 /// The reproducer of the SH diffuse lighting table's error on maps of a few texels.
