@@ -294,6 +294,12 @@ fn light_interval(inp: &MarchInputs<'_>, ray: &Ray) -> (f32, f32) {
     if u.light_kind == LightKind::Point as u32 || u.light_kind == LightKind::Directional as u32 {
         return (0.0, ray.t_end);
     }
+    spot_interval(u, ray.dir, ray.t_end)
+}
+
+/// `spot_interval` of `spot.wgsl`: the part of [0, t_end] of the ray along `dir` inside the
+/// spotlight's square frustum (empty when hi < lo).
+pub(super) fn spot_interval(u: &VolumetricUniforms, dir: Vec3, t_end: f32) -> (f32, f32) {
     let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
     let t = u.tan_half_fov;
     let (fwd, right, up) = (
@@ -302,13 +308,13 @@ fn light_interval(inp: &MarchInputs<'_>, ray: &Ray) -> (f32, f32) {
         Vec3::from_array(u.spot_up),
     );
     let mut lo = 0.0f32;
-    let mut hi = ray.t_end;
+    let mut hi = t_end;
     for k in 0..4u32 {
         let axis = if k < 2 { right } else { up };
         let sign = if k & 1 == 0 { 1.0 } else { -1.0 };
         let n = t * fwd + sign * axis;
         let a = o.dot(n);
-        let b = ray.dir.dot(n);
+        let b = dir.dot(n);
         if b.abs() < 1e-30 {
             if a < 0.0 {
                 hi = -1.0;
@@ -327,8 +333,18 @@ fn emission(inp: &MarchInputs<'_>, p: Vec3) -> Vec3 {
     if u.light_kind != LightKind::TexturedSpot as u32 {
         return Vec3::ONE;
     }
+    spot_emission(u, inp.light_texture, p)
+}
+
+/// `spot_emission` of `spot.wgsl`: the texture's bilinear, edge-clamped weight at p (the white
+/// texel for `None`) times the cone falloff.
+pub(super) fn spot_emission(
+    u: &VolumetricUniforms,
+    light_texture: Option<TexelsRgba<'_>>,
+    p: Vec3,
+) -> Vec3 {
     let white = [[1.0f32; 4]];
-    let (texels, (w, h)) = inp.light_texture.unwrap_or((&white, (1, 1)));
+    let (texels, (w, h)) = light_texture.unwrap_or((&white, (1, 1)));
     let d = p - Vec3::from_array(u.light);
     let pf = d.dot(Vec3::from_array(u.spot_forward)).max(1e-30);
     let scale = 2.0 * u.tan_half_fov * pf;

@@ -228,29 +228,7 @@ impl MarchStage {
             )
         })?;
         if self.white_view.is_none() {
-            let white = texture_2d(
-                device,
-                "volumetric white texel",
-                (1, 1),
-                1,
-                wgpu::TextureFormat::Rgba8Unorm,
-                wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            );
-            queue.write_texture(
-                white.as_image_copy(),
-                &[255; 4],
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(4),
-                    rows_per_image: Some(1),
-                },
-                wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-            );
-            self.white_view = Some(white.create_view(&Default::default()));
+            self.white_view = Some(super::white_texel(device, queue));
         }
         Ok(())
     }

@@ -40,6 +40,33 @@ pub(crate) fn texture_2d(
     })
 }
 
+/// The 1×1 white `Rgba8Unorm` texture that stands in for a spotlight without a texture.
+pub(crate) fn white_texel(device: &wgpu::Device, queue: &wgpu::Queue) -> wgpu::TextureView {
+    let white = texture_2d(
+        device,
+        "volumetric white texel",
+        (1, 1),
+        1,
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+    );
+    queue.write_texture(
+        white.as_image_copy(),
+        &[255; 4],
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4),
+            rows_per_image: Some(1),
+        },
+        wgpu::Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+    );
+    white.create_view(&Default::default())
+}
+
 /// A pipeline layout of `groups` (`None`: a group the entry point does not use).
 pub(crate) fn pipeline_layout(
     device: &wgpu::Device,
