@@ -307,8 +307,8 @@ impl Bench<'_> {
                     Method::Hybrid { steps }
                     | Method::BruteForce { steps }
                     | Method::Auto { steps } => steps,
-                    // Unused: the light volume takes no textured spotlight.
-                    Method::LightVolume => 1,
+                    // The table's steps of the textured light volume.
+                    Method::LightVolume => variant.lit.max(1),
                 },
                 placement: if variant.planes {
                     StepPlacement::SeedPlanes

@@ -312,17 +312,19 @@ fn a_setting_the_pass_refuses_is_an_error_not_a_panic() {
     let Some(ctx) = GpuContext::for_tests() else {
         return;
     };
-    // The light volume cannot integrate a spotlight's texture per crossing.
+    // The light volume blends into float targets, and this context has no FLOAT32_BLENDABLE.
+    assert!(
+        !ctx.device
+            .features()
+            .contains(wgpu::Features::FLOAT32_BLENDABLE)
+    );
     let mut state = ViewerState::new(paper_scene("spotlights", (32, 24)).unwrap(), (32, 24));
     assert!(state.apply(Control::FogMethod(FogMethod::LightVolume)));
     match render_view(&ctx, &state, None) {
-        Ok(_) => panic!("LightVolume under a textured spotlight rendered"),
+        Ok(_) => panic!("LightVolume without FLOAT32_BLENDABLE rendered"),
         Err(e) => {
             println!("{e}");
-            assert!(
-                e.to_lowercase().contains("spot") || e.contains("LightVolume"),
-                "{e}"
-            );
+            assert!(e.contains("FLOAT32_BLENDABLE"), "{e}");
         }
     }
     // The same view with the pass's own choice renders.

@@ -331,6 +331,7 @@ fn light_volume_shader_matches_its_cpu_twin() {
             f_prime: (&f_prime, f_size.0, f_size.1),
             depth: &depth_values,
             view_proj: None,
+            light_texture: None,
         });
         let (rmse, _) = relative_rmse_mae(&got, &twin);
         let worst = got

@@ -597,7 +597,7 @@ fn falloff_spot() -> SpotLight {
 /// quadrature includes the falloff, with the cone crossings as breakpoints), marched like a
 /// textured spotlight by the hybrid and by brute force. The falloff changes the image by far
 /// more than the error. `Method::Auto` falls back to the hybrid and says why;
-/// `Method::LightVolume` is an error.
+/// `Method::LightVolume` integrates the falloff in its per-ray table.
 #[test]
 fn spotlight_cone_falloff_matches_the_exact_reference() {
     let Some(ctx) = context() else {
@@ -655,19 +655,19 @@ fn spotlight_cone_falloff_matches_the_exact_reference() {
         "{plan}"
     );
     assert!(format!("{plan}").contains("cone falloff"), "{plan}");
-    let lights = [lit(32)];
-    let frame = frame_of(
-        s.camera,
-        &s.occluders,
-        (&lights).into(),
-        Method::LightVolume,
-        Scale::Half,
+    // The light volume integrates the falloff per ray (its table cuts at the two cones).
+    let (plan, got) = s.render(&[lit(32)], Method::LightVolume, Scale::Full, [0.0; 4]);
+    assert_eq!(plan.scattering, ScatteringKind::LightVolume, "{plan}");
+    let got: Vec<f32> = got
+        .chunks_exact(4)
+        .flat_map(|c| [c[0], c[1], c[2]])
+        .collect();
+    let (rmse, mae) = relative_rmse_mae(&got, &want);
+    println!("cone falloff, LightVolume (32 steps): rel RMSE {rmse:.4} MAE {mae:.4}");
+    assert!(
+        rmse <= 0.02 && mae <= 0.01,
+        "LightVolume: RMSE {rmse}, MAE {mae}"
     );
-    let err = s
-        .pass
-        .prepare(&s.ctx.device, &s.ctx.queue, &frame)
-        .expect_err("LightVolume under a cone falloff");
-    assert!(err.to_string().contains("cone falloff"), "{err}");
     // A bad falloff is an error, not a NaN.
     for (inner_deg, outer_deg) in [(20.0, 10.0), (-1.0, 10.0), (10.0, 90.0), (f32::NAN, 10.0)] {
         let bad = [Light::Spot {

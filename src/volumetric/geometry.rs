@@ -301,6 +301,12 @@ pub const LIGHT_VOLUME_PLANAR_TOL: f32 = 1e-4;
 /// jump from an occluder to what lies behind it.
 pub const LIGHT_VOLUME_STEP: f32 = 0.25;
 
+/// The nodes of a textured spotlight's per-ray table in the light volume (`light_volume.wgsl`'s
+/// `COOKIE_NODES`): each ray's part inside the frustum is cut into this many equal nodes, and
+/// its cumulative emission-weighted airlight is kept at their ends (this many + 1 layers of a
+/// 3D Rgba32Float texture at the scattering resolution: 528 bytes per scattering texel).
+pub const LIGHT_VOLUME_COOKIE_NODES: u32 = 32;
+
 /// How the light volume's face grids are cut into tiles (`light_volume_params.wgsl`'s
 /// `tile_start`): along each side of a face of N + 1 quads, a one-quad strip at each edge (the
 /// half-texel ring), and between them tiles of [`LIGHT_VOLUME_TILE`] quads, the last one

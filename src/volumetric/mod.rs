@@ -68,6 +68,7 @@ mod uniforms;
 mod validate;
 pub mod volumes;
 
+pub use geometry::LIGHT_VOLUME_COOKIE_NODES;
 pub use pass::VolumetricShadowPass;
 pub use plan::{Decision, LightPlan, ScatteringKind, Stage, StagePlan, VolumetricPlan};
 pub use uniforms::{ShadowFaces, VolumetricUniforms};
@@ -127,11 +128,16 @@ pub enum Method {
     /// light volume, a closed mesh displaced from the shadow map, is rasterised with each
     /// crossing adding ±F′ at its depth (see `docs/volumetric.md`). Exact up to the shadow
     /// map's resolution, for any number of occluders, with no step count. Needs
-    /// `FLOAT32_BLENDABLE` and a light of uniform intensity (a spotlight with a texture or a
-    /// [`ConeFalloff`](crate::scene::ConeFalloff) is an error: use [`Method::Auto`]).
+    /// `FLOAT32_BLENDABLE`; a directional light is an error. Under a spotlight with a texture
+    /// or a [`ConeFalloff`](crate::scene::ConeFalloff) each ray first tabulates its
+    /// emission-weighted airlight along its path through the frustum (`lit_steps` steps, cut
+    /// at every texel-centre line of the texture it crosses, kept at
+    /// [`LIGHT_VOLUME_COOKIE_NODES`](crate::volumetric::LIGHT_VOLUME_COOKIE_NODES) + 1 nodes:
+    /// 528 bytes per scattering texel), and the crossings add ±that instead of ±F′.
     LightVolume,
-    /// [`Method::LightVolume`] where it applies (a light with neither texture nor cone falloff
-    /// on a device with `FLOAT32_BLENDABLE`), else the hybrid with `steps` steps; the plan says
+    /// [`Method::LightVolume`] for a light with neither texture nor cone falloff on a device
+    /// with `FLOAT32_BLENDABLE`, else the hybrid with `steps` steps (a textured or cone-falloff
+    /// spotlight: the light volume's table is memory the caller should ask for); the plan says
     /// which ran and why.
     Auto {
         /// The hybrid's steps, where the hybrid runs (1..=4096).
@@ -153,9 +159,9 @@ impl Method {
 }
 
 impl Method {
-    /// The method that runs under `light`, and why when it is not the one asked for: the light
-    /// volume for an untextured light on a device that can blend into `R32Float`
-    /// (`blendable`), the hybrid otherwise; brute force for a directional light under
+    /// The method that runs under `light`, and why when it is not the one asked for: under
+    /// `Auto`, the light volume for an untextured light on a device that can blend into
+    /// `R32Float` (`blendable`), the hybrid otherwise; brute force for a directional light under
     /// [`Method::Auto`] or [`Method::Hybrid`]. Where an occluder's vertices are in the
     /// engine's buffer (`triangles` false: the CPU cannot build its shadow volumes), the
     /// hybrid gives way to the light volume where that can run, brute force otherwise.
@@ -172,9 +178,9 @@ impl Method {
         if triangles {
             return (method, why);
         }
-        // Where the light volume can run is `Method::Auto`'s rule.
-        let (auto, _) = Method::Auto { steps }.chosen_for_light(light, blendable);
-        if auto == Method::LightVolume {
+        // The light volume runs under any light at a point (a directional light's hybrid is
+        // brute force already) on a device that blends into float targets.
+        if blendable {
             (
                 Method::LightVolume,
                 "the light volume instead of the hybrid: an occluder's vertices are in the engine's buffer, and the hybrid builds its shadow volumes from triangles on the CPU",
@@ -182,7 +188,7 @@ impl Method {
         } else {
             (
                 Method::BruteForce { steps },
-                "brute force instead of the hybrid: an occluder's vertices are in the engine's buffer, the hybrid builds its shadow volumes from triangles on the CPU, and the light volume cannot run here (a textured or cone-falloff spotlight, or no FLOAT32_BLENDABLE)",
+                "brute force instead of the hybrid: an occluder's vertices are in the engine's buffer, the hybrid builds its shadow volumes from triangles on the CPU, and the light volume cannot run here (no FLOAT32_BLENDABLE)",
             )
         }
     }
@@ -207,7 +213,7 @@ impl Method {
                 if uniforms::LightKind::of(light) == uniforms::LightKind::TexturedSpot {
                     (
                         Method::Hybrid { steps },
-                        "Auto chose the hybrid: the light volume does not integrate a spotlight's texture or cone falloff",
+                        "Auto chose the hybrid: under a spotlight with a texture or a cone falloff the light volume keeps a table of 33 Rgba32Float texels per scattering texel (ask for Method::LightVolume to take it)",
                     )
                 } else if !blendable {
                     (
@@ -448,7 +454,9 @@ pub enum Light<'a> {
         texture: Option<&'a wgpu::TextureView>,
         /// With a texture or a cone falloff, the steps of each lit stretch before the first and
         /// after the last shadow-volume crossing (the stretch between them uses the method's
-        /// steps), 1..=4096.
+        /// steps), 1..=4096. Under [`Method::LightVolume`]: the steps of each ray's table,
+        /// rounded up to a multiple of [`LIGHT_VOLUME_COOKIE_NODES`], besides its cuts at the
+        /// texture's texel lines.
         lit_steps: u32,
         /// Where a textured spotlight's steps go (ignored without a texture or falloff).
         placement: StepPlacement,

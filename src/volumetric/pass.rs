@@ -480,6 +480,7 @@ impl VolumetricShadowPass {
                     f_prime: slot.f_prime.view().ok_or_else(missing)?,
                     shadow_map: slot.shadow_map.read_group().ok_or_else(missing)?,
                     scattering: slot.march.view().ok_or_else(missing)?,
+                    light_texture: p.light_texture.as_ref(),
                 };
                 if plan.runs(Stage::LightVolume) {
                     scopes.begin(encoder, "LightVolume");

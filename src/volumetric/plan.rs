@@ -3,7 +3,7 @@
 //! decision, with its reason, from the frame, the pass's configuration and meshes, and what the
 //! pass remembers of the frames it prepared before ([`PlanCache`]).
 
-use super::geometry::{FrameGeometry, SunMap, spot_misses_view};
+use super::geometry::{FrameGeometry, LIGHT_VOLUME_COOKIE_NODES, SunMap, spot_misses_view};
 use super::uniforms::LightKind;
 use super::volumes::{EdgeAdjacency, VolumeGeometry, segment_blocked};
 use super::{
@@ -681,17 +681,35 @@ pub(crate) fn decide(
                     Decision::Skip,
                     "the light volume replaces the shadow volumes",
                 );
+                let table = match frame.light {
+                    Light::Spot { lit_steps, .. } if out.light == LightKind::TexturedSpot => {
+                        let (w, h) = geometry.coarse;
+                        let nodes = LIGHT_VOLUME_COOKIE_NODES;
+                        let bytes = u64::from(w) * u64::from(h) * u64::from(nodes + 1) * 16;
+                        Some(format!(
+                            "; first each ray's table of the emission-weighted airlight C along its path through the frustum ({nodes} nodes, {} steps and a cut at every texel-centre line of the texture it crosses; {w}×{h}×{} Rgba32Float, {:.1} MiB), and ±C instead of ±F′",
+                            lit_steps.div_ceil(nodes) * nodes,
+                            nodes + 1,
+                            bytes as f64 / (1024.0 * 1024.0)
+                        ))
+                    }
+                    _ => None,
+                };
                 plan.set(
                     Stage::LightVolume,
                     Decision::Run,
                     auto(format!(
-                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances (built again when the shadow map or the ray extent changed), tiles outside the view culled and far or planar 16² tiles drawn as fans, ±F′ at every crossing", q = n + 1
+                        "{faces} of {q}² quads (a vertex per texel centre) displaced to the shadow map's distances (built again when the shadow map or the ray extent changed), tiles outside the view culled and far or planar 16² tiles drawn as fans, ±F′ at every crossing{}", table.as_deref().unwrap_or(""), q = n + 1
                     )),
                 );
                 plan.set(
                     Stage::Scattering,
                     Decision::Run,
-                    "light volume: the signed F′ sums resolved, exact up to the shadow map's resolution",
+                    if table.is_some() {
+                        "light volume: the signed sums of C resolved, exact up to the shadow map's resolution and the table's steps"
+                    } else {
+                        "light volume: the signed F′ sums resolved, exact up to the shadow map's resolution"
+                    },
                 );
             }
             Method::BruteForce { .. } => {

@@ -163,24 +163,6 @@ pub(crate) fn validate_frame(
     }
     let steps = frame.method.steps();
     if frame.method == Method::LightVolume {
-        if matches!(
-            frame.light,
-            Light::Spot {
-                texture: Some(_),
-                ..
-            }
-        ) {
-            return Err(invalid(
-                "method",
-                "Method::LightVolume does not integrate a spotlight's texture: use Method::Auto (the hybrid for textured spotlights) or Method::Hybrid",
-            ));
-        }
-        if matches!(frame.light, Light::Spot { light, .. } if light.falloff.is_some()) {
-            return Err(invalid(
-                "method",
-                "Method::LightVolume does not integrate a spotlight's cone falloff: use Method::Auto (the hybrid for spotlights with a falloff) or Method::Hybrid",
-            ));
-        }
         if all
             && !device
                 .features()

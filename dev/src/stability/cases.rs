@@ -111,6 +111,7 @@ fn sphere_base(size_full: bool) -> VolCase {
             ..Default::default()
         },
         method: Method::Hybrid { steps: 64 },
+        cookie: None,
     }
 }
 
@@ -323,6 +324,24 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
             }),
         ),
         case(
+            "spotlight, textured",
+            "the spot from above projecting a 64² cookie (hard colour edges), marched with 64 lit steps",
+            Bound::RelRmse(0.04),
+            with(&|c| {
+                c.light = VolLight::Spot(spot);
+                c.cookie = Some(64);
+            }),
+        ),
+        case(
+            "spotlight, 2×2 texture",
+            "the spot from above projecting the cookie at 2×2 texels (two texel-centre lines per axis, the rest edge-clamped)",
+            Bound::RelRmse(0.01),
+            with(&|c| {
+                c.light = VolLight::Spot(spot);
+                c.cookie = Some(2);
+            }),
+        ),
+        case(
             "spotlight, near-step cone falloff",
             "cone falloff from 19.9° to 20° of the axis (a smoothstep 0.1° wide) inside a 50° frustum, marched with 64 lit steps",
             // The near-step edge aliases in the march as a hard cookie edge does: measured
@@ -421,19 +440,15 @@ fn with_aprons(cases: Vec<Case>) -> Vec<Case> {
 
 /// `cases`, then each again with `Method::LightVolume` (named "light volume: …", held to the
 /// same bound): the light volume must be as stable as the hybrid on every extreme case it
-/// applies to (not a directional light, not a cone falloff: those are errors under it).
+/// applies to (not a directional light, an error under it; textured and cone-falloff
+/// spotlights included, through its per-ray table).
 fn with_light_volume(cases: Vec<Case>) -> Vec<Case> {
     again(
         cases,
         "light volume",
         // Method::LightVolume is an error for a directional light (the light volume is built
-        // for a light at a point) and for a spotlight's cone falloff (it does not integrate
-        // one).
-        |v| match v.light {
-            VolLight::Sun(_) => false,
-            VolLight::Spot(s) => s.falloff.is_none(),
-            VolLight::Point(_) => true,
-        },
+        // for a light at a point).
+        |v| !matches!(v.light, VolLight::Sun(_)),
         |v| v.method = Method::LightVolume,
     )
 }

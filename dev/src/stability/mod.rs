@@ -43,7 +43,8 @@ use crepuscular::reference::{
     spot_inscatter_along_ray,
 };
 use crepuscular::scene::{
-    Camera, CameraMatrices, DirectionalLight, FrameCamera, Medium, Mesh, PointLight, SpotLight,
+    Camera, CameraMatrices, DirectionalLight, FrameCamera, LightTexture, Medium, Mesh, PointLight,
+    SpotLight,
 };
 use crepuscular::volumetric::{
     Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame,
@@ -111,6 +112,9 @@ pub(crate) struct VolCase {
     pub(crate) receivers: Vec<(Mesh, Mat4)>,
     pub(crate) config: VolumetricShadowConfig,
     pub(crate) method: Method,
+    /// A spotlight's projected texture: `LightTexture::cookie` of this size (`None`: none;
+    /// other lights ignore it).
+    pub(crate) cookie: Option<u32>,
 }
 
 #[derive(Clone, Debug)]
@@ -380,12 +384,17 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
         Some(m) => matrix_ray(m, i, j, size.0, size.1),
         None => v.camera.ray(i, j, size.0, size.1),
     };
+    let cookie = v.cookie.map(LightTexture::cookie);
+    let cookie_view = cookie.as_ref().map(|c| {
+        crepuscular::gpu::create_light_texture(&ctx.device, &ctx.queue, c)
+            .create_view(&Default::default())
+    });
     let light = match v.light {
         VolLight::Point(p) => Light::Point(p),
         VolLight::Sun(s) => Light::Directional(s),
         VolLight::Spot(s) => Light::Spot {
             light: s,
-            texture: None,
+            texture: cookie_view.as_ref(),
             lit_steps: 64,
             placement: StepPlacement::default(),
         },
@@ -471,7 +480,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
             let scene = SpotScene {
                 camera: v.camera,
                 light,
-                texture: None,
+                texture: cookie,
                 medium,
                 triangles,
             };

@@ -149,7 +149,7 @@ impl App {
         if self.failed == Some(state.revision) {
             return Ok(());
         }
-        // A setting the pass refuses (LightVolume under a textured spotlight, say) is shown in
+        // A setting the pass refuses (LightVolume without FLOAT32_BLENDABLE, say) is shown in
         // the panel and the last good view kept; only a scripted run (`--frames`) stops.
         let frame = match render_view(&gfx.ctx, state, Some(&mut gfx.timer)) {
             Ok(f) => f,

@@ -33,6 +33,9 @@ pub struct Variant {
     pub planes: bool,
     /// The hybrid with `HybridEdges::Aprons`: a pass of its own.
     pub aprons: bool,
+    /// The light volume under a textured spotlight: its `lit_steps` (the steps of each ray's
+    /// table of the texture's cumulative airlight); 0 elsewhere.
+    pub lit: u32,
 }
 
 impl Variant {
@@ -46,6 +49,7 @@ impl Variant {
             vsm: false,
             planes: false,
             aprons: false,
+            lit: 0,
         }
     }
 
@@ -67,6 +71,7 @@ impl Variant {
             vsm: false,
             planes: true,
             aprons: false,
+            lit: 0,
         }
     }
 
@@ -78,6 +83,16 @@ impl Variant {
             vsm: false,
             planes: false,
             aprons: false,
+            lit: 0,
+        }
+    }
+
+    /// `Method::LightVolume` under a textured spotlight, its table integrated with `lit_steps`
+    /// steps per ray.
+    pub const fn light_volume_lit(lit_steps: u32) -> Variant {
+        Variant {
+            lit: lit_steps,
+            ..Variant::light_volume()
         }
     }
 
@@ -130,7 +145,7 @@ impl Variant {
             None => None,
             Some(Method::BruteForce { steps } | Method::Hybrid { steps }) => Some(steps),
             Some(Method::Auto { steps }) => Some(steps),
-            Some(Method::LightVolume) => None,
+            Some(Method::LightVolume) => (self.lit > 0).then_some(self.lit),
         }
     }
 
@@ -149,6 +164,7 @@ impl Variant {
             None => return "none".into(),
             Some(Method::BruteForce { steps }) => format!("brute{steps}"),
             Some(Method::Hybrid { steps }) => format!("hybrid{steps}"),
+            Some(Method::LightVolume) if self.lit > 0 => format!("lightvolume{}", self.lit),
             Some(Method::LightVolume) => "lightvolume".into(),
             Some(Method::Auto { steps }) => format!("auto{steps}"),
         };
@@ -188,6 +204,8 @@ impl Variant {
             .map_or((rest, false), |r| (r, true));
         let base = if rest == "lightvolume" {
             Variant::light_volume()
+        } else if let Some(n) = rest.strip_prefix("lightvolume") {
+            Variant::light_volume_lit(n.parse().ok()?)
         } else if let Some(n) = rest.strip_prefix("brute") {
             Variant {
                 planes,
@@ -362,6 +380,7 @@ pub const NO_FOG: Variant = Variant {
     vsm: false,
     planes: false,
     aprons: false,
+    lit: 0,
 };
 /// The seed's brute force: what every speed-up is relative to.
 pub const BASELINE: Variant = Variant::brute(150);
@@ -442,7 +461,18 @@ impl Setup {
                 Variant::brute_planes(150),
                 TEXTURED_HYBRID,
                 Variant::hybrid_aprons(150),
-            ],
+            ]
+            .into_iter()
+            .chain(if quick {
+                vec![Variant::light_volume_lit(32)]
+            } else {
+                vec![
+                    Variant::light_volume_lit(32),
+                    Variant::light_volume_lit(64),
+                    Variant::light_volume_lit(150),
+                ]
+            })
+            .collect(),
             seed_hybrid: TEXTURED_HYBRID,
             sweep: if quick {
                 (vec![16, 150], vec![8, 150])

@@ -2,13 +2,16 @@
 //! same shadow map, vertex for vertex as `build_light_volume` builds it, tiled as the tile pass
 //! draws it ([`super::light_volume_tiles`]), then ray-cast (in place of the rasteriser) per coarse texel, each crossing adding ±F′(γ, min(t, t_surface)) as
 //! `fs_light_volume` does, and resolved as `resolve_light_volume` does. Crossings nearer than
-//! the light volume's near plane ([`clip_near`]) are left out, as the GPU clips them.
+//! the light volume's near plane ([`clip_near`]) are left out, as the GPU clips them. A textured
+//! spotlight's (`light_kind` 2) per-ray table is [`cookie_prefix`] (`cookie_prefix`), and its
+//! crossings add ±C(min(t, t_surface)) in rgb ([`cookie_at`], `fs_light_volume_cookie`).
 
 use super::common::{camera_ray, view_depth_from_depth};
 use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
+use super::march::{TexelsRgba, spot_emission, spot_interval};
 use crate::airlight::AIRLIGHT_F32_MIN_SIN;
-use crate::volumetric::geometry::LIGHT_VOLUME_STEP;
-use crate::volumetric::uniforms::VolumetricUniforms;
+use crate::volumetric::geometry::{LIGHT_VOLUME_COOKIE_NODES, LIGHT_VOLUME_STEP};
+use crate::volumetric::uniforms::{LightKind, VolumetricUniforms};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::f32::consts::PI;
 
@@ -28,6 +31,9 @@ pub struct LightVolumeInputs<'a> {
     /// The view's world → clip, for culling tiles outside it as the tile pass does; `None`:
     /// every tile is kept (the result is the same: a culled tile is hit by no ray).
     pub view_proj: Option<Mat4>,
+    /// A textured spotlight's texture as the GPU reads it (linear RGBA texels, row-major, row 0
+    /// at the top) and its size; `None` reads as the 1×1 white texture.
+    pub light_texture: Option<TexelsRgba<'a>>,
 }
 
 impl LightVolumeInputs<'_> {
@@ -263,16 +269,29 @@ pub fn clip_near(u: &VolumetricUniforms) -> f32 {
     )
 }
 
-/// The in-scattering per coarse texel (rgb: the red channel's value for a grey light, as
-/// `u.intensity.x`), row-major: the light volume's signed F′ sums resolved.
+/// The in-scattering per coarse texel (the red channel's value for a grey light, as
+/// `u.intensity.x`), row-major: the light volume's signed F′ sums resolved. The red channel of
+/// [`scatter_rgb`].
 pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
+    scatter_rgb(inp).into_iter().map(|c| c[0]).collect()
+}
+
+/// The in-scattering per coarse texel in rgb, row-major: the signed sums of F′ (untextured) or
+/// of a textured spotlight's C ([`cookie_at`]) resolved, times `u.intensity`.
+pub fn scatter_rgb(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 3]> {
     let u = inp.uniforms;
     let (w, h) = (u.scattering_size[0], u.scattering_size[1]);
     let eye = Vec3::from_array(u.eye);
     let forward = Vec3::from_array(u.forward);
     let (right, up) = (Vec3::from_array(u.right), Vec3::from_array(u.up));
     let s = u.scale as u32;
-    let mut sums = vec![0.0f32; (w * h) as usize];
+    let mut sums = vec![Vec3::ZERO; (w * h) as usize];
+    let textured = u.light_kind == LightKind::TexturedSpot as u32;
+    let table = if textured {
+        cookie_prefix(inp)
+    } else {
+        Vec::new()
+    };
     let near = clip_near(u);
     // The coarse texels whose sample rays may cross `t`: its projected bounding box (the whole
     // view when it reaches behind the near plane).
@@ -328,7 +347,12 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
                 if dist / ray.len < near {
                     continue;
                 }
-                let f = f_prime_at(inp, ray, dist.min(ray.t_end));
+                let t = dist.min(ray.t_end);
+                let f = if textured {
+                    cookie_at(inp, &table, (i, j), t)
+                } else {
+                    Vec3::splat(f_prime_at(inp, ray, t))
+                };
                 // Front face (the normal towards the eye): the ray enters the lit region.
                 let front = normal.dot(ray.dir) < 0.0;
                 sums[(j * w + i) as usize] += if front { -f } else { f };
@@ -339,7 +363,9 @@ pub fn scatter(inp: &LightVolumeInputs<'_>) -> Vec<f32> {
     for j in 0..h {
         for i in 0..w {
             let ray = &rays[(j * w + i) as usize];
-            out.push(u.intensity[0] * (sums[(j * w + i) as usize].max(0.0) * ray.inv_sin));
+            let c = Vec3::from_array(u.intensity)
+                * (sums[(j * w + i) as usize].max(Vec3::ZERO) * ray.inv_sin);
+            out.push(c.to_array());
         }
     }
     out
@@ -417,6 +443,227 @@ fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
     lo + ty * (hi - lo)
 }
 
+/// `walk_crossing`/`line_walk` of `light_volume.wgsl`: the texel-centre lines of one texture
+/// axis, in the order the ray meets them.
+#[derive(Clone, Copy)]
+struct LineWalk {
+    next: i32,
+    dir: i32,
+    size: i32,
+    a: f32,
+    b: f32,
+    af: f32,
+    bf: f32,
+}
+
+impl LineWalk {
+    fn new(c0: f32, dir: i32, size: u32, (a, b, af, bf): (f32, f32, f32, f32)) -> LineWalk {
+        let s = c0 * size as f32 - 0.5;
+        let mut next = if dir < 0 {
+            s.floor() as i32
+        } else {
+            s.ceil() as i32
+        };
+        if next as f32 == s {
+            next += dir;
+        }
+        LineWalk {
+            next: next.clamp(-1, size as i32),
+            dir,
+            size: size as i32,
+            a,
+            b,
+            af,
+            bf,
+        }
+    }
+
+    fn crossing(&self, tan_half: f32, after: f32) -> f32 {
+        if self.next < 0 || self.next >= self.size {
+            return 3.0e38;
+        }
+        let k = 2.0 * tan_half * ((self.next as f32 + 0.5) / self.size as f32 - 0.5);
+        let x = (k * self.af - self.a) / (self.b - k * self.bf);
+        if x.is_finite() && x.abs() < 3.0e38 {
+            x.max(after)
+        } else {
+            3.0e38
+        }
+    }
+}
+
+/// `cone_cuts`: where the ray crosses the cone falloff's two cones inside (lo, hi), sorted,
+/// 3e38 after the last; none without a falloff.
+fn cone_cuts(u: &VolumetricUniforms, dir: Vec3, lo: f32, hi: f32) -> [f32; 4] {
+    let mut cuts = [3.0e38f32; 4];
+    let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
+    let fwd = Vec3::from_array(u.spot_forward);
+    let (af, bf) = (o.dot(fwd), dir.dot(fwd));
+    let (od, oo) = (o.dot(dir), o.dot(o));
+    let mut n = 0;
+    for c in [u.cos_inner, u.cos_outer] {
+        if c <= 0.0 {
+            continue;
+        }
+        let c2 = c * c;
+        let a = bf * bf - c2;
+        let b = af * bf - c2 * od;
+        let e = af * af - c2 * oo;
+        let mut roots = [3.0e38f32; 2];
+        let disc = b * b - a * e;
+        if a.abs() < 1e-12 {
+            if b.abs() > 0.0 {
+                roots[0] = -0.5 * e / b;
+            }
+        } else if disc >= 0.0 {
+            let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
+            roots[0] = q / a;
+            roots[1] = if q != 0.0 { e / q } else { 3.0e38 };
+        }
+        for x in roots {
+            if x > lo && x < hi && af + x * bf > 0.0 {
+                let mut j = n;
+                while j > 0 && cuts[j - 1] > x {
+                    cuts[j] = cuts[j - 1];
+                    j -= 1;
+                }
+                cuts[j] = x;
+                n += 1;
+            }
+        }
+    }
+    cuts
+}
+
+/// What `cookie_prefix` writes for a textured spotlight: per coarse texel, layers
+/// k = 0..=[`LIGHT_VOLUME_COOKIE_NODES`] of (C(x_k), F′(x_k)) at the nodes x_k cutting its ray's
+/// part inside the frustum into equal nodes, C the emission-weighted airlight from the frustum
+/// entry, the integral cut at ⌈lit_steps / nodes⌉ equal steps per node, at every
+/// texel-centre line the ray crosses and at the cone falloff's cones, each piece its F′
+/// difference times the emission at its middle; zeros for a ray that misses the frustum. Layer-major, then row-major (the 3D
+/// texture's order). The GPU's values are these times `F_PRIME_FRAGMENT_SCALE` (2³²).
+pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
+    let u = inp.uniforms;
+    let (w, h) = (u.scattering_size[0], u.scattering_size[1]);
+    let nodes = LIGHT_VOLUME_COOKIE_NODES;
+    let plane = (w * h) as usize;
+    let mut out = vec![[0.0f32; 4]; plane * (nodes as usize + 1)];
+    let eye = Vec3::from_array(u.eye);
+    let o = eye - Vec3::from_array(u.light);
+    let (fwd, right, up) = (
+        Vec3::from_array(u.spot_forward),
+        Vec3::from_array(u.spot_right),
+        Vec3::from_array(u.spot_up),
+    );
+    let size = inp.light_texture.map_or((1, 1), |t| t.1);
+    for j in 0..h {
+        for i in 0..w {
+            let ray = setup_ray(inp, (i, j));
+            let (lo, hi) = spot_interval(u, ray.dir, ray.t_end);
+            if hi <= lo {
+                continue;
+            }
+            let at = |k: u32| (k as usize) * plane + (j * w + i) as usize;
+            let sub = u.lit_steps.div_ceil(nodes).max(1);
+            let total = sub * nodes;
+            let dt = (hi - lo) / total as f32;
+            let (af, bf) = (o.dot(fwd), ray.dir.dot(fwd));
+            let (ar, br) = (o.dot(right), ray.dir.dot(right));
+            let (au, bu) = (-o.dot(up), -ray.dir.dot(up));
+            let scale = 2.0 * u.tan_half_fov;
+            let f_lo = (af + lo * bf).max(1e-30);
+            let f_hi = (af + hi * bf).max(1e-30);
+            let u_lo = 0.5 + (ar + lo * br) / (scale * f_lo);
+            let u_hi = 0.5 + (ar + hi * br) / (scale * f_hi);
+            let v_lo = 0.5 + (au + lo * bu) / (scale * f_lo);
+            let v_hi = 0.5 + (au + hi * bu) / (scale * f_hi);
+            let dir = |a: f32, b: f32| if b >= a { 1 } else { -1 };
+            let mut walk_u = LineWalk::new(u_lo, dir(u_lo, u_hi), size.0, (ar, br, af, bf));
+            let mut walk_v = LineWalk::new(v_lo, dir(v_lo, v_hi), size.1, (au, bu, af, bf));
+            let t = u.tan_half_fov;
+            let mut next_u = walk_u.crossing(t, lo);
+            let mut next_v = walk_v.crossing(t, lo);
+            let cones = cone_cuts(u, ray.dir, lo, hi);
+            let mut cone = 0usize;
+            let mut x0 = lo;
+            let mut prev = f_prime_at(inp, &ray, lo);
+            let mut sum = Vec3::ZERO;
+            out[at(0)] = [0.0, 0.0, 0.0, prev];
+            let mut cut = 1u32;
+            let pieces = total + size.0 + size.1 + 6;
+            let mut n = 0;
+            while n < pieces && cut <= total {
+                let grid = if cut == total {
+                    hi
+                } else {
+                    lo + cut as f32 * dt
+                };
+                let next_c = if cone < 4 { cones[cone] } else { 3.0e38 };
+                let x1 = grid.min(next_c).min(next_u.min(next_v));
+                if x1 > x0 {
+                    let next = f_prime_at(inp, &ray, x1);
+                    let p = eye + (0.5 * (x0 + x1)) * ray.dir;
+                    sum += spot_emission(u, inp.light_texture, p) * (next - prev);
+                    prev = next;
+                    x0 = x1;
+                }
+                if x1 >= grid {
+                    if cut.is_multiple_of(sub) {
+                        out[at(cut / sub)] = [sum.x, sum.y, sum.z, prev];
+                    }
+                    cut += 1;
+                }
+                if next_u <= x1 {
+                    walk_u.next += walk_u.dir;
+                    next_u = walk_u.crossing(t, x1);
+                }
+                if next_v <= x1 {
+                    walk_v.next += walk_v.dir;
+                    next_v = walk_v.crossing(t, x1);
+                }
+                if next_c <= x1 {
+                    cone += 1;
+                }
+                n += 1;
+            }
+        }
+    }
+    out
+}
+
+/// `cookie_at`: C(t) along the ray of coarse texel `coarse` from its `table` ([`cookie_prefix`]):
+/// 0 before the frustum, C(hi) after it, inside node k the node's mean emission times the
+/// airlight from x_k to t.
+pub fn cookie_at(
+    inp: &LightVolumeInputs<'_>,
+    table: &[[f32; 4]],
+    coarse: (u32, u32),
+    t: f32,
+) -> Vec3 {
+    let u = inp.uniforms;
+    let ray = setup_ray(inp, coarse);
+    let (lo, hi) = spot_interval(u, ray.dir, ray.t_end);
+    if hi <= lo || t <= lo {
+        return Vec3::ZERO;
+    }
+    let nodes = LIGHT_VOLUME_COOKIE_NODES;
+    let x = t.min(hi);
+    let s = (x - lo) / (hi - lo) * nodes as f32;
+    let k = (s.max(0.0) as u32).min(nodes - 1);
+    let plane = (u.scattering_size[0] * u.scattering_size[1]) as usize;
+    let texel = (coarse.1 * u.scattering_size[0] + coarse.0) as usize;
+    let n0 = Vec4::from_array(table[k as usize * plane + texel]);
+    let n1 = Vec4::from_array(table[(k as usize + 1) * plane + texel]);
+    let f = f_prime_at(inp, &ray, x);
+    let den = n1.w - n0.w;
+    let w = if den > 0.0 {
+        (f - n0.w) / den
+    } else {
+        s - k as f32
+    };
+    n0.truncate() + w.clamp(0.0, 1.0) * (n1.truncate() - n0.truncate())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -451,6 +698,7 @@ mod tests {
     /// The inputs that building the mesh reads (no F′ table, no depth, no culling).
     fn mesh_inputs<'a>(u: &'a VolumetricUniforms, shadow: &'a [f32]) -> LightVolumeInputs<'a> {
         LightVolumeInputs {
+            light_texture: None,
             uniforms: u,
             shadow_map: shadow,
             f_prime: (&[], 2, 2),

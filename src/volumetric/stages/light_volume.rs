@@ -3,19 +3,22 @@
 //! displaced from the shadow map by a compute pass into a vertex buffer, its tiles classified
 //! (coarse where far or planar, culled outside the view) into one indexed-indirect draw each,
 //! rasterised with no culling into an additive R32Float target of signed F′ sums at the
-//! scattering resolution, and resolved into the scattering texture the composite reads. Owns
-//! the mesh (vertex, index, tile-flag and draw buffers), the sum target, the five pipelines and
-//! their layouts.
+//! scattering resolution, and resolved into the scattering texture the composite reads. A
+//! spotlight whose intensity varies inside its frustum (a texture, a cone falloff) first
+//! tabulates each ray's cumulative emission-weighted airlight (`cookie_prefix`, a 3D
+//! Rgba32Float texture of [`LIGHT_VOLUME_COOKIE_NODES`] + 1 layers), and its fragments sum that
+//! in rgb into an Rgba32Float target. Owns the mesh (vertex, index, tile-flag and draw buffers),
+//! the sum target, the table, the pipelines and their layouts.
 
 use super::{
-    D2, UNFILTERED, buffer_entry, entries, missing, pipeline_layout, tex_entry, texture_2d,
+    D2, D3, UNFILTERED, buffer_entry, entries, missing, pipeline_layout, tex_entry, texture_2d,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
 use crate::volumetric::LightFrame;
 use crate::volumetric::geometry::{
-    LightVolumeTiles, light_volume_indices, light_volume_near, light_volume_tile_indices,
-    volume_view_proj_near,
+    LIGHT_VOLUME_COOKIE_NODES, LightVolumeTiles, light_volume_indices, light_volume_near,
+    light_volume_tile_indices, volume_view_proj_near,
 };
 use crate::volumetric::plan::FramePlan;
 use crate::volumetric::uniforms::{LightKind, LightVolumeParams};
@@ -38,10 +41,18 @@ struct MeshBuffers {
     sides: (u32, u32),
 }
 
-/// The signed-sum target at one scattering resolution.
+/// The signed-sum target at one scattering resolution: R32Float, or Rgba32Float for a textured
+/// spotlight.
 struct Accum {
     full: (u32, u32),
     scale: u32,
+    coarse: (u32, u32),
+    format: wgpu::TextureFormat,
+    view: wgpu::TextureView,
+}
+
+/// A textured spotlight's per-ray table (`cookie_prefix`) at one scattering resolution.
+struct CookieTable {
     coarse: (u32, u32),
     view: wgpu::TextureView,
 }
@@ -58,6 +69,8 @@ pub(crate) struct LightVolumeBindings<'a> {
     pub shadow_map: &'a wgpu::BindGroup,
     /// The scattering texture the resolve writes.
     pub scattering: &'a wgpu::TextureView,
+    /// The spotlight's texture (`None`: the white texel), read for a textured spotlight.
+    pub light_texture: Option<&'a wgpu::TextureView>,
 }
 
 /// The light-volume stage (see the module docs).
@@ -66,6 +79,8 @@ pub(crate) struct LightVolumeStage {
     tiles_layout: wgpu::BindGroupLayout,
     raster_layout: wgpu::BindGroupLayout,
     resolve_layout: wgpu::BindGroupLayout,
+    cookie_layout: wgpu::BindGroupLayout,
+    raster_cookie_layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
     /// The view's world → clip of the last `prepare` (for the twin of the tile pass).
     last_view_proj: [f32; 16],
@@ -75,8 +90,22 @@ pub(crate) struct LightVolumeStage {
     rebuild: bool,
     mesh: Option<MeshBuffers>,
     accum: Option<Accum>,
+    /// Whether the last `prepare` was for a textured spotlight.
+    textured: bool,
+    cookie: Option<CookieTable>,
+    white: Option<wgpu::TextureView>,
     /// Shared by every light slot's stage ([`LightVolumeStage::sibling`]).
     pipelines: super::SharedPipeline<Pipelines>,
+    /// A textured spotlight's three, built only for one.
+    cookie_pipelines: super::SharedPipeline<CookiePipelines>,
+}
+
+/// The table, the rgb raster and the rgb resolve of a textured spotlight.
+#[derive(Clone)]
+struct CookiePipelines {
+    prefix: wgpu::ComputePipeline,
+    raster: wgpu::RenderPipeline,
+    resolve: wgpu::ComputePipeline,
 }
 
 /// The stage's five pipelines, built together.
@@ -136,6 +165,26 @@ impl LightVolumeStage {
                     tex_entry(5, UNFILTERED, D2),
                 ],
             ),
+            cookie_layout: layout(
+                "volumetric light volume cookie prefix",
+                &[
+                    buffer_entry(0, cs, Uniform),
+                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
+                    tex_entry(2, UNFILTERED, D2),
+                    tex_entry(7, UNFILTERED, D2),
+                    super::storage_tex_entry(8, wgpu::TextureFormat::Rgba32Float, D3),
+                ],
+            ),
+            raster_cookie_layout: layout(
+                "volumetric light volume cookie raster",
+                &[
+                    buffer_entry(0, vf, Uniform),
+                    tex_entry(1, wgpu::TextureSampleType::Depth, D2),
+                    tex_entry(2, UNFILTERED, D2),
+                    buffer_entry(3, vf, Uniform),
+                    tex_entry(9, UNFILTERED, D3),
+                ],
+            ),
             params: device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("volumetric light volume params"),
                 size: size_of::<LightVolumeParams>() as u64,
@@ -147,7 +196,11 @@ impl LightVolumeStage {
             rebuild: true,
             mesh: None,
             accum: None,
+            textured: false,
+            cookie: None,
+            white: None,
             pipelines: super::SharedPipeline::new(),
+            cookie_pipelines: super::SharedPipeline::new(),
         }
     }
 
@@ -159,7 +212,10 @@ impl LightVolumeStage {
             tiles_layout: self.tiles_layout.clone(),
             raster_layout: self.raster_layout.clone(),
             resolve_layout: self.resolve_layout.clone(),
+            cookie_layout: self.cookie_layout.clone(),
+            raster_cookie_layout: self.raster_cookie_layout.clone(),
             pipelines: self.pipelines.clone(),
+            cookie_pipelines: self.cookie_pipelines.clone(),
             ..LightVolumeStage::new(device)
         }
     }
@@ -201,7 +257,16 @@ impl LightVolumeStage {
             .as_ref()
             .is_some_and(|m| m.grid == grid && m.faces == faces);
         self.ensure_mesh(device, queue, grid, faces)?;
-        self.ensure_accum(device, frame.size, g.scale, g.coarse);
+        self.textured = decided.light == LightKind::TexturedSpot;
+        let format = if self.textured {
+            wgpu::TextureFormat::Rgba32Float
+        } else {
+            wgpu::TextureFormat::R32Float
+        };
+        self.ensure_accum(device, frame.size, g.scale, g.coarse, format);
+        if self.textured {
+            self.ensure_cookie(device, queue, g.coarse)?;
+        }
         let tan_half = match frame.light {
             crate::volumetric::Light::Spot { light, .. } => light.tan_half_fov(),
             // Never a directional light: `validate_frame` refuses the light volume for one.
@@ -236,6 +301,81 @@ impl LightVolumeStage {
     ) -> Result<(), Error> {
         self.pipelines
             .ensure(|| self.build_pipelines(device, shadow_map))
+    }
+
+    /// The textured spotlight's table at `coarse`, its pipelines and the white texel.
+    fn ensure_cookie(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        coarse: (u32, u32),
+    ) -> Result<(), Error> {
+        self.cookie_pipelines
+            .ensure(|| self.build_cookie_pipelines(device))?;
+        if self.white.is_none() {
+            self.white = Some(super::white_texel(device, queue));
+        }
+        if self.cookie.as_ref().is_some_and(|c| c.coarse == coarse) {
+            return Ok(());
+        }
+        let limit = device.limits().max_texture_dimension_3d;
+        let layers = LIGHT_VOLUME_COOKIE_NODES + 1;
+        if coarse.0 > limit || coarse.1 > limit || layers > limit {
+            return Err(Error::InvalidArgument {
+                name: "frame.size",
+                reason: format!(
+                    "a textured spotlight's light volume keeps a {}×{}×{layers} table per scattering texel, over the device's 3D texture limit of {limit}: use a larger upsample scale or Method::Hybrid",
+                    coarse.0, coarse.1
+                ),
+            });
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("volumetric light volume cookie table"),
+            size: wgpu::Extent3d {
+                width: coarse.0,
+                height: coarse.1,
+                depth_or_array_layers: layers,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        self.cookie = Some(CookieTable {
+            coarse,
+            view: texture.create_view(&Default::default()),
+        });
+        Ok(())
+    }
+
+    fn build_cookie_pipelines(&self, device: &wgpu::Device) -> Result<CookiePipelines, Error> {
+        let module = create_shader_module(device, "volumetric/light_volume.wgsl")?;
+        let compute = |name: &str, group: &wgpu::BindGroupLayout| {
+            let layout = pipeline_layout(device, name, &[Some(group)]);
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Ok(CookiePipelines {
+            prefix: compute("cookie_prefix", &self.cookie_layout),
+            raster: raster_pipeline(
+                device,
+                &module,
+                &self.raster_cookie_layout,
+                "fs_light_volume_cookie",
+                wgpu::TextureFormat::Rgba32Float,
+            ),
+            resolve: compute("resolve_light_volume_cookie", &self.resolve_layout),
+        })
     }
 
     fn build_pipelines(
@@ -274,53 +414,13 @@ impl LightVolumeStage {
         };
         let classify = tile_pipeline("classify_tiles");
         let emit = tile_pipeline("emit_tiles");
-        let layout = pipeline_layout(device, "light_volume", &[Some(&self.raster_layout)]);
-        let additive = wgpu::BlendComponent {
-            src_factor: wgpu::BlendFactor::One,
-            dst_factor: wgpu::BlendFactor::One,
-            operation: wgpu::BlendOperation::Add,
-        };
-        let raster = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("light_volume"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_light_volume"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 16,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &[wgpu::VertexAttribute {
-                        format: wgpu::VertexFormat::Float32x4,
-                        offset: 0,
-                        shader_location: 0,
-                    }],
-                })],
-            },
-            // No culling: front faces subtract, back faces add.
-            primitive: wgpu::PrimitiveState {
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_light_volume"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: wgpu::TextureFormat::R32Float,
-                    blend: Some(wgpu::BlendState {
-                        color: additive,
-                        alpha: additive,
-                    }),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let raster = raster_pipeline(
+            device,
+            &module,
+            &self.raster_layout,
+            "fs_light_volume",
+            wgpu::TextureFormat::R32Float,
+        );
         Ok(Pipelines {
             build,
             classify,
@@ -420,11 +520,12 @@ impl LightVolumeStage {
         full: (u32, u32),
         scale: u32,
         coarse: (u32, u32),
+        format: wgpu::TextureFormat,
     ) {
         if self
             .accum
             .as_ref()
-            .is_some_and(|a| a.full == full && a.scale == scale)
+            .is_some_and(|a| a.full == full && a.scale == scale && a.format == format)
         {
             return;
         }
@@ -433,13 +534,14 @@ impl LightVolumeStage {
             "volumetric light volume sums",
             coarse,
             1,
-            wgpu::TextureFormat::R32Float,
+            format,
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         self.accum = Some(Accum {
             full,
             scale,
             coarse,
+            format,
             view: texture.create_view(&Default::default()),
         });
     }
@@ -509,15 +611,54 @@ impl LightVolumeStage {
             pass.set_pipeline(emit);
             pass.dispatch_workgroups(n, n, mesh.faces);
         }
+        let cookie_pipelines = if self.textured {
+            Some(self.cookie_pipelines.get().ok_or_else(missing)?)
+        } else {
+            None
+        };
+        // The raster's bindings; a textured spotlight's table (binding 9) besides.
+        let mut raster_entries = vec![
+            (0, inputs.uniforms.as_entire_binding()),
+            (1, wgpu::BindingResource::TextureView(inputs.depth)),
+            (2, wgpu::BindingResource::TextureView(inputs.f_prime)),
+            (3, self.params.as_entire_binding()),
+        ];
+        let (raster, raster_layout) = if let Some(cookie_pipelines) = &cookie_pipelines {
+            let cookie = self.cookie.as_ref().ok_or_else(missing)?;
+            let white = self.white.as_ref().ok_or_else(missing)?;
+            let prefix_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("volumetric light volume cookie prefix"),
+                layout: &self.cookie_layout,
+                entries: &entries(&[
+                    raster_entries[0].clone(),
+                    raster_entries[1].clone(),
+                    raster_entries[2].clone(),
+                    (
+                        7,
+                        wgpu::BindingResource::TextureView(inputs.light_texture.unwrap_or(white)),
+                    ),
+                    (8, wgpu::BindingResource::TextureView(&cookie.view)),
+                ]),
+            });
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("light_volume_cookie"),
+                timestamp_writes: timer
+                    .as_deref_mut()
+                    .and_then(|t| t.compute_pass("light_volume_cookie")),
+            });
+            pass.set_pipeline(&cookie_pipelines.prefix);
+            pass.set_bind_group(0, &prefix_group, &[]);
+            pass.dispatch_workgroups(cookie.coarse.0.div_ceil(8), cookie.coarse.1.div_ceil(8), 1);
+            drop(pass);
+            raster_entries.push((9, wgpu::BindingResource::TextureView(&cookie.view)));
+            (&cookie_pipelines.raster, &self.raster_cookie_layout)
+        } else {
+            (raster, &self.raster_layout)
+        };
         let raster_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric light volume raster"),
-            layout: &self.raster_layout,
-            entries: &entries(&[
-                (0, inputs.uniforms.as_entire_binding()),
-                (1, wgpu::BindingResource::TextureView(inputs.depth)),
-                (2, wgpu::BindingResource::TextureView(inputs.f_prime)),
-                (3, self.params.as_entire_binding()),
-            ]),
+            layout: raster_layout,
+            entries: &entries(&raster_entries),
         });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("light_volume"),
@@ -558,7 +699,12 @@ impl LightVolumeStage {
     ) -> Result<(), Error> {
         let accum = self.accum.as_ref().ok_or_else(missing)?;
         let pipelines = self.pipelines.get().ok_or_else(missing)?;
-        let resolve = &pipelines.resolve;
+        let cookie_pipelines = self.cookie_pipelines.get();
+        let resolve = match (self.textured, cookie_pipelines.as_ref()) {
+            (false, _) => &pipelines.resolve,
+            (true, Some(c)) => &c.resolve,
+            (true, None) => return Err(missing()),
+        };
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("volumetric light volume resolve"),
             layout: &self.resolve_layout,
@@ -594,6 +740,7 @@ impl LightVolumeStage {
     /// The names of the pipelines built so far.
     pub fn pipeline_names(&self) -> impl Iterator<Item = String> {
         let built = self.pipelines.is_built();
+        let cookie = self.cookie_pipelines.is_built();
         [
             "build_light_volume",
             "classify_tiles",
@@ -603,6 +750,72 @@ impl LightVolumeStage {
         ]
         .into_iter()
         .filter(move |_| built)
+        .chain(
+            [
+                "cookie_prefix",
+                "fs_light_volume_cookie",
+                "resolve_light_volume_cookie",
+            ]
+            .into_iter()
+            .filter(move |_| cookie),
+        )
         .map(str::to_string)
     }
+}
+
+/// The light volume's raster pipeline: the mesh's positions, no culling (front faces subtract,
+/// back faces add), no depth test, additive blending into `format` with `fragment`.
+fn raster_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    group: &wgpu::BindGroupLayout,
+    fragment: &str,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let layout = pipeline_layout(device, fragment, &[Some(group)]);
+    let additive = wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(fragment),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_light_volume"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 16,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &[wgpu::VertexAttribute {
+                    format: wgpu::VertexFormat::Float32x4,
+                    offset: 0,
+                    shader_location: 0,
+                }],
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(wgpu::BlendState {
+                    color: additive,
+                    alpha: additive,
+                }),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }

@@ -139,6 +139,8 @@ pub(crate) const UNFILTERED: wgpu::TextureSampleType =
     wgpu::TextureSampleType::Float { filterable: false };
 /// A 2D view.
 pub(crate) const D2: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2;
+/// A 3D view.
+pub(crate) const D3: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D3;
 /// A 2D array view.
 pub(crate) const D2_ARRAY: wgpu::TextureViewDimension = wgpu::TextureViewDimension::D2Array;
 
