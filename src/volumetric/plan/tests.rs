@@ -156,6 +156,70 @@ fn the_plan_says_which_method_runs_and_why() {
     assert!(!clear.plan.runs(Stage::LightVolume));
 }
 
+/// A spotlight with a cone falloff (LIGHT_KIND 2, as a texture): `Method::LightVolume` runs
+/// with its per-ray table, and the plan gives the table's nodes, steps and size; `Auto` keeps
+/// the hybrid and says why; an occluder in the engine's buffer gets the light volume instead of
+/// brute force on a device that blends into float targets.
+#[test]
+fn a_cone_falloff_spotlight_s_light_volume_keeps_a_table_per_ray() {
+    let casters = sphere();
+    let occluders = [Occluder {
+        mesh: MeshId(0, 0),
+        transform: Mat4::IDENTITY,
+    }];
+    let spot = |method| LightFrame {
+        light: Light::Spot {
+            light: crate::scene::SpotLight {
+                position: Vec3::new(0.0, 5.0, 0.0),
+                direction: -Vec3::Y,
+                up: Vec3::Z,
+                fov_deg: 50.0,
+                intensity: Vec3::splat(40.0),
+                falloff: Some(crate::scene::ConeFalloff {
+                    inner_deg: 5.0,
+                    outer_deg: 20.0,
+                }),
+            },
+            texture: None,
+            lit_steps: 40,
+            placement: Default::default(),
+        },
+        ..frame(&occluders, Vec3::ZERO, method)
+    };
+    let config = VolumetricShadowConfig::default();
+    let cache = PlanCache::default();
+    let lv = decide(&spot(Method::LightVolume), &config, &casters, &cache, true);
+    assert_eq!(lv.plan.scattering, ScatteringKind::LightVolume);
+    // 96×64 at scale ½: 48×32 texels, 33 layers of 16 bytes; 40 steps round up to 64.
+    let row = lv.plan.reason(Stage::LightVolume);
+    assert!(row.contains("32 nodes, 64 steps"), "{row}");
+    assert!(row.contains("48×32×33 Rgba32Float, 0.8 MiB"), "{row}");
+    assert!(lv.plan.reason(Stage::Scattering).contains("sums of C"));
+
+    let auto = decide(
+        &spot(Method::Auto { steps: 30 }),
+        &config,
+        &casters,
+        &cache,
+        true,
+    );
+    assert_eq!(auto.plan.scattering, ScatteringKind::Hybrid { steps: 30 });
+    assert!(format!("{}", auto.plan).contains("cone falloff"));
+
+    let buffer = [ShadowCaster::Buffer {
+        bounds: (Vec3::splat(-1.0), Vec3::splat(1.0)),
+    }];
+    let hybrid = spot(Method::Hybrid { steps: 30 });
+    let swapped = decide(&hybrid, &config, &buffer, &cache, true);
+    assert_eq!(swapped.plan.scattering, ScatteringKind::LightVolume);
+    assert!(format!("{}", swapped.plan).contains("engine's buffer"));
+    let brute = decide(&hybrid, &config, &buffer, &cache, false);
+    assert_eq!(
+        brute.plan.scattering,
+        ScatteringKind::BruteForce { steps: 30 }
+    );
+}
+
 /// [`combine`]: exactly one composite attenuates (the first light that scatters, else light
 /// 0's attenuation-only draw), the further scattering lights only add, the other lights left
 /// out record nothing, and the plan says so per light.
