@@ -292,103 +292,12 @@ fn resolve_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
 // LIGHT_VOLUME_COOKIE_NODES in src/volumetric/geometry.rs: the nodes of each ray's table.
 const COOKIE_NODES: u32 = 32u;
 
-// Where the ray o + x·ω next crosses a texel-centre line of the texture at or after x = `after`,
-// along one axis: the line u = c (or v = c) is the plane through the apex
-// (axis − 2·T·(c − ½)·forward)·(p − apex) = 0 (v's axis is −up), one linear equation in x.
-// Lines are c_i = (i + ½)/size for i in 0..size (the clamp starts at the first and the last),
-// taken in the order the ray meets them (`dir` = ±1); past the last: no crossing (∞).
-struct LineWalk {
-    // Next line index (may run off either end: then there is no crossing left).
-    next: i32,
-    dir: i32,
-    size: i32,
-    // (axis·o, axis·ω, forward·o, forward·ω), o = eye − apex.
-    a: f32,
-    b: f32,
-    af: f32,
-    bf: f32,
-}
-
-fn walk_crossing(w: LineWalk, after: f32) -> f32 {
-    if w.next < 0 || w.next >= w.size {
-        return 3.0e38;
-    }
-    let k = 2.0 * u.tan_half_fov * ((f32(w.next) + 0.5) / f32(w.size) - 0.5);
-    let x = (k * w.af - w.a) / (w.b - k * w.bf);
-    // Rounding may put a crossing a hair before the last one: never go back.
-    return select(3.0e38, max(x, after), x == x && abs(x) < 3.0e38);
-}
-
-// The walk along one axis from x = lo, where the texture coordinate is `c0` (u or v), moving
-// by `dir`.
-fn line_walk(c0: f32, dir: i32, size: u32, a: f32, b: f32, af: f32, bf: f32) -> LineWalk {
-    let s = c0 * f32(size) - 0.5;
-    // The first line strictly ahead of s in the ray's direction.
-    var next = select(i32(ceil(s)), i32(floor(s)), dir < 0);
-    if f32(next) == s {
-        next += dir;
-    }
-    next = clamp(next, -1, i32(size));
-    return LineWalk(next, dir, i32(size), a, b, af, bf);
-}
-
-// Where the ray crosses the cone falloff's two cones (cos θ = cos inner and cos outer about the
-// axis, where its smoothstep creases) inside (lo, hi), sorted, 3e38 after the last: the roots
-// of (f·d)² = cos²·|d|², d = o + x·ω, on the cone's forward nappe (f·d > 0). None without a
-// falloff (cos_inner = −1, cos_outer = −2).
-fn cone_cuts(ray: Ray, lo: f32, hi: f32) -> array<f32, 4> {
-    var cuts = array<f32, 4>(3.0e38, 3.0e38, 3.0e38, 3.0e38);
-    let o = u.eye - u.light;
-    let af = dot(o, u.spot_forward);
-    let bf = dot(ray.dir, u.spot_forward);
-    let od = dot(o, ray.dir);
-    let oo = dot(o, o);
-    var n = 0u;
-    for (var k = 0u; k < 2u; k++) {
-        let c = select(u.cos_outer, u.cos_inner, k == 0u);
-        if c <= 0.0 {
-            continue;
-        }
-        // a·x² + 2·b·x + e = 0.
-        let c2 = c * c;
-        let a = bf * bf - c2;
-        let b = af * bf - c2 * od;
-        let e = af * af - c2 * oo;
-        var roots = array<f32, 2>(3.0e38, 3.0e38);
-        let disc = b * b - a * e;
-        if abs(a) < 1e-12 {
-            if abs(b) > 0.0 {
-                roots[0] = -0.5 * e / b;
-            }
-        } else if disc >= 0.0 {
-            let q = -(b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
-            roots[0] = q / a;
-            roots[1] = select(3.0e38, e / q, q != 0.0);
-        }
-        for (var r = 0u; r < 2u; r++) {
-            let x = roots[r];
-            if x > lo && x < hi && af + x * bf > 0.0 {
-                // Insert, keeping the cuts sorted.
-                var j = n;
-                while j > 0u && cuts[j - 1u] > x {
-                    cuts[j] = cuts[j - 1u];
-                    j -= 1u;
-                }
-                cuts[j] = x;
-                n += 1u;
-            }
-        }
-    }
-    return cuts;
-}
-
 // Per coarse texel, its ray's part inside the frustum [lo, hi] cut into COOKIE_NODES equal
 // nodes x_k = lo + k·(hi − lo)/COOKIE_NODES; layer k holds (C(x_k), F′(x_k)), C(x) the airlight
 // from lo to x weighted by the emission (texture × cone falloff), both times
 // F_PRIME_FRAGMENT_SCALE. The integral is cut at every node, at ⌈lit_steps / COOKIE_NODES⌉
-// equal steps per node, at every texel-centre line of the texture the ray crosses (the
-// bilinear texture is smooth between them; their crossings are analytic: `walk_crossing`) and
-// where it crosses the cone falloff's cones (`cone_cuts`), and each piece is its exact
+// equal steps per node and where the integrand creases (`spot_cuts` in spot.wgsl: every
+// texel-centre line of the texture the ray crosses, and the cone falloff's cones), and each piece is its exact
 // airlight (an F′ difference) times the emission at its middle. A ray that misses the frustum
 // holds zeros.
 @compute @workgroup_size(8, 8)
@@ -407,41 +316,18 @@ fn cookie_prefix(@builtin(global_invocation_id) id: vec3<u32>) {
     let sub = max((u.lit_steps + COOKIE_NODES - 1u) / COOKIE_NODES, 1u);
     let total = sub * COOKIE_NODES;
     let dt = (reach.y - reach.x) / f32(total);
-    // The texture's lines along u and v: where the ray starts and which way it goes.
-    let o = u.eye - u.light;
-    let size = textureDimensions(light_texture);
-    let af = dot(o, u.spot_forward);
-    let bf = dot(ray.dir, u.spot_forward);
-    let ar = dot(o, u.spot_right);
-    let br = dot(ray.dir, u.spot_right);
-    let au = -dot(o, u.spot_up);
-    let bu = -dot(ray.dir, u.spot_up);
-    let scale = 2.0 * u.tan_half_fov;
-    let f_lo = max(af + reach.x * bf, 1e-30);
-    let f_hi = max(af + reach.y * bf, 1e-30);
-    let u_lo = 0.5 + (ar + reach.x * br) / (scale * f_lo);
-    let u_hi = 0.5 + (ar + reach.y * br) / (scale * f_hi);
-    let v_lo = 0.5 + (au + reach.x * bu) / (scale * f_lo);
-    let v_hi = 0.5 + (au + reach.y * bu) / (scale * f_hi);
-    var walk_u = line_walk(u_lo, select(-1, 1, u_hi >= u_lo), size.x, ar, br, af, bf);
-    var walk_v = line_walk(v_lo, select(-1, 1, v_hi >= v_lo), size.y, au, bu, af, bf);
-    var next_u = walk_crossing(walk_u, reach.x);
-    var next_v = walk_crossing(walk_v, reach.x);
-    let cones = cone_cuts(ray, reach.x, reach.y);
-    var cone = 0u;
-
+    // Where the integrand creases: the texture's texel-centre lines and the falloff's cones.
+    var cuts = spot_cuts(u, light_texture, ray, reach.x, reach.y);
     var x0 = reach.x;
     var prev = f_prime_along(f_prime, u.light_distance, ray, reach.x, F_PRIME_FRAGMENT_SCALE);
     var sum = vec3<f32>(0.0);
     textureStore(cookie_out, vec3<u32>(id.xy, 0u), vec4<f32>(sum, prev));
     var cut = 1u;
-    // Each piece ends on a step boundary, a line crossing or a cone crossing, and each moves
-    // one of them on: at most total + W + H + 4 pieces.
-    let pieces = total + size.x + size.y + 6u;
+    // Each piece ends on a step boundary or a cut, and each moves one of them on.
+    let pieces = total + spot_cuts_count(light_texture);
     for (var n = 0u; n < pieces && cut <= total; n++) {
         let grid = select(reach.x + f32(cut) * dt, reach.y, cut == total);
-        let next_c = select(3.0e38, cones[min(cone, 3u)], cone < 4u);
-        let x1 = min(min(grid, next_c), min(next_u, next_v));
+        let x1 = min(grid, spot_cuts_next(cuts));
         if x1 > x0 {
             let next = f_prime_along(f_prime, u.light_distance, ray, x1, F_PRIME_FRAGMENT_SCALE);
             let p = u.eye + (0.5 * (x0 + x1)) * ray.dir;
@@ -455,17 +341,7 @@ fn cookie_prefix(@builtin(global_invocation_id) id: vec3<u32>) {
             }
             cut += 1u;
         }
-        if next_u <= x1 {
-            walk_u.next += walk_u.dir;
-            next_u = walk_crossing(walk_u, x1);
-        }
-        if next_v <= x1 {
-            walk_v.next += walk_v.dir;
-            next_v = walk_crossing(walk_v, x1);
-        }
-        if next_c <= x1 {
-            cone += 1u;
-        }
+        spot_cuts_pass(&cuts, x1);
     }
 }
 

@@ -115,6 +115,18 @@ fn sphere_base(size_full: bool) -> VolCase {
     }
 }
 
+/// An untextured spotlight whose apex is 10⁻³ from the eye, pointing along the view.
+fn apex_spot(c: &VolCase) -> SpotLight {
+    SpotLight {
+        position: c.camera.eye + Vec3::new(1e-3, 0.0, 0.0),
+        direction: c.camera.target - c.camera.eye,
+        up: Vec3::Y,
+        fov_deg: 30.0,
+        intensity: Vec3::splat(60.0),
+        falloff: None,
+    }
+}
+
 fn point(c: &mut VolCase) -> &mut PointLight {
     match &mut c.light {
         VolLight::Point(p) => p,
@@ -303,16 +315,7 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
             "spotlight, eye at the apex",
             "untextured spot whose apex is 1e-3 from the eye, pointing along the view",
             Bound::RelRmse(0.01),
-            with(&|c| {
-                c.light = VolLight::Spot(SpotLight {
-                    position: c.camera.eye + Vec3::new(1e-3, 0.0, 0.0),
-                    direction: c.camera.target - c.camera.eye,
-                    up: Vec3::Y,
-                    fov_deg: 30.0,
-                    intensity: Vec3::splat(60.0),
-                    falloff: None,
-                });
-            }),
+            with(&|c| c.light = VolLight::Spot(apex_spot(c))),
         ),
         case(
             "spotlight, thick medium",
@@ -326,9 +329,24 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
         case(
             "spotlight, textured",
             "the spot from above projecting a 64² cookie (hard colour edges), marched with 64 lit steps",
-            Bound::RelRmse(0.04),
+            // Measured at 64²: 4.2e-4 (hybrid; 2.0e-3 before its lit stretches were cut at the
+            // texel lines), 6.5e-4 (light volume).
+            Bound::RelRmse(0.01),
             with(&|c| {
                 c.light = VolLight::Spot(spot);
+                c.cookie = Some(64);
+            }),
+        ),
+        case(
+            "spotlight, textured, eye at the apex",
+            "the 64² cookie projected from an apex 1e-3 from the eye, pointing along the view: every ray starts at the frustum's tip",
+            // Measured at 64²: 3.9e-3 (hybrid and light volume). The hybrid's equal lit steps
+            // gave 0.744: the airlight is concentrated in the first 10⁻² of each ray, where the
+            // direction from the apex sweeps the texture, and one step's midpoint stood for it;
+            // the lit stretches are now cut at the texture's texel lines.
+            Bound::RelRmse(0.01),
+            with(&|c| {
+                c.light = VolLight::Spot(apex_spot(c));
                 c.cookie = Some(64);
             }),
         ),
@@ -344,9 +362,10 @@ pub fn volumetric_cases(full: bool) -> Vec<Case> {
         case(
             "spotlight, near-step cone falloff",
             "cone falloff from 19.9° to 20° of the axis (a smoothstep 0.1° wide) inside a 50° frustum, marched with 64 lit steps",
-            // The near-step edge aliases in the march as a hard cookie edge does: measured
-            // rel RMSE 1.9e-2 at 64².
-            Bound::RelRmse(0.04),
+            // The near-step edge aliased in the march as a hard cookie edge does (rel RMSE
+            // 1.9e-2 at 64²) until the lit stretches were cut at the two cones: now 6.2e-4
+            // (hybrid), 6.5e-4 (light volume).
+            Bound::RelRmse(0.01),
             with(&|c| {
                 c.light = VolLight::Spot(SpotLight {
                     falloff: Some(ConeFalloff {

@@ -8,7 +8,7 @@
 
 use super::common::{camera_ray, view_depth_from_depth};
 use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
-use super::march::{TexelsRgba, spot_emission, spot_interval};
+use super::march::{SpotCuts, TexelsRgba, spot_emission, spot_interval};
 use crate::airlight::AIRLIGHT_F32_MIN_SIN;
 use crate::volumetric::geometry::{LIGHT_VOLUME_COOKIE_NODES, LIGHT_VOLUME_STEP};
 use crate::volumetric::uniforms::{LightKind, VolumetricUniforms};
@@ -443,103 +443,11 @@ fn f_prime_at(inp: &LightVolumeInputs<'_>, ray: &Ray, x: f32) -> f32 {
     lo + ty * (hi - lo)
 }
 
-/// `walk_crossing`/`line_walk` of `light_volume.wgsl`: the texel-centre lines of one texture
-/// axis, in the order the ray meets them.
-#[derive(Clone, Copy)]
-struct LineWalk {
-    next: i32,
-    dir: i32,
-    size: i32,
-    a: f32,
-    b: f32,
-    af: f32,
-    bf: f32,
-}
-
-impl LineWalk {
-    fn new(c0: f32, dir: i32, size: u32, (a, b, af, bf): (f32, f32, f32, f32)) -> LineWalk {
-        let s = c0 * size as f32 - 0.5;
-        let mut next = if dir < 0 {
-            s.floor() as i32
-        } else {
-            s.ceil() as i32
-        };
-        if next as f32 == s {
-            next += dir;
-        }
-        LineWalk {
-            next: next.clamp(-1, size as i32),
-            dir,
-            size: size as i32,
-            a,
-            b,
-            af,
-            bf,
-        }
-    }
-
-    fn crossing(&self, tan_half: f32, after: f32) -> f32 {
-        if self.next < 0 || self.next >= self.size {
-            return 3.0e38;
-        }
-        let k = 2.0 * tan_half * ((self.next as f32 + 0.5) / self.size as f32 - 0.5);
-        let x = (k * self.af - self.a) / (self.b - k * self.bf);
-        if x.is_finite() && x.abs() < 3.0e38 {
-            x.max(after)
-        } else {
-            3.0e38
-        }
-    }
-}
-
-/// `cone_cuts`: where the ray crosses the cone falloff's two cones inside (lo, hi), sorted,
-/// 3e38 after the last; none without a falloff.
-fn cone_cuts(u: &VolumetricUniforms, dir: Vec3, lo: f32, hi: f32) -> [f32; 4] {
-    let mut cuts = [3.0e38f32; 4];
-    let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
-    let fwd = Vec3::from_array(u.spot_forward);
-    let (af, bf) = (o.dot(fwd), dir.dot(fwd));
-    let (od, oo) = (o.dot(dir), o.dot(o));
-    let mut n = 0;
-    for c in [u.cos_inner, u.cos_outer] {
-        if c <= 0.0 {
-            continue;
-        }
-        let c2 = c * c;
-        let a = bf * bf - c2;
-        let b = af * bf - c2 * od;
-        let e = af * af - c2 * oo;
-        let mut roots = [3.0e38f32; 2];
-        let disc = b * b - a * e;
-        if a.abs() < 1e-12 {
-            if b.abs() > 0.0 {
-                roots[0] = -0.5 * e / b;
-            }
-        } else if disc >= 0.0 {
-            let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
-            roots[0] = q / a;
-            roots[1] = if q != 0.0 { e / q } else { 3.0e38 };
-        }
-        for x in roots {
-            if x > lo && x < hi && af + x * bf > 0.0 {
-                let mut j = n;
-                while j > 0 && cuts[j - 1] > x {
-                    cuts[j] = cuts[j - 1];
-                    j -= 1;
-                }
-                cuts[j] = x;
-                n += 1;
-            }
-        }
-    }
-    cuts
-}
-
 /// What `cookie_prefix` writes for a textured spotlight: per coarse texel, layers
 /// k = 0..=[`LIGHT_VOLUME_COOKIE_NODES`] of (C(x_k), F′(x_k)) at the nodes x_k cutting its ray's
 /// part inside the frustum into equal nodes, C the emission-weighted airlight from the frustum
 /// entry, the integral cut at ⌈lit_steps / nodes⌉ equal steps per node, at every
-/// texel-centre line the ray crosses and at the cone falloff's cones, each piece its F′
+/// texel-centre line the ray crosses and at the cone falloff's cones ([`SpotCuts`]), each piece its F′
 /// difference times the emission at its middle; zeros for a ray that misses the frustum. Layer-major, then row-major (the 3D
 /// texture's order). The GPU's values are these times `F_PRIME_FRAGMENT_SCALE` (2³²).
 pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
@@ -549,13 +457,6 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
     let plane = (w * h) as usize;
     let mut out = vec![[0.0f32; 4]; plane * (nodes as usize + 1)];
     let eye = Vec3::from_array(u.eye);
-    let o = eye - Vec3::from_array(u.light);
-    let (fwd, right, up) = (
-        Vec3::from_array(u.spot_forward),
-        Vec3::from_array(u.spot_right),
-        Vec3::from_array(u.spot_up),
-    );
-    let size = inp.light_texture.map_or((1, 1), |t| t.1);
     for j in 0..h {
         for i in 0..w {
             let ray = setup_ray(inp, (i, j));
@@ -567,30 +468,13 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
             let sub = u.lit_steps.div_ceil(nodes).max(1);
             let total = sub * nodes;
             let dt = (hi - lo) / total as f32;
-            let (af, bf) = (o.dot(fwd), ray.dir.dot(fwd));
-            let (ar, br) = (o.dot(right), ray.dir.dot(right));
-            let (au, bu) = (-o.dot(up), -ray.dir.dot(up));
-            let scale = 2.0 * u.tan_half_fov;
-            let f_lo = (af + lo * bf).max(1e-30);
-            let f_hi = (af + hi * bf).max(1e-30);
-            let u_lo = 0.5 + (ar + lo * br) / (scale * f_lo);
-            let u_hi = 0.5 + (ar + hi * br) / (scale * f_hi);
-            let v_lo = 0.5 + (au + lo * bu) / (scale * f_lo);
-            let v_hi = 0.5 + (au + hi * bu) / (scale * f_hi);
-            let dir = |a: f32, b: f32| if b >= a { 1 } else { -1 };
-            let mut walk_u = LineWalk::new(u_lo, dir(u_lo, u_hi), size.0, (ar, br, af, bf));
-            let mut walk_v = LineWalk::new(v_lo, dir(v_lo, v_hi), size.1, (au, bu, af, bf));
-            let t = u.tan_half_fov;
-            let mut next_u = walk_u.crossing(t, lo);
-            let mut next_v = walk_v.crossing(t, lo);
-            let cones = cone_cuts(u, ray.dir, lo, hi);
-            let mut cone = 0usize;
+            let mut cuts = SpotCuts::new(u, inp.light_texture, ray.dir, lo, hi);
             let mut x0 = lo;
             let mut prev = f_prime_at(inp, &ray, lo);
             let mut sum = Vec3::ZERO;
             out[at(0)] = [0.0, 0.0, 0.0, prev];
             let mut cut = 1u32;
-            let pieces = total + size.0 + size.1 + 6;
+            let pieces = total + SpotCuts::count(inp.light_texture);
             let mut n = 0;
             while n < pieces && cut <= total {
                 let grid = if cut == total {
@@ -598,8 +482,7 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
                 } else {
                     lo + cut as f32 * dt
                 };
-                let next_c = if cone < 4 { cones[cone] } else { 3.0e38 };
-                let x1 = grid.min(next_c).min(next_u.min(next_v));
+                let x1 = grid.min(cuts.next());
                 if x1 > x0 {
                     let next = f_prime_at(inp, &ray, x1);
                     let p = eye + (0.5 * (x0 + x1)) * ray.dir;
@@ -613,17 +496,7 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
                     }
                     cut += 1;
                 }
-                if next_u <= x1 {
-                    walk_u.next += walk_u.dir;
-                    next_u = walk_u.crossing(t, x1);
-                }
-                if next_v <= x1 {
-                    walk_v.next += walk_v.dir;
-                    next_v = walk_v.crossing(t, x1);
-                }
-                if next_c <= x1 {
-                    cone += 1;
-                }
+                cuts.pass(x1);
                 n += 1;
             }
         }

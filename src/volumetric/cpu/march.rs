@@ -364,6 +364,189 @@ pub(super) fn spot_emission(
     top.lerp(bottom, f.y) * crate::scene::cone_weight(c, u.cos_inner, u.cos_outer)
 }
 
+/// `walk_crossing`/`line_walk` of `spot.wgsl`: the texel-centre lines of one texture
+/// axis, in the order the ray meets them.
+#[derive(Clone, Copy)]
+struct LineWalk {
+    next: i32,
+    dir: i32,
+    size: i32,
+    a: f32,
+    b: f32,
+    af: f32,
+    bf: f32,
+    tan_half: f32,
+}
+
+impl LineWalk {
+    fn new(
+        c0: f32,
+        dir: i32,
+        size: u32,
+        (a, b, af, bf): (f32, f32, f32, f32),
+        tan_half: f32,
+    ) -> LineWalk {
+        let s = c0 * size as f32 - 0.5;
+        let mut next = if dir < 0 {
+            s.floor() as i32
+        } else {
+            s.ceil() as i32
+        };
+        if next as f32 == s {
+            next += dir;
+        }
+        LineWalk {
+            next: next.clamp(-1, size as i32),
+            dir,
+            size: size as i32,
+            a,
+            b,
+            af,
+            bf,
+            tan_half,
+        }
+    }
+
+    fn crossing(&self, after: f32) -> f32 {
+        if self.next < 0 || self.next >= self.size {
+            return 3.0e38;
+        }
+        let k = 2.0 * self.tan_half * ((self.next as f32 + 0.5) / self.size as f32 - 0.5);
+        let x = (k * self.af - self.a) / (self.b - k * self.bf);
+        if x.is_finite() && x.abs() < 3.0e38 {
+            x.max(after)
+        } else {
+            3.0e38
+        }
+    }
+}
+
+/// `cone_cuts`: where the ray crosses the cone falloff's two cones inside (lo, hi), sorted,
+/// 3e38 after the last; none without a falloff.
+fn cone_cuts(u: &VolumetricUniforms, dir: Vec3, lo: f32, hi: f32) -> [f32; 4] {
+    let mut cuts = [3.0e38f32; 4];
+    let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
+    let fwd = Vec3::from_array(u.spot_forward);
+    let (af, bf) = (o.dot(fwd), dir.dot(fwd));
+    let (od, oo) = (o.dot(dir), o.dot(o));
+    let mut n = 0;
+    for c in [u.cos_inner, u.cos_outer] {
+        if c <= 0.0 {
+            continue;
+        }
+        let c2 = c * c;
+        let a = bf * bf - c2;
+        let b = af * bf - c2 * od;
+        let e = af * af - c2 * oo;
+        let mut roots = [3.0e38f32; 2];
+        let disc = b * b - a * e;
+        if a.abs() < 1e-12 {
+            if b.abs() > 0.0 {
+                roots[0] = -0.5 * e / b;
+            }
+        } else if disc >= 0.0 {
+            let q = -(b + if b >= 0.0 { 1.0 } else { -1.0 } * disc.sqrt());
+            roots[0] = q / a;
+            roots[1] = if q != 0.0 { e / q } else { 3.0e38 };
+        }
+        for x in roots {
+            if x > lo && x < hi && af + x * bf > 0.0 {
+                let mut j = n;
+                while j > 0 && cuts[j - 1] > x {
+                    cuts[j] = cuts[j - 1];
+                    j -= 1;
+                }
+                cuts[j] = x;
+                n += 1;
+            }
+        }
+    }
+    cuts
+}
+
+/// `SpotCuts` of `spot.wgsl`: where the emission creases along the ray inside [lo, hi] (the
+/// texture's texel-centre lines, the cone falloff's cones), in order.
+pub(super) struct SpotCuts {
+    walk_u: LineWalk,
+    walk_v: LineWalk,
+    next_u: f32,
+    next_v: f32,
+    cones: [f32; 4],
+    cone: usize,
+}
+
+impl SpotCuts {
+    /// `spot_cuts`.
+    pub(super) fn new(
+        u: &VolumetricUniforms,
+        light_texture: Option<TexelsRgba<'_>>,
+        dir: Vec3,
+        lo: f32,
+        hi: f32,
+    ) -> SpotCuts {
+        let o = Vec3::from_array(u.eye) - Vec3::from_array(u.light);
+        let (fwd, right, up) = (
+            Vec3::from_array(u.spot_forward),
+            Vec3::from_array(u.spot_right),
+            Vec3::from_array(u.spot_up),
+        );
+        let size = light_texture.map_or((1, 1), |t| t.1);
+        let (af, bf) = (o.dot(fwd), dir.dot(fwd));
+        let (ar, br) = (o.dot(right), dir.dot(right));
+        let (au, bu) = (-o.dot(up), -dir.dot(up));
+        let scale = 2.0 * u.tan_half_fov;
+        let f_lo = (af + lo * bf).max(1e-30);
+        let f_hi = (af + hi * bf).max(1e-30);
+        let u_lo = 0.5 + (ar + lo * br) / (scale * f_lo);
+        let u_hi = 0.5 + (ar + hi * br) / (scale * f_hi);
+        let v_lo = 0.5 + (au + lo * bu) / (scale * f_lo);
+        let v_hi = 0.5 + (au + hi * bu) / (scale * f_hi);
+        let way = |a: f32, b: f32| if b >= a { 1 } else { -1 };
+        let t = u.tan_half_fov;
+        let walk_u = LineWalk::new(u_lo, way(u_lo, u_hi), size.0, (ar, br, af, bf), t);
+        let walk_v = LineWalk::new(v_lo, way(v_lo, v_hi), size.1, (au, bu, af, bf), t);
+        SpotCuts {
+            next_u: walk_u.crossing(lo),
+            next_v: walk_v.crossing(lo),
+            walk_u,
+            walk_v,
+            cones: cone_cuts(u, dir, lo, hi),
+            cone: 0,
+        }
+    }
+
+    /// `spot_cuts_next`: the next cut (3e38: none left).
+    pub(super) fn next(&self) -> f32 {
+        let cone = if self.cone < 4 {
+            self.cones[self.cone]
+        } else {
+            3.0e38
+        };
+        cone.min(self.next_u.min(self.next_v))
+    }
+
+    /// `spot_cuts_pass`: moves every cut at or before x on.
+    pub(super) fn pass(&mut self, x: f32) {
+        if self.next_u <= x {
+            self.walk_u.next += self.walk_u.dir;
+            self.next_u = self.walk_u.crossing(x);
+        }
+        if self.next_v <= x {
+            self.walk_v.next += self.walk_v.dir;
+            self.next_v = self.walk_v.crossing(x);
+        }
+        if self.cone < 4 && self.cones[self.cone] <= x {
+            self.cone += 1;
+        }
+    }
+
+    /// `spot_cuts_count`: at most how many cuts a ray has, and a margin.
+    pub(super) fn count(light_texture: Option<TexelsRgba<'_>>) -> u32 {
+        let size = light_texture.map_or((1, 1), |t| t.1);
+        size.0 + size.1 + 6
+    }
+}
+
 /// `EMPTY_STRETCH` of `march.wgsl`: a stretch with b − a ≤ 10⁻⁶·b marches nothing.
 const EMPTY_STRETCH: f32 = 1e-6;
 
@@ -406,12 +589,45 @@ fn march_segment(
     sum
 }
 
+/// `march_lit`: a lit stretch of a textured spotlight, `steps` equal steps each also cut at the
+/// [`SpotCuts`], each piece its F′ difference times the emission at its middle.
+fn march_lit(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, steps_in: u32) -> Vec3 {
+    let u = inp.uniforms;
+    let steps = steps_in.max(1);
+    let dt = (b - a) / steps as f32;
+    let mut cuts = SpotCuts::new(u, inp.light_texture, ray.dir, a, b);
+    let eye = Vec3::from_array(u.eye);
+    let mut x0 = a;
+    let mut prev = f_prime_at(inp, ray, a);
+    let mut sum = Vec3::ZERO;
+    let mut k = 1;
+    let pieces = steps + SpotCuts::count(inp.light_texture);
+    let mut n = 0;
+    while n < pieces && k <= steps {
+        let grid = if k == steps { b } else { a + k as f32 * dt };
+        let x1 = grid.min(cuts.next());
+        if x1 > x0 {
+            let next = f_prime_at(inp, ray, x1);
+            let p = eye + (0.5 * (x0 + x1)) * ray.dir;
+            sum += emission(inp, p) * (next - prev);
+            prev = next;
+            x0 = x1;
+        }
+        if x1 >= grid {
+            k += 1;
+        }
+        cuts.pass(x1);
+        n += 1;
+    }
+    sum
+}
+
 fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
     if b <= a {
         return Vec3::ZERO;
     }
     if inp.uniforms.light_kind == LightKind::TexturedSpot as u32 {
-        return march_segment(inp, ray, a, b, inp.uniforms.lit_steps, false);
+        return march_lit(inp, ray, a, b, inp.uniforms.lit_steps);
     }
     Vec3::splat(f_prime_at(inp, ray, b) - f_prime_at(inp, ray, a))
 }
