@@ -1,8 +1,9 @@
 //! Time and error of `VolumetricShadowPass` on the current adapter: brute force against the
 //! hybrid, full against reduced resolution, and the hybrid's speed-up at equal error, on the
 //! issue's sphere scene, a self-shadowing sculpture, the canopy and the eye under the louvre
-//! (point lights), the sphere under a textured spotlight and under the same spotlight untextured
-//! (`spotlights_plain`, where the light volume applies); where the textured hybrid stops
+//! (point lights), the sphere under a textured spotlight (the light volume with its per-ray
+//! table among the methods) and under the same spotlight untextured (`spotlights_plain`);
+//! where the textured hybrid stops
 //! paying off as the spotlight's frustum widens (the crossover sweep); and what variance shadow
 //! maps cost and save. Everything is measured against the exact CPU reference. Writes images, the measurements as CSV and a
 //! Markdown report made from them (a full run writes `docs/volumetric_bench.md`; the report's copy is
@@ -70,7 +71,8 @@
 //! - **Spotlights**: `LightTexture::cookie(64)` projected by a square frustum aimed at the
 //!   sphere, uploaded with `create_light_texture`; brute force with equal steps over the
 //!   frustum stretch (`StepPlacement::Uniform`) and with the seed's sampling planes
-//!   (`SeedPlanes`), the textured hybrid with the planes, `lit_steps` = the method's steps.
+//!   (`SeedPlanes`), the textured hybrid with the planes, `lit_steps` = the method's steps,
+//!   and the light volume with its per-ray table at 32, 64 and 150 `lit_steps` (quick: 32).
 //!   The crossover sweep repeats the three at 150 steps over fields of view from 10° to 90°
 //!   (`--crossover-frames` frames, by default as many as `--frames`) and reports the fraction
 //!   of the view the frustum reaches.
