@@ -76,6 +76,14 @@ fn cases() -> Vec<(&'static str, SpotLight, bool)> {
     ]
 }
 
+fn config() -> VolumetricShadowConfig {
+    VolumetricShadowConfig {
+        shadow_map_size: 1024,
+        f_prime_size: (512, 1024),
+        ..Default::default()
+    }
+}
+
 struct Fixture {
     ctx: crepuscular::gpu::GpuContext,
     pass: VolumetricShadowPass,
@@ -99,12 +107,7 @@ fn fixture() -> Option<Fixture> {
         "the light volume blends into Rgba32Float"
     );
     let (camera, meshes) = test_sphere_scene();
-    let config = VolumetricShadowConfig {
-        shadow_map_size: 1024,
-        f_prime_size: (512, 1024),
-        ..Default::default()
-    };
-    let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
+    let mut pass = VolumetricShadowPass::new(&ctx.device, &config()).unwrap();
     let mut occluders = Vec::new();
     let mut triangles = Vec::new();
     for (m, t) in &meshes {
@@ -136,6 +139,19 @@ fn fixture() -> Option<Fixture> {
 }
 
 impl Fixture {
+    /// A new pass with the same meshes inserted.
+    fn renew_pass(&mut self) {
+        self.pass = VolumetricShadowPass::new(&self.ctx.device, &config()).unwrap();
+        let (_, meshes) = test_sphere_scene();
+        self.occluders = meshes
+            .iter()
+            .map(|(m, t)| Occluder {
+                mesh: self.pass.insert_mesh(&self.ctx.device, m),
+                transform: *t,
+            })
+            .collect();
+    }
+
     /// One frame of `light` (textured with the cookie or not, `lit_steps`) by `method`: the
     /// plan and the scattering texture's rgb.
     fn render(
@@ -288,5 +304,39 @@ fn textured_light_volume_matches_its_cpu_twin() {
             );
             assert!(rmse <= 1e-4, "{name}: GPU vs twin rel RMSE {rmse}");
         }
+    }
+}
+
+/// One pass moved from a textured spotlight to an untextured one and back renders what fresh
+/// passes render, bit for bit: the sum target changes format (Rgba32Float ↔ R32Float), the
+/// table is dropped and made again, and the pipelines are the right ones for each.
+#[test]
+fn a_pass_moves_between_textured_and_untextured_light_volumes() {
+    let Some(mut f) = fixture() else {
+        return;
+    };
+    let mut fresh = |textured: bool| {
+        f.renew_pass();
+        f.render(down(), textured, 32, Method::LightVolume).1
+    };
+    let textured_fresh = fresh(true);
+    let plain_fresh = fresh(false);
+    // The pass that rendered `plain_fresh` goes on: untextured → textured → untextured → textured.
+    for (textured, want) in [
+        (true, &textured_fresh),
+        (false, &plain_fresh),
+        (true, &textured_fresh),
+    ] {
+        let (plan, got) = f.render(down(), textured, 32, Method::LightVolume);
+        assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+        assert_eq!(
+            plan.reason(Stage::LightVolume).contains("table"),
+            textured,
+            "{plan}"
+        );
+        assert!(
+            got == *want,
+            "textured {textured}: differs from a fresh pass"
+        );
     }
 }

@@ -266,6 +266,9 @@ impl LightVolumeStage {
         self.ensure_accum(device, frame.size, g.scale, g.coarse, format);
         if self.textured {
             self.ensure_cookie(device, queue, g.coarse)?;
+        } else {
+            // 528 bytes per scattering texel that an untextured light does not read.
+            self.cookie = None;
         }
         let tan_half = match frame.light {
             crate::volumetric::Light::Spot { light, .. } => light.tan_half_fov(),
