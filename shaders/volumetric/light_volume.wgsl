@@ -314,34 +314,17 @@ fn cookie_prefix(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let sub = max((u.lit_steps + COOKIE_NODES - 1u) / COOKIE_NODES, 1u);
-    let total = sub * COOKIE_NODES;
-    let dt = (reach.y - reach.x) / f32(total);
+    let node = (reach.y - reach.x) / f32(COOKIE_NODES);
     // Where the integrand creases: the texture's texel-centre lines and the falloff's cones.
     var cuts = spot_cuts(u, light_texture, ray, reach.x, reach.y);
-    var x0 = reach.x;
     var prev = f_prime_along(f_prime, u.light_distance, ray, reach.x, F_PRIME_FRAGMENT_SCALE);
     var sum = vec3<f32>(0.0);
     textureStore(cookie_out, vec3<u32>(id.xy, 0u), vec4<f32>(sum, prev));
-    var cut = 1u;
-    // Each piece ends on a step boundary or a cut, and each moves one of them on.
-    let pieces = total + spot_cuts_count(light_texture);
-    for (var n = 0u; n < pieces && cut <= total; n++) {
-        let grid = select(reach.x + f32(cut) * dt, reach.y, cut == total);
-        let x1 = min(grid, spot_cuts_next(cuts));
-        if x1 > x0 {
-            let next = f_prime_along(f_prime, u.light_distance, ray, x1, F_PRIME_FRAGMENT_SCALE);
-            let p = u.eye + (0.5 * (x0 + x1)) * ray.dir;
-            sum += spot_emission(u, light_texture, p) * (next - prev);
-            prev = next;
-            x0 = x1;
-        }
-        if x1 >= grid {
-            if cut % sub == 0u {
-                textureStore(cookie_out, vec3<u32>(id.xy, cut / sub), vec4<f32>(sum, prev));
-            }
-            cut += 1u;
-        }
-        spot_cuts_pass(&cuts, x1);
+    for (var k = 0u; k < COOKIE_NODES; k++) {
+        let x0 = reach.x + f32(k) * node;
+        let x1 = select(reach.x + f32(k + 1u) * node, reach.y, k + 1u == COOKIE_NODES);
+        sum += spot_lit_pieces(u, light_texture, f_prime, ray, x0, x1, sub, F_PRIME_FRAGMENT_SCALE, &cuts, &prev);
+        textureStore(cookie_out, vec3<u32>(id.xy, k + 1u), vec4<f32>(sum, prev));
     }
 }
 

@@ -296,32 +296,12 @@ fn march_shadowed(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
 // emission creases (`spot_cuts`: the texture's texel-centre lines and the falloff's cones), so
 // that a ray whose airlight is concentrated where the texture changes fast (near the apex)
 // still integrates it piece by smooth piece; each piece its F′ difference times the emission
-// at its middle.
+// at its middle (`spot_lit_pieces`; only LIGHT_KIND 2 marches a lit stretch, for which
+// `f_prime_at` and `emission` are F′ and `spot_emission`).
 fn march_lit(ray: Ray, a: f32, b: f32, steps_in: u32) -> vec3<f32> {
-    let steps = max(steps_in, 1u);
-    let dt = (b - a) / f32(steps);
     var cuts = spot_cuts(u, light_texture, ray, a, b);
-    var x0 = a;
     var prev = f_prime_at(ray, a);
-    var sum = vec3<f32>(0.0);
-    var k = 1u;
-    let pieces = steps + spot_cuts_count(light_texture);
-    for (var n = 0u; n < pieces && k <= steps; n++) {
-        let grid = select(a + f32(k) * dt, b, k == steps);
-        let x1 = min(grid, spot_cuts_next(cuts));
-        if x1 > x0 {
-            let next = f_prime_at(ray, x1);
-            let p = u.eye + (0.5 * (x0 + x1)) * ray.dir;
-            sum += emission(p) * (next - prev);
-            prev = next;
-            x0 = x1;
-        }
-        if x1 >= grid {
-            k += 1u;
-        }
-        spot_cuts_pass(&cuts, x1);
-    }
-    return sum;
+    return spot_lit_pieces(u, light_texture, f_prime, ray, a, b, max(steps_in, 1u), 1.0, &cuts, &prev);
 }
 
 // A stretch known to be lit: analytic, or marched for its texture.

@@ -214,3 +214,44 @@ fn spot_cuts_count(light_texture: texture_2d<f32>) -> u32 {
     let size = textureDimensions(light_texture);
     return size.x + size.y + 6u;
 }
+
+// The emission-weighted airlight over [a, b] of the ray: `steps` equal steps, each also ended
+// at the `cuts` inside it, each piece its F′ difference (F′ times `scale`) times the emission at
+// its middle. On entry `prev` holds F′(a) and `cuts` have been passed up to a; on return
+// `prev` holds F′(b) and the cuts are passed up to b, so consecutive stretches of one ray
+// share both (the light volume's table, node by node).
+fn spot_lit_pieces(
+    u: VolumetricUniforms,
+    light_texture: texture_2d<f32>,
+    f_prime: texture_2d<f32>,
+    ray: Ray,
+    a: f32,
+    b: f32,
+    steps: u32,
+    scale: f32,
+    cuts: ptr<function, SpotCuts>,
+    prev: ptr<function, f32>,
+) -> vec3<f32> {
+    let dt = (b - a) / f32(steps);
+    var x0 = a;
+    var sum = vec3<f32>(0.0);
+    var k = 1u;
+    // Each piece ends on a step boundary or a cut, and each moves one of them on.
+    let pieces = steps + spot_cuts_count(light_texture);
+    for (var n = 0u; n < pieces && k <= steps; n++) {
+        let grid = select(a + f32(k) * dt, b, k == steps);
+        let x1 = min(grid, spot_cuts_next(*cuts));
+        if x1 > x0 {
+            let next = f_prime_along(f_prime, u.light_distance, ray, x1, scale);
+            let p = u.eye + (0.5 * (x0 + x1)) * ray.dir;
+            sum += spot_emission(u, light_texture, p) * (next - *prev);
+            *prev = next;
+            x0 = x1;
+        }
+        if x1 >= grid {
+            k += 1u;
+        }
+        spot_cuts_pass(cuts, x1);
+    }
+    return sum;
+}

@@ -8,7 +8,7 @@
 
 use super::common::{camera_ray, view_depth_from_depth};
 use super::light_volume_tiles::{TileInputs, classify, emit, initial_indices};
-use super::march::{SpotCuts, TexelsRgba, spot_emission, spot_interval};
+use super::march::{SpotCuts, TexelsRgba, spot_interval, spot_lit_pieces};
 use crate::airlight::AIRLIGHT_F32_MIN_SIN;
 use crate::volumetric::geometry::{LIGHT_VOLUME_COOKIE_NODES, LIGHT_VOLUME_STEP};
 use crate::volumetric::uniforms::{LightKind, VolumetricUniforms};
@@ -456,7 +456,6 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
     let nodes = LIGHT_VOLUME_COOKIE_NODES;
     let plane = (w * h) as usize;
     let mut out = vec![[0.0f32; 4]; plane * (nodes as usize + 1)];
-    let eye = Vec3::from_array(u.eye);
     for j in 0..h {
         for i in 0..w {
             let ray = setup_ray(inp, (i, j));
@@ -466,38 +465,31 @@ pub fn cookie_prefix(inp: &LightVolumeInputs<'_>) -> Vec<[f32; 4]> {
             }
             let at = |k: u32| (k as usize) * plane + (j * w + i) as usize;
             let sub = u.lit_steps.div_ceil(nodes).max(1);
-            let total = sub * nodes;
-            let dt = (hi - lo) / total as f32;
+            let node = (hi - lo) / nodes as f32;
             let mut cuts = SpotCuts::new(u, inp.light_texture, ray.dir, lo, hi);
-            let mut x0 = lo;
             let mut prev = f_prime_at(inp, &ray, lo);
             let mut sum = Vec3::ZERO;
             out[at(0)] = [0.0, 0.0, 0.0, prev];
-            let mut cut = 1u32;
-            let pieces = total + SpotCuts::count(inp.light_texture);
-            let mut n = 0;
-            while n < pieces && cut <= total {
-                let grid = if cut == total {
+            for k in 0..nodes {
+                let x0 = lo + k as f32 * node;
+                let x1 = if k + 1 == nodes {
                     hi
                 } else {
-                    lo + cut as f32 * dt
+                    lo + (k + 1) as f32 * node
                 };
-                let x1 = grid.min(cuts.next());
-                if x1 > x0 {
-                    let next = f_prime_at(inp, &ray, x1);
-                    let p = eye + (0.5 * (x0 + x1)) * ray.dir;
-                    sum += spot_emission(u, inp.light_texture, p) * (next - prev);
-                    prev = next;
-                    x0 = x1;
-                }
-                if x1 >= grid {
-                    if cut.is_multiple_of(sub) {
-                        out[at(cut / sub)] = [sum.x, sum.y, sum.z, prev];
-                    }
-                    cut += 1;
-                }
-                cuts.pass(x1);
-                n += 1;
+                let f_prime = |x| f_prime_at(inp, &ray, x);
+                sum += spot_lit_pieces(
+                    u,
+                    inp.light_texture,
+                    f_prime,
+                    ray.dir,
+                    x0,
+                    x1,
+                    sub,
+                    &mut cuts,
+                    &mut prev,
+                );
+                out[at(k + 1)] = [sum.x, sum.y, sum.z, prev];
             }
         }
     }

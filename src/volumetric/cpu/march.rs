@@ -554,16 +554,11 @@ fn empty_stretch(a: f32, b: f32) -> bool {
     b - a <= EMPTY_STRETCH * b.abs()
 }
 
-fn march_segment(
-    inp: &MarchInputs<'_>,
-    ray: &Ray,
-    a: f32,
-    b: f32,
-    steps_in: u32,
-    shadowed: bool,
-) -> Vec3 {
+/// `march_shadowed`: `steps` equal steps over [a, b], each the F′ difference of the step times
+/// the emission and the light's visibility at its middle.
+fn march_shadowed(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, steps_in: u32) -> Vec3 {
     // An empty stretch (a crossing clamped onto the surface, or none at all) marches nothing.
-    if shadowed && empty_stretch(a, b) {
+    if empty_stretch(a, b) {
         return Vec3::ZERO;
     }
     let steps = steps_in.max(1);
@@ -579,38 +574,43 @@ fn march_segment(
         };
         let next = f_prime_at(inp, ray, x1);
         let p = eye + (a + (k as f32 + 0.5) * dt) * ray.dir;
-        let mut w = emission(inp, p);
-        if shadowed {
-            w *= light_visibility(inp, p);
-        }
-        sum += w * (next - prev);
+        sum += emission(inp, p) * light_visibility(inp, p) * (next - prev);
         prev = next;
     }
     sum
 }
 
-/// `march_lit`: a lit stretch of a textured spotlight, `steps` equal steps each also cut at the
-/// [`SpotCuts`], each piece its F′ difference times the emission at its middle.
-fn march_lit(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, steps_in: u32) -> Vec3 {
-    let u = inp.uniforms;
-    let steps = steps_in.max(1);
+/// `spot_lit_pieces` of `spot.wgsl`: the emission-weighted airlight over [a, b] of the ray along
+/// `dir`, `steps` equal steps each also ended at the `cuts` inside it, each piece its F′
+/// difference (`f_prime`) times the emission at its middle. `prev` holds F′(a) on entry and
+/// F′(b) on return; the cuts are passed up to b.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn spot_lit_pieces(
+    u: &VolumetricUniforms,
+    light_texture: Option<TexelsRgba<'_>>,
+    f_prime: impl Fn(f32) -> f32,
+    dir: Vec3,
+    a: f32,
+    b: f32,
+    steps: u32,
+    cuts: &mut SpotCuts,
+    prev: &mut f32,
+) -> Vec3 {
     let dt = (b - a) / steps as f32;
-    let mut cuts = SpotCuts::new(u, inp.light_texture, ray.dir, a, b);
     let eye = Vec3::from_array(u.eye);
     let mut x0 = a;
-    let mut prev = f_prime_at(inp, ray, a);
     let mut sum = Vec3::ZERO;
     let mut k = 1;
-    let pieces = steps + SpotCuts::count(inp.light_texture);
+    let pieces = steps + SpotCuts::count(light_texture);
     let mut n = 0;
     while n < pieces && k <= steps {
         let grid = if k == steps { b } else { a + k as f32 * dt };
         let x1 = grid.min(cuts.next());
         if x1 > x0 {
-            let next = f_prime_at(inp, ray, x1);
-            let p = eye + (0.5 * (x0 + x1)) * ray.dir;
-            sum += emission(inp, p) * (next - prev);
-            prev = next;
+            let next = f_prime(x1);
+            let p = eye + (0.5 * (x0 + x1)) * dir;
+            sum += spot_emission(u, light_texture, p) * (next - *prev);
+            *prev = next;
             x0 = x1;
         }
         if x1 >= grid {
@@ -620,6 +620,26 @@ fn march_lit(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, steps_in: u32) ->
         n += 1;
     }
     sum
+}
+
+/// `march_lit`: a lit stretch of a textured spotlight ([`spot_lit_pieces`]; only light kind 2
+/// marches one, for which [`emission`] is [`spot_emission`]).
+fn march_lit(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, steps: u32) -> Vec3 {
+    let u = inp.uniforms;
+    let mut cuts = SpotCuts::new(u, inp.light_texture, ray.dir, a, b);
+    let mut prev = f_prime_at(inp, ray, a);
+    let f_prime = |x| f_prime_at(inp, ray, x);
+    spot_lit_pieces(
+        u,
+        inp.light_texture,
+        f_prime,
+        ray.dir,
+        a,
+        b,
+        steps.max(1),
+        &mut cuts,
+        &mut prev,
+    )
 }
 
 fn lit_segment(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> Vec3 {
@@ -699,7 +719,7 @@ fn last_stretch_visibility(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32) -> 
 
 fn outer_stretch(inp: &MarchInputs<'_>, ray: &Ray, a: f32, b: f32, v: f32) -> Vec3 {
     if v < 0.0 {
-        return march_segment(inp, ray, a, b, inp.uniforms.steps, true);
+        return march_shadowed(inp, ray, a, b, inp.uniforms.steps);
     }
     v * lit_segment(inp, ray, a, b)
 }
@@ -716,7 +736,7 @@ fn scatter_between(
         return march_planes(inp, ray, reach, t_a, t_b, v);
     }
     let mut sum = outer_stretch(inp, ray, reach.0, t_a, v.x);
-    sum += march_segment(inp, ray, t_a, t_b, inp.uniforms.steps, true);
+    sum += march_shadowed(inp, ray, t_a, t_b, inp.uniforms.steps);
     sum += outer_stretch(inp, ray, t_b, reach.1, v.y);
     sum
 }
