@@ -2,10 +2,7 @@
 //! a unit light over [0, x] for every ray angle γ and distance x, built for the frame's β and
 //! light distance. Owns the table texture, its parameters and its pipeline.
 
-use super::{
-    D2, SharedPipeline, layout, missing, pipeline_layout, storage_tex_entry, texture_2d,
-    uniform_entry,
-};
+use super::{D2, SharedPipeline, layout, missing, storage_tex_entry, texture_2d, uniform_entry};
 use crate::Error;
 use crate::gpu::{GpuTimer, bind_group, create_shader_module};
 use crate::volumetric::uniforms::FPrimeParams;
@@ -132,17 +129,12 @@ impl FPrimeStage {
     ) -> Result<(), Error> {
         self.pipeline.ensure(|| {
             let module = create_shader_module(device, "volumetric/f_prime.wgsl")?;
-            let layout = pipeline_layout(device, "build_f_prime", &[Some(&self.layout)]);
-            Ok(
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("build_f_prime"),
-                    layout: Some(&layout),
-                    module: &module,
-                    entry_point: Some("build_f_prime"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                }),
-            )
+            Ok(super::compute_pipeline(
+                device,
+                &module,
+                "build_f_prime",
+                &[Some(&self.layout)],
+            ))
         })?;
         let params = FPrimeParams {
             beta,

@@ -11,7 +11,8 @@
 //! the sum target, the table, the pipelines and their layouts.
 
 use super::{
-    D2, D3, UNFILTERED, buffer_entry, entries, missing, pipeline_layout, tex_entry, texture_2d,
+    D2, D3, UNFILTERED, buffer_entry, compute_pipeline, entries, missing, pipeline_layout,
+    tex_entry, texture_2d,
 };
 use crate::Error;
 use crate::gpu::{GpuTimer, create_shader_module};
@@ -111,6 +112,8 @@ struct CookiePipelines {
 /// The stage's five pipelines, built together.
 #[derive(Clone)]
 struct Pipelines {
+    /// `light_volume.wgsl`, which the textured spotlight's pipelines are built from too.
+    module: wgpu::ShaderModule,
     build: wgpu::ComputePipeline,
     classify: wgpu::ComputePipeline,
     emit: wgpu::ComputePipeline,
@@ -356,23 +359,17 @@ impl LightVolumeStage {
     }
 
     fn build_cookie_pipelines(&self, device: &wgpu::Device) -> Result<CookiePipelines, Error> {
-        let module = create_shader_module(device, "volumetric/light_volume.wgsl")?;
+        // The module the untextured pipelines were built from (`ensure_pipelines` runs first).
+        let pipelines = self.pipelines.get().ok_or_else(missing)?;
+        let module = &pipelines.module;
         let compute = |name: &str, group: &wgpu::BindGroupLayout| {
-            let layout = pipeline_layout(device, name, &[Some(group)]);
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(name),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some(name),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+            compute_pipeline(device, module, name, &[Some(group)])
         };
         Ok(CookiePipelines {
             prefix: compute("cookie_prefix", &self.cookie_layout),
             raster: raster_pipeline(
                 device,
-                &module,
+                module,
                 &self.raster_cookie_layout,
                 "fs_light_volume_cookie",
                 wgpu::TextureFormat::Rgba32Float,
@@ -388,15 +385,7 @@ impl LightVolumeStage {
     ) -> Result<Pipelines, Error> {
         let module = create_shader_module(device, "volumetric/light_volume.wgsl")?;
         let compute = |name: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
-            let layout = pipeline_layout(device, name, groups);
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(name),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some(name),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+            compute_pipeline(device, &module, name, groups)
         };
         let build = compute(
             "build_light_volume",
@@ -404,17 +393,8 @@ impl LightVolumeStage {
         );
         let resolve = compute("resolve_light_volume", &[Some(&self.resolve_layout)]);
         let tiles = create_shader_module(device, "volumetric/light_volume_tiles.wgsl")?;
-        let tile_pipeline = |name: &str| {
-            let layout = pipeline_layout(device, name, &[Some(&self.tiles_layout)]);
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(name),
-                layout: Some(&layout),
-                module: &tiles,
-                entry_point: Some(name),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let tile_pipeline =
+            |name: &str| compute_pipeline(device, &tiles, name, &[Some(&self.tiles_layout)]);
         let classify = tile_pipeline("classify_tiles");
         let emit = tile_pipeline("emit_tiles");
         let raster = raster_pipeline(
@@ -425,6 +405,7 @@ impl LightVolumeStage {
             wgpu::TextureFormat::R32Float,
         );
         Ok(Pipelines {
+            module,
             build,
             classify,
             emit,

@@ -80,6 +80,25 @@ pub(crate) fn pipeline_layout(
     })
 }
 
+/// The compute pipeline of entry point `name` of `module` (also its label), laid out as
+/// `groups`, with no override constants.
+pub(crate) fn compute_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    name: &str,
+    groups: &[Option<&wgpu::BindGroupLayout>],
+) -> wgpu::ComputePipeline {
+    let layout = pipeline_layout(device, name, groups);
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(name),
+        layout: Some(&layout),
+        module,
+        entry_point: Some(name),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
 /// A sampled texture, visible to compute and fragment stages.
 pub(crate) fn tex_entry(
     binding: u32,

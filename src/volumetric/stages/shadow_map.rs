@@ -300,18 +300,12 @@ impl ShadowMapStage {
         if moments {
             self.moments_pipeline.ensure(|| {
                 let module = create_shader_module(device, "volumetric/vsm.wgsl")?;
-                let layout =
-                    pipeline_layout(device, "build_moments", &[Some(&self.moments_layout)]);
-                Ok(
-                    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some("build_moments"),
-                        layout: Some(&layout),
-                        module: &module,
-                        entry_point: Some("build_moments"),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    }),
-                )
+                Ok(super::compute_pipeline(
+                    device,
+                    &module,
+                    "build_moments",
+                    &[Some(&self.moments_layout)],
+                ))
             })?;
         }
         let sun = sun.filter(|_| matches!(light, crate::volumetric::Light::Directional(_)));
