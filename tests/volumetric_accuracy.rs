@@ -11,7 +11,7 @@ use crepuscular::volumetric::{
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::metrics::relative_rmse_mae;
 use crepuscular_dev::reference::point_light_inscatter;
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::read_texels;
 use glam::{Mat4, Vec3};
@@ -123,15 +123,7 @@ fn pass_for(
     wgpu::Texture,
 ) {
     let mut pass = VolumetricShadowPass::new(&ctx.device, config).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
+    let (occluders, triangles) = insert_meshes(&mut pass, &ctx.device, meshes);
     let depth = render_depth(ctx, camera, &triangles, SIZE);
     (pass, occluders, triangles, depth)
 }

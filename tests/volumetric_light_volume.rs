@@ -13,7 +13,7 @@ use crepuscular::volumetric::{
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::metrics::relative_rmse_mae;
 use crepuscular_dev::reference::point_light_inscatter;
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
 use glam::{Mat4, Vec3, Vec4};
@@ -153,15 +153,7 @@ fn run(
 ) {
     let ctx = &gpu.ctx;
     let mut pass = VolumetricShadowPass::new(&ctx.device, &config()).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &scene.meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
+    let (occluders, triangles) = insert_meshes(&mut pass, &ctx.device, &scene.meshes);
     let depth = render_depth(ctx, &scene.camera, &triangles, SIZE);
     let frame = VolumetricFrame {
         camera: scene.camera.into(),

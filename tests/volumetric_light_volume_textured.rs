@@ -15,7 +15,7 @@ use crepuscular::volumetric::{
 };
 use crepuscular_dev::fog::pass_frame;
 use crepuscular_dev::metrics::relative_rmse_mae;
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
 use glam::Vec3;
@@ -108,15 +108,7 @@ fn fixture() -> Option<Fixture> {
     );
     let (camera, meshes) = test_sphere_scene();
     let mut pass = VolumetricShadowPass::new(&ctx.device, &config()).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
+    let (occluders, triangles) = insert_meshes(&mut pass, &ctx.device, &meshes);
     let depth = render_depth(&ctx, &camera, &triangles, SIZE);
     let cookie = LightTexture::cookie(64);
     let tex = create_light_texture(&ctx.device, &ctx.queue, &cookie);
@@ -143,13 +135,7 @@ impl Fixture {
     fn renew_pass(&mut self) {
         self.pass = VolumetricShadowPass::new(&self.ctx.device, &config()).unwrap();
         let (_, meshes) = test_sphere_scene();
-        self.occluders = meshes
-            .iter()
-            .map(|(m, t)| Occluder {
-                mesh: self.pass.insert_mesh(&self.ctx.device, m),
-                transform: *t,
-            })
-            .collect();
+        (self.occluders, _) = insert_meshes(&mut self.pass, &self.ctx.device, &meshes);
     }
 
     /// One frame of `light` (textured with the cookie or not, `lit_steps`) by `method`: the

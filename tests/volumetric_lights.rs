@@ -18,7 +18,7 @@ use crepuscular::volumetric::{
     VolumetricShadowPass, VolumetricTargets,
 };
 use crepuscular_dev::metrics::relative_rmse_mae;
-use crepuscular_dev::render::render_depth;
+use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{
     color_target, context_with_float32_blending, read_texels, record_clear,
@@ -109,15 +109,7 @@ fn setup(ctx: GpuContext, shadow_map_size: u32) -> Setup {
         ..Default::default()
     };
     let mut pass = VolumetricShadowPass::new(&ctx.device, &config).unwrap();
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
+    let (occluders, triangles) = insert_meshes(&mut pass, &ctx.device, &meshes);
     let depth = render_depth(&ctx, &camera, &triangles, SIZE);
     Setup {
         ctx,

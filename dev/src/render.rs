@@ -22,7 +22,7 @@ use crate::scenes::{SceneDesc, Shape};
 use crate::targets::{DEPTH_FORMAT, depth_target_samples};
 use crepuscular::gpu::{GpuContext, GpuTimer, create_light_texture, depth_compare};
 use crepuscular::scene::{
-    Camera, CameraMatrices, DepthConvention, LightTexture, Medium, PointLight, SpotLight,
+    Camera, CameraMatrices, DepthConvention, LightTexture, Medium, Mesh, PointLight, SpotLight,
 };
 use crepuscular::volumetric::{Occluder, VolumetricShadowPass};
 use glam::{Mat4, Vec3};
@@ -441,6 +441,26 @@ fn depth_render(
     );
     ctx.queue.submit([encoder.finish()]);
     target
+}
+
+/// `meshes` (each a mesh and its model → world transform) inserted into `pass` in order, as
+/// occluders, and their world-space triangles (for the depth buffer and the reference): what a
+/// fog test over a hand-built scene does before its first frame.
+pub fn insert_meshes(
+    pass: &mut VolumetricShadowPass,
+    device: &wgpu::Device,
+    meshes: &[(Mesh, Mat4)],
+) -> (Vec<Occluder>, Vec<[Vec3; 3]>) {
+    let mut occluders = Vec::with_capacity(meshes.len());
+    let mut triangles = Vec::new();
+    for (m, t) in meshes {
+        occluders.push(Occluder {
+            mesh: pass.insert_mesh(device, m),
+            transform: *t,
+        });
+        triangles.extend(m.world_triangles(t));
+    }
+    (occluders, triangles)
 }
 
 /// The occluders of `scene` inserted into `pass` (each mesh once, at its transform): what a

@@ -29,7 +29,7 @@ pub use cases::{env_cases, volumetric_cases};
 
 use crate::env::{env_targets, load_scene, read_env_radiance, render_env_frame, to_world};
 use crate::fog::pass_frame;
-use crate::render::{render_depth, render_depth_as};
+use crate::render::{insert_meshes, render_depth, render_depth_as};
 use crate::scenes::env::{EnvSceneDesc, reference_objects};
 use crate::targets::read_texels;
 use crepuscular::airlight::airlight;
@@ -47,8 +47,8 @@ use crepuscular::scene::{
     SpotLight,
 };
 use crepuscular::volumetric::{
-    Light, Method, Occluder, Scale, StepPlacement, Upsample, VolumetricFrame,
-    VolumetricShadowConfig, VolumetricShadowPass,
+    Light, Method, Scale, StepPlacement, Upsample, VolumetricFrame, VolumetricShadowConfig,
+    VolumetricShadowPass,
 };
 use glam::{Mat4, Vec2, Vec3};
 use std::time::Instant;
@@ -363,15 +363,7 @@ fn run_volumetric(ctx: &GpuContext, case: &Case, v: &VolCase) -> CaseResult {
     let size = case.size;
     let t0 = Instant::now();
     let mut pass = VolumetricShadowPass::new(&ctx.device, &v.config).expect("pass");
-    let mut occluders = Vec::new();
-    let mut triangles = Vec::new();
-    for (m, t) in &v.meshes {
-        occluders.push(Occluder {
-            mesh: pass.insert_mesh(&ctx.device, m),
-            transform: *t,
-        });
-        triangles.extend(m.world_triangles(t));
-    }
+    let (occluders, mut triangles) = insert_meshes(&mut pass, &ctx.device, &v.meshes);
     for (m, t) in &v.receivers {
         triangles.extend(m.world_triangles(t));
     }
