@@ -175,6 +175,19 @@ pub(crate) const POSITION_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::Vert
     }],
 };
 
+/// One `vec4<f32>` position at location 0: the shadow-volume polygons (homogeneous, w = 0 for
+/// the vertices at infinity) and the light volume's vertices (w: the vertex's distance, which
+/// the tile pass reads).
+pub(crate) const VEC4_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 16,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &[wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32x4,
+        offset: 0,
+        shader_location: 0,
+    }],
+};
+
 /// A `Depth32Float` test that writes, with `compare`.
 pub(crate) fn depth_state(compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {

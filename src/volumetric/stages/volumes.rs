@@ -420,18 +420,6 @@ impl VolumesStage {
     }
 }
 
-/// The polygons' vertex layout: one homogeneous `vec4<f32>` position at location 0 (w = 0 for
-/// the vertices at infinity).
-const HOMOGENEOUS_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: 16,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &[wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Float32x4,
-        offset: 0,
-        shader_location: 0,
-    }],
-};
-
 fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
@@ -458,7 +446,7 @@ fn build_pipeline(
         Crossing::Nearest | Crossing::Farthest => (
             "vs_volume",
             "fs_volume",
-            &[Some(HOMOGENEOUS_LAYOUT)],
+            &[Some(super::VEC4_LAYOUT)],
             &[],
             depth_state(crossing.compare()),
         ),
@@ -472,7 +460,7 @@ fn build_pipeline(
         Crossing::Both => (
             "vs_volume",
             "fs_volume_both",
-            &[Some(HOMOGENEOUS_LAYOUT)],
+            &[Some(super::VEC4_LAYOUT)],
             &[
                 blend(wgpu::BlendOperation::Max),
                 blend(wgpu::BlendOperation::Min),
