@@ -11,7 +11,7 @@ use crepuscular::volumetric::{
     VolumetricFrame, VolumetricShadowConfig, VolumetricShadowPass, cpu,
 };
 use crepuscular_dev::fog::pass_frame;
-use crepuscular_dev::metrics::relative_rmse_mae;
+use crepuscular_dev::metrics::{outliers_and_rest_rmse, relative_rmse_mae};
 use crepuscular_dev::reference::point_light_inscatter;
 use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
@@ -365,20 +365,12 @@ fn light_volume_shader_matches_its_cpu_twin() {
         // on neither) may count twice or not at all, where the rasteriser's fill rule counts
         // once (measured on lavapipe: one such pixel in the canopy, none elsewhere). So: all
         // but 0.1% of the pixels agree to 1e-3 of the mean, and the RMSE over those is tiny.
-        let close: Vec<(f32, f32)> = got
-            .iter()
-            .zip(&twin)
-            .filter(|(g, t)| (*g - *t).abs() <= 1e-3 * mean)
-            .map(|(g, t)| (*g, *t))
-            .collect();
-        let outliers = got.len() - close.len();
+        let (outliers, close_rmse) = outliers_and_rest_rmse(&got, &twin, 1e-3 * mean);
         assert!(
             outliers * 1000 <= got.len(),
             "{}: {outliers} pixels differ from the twin",
             scene.name
         );
-        let (g, t): (Vec<f32>, Vec<f32>) = close.into_iter().unzip();
-        let (close_rmse, _) = relative_rmse_mae(&g, &t);
         println!("  {outliers} pixels differ; rel RMSE of the rest {close_rmse:.2e}");
         assert!(
             close_rmse <= 1e-4,

@@ -14,7 +14,7 @@ use crepuscular::volumetric::{
     VolumetricFrame, VolumetricPlan, VolumetricShadowConfig, VolumetricShadowPass, cpu,
 };
 use crepuscular_dev::fog::pass_frame;
-use crepuscular_dev::metrics::relative_rmse_mae;
+use crepuscular_dev::metrics::{outliers_and_rest_rmse, relative_rmse_mae};
 use crepuscular_dev::render::{insert_meshes, render_depth};
 use crepuscular_dev::scenes::test_sphere_scene;
 use crepuscular_dev::targets::{context_with_float32_blending, read_texels};
@@ -272,15 +272,7 @@ fn textured_light_volume_matches_its_cpu_twin() {
             let twin: Vec<f32> = twin.into_iter().flatten().collect();
             let mean = twin.iter().sum::<f32>() / twin.len() as f32;
             assert!(mean > 0.0, "{name}: nothing lit");
-            let close: Vec<(f32, f32)> = got
-                .iter()
-                .zip(&twin)
-                .filter(|(g, t)| (*g - *t).abs() <= 1e-3 * mean)
-                .map(|(g, t)| (*g, *t))
-                .collect();
-            let outliers = got.len() - close.len();
-            let (g, t): (Vec<f32>, Vec<f32>) = close.into_iter().unzip();
-            let (rmse, _) = relative_rmse_mae(&g, &t);
+            let (outliers, rmse) = outliers_and_rest_rmse(&got, &twin, 1e-3 * mean);
             println!(
                 "{name:34} lit_steps {lit_steps:3}: GPU vs twin, {outliers} values differ, rel RMSE of the rest {rmse:.2e}"
             );

@@ -93,6 +93,19 @@ pub fn format_ms(v: f64) -> String {
     }
 }
 
+/// How `got` agrees with `want` (a shader against its CPU twin) where a few values may differ
+/// for a known reason: (how many differ by more than `tolerance`, the relative RMSE of
+/// [`relative_rmse_mae`] over the others).
+pub fn outliers_and_rest_rmse(got: &[f32], want: &[f32], tolerance: f32) -> (usize, f64) {
+    let (g, w): (Vec<f32>, Vec<f32>) = got
+        .iter()
+        .zip(want)
+        .filter(|(g, w)| (*g - *w).abs() <= tolerance)
+        .map(|(g, w)| (*g, *w))
+        .unzip();
+    (got.len() - g.len(), relative_rmse_mae(&g, &w).0)
+}
+
 /// (relative RMSE, relative mean absolute error) of single-channel `got` against `want`: the
 /// RMSE and the MAE over the image, each divided by the reference's mean.
 pub fn relative_rmse_mae(got: &[f32], want: &[f32]) -> (f64, f64) {
