@@ -170,7 +170,7 @@ pub(crate) fn validate_frame(
         {
             return Err(invalid(
                 "method",
-                "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (Method::Auto falls back to the hybrid without it)",
+                "Method::LightVolume sums into an R32Float target (Rgba32Float under a textured or cone-falloff spotlight) with additive blending: the device needs FLOAT32_BLENDABLE (Method::Auto falls back to the hybrid without it)",
             ));
         }
     } else if all && !(1..=4096).contains(&steps) {

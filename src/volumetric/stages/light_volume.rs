@@ -245,7 +245,7 @@ impl LightVolumeStage {
         {
             return Err(Error::InvalidArgument {
                 name: "frame.method",
-                reason: "Method::LightVolume sums into an R32Float target with additive blending: the device needs FLOAT32_BLENDABLE (use Method::Auto to fall back to the hybrid)".into(),
+                reason: "Method::LightVolume sums into an R32Float target (Rgba32Float under a textured or cone-falloff spotlight) with additive blending: the device needs FLOAT32_BLENDABLE (use Method::Auto to fall back to the hybrid)".into(),
             });
         }
         let g = &decided.geometry;
