@@ -36,7 +36,7 @@
 //!include "volumetric/spot.wgsl"
 
 // LIGHT_VOLUME_STEP in src/volumetric/geometry.rs.
-const LIGHT_VOLUME_STEP: f32 = 0.25;
+const LIGHT_VOLUME_STEP: f32 = 0.05;
 
 @group(0) @binding(0) var<uniform> u: VolumetricUniforms;
 @group(0) @binding(1) var scene_depth: texture_depth_2d;
@@ -145,18 +145,72 @@ fn direction_length(a: f32, b: f32) -> f32 {
     return sqrt(1.0 + a * a + b * b);
 }
 
-// An interior vertex (texel (x, y) of `layer`, at face coordinates (a, b)) moved toward the
-// neighbours (of its four) that are steps, by half a texel times the mean of the unit vectors
-// toward them: so that the vertices either side of a silhouette meet on the midpoint contour
-// between the two surfaces' texel centres, and the wall between them lies on the radial
-// surface through it. One step: onto the shared texel edge; two at a right angle (a corner of
-// a diagonal silhouette): a quarter texel along each axis, on the straight line through the
-// two edge midpoints, where the texel corner would make a staircase; steps on both sides of an
-// axis cancel on it. A wall between two texel centres would lean across the texel instead,
-// from the occluder's texel at its own distance to the neighbour's, and light up to a texel of
-// the shadow next to the occluder, where the air is brightest. Its distance continues its own
-// surface (1/z extrapolated from the opposite neighbour along each axis it moves on, which is
-// no step; exact for a plane); a far texel stays at `far_radius`. Returns (a′, b′, d′).
+// Texel (x, y)'s move toward the neighbours (of its four) that are steps, in texels (x to
+// the right, y down): half the mean of the unit vectors toward them, so that the vertices
+// either side of a silhouette meet on the midpoint contour between the two surfaces' texel
+// centres, and the wall between them lies on the radial surface through it. One step: onto
+// the shared texel edge; two at a right angle (a corner of a diagonal silhouette): a quarter
+// texel along each axis, on the straight line through the two edge midpoints, where the texel
+// corner would make a staircase; steps on both sides of an axis cancel on it. A wall between
+// two texel centres would lean across the texel instead, from the occluder's texel at its own
+// distance to the neighbour's, and light up to a texel of the shadow next to the occluder,
+// where the air is brightest.
+fn step_toward(x: i32, y: i32, layer: u32) -> vec2<f32> {
+    let n = i32(params.grid);
+    let d0 = texel_at(x, y, layer);
+    let step = vec4<bool>(
+        x > 0 && is_step(d0, texel_at(max(x - 1, 0), y, layer)),
+        x + 1 < n && is_step(d0, texel_at(min(x + 1, n - 1), y, layer)),
+        y > 0 && is_step(d0, texel_at(x, max(y - 1, 0), layer)),
+        y + 1 < n && is_step(d0, texel_at(x, min(y + 1, n - 1), layer)),
+    );
+    let count = dot(select(vec4<f32>(0.0), vec4<f32>(1.0), step), vec4<f32>(1.0));
+    let toward = vec2<f32>(
+        select(0.0, 1.0, step.y) - select(0.0, 1.0, step.x),
+        select(0.0, 1.0, step.w) - select(0.0, 1.0, step.z),
+    );
+    return 0.5 * toward / max(count, 1.0);
+}
+
+// The midpoint contour's staircase smoothed: the mean of the contour points (`step_toward`) of
+// texel (x, y) and of those of its eight neighbours that lie on its own side of the steps and
+// move too, relative to (x, y), in texels. A straight silhouette at any slope comes out nearer
+// straight (three texels of staircase averaged), one along an axis or a diagonal stays where it
+// was, and the two sides of a silhouette average points of the same contour, so their walls
+// stay radial. Only a texel next to a step reads the 5×5 block around it.
+fn smoothed_toward(x: i32, y: i32, layer: u32) -> vec2<f32> {
+    let m0 = step_toward(x, y, layer);
+    if m0.x == 0.0 && m0.y == 0.0 {
+        return m0;
+    }
+    let n = i32(params.grid);
+    let d0 = texel_at(x, y, layer);
+    var sum = m0;
+    var count = 1.0;
+    for (var dy = -1; dy <= 1; dy++) {
+        for (var dx = -1; dx <= 1; dx++) {
+            let qx = x + dx;
+            let qy = y + dy;
+            if (dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= n || qy >= n {
+                continue;
+            }
+            if is_step(d0, texel_at(qx, qy, layer)) {
+                continue;
+            }
+            let mq = step_toward(qx, qy, layer);
+            if mq.x != 0.0 || mq.y != 0.0 {
+                sum += vec2<f32>(f32(dx), f32(dy)) + mq;
+                count += 1.0;
+            }
+        }
+    }
+    return sum / count;
+}
+
+// An interior vertex (texel (x, y) of `layer`, at face coordinates (a, b)) moved onto the
+// silhouette's smoothed contour (`smoothed_toward`). Its distance continues its own surface
+// (1/z extrapolated from the opposite neighbour along each axis it moves on, which is no step;
+// exact for a plane); a far texel stays at `far_radius`. Returns (a′, b′, d′).
 fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
     let n = i32(params.grid);
     let d0 = texel_at(x, y, layer);
@@ -165,19 +219,8 @@ fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
     let lo_y = texel_at(x, max(y - 1, 0), layer);
     let hi_y = texel_at(x, min(y + 1, n - 1), layer);
     let has = vec4<bool>(x > 0, x + 1 < n, y > 0, y + 1 < n);
-    let step = vec4<bool>(
-        has.x && is_step(d0, lo_x),
-        has.y && is_step(d0, hi_x),
-        has.z && is_step(d0, lo_y),
-        has.w && is_step(d0, hi_y),
-    );
-    let count = dot(select(vec4<f32>(0.0), vec4<f32>(1.0), step), vec4<f32>(1.0));
-    let toward = vec2<f32>(
-        select(0.0, 1.0, step.y) - select(0.0, 1.0, step.x),
-        select(0.0, 1.0, step.w) - select(0.0, 1.0, step.z),
-    );
     // In texels, x with a, y against b (rows go down).
-    let m = 0.5 * toward / max(count, 1.0);
+    let m = smoothed_toward(x, y, layer);
     let texel = 2.0 / f32(params.grid);
     let a1 = a + m.x * texel;
     let b1 = b - m.y * texel;

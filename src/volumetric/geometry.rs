@@ -297,9 +297,12 @@ pub const LIGHT_VOLUME_PLANAR_TOL: f32 = 1e-4;
 /// How far apart, relative to the nearer, two neighbouring texels' distances must be for the
 /// light volume to treat them as different surfaces (a silhouette seen from the light) and
 /// move the vertices either side onto the midpoint contour between them (`light_volume.wgsl`'s
-/// `moved_vertex`): above the change of a smooth surface's distance over one texel, below the
-/// jump from an occluder to what lies behind it.
-pub const LIGHT_VOLUME_STEP: f32 = 0.25;
+/// `moved_vertex`): below the jump from an occluder to what lies just behind it (a sphere
+/// resting on the ground: 25% missed it there), and above the change over one texel of most
+/// smooth surfaces' distance. A false step on a smooth surface costs little, since each vertex
+/// continues its own surface (a plane's vertices stay on it); at 0.5% the sphere's own
+/// curvature counted as steps and its error rose.
+pub const LIGHT_VOLUME_STEP: f32 = 0.05;
 
 /// The nodes of a textured spotlight's per-ray table in the light volume (`light_volume.wgsl`'s
 /// `COOKIE_NODES`): each ray's part inside the frustum is cut into this many equal nodes, and

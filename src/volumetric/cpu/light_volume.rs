@@ -118,9 +118,58 @@ fn direction_length(inp: &LightVolumeInputs<'_>, faces: u32, a: f32, b: f32) -> 
     }
 }
 
+/// `step_toward`: texel (x, y)'s move toward its neighbours that are steps, in texels (x to
+/// the right, y down): half the mean of the unit vectors toward them, the midpoint contour.
+fn step_toward(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> Vec2 {
+    let n = inp.uniforms.shadow_map_size as i32;
+    let at = |x: i32, y: i32| texel_at(inp, x, y, layer);
+    let d0 = at(x, y);
+    let step = [
+        x > 0 && is_step(d0, at(x - 1, y)),
+        x + 1 < n && is_step(d0, at(x + 1, y)),
+        y > 0 && is_step(d0, at(x, y - 1)),
+        y + 1 < n && is_step(d0, at(x, y + 1)),
+    ];
+    let one = |s: bool| if s { 1.0f32 } else { 0.0 };
+    let count = step.iter().map(|&s| one(s)).sum::<f32>();
+    let toward = Vec2::new(one(step[1]) - one(step[0]), one(step[3]) - one(step[2]));
+    0.5 * toward / count.max(1.0)
+}
+
+/// `smoothed_toward`: the mean of the midpoint-contour points ([`step_toward`]) of texel
+/// (x, y) and of its eight neighbours on its own side of the steps that move too, relative to
+/// (x, y), in texels: the contour's staircase averaged over three texels along it.
+fn smoothed_toward(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> Vec2 {
+    let m0 = step_toward(inp, x, y, layer);
+    if m0 == Vec2::ZERO {
+        return m0;
+    }
+    let n = inp.uniforms.shadow_map_size as i32;
+    let d0 = texel_at(inp, x, y, layer);
+    let mut sum = m0;
+    let mut count = 1.0f32;
+    for dy in -1..=1 {
+        for dx in -1..=1 {
+            let (qx, qy) = (x + dx, y + dy);
+            if (dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= n || qy >= n {
+                continue;
+            }
+            if is_step(d0, texel_at(inp, qx, qy, layer)) {
+                continue;
+            }
+            let mq = step_toward(inp, qx, qy, layer);
+            if mq != Vec2::ZERO {
+                sum += Vec2::new(dx as f32, dy as f32) + mq;
+                count += 1.0;
+            }
+        }
+    }
+    sum / count
+}
+
 /// `moved_vertex`: an interior vertex (texel (x, y) of `layer`, at face coordinates (a, b))
-/// moved toward its neighbours that are steps, by half a texel times the mean of the unit
-/// vectors toward them; (a′, b′, d′).
+/// moved onto the silhouette's contour ([`smoothed_toward`]); its distance continues its own
+/// surface; (a′, b′, d′).
 fn moved_vertex(
     inp: &LightVolumeInputs<'_>,
     faces: u32,
@@ -135,16 +184,7 @@ fn moved_vertex(
     let (lo_x, hi_x) = (at((x - 1).max(0), y), at((x + 1).min(n - 1), y));
     let (lo_y, hi_y) = (at(x, (y - 1).max(0)), at(x, (y + 1).min(n - 1)));
     let has = [x > 0, x + 1 < n, y > 0, y + 1 < n];
-    let step = [
-        has[0] && is_step(d0, lo_x),
-        has[1] && is_step(d0, hi_x),
-        has[2] && is_step(d0, lo_y),
-        has[3] && is_step(d0, hi_y),
-    ];
-    let one = |s: bool| if s { 1.0f32 } else { 0.0 };
-    let count = step.iter().map(|&s| one(s)).sum::<f32>();
-    let toward = Vec2::new(one(step[1]) - one(step[0]), one(step[3]) - one(step[2]));
-    let m = 0.5 * toward / count.max(1.0);
+    let m = smoothed_toward(inp, x, y, layer);
     let texel = 2.0 / u.shadow_map_size as f32;
     let a1 = a + m.x * texel;
     let b1 = b - m.y * texel;
@@ -666,6 +706,22 @@ mod tests {
             .collect()
     }
 
+    /// Vertices `near` (on the plane y = 3) and `far` of row `j`, either side of a step
+    /// between texel columns 3 and 4 of `spot_uniforms(8)`: in the same direction from the
+    /// light, on the texel edge a = 0 (no component along spot_right), `near` on its plane.
+    fn assert_on_the_middle_texel_edge(light: Vec3, near: Vec4, far: Vec4, j: usize) {
+        let (dn, df) = (
+            (near.truncate() - light).normalize(),
+            (far.truncate() - light).normalize(),
+        );
+        assert!(dn.abs_diff_eq(df, 1e-6), "row {j}: {dn} and {df} differ");
+        assert!(dn.x.abs() < 1e-6, "row {j}: {dn} is not on the texel edge");
+        assert!(
+            (near.y - 3.0).abs() < 1e-5,
+            "row {j}: {near} is off its plane"
+        );
+    }
+
     /// Across a silhouette the two vertices either side meet on the texels' shared edge, so
     /// that the wall between them is radial (the shadow's boundary is the texel edge at every
     /// distance from the light, not a wall leaning across a texel), and the occluder's vertex
@@ -686,17 +742,7 @@ mod tests {
         for j in 1..=n as usize {
             // Vertex i sits on texel i − 1: texel 3 is the plane's last, texel 4 the first far.
             let (near, far) = (at(4, j), at(5, j));
-            let (dn, df) = (
-                (near.truncate() - light).normalize(),
-                (far.truncate() - light).normalize(),
-            );
-            assert!(dn.abs_diff_eq(df, 1e-6), "row {j}: {dn} and {df} differ");
-            // On the texel edge a = 0: no component along spot_right.
-            assert!(dn.x.abs() < 1e-6, "row {j}: {dn} is not on the texel edge");
-            assert!(
-                (near.y - 3.0).abs() < 1e-5,
-                "row {j}: {near} is off the plane"
-            );
+            assert_on_the_middle_texel_edge(light, near, far, j);
             assert!(far.w >= u.vsm_range, "row {j}: {far}");
             // One texel from the step, nothing moves: vertex 3 stays at its texel's centre.
             let centre = dir(2.0, (j - 1) as f32);
@@ -742,6 +788,73 @@ mod tests {
             }
         }
         assert_eq!(on_line, 15);
+        assert_closed(&light_volume_triangles(&inp));
+    }
+
+    /// An occluder only 10% nearer the light than what lies behind it (as where a sphere rests
+    /// on the ground) is a step too: the vertices either side meet on the texel edge, and each
+    /// stays on its own plane. (With steps at 25% the wall leaned from one texel centre to the
+    /// next there, and the sphere scene's light volume was 0.00022 off where brute force 300 is
+    /// 0.00017; 0.00014 now.)
+    #[test]
+    fn a_silhouette_against_a_near_background_is_a_step() {
+        let n = 8u32;
+        let u = spot_uniforms(n);
+        let light = Vec3::from_array(u.light);
+        // The plane y = 3 over texel columns 0..3, the plane y = 2.9 (10% farther) elsewhere.
+        let shadow: Vec<f32> = (0..n * n)
+            .map(|k| {
+                let (tx, ty) = (k % n, k / n);
+                let d = texel_direction(n, tx as f32, ty as f32).length();
+                if tx < 4 { d } else { 1.1 * d }
+            })
+            .collect();
+        let inp = mesh_inputs(&u, &shadow);
+        let verts = light_volume_vertices(&inp);
+        let side = (n + 2) as usize;
+        for j in 1..=n as usize {
+            let (near, far) = (verts[j * side + 4], verts[j * side + 5]);
+            assert_on_the_middle_texel_edge(light, near, far, j);
+            assert!(
+                (far.y - 2.9).abs() < 1e-5,
+                "row {j}: {far} is off its plane"
+            );
+        }
+        assert_closed(&light_volume_triangles(&inp));
+    }
+
+    /// A straight silhouette at a slope of 1:3 (texel centres below y = x/3 + 2.2 covered): the
+    /// midpoint contour is a staircase around the line, and the smoothed contour the vertices
+    /// move onto lies nearer it, on both sides of the step.
+    #[test]
+    fn a_shallow_silhouette_is_smoothed_toward_its_line() {
+        let n = 16u32;
+        let u = spot_uniforms(n);
+        let line = |x: f32| x / 3.0 + 2.2;
+        let shadow = plane_map(n, |tx, ty| (ty as f32) < line(tx as f32));
+        let inp = mesh_inputs(&u, &shadow);
+        let off = |p: Vec2| (p.y - line(p.x)).abs() / (1.0f32 + 1.0 / 9.0).sqrt();
+        let (mut stair, mut smooth, mut worst, mut count) = (0.0f32, 0.0f32, 0.0f32, 0);
+        for y in 0..n as i32 {
+            for x in 2..n as i32 - 2 {
+                let m = step_toward(&inp, x, y, 0);
+                if m == Vec2::ZERO {
+                    continue;
+                }
+                let centre = Vec2::new(x as f32, y as f32);
+                let s = off(centre + smoothed_toward(&inp, x, y, 0));
+                stair += off(centre + m);
+                smooth += s;
+                worst = worst.max(s);
+                count += 1;
+            }
+        }
+        let (stair, smooth) = (stair / count as f32, smooth / count as f32);
+        assert!(count >= 20, "{count} texels next to the step");
+        assert!(
+            smooth < 0.6 * stair && worst < 0.3,
+            "mean distance from the line: staircase {stair}, smoothed {smooth} (worst {worst})"
+        );
         assert_closed(&light_volume_triangles(&inp));
     }
 
