@@ -563,3 +563,68 @@ fn light_volume_with_the_eye_at_a_spotlights_apex() {
     };
     spot_against_brute_force(&gpu, &scene, spot, "apex");
 }
+
+/// A spotlight's shaft seen from the side, its rays passing near the apex, with only the
+/// ground in the frustum: where a ray meets no shadow the light volume's sum is
+/// F′(exit) − F′(entry), which brute force (whose F′ differences telescope where all is lit)
+/// gives to f32 rounding. The side walls reach from the apex to the ray extent, and their
+/// interpolated positions were off along the ray near the apex, where the airlight is
+/// densest: a pixel noise in the shaft, ±0.1% at 512² in the report's spotlights_plain, where
+/// it made the light volume's error exceed brute force 300's. The walls' crossings now come
+/// from the frustum's planes.
+#[test]
+fn a_spotlight_s_side_walls_are_crossed_where_its_frustum_is() {
+    let Some(gpu) = gpu() else {
+        return;
+    };
+    let scene = Scene {
+        name: "shaft from the side",
+        camera: Camera {
+            eye: Vec3::new(0.0, 3.0, 9.0),
+            target: Vec3::new(0.0, 3.5, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 50.0,
+            near: 0.1,
+            far: 100.0,
+        },
+        light: PointLight {
+            position: Vec3::new(0.3, 6.0, 0.2),
+            intensity: Vec3::splat(40.0),
+        },
+        beta: 0.05,
+        meshes: vec![ground()],
+    };
+    let spot = SpotLight {
+        position: scene.light.position,
+        direction: Vec3::new(0.1, -1.0, 0.05),
+        up: Vec3::Z,
+        fov_deg: 40.0,
+        intensity: Vec3::splat(40.0),
+        falloff: None,
+    };
+    let light = || Light::Spot {
+        light: spot,
+        texture: None,
+        lit_steps: 1,
+        placement: StepPlacement::Uniform,
+    };
+    let (_, got, plan, depth) = run(&gpu, &scene, light(), Method::LightVolume);
+    let (_, brute, _, _) = run(&gpu, &scene, light(), Method::BruteForce { steps: 8 });
+    assert_eq!(plan.scattering, ScatteringKind::LightVolume);
+    // The shaft's pixels above the ground: rays that leave the frustum before any surface.
+    let depth = read_texels(&gpu.ctx, &depth);
+    let peak = brute.iter().fold(0.0f32, |m, &v| m.max(v));
+    let mut worst = 0.0f32;
+    let mut shaft = 0;
+    for (k, (&g, &b)) in got.iter().zip(&brute).enumerate() {
+        if depth[k] < 1.0 || b < 0.01 * peak {
+            continue;
+        }
+        shaft += 1;
+        worst = worst.max((g / b - 1.0).abs());
+    }
+    println!("shaft: {shaft} pixels against the sky, worst relative difference {worst:.2e}");
+    assert!(shaft > 200, "only {shaft} shaft pixels against the sky");
+    // Measured on lavapipe: 3.9e-5 with the interpolated positions, 3.6e-7 from the planes.
+    assert!(worst < 5e-6, "worst relative difference {worst}");
+}

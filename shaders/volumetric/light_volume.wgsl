@@ -299,14 +299,35 @@ fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
+    // 1 at a spotlight's apex and the vertices on its frustum's edge (the grid's outer ring), 0
+    // elsewhere: exactly 1 over the frustum's four side walls.
+    @location(1) wall: f32,
 }
 
 @vertex
-fn vs_light_volume(@location(0) position: vec4<f32>) -> VsOut {
+fn vs_light_volume(@builtin(vertex_index) index: u32, @location(0) position: vec4<f32>) -> VsOut {
     var out: VsOut;
     out.clip = params.view_proj * vec4<f32>(position.xyz, 1.0);
     out.world = position.xyz;
+    let side = params.grid + 2u;
+    let i = index % side;
+    let j = index / side;
+    let ring = index == side * side || i == 0u || j == 0u || i == side - 1u || j == side - 1u;
+    out.wall = select(0.0, 1.0, params.faces == 1u && ring);
     return out;
+}
+
+// Where the eye ray crosses the light volume at this fragment, clamped to its surface. On a
+// spotlight's side wall it is the ray's entry into (front face) or exit from (back face) the
+// frustum, computed from the frustum's planes (`spot_interval`): the interpolated position of a
+// wall triangle, which reaches from the apex to the far radius, is a few 10⁻⁴ off along the ray
+// near the apex, where the airlight is densest, and left a pixel noise of ±0.1% in the shaft.
+fn crossing(in: VsOut, front: bool, ray: Ray) -> f32 {
+    if in.wall > 0.9999 {
+        let reach = spot_interval(u, ray);
+        return min(select(reach.y, reach.x, front), ray.t_end);
+    }
+    return min(length(in.world - u.eye), ray.t_end);
 }
 
 // Front faces look away from the light (the mesh is wound outwards): the ray enters the lit
@@ -314,7 +335,7 @@ fn vs_light_volume(@location(0) position: vec4<f32>) -> VsOut {
 @fragment
 fn fs_light_volume(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) f32 {
     let ray = texel_ray(u, scene_depth, f_prime, vec2<u32>(in.clip.xy));
-    let t = min(length(in.world - u.eye), ray.t_end);
+    let t = crossing(in, front, ray);
     let f = f_prime_along(f_prime, u.light_distance, ray, t, F_PRIME_FRAGMENT_SCALE);
     return select(f, -f, front);
 }
@@ -396,7 +417,7 @@ fn cookie_at(ray: Ray, coarse: vec2<u32>, t: f32) -> vec3<f32> {
 fn fs_light_volume_cookie(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let coarse = vec2<u32>(in.clip.xy);
     let ray = texel_ray(u, scene_depth, f_prime, coarse);
-    let t = min(length(in.world - u.eye), ray.t_end);
+    let t = crossing(in, front, ray);
     let c = cookie_at(ray, coarse, t);
     return vec4<f32>(select(c, -c, front), 0.0);
 }
