@@ -299,8 +299,9 @@ fn build_light_volume(@builtin(global_invocation_id) id: vec3<u32>) {
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
-    // 1 at a spotlight's apex and the vertices on its frustum's edge (the grid's outer ring), 0
-    // elsewhere: exactly 1 over the frustum's four side walls.
+    // 1 at a spotlight's apex and the vertices on its frustum's edge (the grid's outer ring),
+    // −10⁷ elsewhere: above ½ over the frustum's four side walls only (with 0 elsewhere, the
+    // cap's triangles along the ring would come within 10⁻⁴ of 1 in a band next to it).
     @location(1) wall: f32,
 }
 
@@ -313,21 +314,29 @@ fn vs_light_volume(@builtin(vertex_index) index: u32, @location(0) position: vec
     let i = index % side;
     let j = index / side;
     let ring = index == side * side || i == 0u || j == 0u || i == side - 1u || j == side - 1u;
-    out.wall = select(0.0, 1.0, params.faces == 1u && ring);
+    out.wall = select(-1.0e7, 1.0, params.faces == 1u && ring);
     return out;
 }
 
 // Where the eye ray crosses the light volume at this fragment, clamped to its surface. On a
 // spotlight's side wall it is the ray's entry into (front face) or exit from (back face) the
 // frustum, computed from the frustum's planes (`spot_interval`): the interpolated position of a
-// wall triangle, which reaches from the apex to the far radius, is a few 10⁻⁴ off along the ray
-// near the apex, where the airlight is densest, and left a pixel noise of ±0.1% in the shaft.
+// wall triangle, which reaches from the apex to the far radius, is off along the ray near the
+// apex, where the airlight is densest, and left a pixel noise of ±0.1% in the shaft. A
+// fragment whose own crossing is more than 1% from the plane's keeps its own: without that
+// guard two cases of the stability sweep (a spotlight in a thick medium, and one with a 2×2
+// texture) went 6% and 11% off, from wall fragments whose plane crossing was not theirs (the
+// cause is not found).
 fn crossing(in: VsOut, front: bool, ray: Ray) -> f32 {
-    if in.wall > 0.9999 {
+    let t = length(in.world - u.eye);
+    if in.wall > 0.5 {
         let reach = spot_interval(u, ray);
-        return min(select(reach.y, reach.x, front), ray.t_end);
+        let plane = select(reach.y, reach.x, front);
+        if abs(plane - t) <= 0.01 * t {
+            return min(plane, ray.t_end);
+        }
     }
-    return min(length(in.world - u.eye), ray.t_end);
+    return min(t, ray.t_end);
 }
 
 // Front faces look away from the light (the mesh is wound outwards): the ray enters the lit
