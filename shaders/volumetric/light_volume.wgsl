@@ -157,12 +157,24 @@ fn direction_length(a: f32, b: f32) -> f32 {
 // where the air is brightest.
 fn step_toward(x: i32, y: i32, layer: u32) -> vec2<f32> {
     let n = i32(params.grid);
-    let d0 = texel_at(x, y, layer);
+    let around = vec4<f32>(
+        texel_at(max(x - 1, 0), y, layer),
+        texel_at(min(x + 1, n - 1), y, layer),
+        texel_at(x, max(y - 1, 0), layer),
+        texel_at(x, min(y + 1, n - 1), layer),
+    );
+    let has = vec4<bool>(x > 0, x + 1 < n, y > 0, y + 1 < n);
+    return toward_steps(texel_at(x, y, layer), around, has);
+}
+
+// `step_toward` from a texel's distance d0, its four neighbours' (−x, +x, −y, +y) and which of
+// them exist.
+fn toward_steps(d0: f32, around: vec4<f32>, has: vec4<bool>) -> vec2<f32> {
     let step = vec4<bool>(
-        x > 0 && is_step(d0, texel_at(max(x - 1, 0), y, layer)),
-        x + 1 < n && is_step(d0, texel_at(min(x + 1, n - 1), y, layer)),
-        y > 0 && is_step(d0, texel_at(x, max(y - 1, 0), layer)),
-        y + 1 < n && is_step(d0, texel_at(x, min(y + 1, n - 1), layer)),
+        has.x && is_step(d0, around.x),
+        has.y && is_step(d0, around.y),
+        has.z && is_step(d0, around.z),
+        has.w && is_step(d0, around.w),
     );
     let count = dot(select(vec4<f32>(0.0), vec4<f32>(1.0), step), vec4<f32>(1.0));
     let toward = vec2<f32>(
@@ -177,14 +189,13 @@ fn step_toward(x: i32, y: i32, layer: u32) -> vec2<f32> {
 // move too, relative to (x, y), in texels. A straight silhouette at any slope comes out nearer
 // straight (three texels of staircase averaged), one along an axis or a diagonal stays where it
 // was, and the two sides of a silhouette average points of the same contour, so their walls
-// stay radial. Only a texel next to a step reads the 5×5 block around it.
-fn smoothed_toward(x: i32, y: i32, layer: u32) -> vec2<f32> {
-    let m0 = step_toward(x, y, layer);
+// stay radial. Only a texel next to a step reads the 5×5 block around it. `d0` and `m0`: the
+// texel's distance and its own `step_toward`.
+fn smoothed_toward(x: i32, y: i32, layer: u32, d0: f32, m0: vec2<f32>) -> vec2<f32> {
     if m0.x == 0.0 && m0.y == 0.0 {
         return m0;
     }
     let n = i32(params.grid);
-    let d0 = texel_at(x, y, layer);
     var sum = m0;
     var count = 1.0;
     for (var dy = -1; dy <= 1; dy++) {
@@ -220,7 +231,8 @@ fn moved_vertex(x: i32, y: i32, layer: u32, a: f32, b: f32) -> vec3<f32> {
     let hi_y = texel_at(x, min(y + 1, n - 1), layer);
     let has = vec4<bool>(x > 0, x + 1 < n, y > 0, y + 1 < n);
     // In texels, x with a, y against b (rows go down).
-    let m = smoothed_toward(x, y, layer);
+    let m0 = toward_steps(d0, vec4<f32>(lo_x, hi_x, lo_y, hi_y), has);
+    let m = smoothed_toward(x, y, layer, d0, m0);
     let texel = 2.0 / f32(params.grid);
     let a1 = a + m.x * texel;
     let b1 = b - m.y * texel;

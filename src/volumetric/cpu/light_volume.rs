@@ -123,13 +123,20 @@ fn direction_length(inp: &LightVolumeInputs<'_>, faces: u32, a: f32, b: f32) -> 
 fn step_toward(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> Vec2 {
     let n = inp.uniforms.shadow_map_size as i32;
     let at = |x: i32, y: i32| texel_at(inp, x, y, layer);
-    let d0 = at(x, y);
-    let step = [
-        x > 0 && is_step(d0, at(x - 1, y)),
-        x + 1 < n && is_step(d0, at(x + 1, y)),
-        y > 0 && is_step(d0, at(x, y - 1)),
-        y + 1 < n && is_step(d0, at(x, y + 1)),
+    let around = [
+        at((x - 1).max(0), y),
+        at((x + 1).min(n - 1), y),
+        at(x, (y - 1).max(0)),
+        at(x, (y + 1).min(n - 1)),
     ];
+    let has = [x > 0, x + 1 < n, y > 0, y + 1 < n];
+    toward_steps(at(x, y), around, has)
+}
+
+/// `toward_steps`: [`step_toward`] from a texel's distance `d0`, its four neighbours' (−x, +x,
+/// −y, +y) and which of them exist.
+fn toward_steps(d0: f32, around: [f32; 4], has: [bool; 4]) -> Vec2 {
+    let step: [bool; 4] = std::array::from_fn(|k| has[k] && is_step(d0, around[k]));
     let one = |s: bool| if s { 1.0f32 } else { 0.0 };
     let count = step.iter().map(|&s| one(s)).sum::<f32>();
     let toward = Vec2::new(one(step[1]) - one(step[0]), one(step[3]) - one(step[2]));
@@ -138,14 +145,19 @@ fn step_toward(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> Vec
 
 /// `smoothed_toward`: the mean of the midpoint-contour points ([`step_toward`]) of texel
 /// (x, y) and of its eight neighbours on its own side of the steps that move too, relative to
-/// (x, y), in texels: the contour's staircase averaged over three texels along it.
-fn smoothed_toward(inp: &LightVolumeInputs<'_>, x: i32, y: i32, layer: usize) -> Vec2 {
-    let m0 = step_toward(inp, x, y, layer);
+/// (x, y), in texels: the contour's staircase averaged over three texels along it. `d0` and
+/// `m0`: the texel's distance and its own [`step_toward`].
+fn smoothed_toward(
+    inp: &LightVolumeInputs<'_>,
+    (x, y): (i32, i32),
+    layer: usize,
+    d0: f32,
+    m0: Vec2,
+) -> Vec2 {
     if m0 == Vec2::ZERO {
         return m0;
     }
     let n = inp.uniforms.shadow_map_size as i32;
-    let d0 = texel_at(inp, x, y, layer);
     let mut sum = m0;
     let mut count = 1.0f32;
     for dy in -1..=1 {
@@ -184,7 +196,8 @@ fn moved_vertex(
     let (lo_x, hi_x) = (at((x - 1).max(0), y), at((x + 1).min(n - 1), y));
     let (lo_y, hi_y) = (at(x, (y - 1).max(0)), at(x, (y + 1).min(n - 1)));
     let has = [x > 0, x + 1 < n, y > 0, y + 1 < n];
-    let m = smoothed_toward(inp, x, y, layer);
+    let m0 = toward_steps(d0, [lo_x, hi_x, lo_y, hi_y], has);
+    let m = smoothed_toward(inp, (x, y), layer, d0, m0);
     let texel = 2.0 / u.shadow_map_size as f32;
     let a1 = a + m.x * texel;
     let b1 = b - m.y * texel;
@@ -842,7 +855,7 @@ mod tests {
                     continue;
                 }
                 let centre = Vec2::new(x as f32, y as f32);
-                let s = off(centre + smoothed_toward(&inp, x, y, 0));
+                let s = off(centre + smoothed_toward(&inp, (x, y), 0, texel_at(&inp, x, y, 0), m));
                 stair += off(centre + m);
                 smooth += s;
                 worst = worst.max(s);
